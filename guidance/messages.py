@@ -1,0 +1,128 @@
+"""Typed messages that cross the guidance boundary (one message type per signal).
+
+All quantities are SI; angles in radians. Sign conventions follow the thesis, Figures 3.2,
+3.3 and 3.7: see each field.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+NAN = math.nan
+
+
+@dataclass(frozen=True, slots=True)
+class PathErrors:
+    """Output of the path manager at every guidance step.
+
+    Attributes
+    ----------
+    ye_m : float
+        Cross-track error, m. Positive when the vehicle is to the right of the path
+        (looking along the path direction), as in Fig. 3.2 / 3.3.
+    chie_rad : float
+        Course error (intercept course) χe = χ − χp, rad, wrapped to (−π, π].
+    chip_rad : float
+        Desired course χp, rad, clockwise from true north.
+    chipdot_rad_s : float
+        Rate of the desired course χ̇p, rad/s: 0 on straight legs, ±Vg/R on arcs and circles
+        (positive for a clockwise, i.e. right-hand, circle).
+    ze_m : float
+        Vertical error, m, positive when the vehicle is below the path (chapter 3.3 / 3.4).
+    gammae_rad : float
+        Flight-path-angle error γe = γ − γp, rad.
+    gammap_rad : float
+        Desired flight-path angle γp, rad, positive climbing.
+    gammapdot_rad_s : float
+        Rate of the desired flight-path angle, rad/s.
+    leg_index : int
+        Index of the active leg in the mission.
+    leg_kind : str
+        ``"straight"``, ``"turn"`` or ``"loiter"``.
+    radius_m : float
+        Radius of the active arc/circle, m; NaN on straight legs.
+    distance_to_go_m : float
+        Along-path distance to the end of the active leg, m; NaN on a loiter circle.
+    leg_switched : bool
+        True on the step where the active leg changed.
+    mission_complete : bool
+        True once the last waypoint has been achieved.
+    """
+
+    ye_m: float
+    chie_rad: float
+    chip_rad: float
+    chipdot_rad_s: float = 0.0
+    ze_m: float = 0.0
+    gammae_rad: float = 0.0
+    gammap_rad: float = 0.0
+    gammapdot_rad_s: float = 0.0
+    leg_index: int = 0
+    leg_kind: str = "straight"
+    radius_m: float = NAN
+    distance_to_go_m: float = NAN
+    leg_switched: bool = False
+    mission_complete: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class MeasuredMotion:
+    """What the guidance law measures of the vehicle's motion (from the navigation solution).
+
+    Attributes
+    ----------
+    vg_m_s : float
+        Ground speed, m/s.
+    chi_rad : float
+        Course over ground, rad, clockwise from north.
+    gamma_rad : float
+        Flight-path angle over ground, rad, positive climbing.
+    va_m_s : float
+        True airspeed, m/s (used by the wind term Γ of (6.6) and by L = CLα α q̄ S, section 7.5).
+    rho_kg_m3 : float
+        Air density, kg/m³.
+    wind_n_m_s, wind_e_m_s : float
+        Wind estimate, m/s, towards north / east (0 when the law is given no wind estimate).
+    g_m_s2 : float
+        Gravity the law assumes, m/s² (ĝ in the thesis).
+    """
+
+    vg_m_s: float
+    chi_rad: float = 0.0
+    gamma_rad: float = 0.0
+    va_m_s: float = NAN
+    rho_kg_m3: float = 1.1673  # ISA at 500 m
+    wind_n_m_s: float = 0.0
+    wind_e_m_s: float = 0.0
+    g_m_s2: float = 9.80665
+
+
+@dataclass(frozen=True, slots=True)
+class GuidanceCommand:
+    """Output of a guidance law.
+
+    Fields a law does not produce are NaN; the harness then keeps its own reference for that
+    axis (e.g. an altitude-hold loop gives θ_ref when a lateral-only law is flown).
+
+    Attributes
+    ----------
+    phi_ref_rad : float
+        Roll-angle reference, rad, positive right wing down; already within the law's limit.
+    theta_ref_rad : float
+        Pitch-angle reference, rad (θ = α + γ, section 7.5), NaN if the law does not give one.
+    lift_req_n : float
+        Required lift, N (3-D law (7.5)), NaN otherwise.
+    load_factor_req : float
+        Required load factor n = L / (m g), NaN otherwise.
+    s1 : float
+        Lateral sliding variable at this step (NaN for laws without one).
+    s2 : float
+        Vertical sliding variable at this step (NaN for laws without one).
+    """
+
+    phi_ref_rad: float = NAN
+    theta_ref_rad: float = NAN
+    lift_req_n: float = NAN
+    load_factor_req: float = NAN
+    s1: float = NAN
+    s2: float = NAN

@@ -1,0 +1,1 @@
+"""Flight-test harness: JSBSim stepping loop, mission computer, sensors, inner loops, logs."""
