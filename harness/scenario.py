@@ -1,0 +1,855 @@
+"""Scenario files: the TOML schema as frozen dataclasses, and a loader that validates them.
+
+A scenario is one human-readable TOML file in ``scenarios/`` (documented field by field in
+``docs/scenario-schema.md``). :func:`load_scenario` reads it with :mod:`tomllib`, applies any
+``--set key=value`` overrides to the raw table, and builds a :class:`Scenario`, checking every
+field's type and range and rejecting unknown keys. Every error is a :class:`ScenarioError` (a
+``ValueError``) whose message names the file, the dotted field and what was expected.
+
+Angles in the file carry their unit in the key (``_deg`` or ``_rad``); inside the dataclasses
+everything is SI with radians where the field name says ``_rad``.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+import types
+import typing
+from dataclasses import MISSING, dataclass, field, fields, is_dataclass, replace
+from pathlib import Path
+from typing import Any, Literal
+from collections.abc import Mapping
+
+#: Folder that holds the scenario files shipped with the project.
+SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+class ScenarioError(ValueError):
+    """A scenario file or override is invalid; the message names file, field and expectation."""
+
+
+def _check(pred, expected: str) -> dict:
+    """Field metadata: a predicate on the converted value and a description of what it wants."""
+    return {"check": pred, "expected": expected}
+
+
+def _positive(v) -> bool:
+    return v > 0
+
+
+def _nonneg(v) -> bool:
+    return v >= 0
+
+
+def _finite(v) -> bool:
+    return math.isfinite(v)
+
+
+def _fpos(default=MISSING, **kw):
+    return field(default=default, metadata=_check(lambda v: math.isfinite(v) and v > 0,
+                                                   "a finite number > 0"), **kw)
+
+
+def _fnonneg(default=MISSING):
+    return field(default=default, metadata=_check(lambda v: math.isfinite(v) and v >= 0,
+                                                   "a finite number >= 0"))
+
+
+def _ffinite(default=MISSING):
+    return field(default=default, metadata=_check(_finite, "a finite number"))
+
+
+def _frange(lo: float, hi: float, default=MISSING):
+    return field(default=default, metadata=_check(lambda v: lo <= v <= hi,
+                                                   f"a number in [{lo}, {hi}]"))
+
+
+# --------------------------------------------------------------------------------------------
+# Schema
+# --------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, kw_only=True)
+class SimConfig:
+    """Time base and run length.
+
+    Attributes
+    ----------
+    dt_s : float
+        JSBSim base time step, s (set before the model loads). Every block rate must divide
+        ``1 / dt_s`` exactly.
+    duration_s : float
+        Simulated time after trim, s.
+    seed : int
+        Root of the one :class:`numpy.random.SeedSequence` that seeds every noise source and
+        JSBSim's random seeds.
+    guidance_delay_s : float
+        Time after trim before guidance engages, s; until then the autopilot holds wings level
+        on the trimmed course.
+    """
+
+    dt_s: float = field(default=0.005, metadata=_check(lambda v: 1e-4 <= v <= 0.05,
+                                                         "a time step in [0.0001, 0.05] s"))
+    duration_s: float = _fpos(60.0)
+    seed: int = field(default=0, metadata=_check(lambda v: 0 <= v < 2**63,
+                                                  "an integer in [0, 2**63)"))
+    guidance_delay_s: float = _fnonneg(0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class RatesConfig:
+    """Block rates, Hz. Defaults are the mission computer's (Appendix A, Tables 6 and 7).
+
+    Attributes
+    ----------
+    ahrs_hz : float
+        AHRS attitude, body rates and NED velocity (Table 6: 100 Hz).
+    gps_hz : float
+        GPS position (Table 6: 4 Hz).
+    altimeter_hz : float
+        Barometric altitude and climb rate (RC-ALTPro3: 10 Hz).
+    airspeed_hz : float
+        Pitot airspeed (not in Table 7; 10 Hz, the altimeter's rate, assumed).
+    lateral_guidance_hz : float
+        LATCONT(), φ_ref every 0.25 s (Table 7: 4 Hz).
+    longitudinal_guidance_hz : float
+        LONGCONT(), θ_ref every 0.1 s (Table 7: 10 Hz); also the altitude loop's rate.
+    inner_loop_hz : float
+        CONTROL(), δa δe δr every 20 ms (Table 7: 50 Hz).
+    telemetry_hz : float
+        TELMS() data-logger rate (Table 7: 50 Hz): one telemetry row per tick at this rate.
+    """
+
+    ahrs_hz: float = _fpos(100.0)
+    gps_hz: float = _fpos(4.0)
+    altimeter_hz: float = _fpos(10.0)
+    airspeed_hz: float = _fpos(10.0)
+    lateral_guidance_hz: float = _fpos(4.0)
+    longitudinal_guidance_hz: float = _fpos(10.0)
+    inner_loop_hz: float = _fpos(50.0)
+    telemetry_hz: float = _fpos(50.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class WaypointSpec:
+    """A waypoint in the mission's local frame: metres north/east of the origin, MSL altitude."""
+
+    north_m: float = _ffinite()
+    east_m: float = _ffinite()
+    alt_msl_m: float = _ffinite()
+
+
+@dataclass(frozen=True, kw_only=True)
+class LoiterSpec:
+    """A loiter circle flown after the last waypoint (or alone when there are no waypoints)."""
+
+    center_north_m: float = _ffinite()
+    center_east_m: float = _ffinite()
+    radius_m: float = _fpos()
+    alt_msl_m: float = _ffinite()
+    clockwise: bool = True
+
+
+@dataclass(frozen=True, kw_only=True)
+class MissionConfig:
+    """The mission: an origin on the earth, waypoints relative to it, optional loiter.
+
+    Attributes
+    ----------
+    origin_lat_deg, origin_lon_deg : float
+        Geodetic origin of the local north/east frame, deg.
+    ground_alt_msl_m : float
+        Terrain elevation, m MSL (JSBSim terrain; the ground-impact check uses it).
+    waypoints : tuple of WaypointSpec
+        At least two, unless a loiter is given.
+    loiter : LoiterSpec or None
+    leg_switch_distance_m : float or None
+        Distance to the next waypoint at which the next leg is taken (section 6.4.1.3 uses
+        300 m); None keeps the path manager's default.
+    """
+
+    origin_lat_deg: float = _frange(-89.0, 89.0)
+    origin_lon_deg: float = _frange(-180.0, 180.0)
+    ground_alt_msl_m: float = field(default=0.0, metadata=_check(
+        lambda v: -500.0 <= v <= 9000.0, "a terrain elevation in [-500, 9000] m"))
+    waypoints: tuple[WaypointSpec, ...] = ()
+    loiter: LoiterSpec | None = None
+    leg_switch_distance_m: float | None = field(default=None, metadata=_check(
+        _nonneg, "a distance >= 0 m"))
+
+    def _validate(self, err) -> None:
+        if len(self.waypoints) < 2 and self.loiter is None:
+            err("waypoints", "at least two waypoints, or a [mission.loiter] table",
+                f"{len(self.waypoints)} waypoint(s) and no loiter")
+        for i, (a, b) in enumerate(zip(self.waypoints, self.waypoints[1:])):
+            if math.hypot(b.north_m - a.north_m, b.east_m - a.east_m) < 1.0:
+                err(f"waypoints.{i + 1}", "a waypoint at least 1 m (horizontally) from the "
+                    "previous one", "a repeated waypoint")
+
+
+@dataclass(frozen=True, kw_only=True)
+class InitialConfig:
+    """Initial condition, relative to the first leg of the mission, trimmed by JSBSim.
+
+    Attributes
+    ----------
+    along_track_m : float
+        Distance along the first leg from its first waypoint, m.
+    ye_m : float
+        Cross-track offset, m, positive to the right of the path (thesis Fig. 3.2).
+    chie_rad : float or None
+        Course error χe = χ − χp, rad (or give ``chie_deg`` in the file).
+    chie_on_sliding_surface : bool
+        If true, χe(0) = −c1·atan(c2·ye(0)) from the guidance law's c1, c2: the start on the
+        sliding surface s1 = 0 of (5.1) that the thesis's straight-path flights had
+        (see ``docs/scenario-schema.md``). Exactly one of ``chie_*`` must be given.
+    tas_m_s : float
+        True airspeed to trim at, m/s.
+    alt_msl_m : float or None
+        Altitude, m MSL; None puts the aircraft on the leg's altitude (ze = 0).
+    gamma_rad : float
+        Flight-path angle to trim at, rad (file: ``gamma_deg`` or ``gamma_rad``).
+    """
+
+    along_track_m: float = _ffinite(0.0)
+    ye_m: float = _ffinite(0.0)
+    chie_rad: float | None = field(default=None, metadata=_check(
+        lambda v: -math.pi <= v <= math.pi, "a course error in [-pi, pi] rad ([-180, 180] deg)"))
+    chie_on_sliding_surface: bool = False
+    tas_m_s: float = _frange(10.0, 80.0, 35.0)
+    alt_msl_m: float | None = field(default=None, metadata=_check(_finite, "a finite altitude"))
+    gamma_rad: float = _frange(-0.35, 0.35, 0.0)
+
+    def _validate(self, err) -> None:
+        if (self.chie_rad is None) == (not self.chie_on_sliding_surface):
+            err("chie_deg", "exactly one of chie_deg / chie_rad / chie_on_sliding_surface = true",
+                "none" if self.chie_rad is None else "both")
+
+
+@dataclass(frozen=True, kw_only=True)
+class GuidanceConfig:
+    """Guidance law and its parameters.
+
+    Attributes
+    ----------
+    law : str
+        A name in :data:`guidance.laws.LAWS` (e.g. ``smc_lateral``).
+    params : dict
+        Keyword arguments of :func:`guidance.laws.make_params` for that law (numbers or
+        booleans; angles with their unit in the key, as the law defines them).
+    phi_ref_limit_rad : float
+        Roll-reference limit the harness applies to every law's output, rad (file:
+        ``phi_ref_limit_deg``; the thesis flew ±35°, section 6.3.2).
+    """
+
+    law: str = field(default=MISSING, metadata=_check(lambda v: len(v) > 0, "a law name"))
+    params: Mapping[str, Any] = field(default_factory=dict)
+    phi_ref_limit_rad: float = field(default=math.radians(35.0), metadata=_check(
+        lambda v: 0 < v <= math.radians(60.0), "a limit in (0, 60] deg"))
+
+
+@dataclass(frozen=True, kw_only=True)
+class AutopilotConfig:
+    """Inner-loop settings the scenario chooses (gains live with the inner loops).
+
+    Attributes
+    ----------
+    theta_ref_min_rad, theta_ref_max_rad : float
+        Pitch-reference limits, rad (file: ``_deg``).
+    throttle_mode : {"fixed", "airspeed"}
+        ``fixed`` holds the throttle (the circle flights did), ``airspeed`` runs the throttle loop.
+    throttle_fixed : float or None
+        Fixed throttle 0..1; None keeps the trim throttle.
+    tas_ref_m_s : float or None
+        Airspeed reference of the throttle loop; None keeps the initial airspeed.
+    """
+
+    theta_ref_min_rad: float = _frange(-0.6, 0.0, math.radians(-15.0))
+    theta_ref_max_rad: float = _frange(0.0, 0.6, math.radians(20.0))
+    throttle_mode: Literal["fixed", "airspeed"] = "fixed"
+    throttle_fixed: float | None = field(default=None, metadata=_check(
+        lambda v: 0.0 <= v <= 1.0, "a throttle in [0, 1]"))
+    tas_ref_m_s: float | None = field(default=None, metadata=_check(
+        lambda v: 10.0 <= v <= 80.0, "an airspeed in [10, 80] m/s"))
+
+
+@dataclass(frozen=True, kw_only=True)
+class AhrsSensorConfig:
+    """AHRS error model (attitude, rates, NED velocity). Zero everything for a perfect AHRS.
+
+    Noise figures are 1-σ white noise per sample; bias is constant; quantisation is the
+    least significant bit (0 = none); latency is a pure delay, s.
+    """
+
+    attitude_noise_rad: float = _fnonneg(0.0)
+    attitude_bias_rad: float = _ffinite(0.0)
+    rate_noise_rad_s: float = _fnonneg(0.0)
+    rate_bias_rad_s: float = _ffinite(0.0)
+    velocity_noise_m_s: float = _fnonneg(0.0)
+    velocity_bias_m_s: float = _ffinite(0.0)
+    attitude_lsb_rad: float = _fnonneg(0.0)
+    rate_lsb_rad_s: float = _fnonneg(0.0)
+    velocity_lsb_m_s: float = _fnonneg(0.0)
+    latency_s: float = _fnonneg(0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class GpsSensorConfig:
+    """GPS position error model; noise/bias in metres of north/east/up."""
+
+    horizontal_noise_m: float = _fnonneg(0.0)
+    vertical_noise_m: float = _fnonneg(0.0)
+    horizontal_bias_m: float = _ffinite(0.0)
+    vertical_bias_m: float = _ffinite(0.0)
+    latency_s: float = _fnonneg(0.0)
+    dropout_probability: float = _frange(0.0, 1.0, 0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class AltimeterSensorConfig:
+    """Barometric altimeter error model (RC-ALTPro3 resolves 0.1 m)."""
+
+    alt_noise_m: float = _fnonneg(0.0)
+    alt_bias_m: float = _ffinite(0.0)
+    climb_rate_noise_m_s: float = _fnonneg(0.0)
+    alt_lsb_m: float = _fnonneg(0.0)
+    latency_s: float = _fnonneg(0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class AirspeedSensorConfig:
+    """Pitot airspeed error model."""
+
+    noise_m_s: float = _fnonneg(0.0)
+    bias_m_s: float = _ffinite(0.0)
+    latency_s: float = _fnonneg(0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class GpsOutageSpec:
+    """A window with no GPS: navigation dead-reckons, then snaps back (section 7.5.3)."""
+
+    start_s: float = _fnonneg()
+    end_s: float = _fpos()
+
+    def _validate(self, err) -> None:
+        if not self.end_s > self.start_s:
+            err("end_s", "end_s > start_s", f"end_s = {self.end_s}, start_s = {self.start_s}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class BiasStepSpec:
+    """A sensor bias that steps to ``value`` at ``t_s`` (SI units of the channel)."""
+
+    t_s: float = _fnonneg()
+    channel: Literal["phi", "theta", "psi", "p", "q", "r", "v_north", "v_east", "v_down",
+                     "gps_north", "gps_east", "gps_alt", "alt", "climb_rate", "tas"] = "phi"
+    value: float = _ffinite()
+
+
+@dataclass(frozen=True, kw_only=True)
+class SensorsConfig:
+    """All sensors; the defaults are perfect sensors (zero noise, bias and latency).
+
+    Attributes
+    ----------
+    ground_speed_error_frac : float
+        Fractional error on the measured ground speed given to guidance (chapter 6: 0.1).
+    gps_outages : tuple of GpsOutageSpec
+    bias_steps : tuple of BiasStepSpec
+    """
+
+    ahrs: AhrsSensorConfig = AhrsSensorConfig()
+    gps: GpsSensorConfig = GpsSensorConfig()
+    altimeter: AltimeterSensorConfig = AltimeterSensorConfig()
+    airspeed: AirspeedSensorConfig = AirspeedSensorConfig()
+    ground_speed_error_frac: float = _frange(-0.5, 0.5, 0.0)
+    gps_outages: tuple[GpsOutageSpec, ...] = ()
+    bias_steps: tuple[BiasStepSpec, ...] = ()
+
+
+@dataclass(frozen=True, kw_only=True)
+class TurbulenceSpec:
+    """JSBSim turbulence (``atmosphere/turb-type``): MIL-F-8785C Dryden or Tustin forms.
+
+    Attributes
+    ----------
+    model : {"none", "milspec", "tustin"}
+    severity : int
+        MIL-spec probability-of-exceedance index 0..7 (3 ≈ light, 4 ≈ moderate, 6 ≈ severe).
+    wind_at_20ft_m_s : float
+        Wind speed at 6.1 m AGL that sets the low-altitude intensity, m/s.
+    """
+
+    model: Literal["none", "milspec", "tustin"] = "none"
+    severity: int = field(default=3, metadata=_check(lambda v: 0 <= v <= 7,
+                                                      "an integer severity in 0..7"))
+    wind_at_20ft_m_s: float = _fnonneg(0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class GustSpec:
+    """One-minus-cosine gust (JSBSim ``atmosphere/cosine-gust``) in the NED frame.
+
+    Attributes
+    ----------
+    start_s : float
+        When the gust starts, s after trim.
+    rise_s, steady_s, fall_s : float
+        Ramp-up, hold and ramp-down durations, s.
+    magnitude_m_s : float
+        Peak gust speed, m/s.
+    north, east, down : float
+        Direction (normalised by JSBSim), NED.
+    """
+
+    start_s: float = _fnonneg()
+    rise_s: float = _fnonneg(1.0)
+    steady_s: float = _fnonneg(1.0)
+    fall_s: float = _fnonneg(1.0)
+    magnitude_m_s: float = _fnonneg()
+    north: float = _ffinite(0.0)
+    east: float = _ffinite(0.0)
+    down: float = _ffinite(0.0)
+
+    def _validate(self, err) -> None:
+        if self.north == self.east == self.down == 0.0:
+            err("north", "a non-zero direction (north, east, down)", "all zero")
+
+
+@dataclass(frozen=True, kw_only=True)
+class DisturbancesConfig:
+    """Wind, turbulence and gusts.
+
+    Attributes
+    ----------
+    wind_n_m_s, wind_e_m_s, wind_d_m_s : float
+        Steady wind, m/s, the velocity of the air (towards north/east/down). A meteorological
+        "east wind" of 4 m/s blows from the east: ``wind_e_m_s = -4``.
+    turbulence : TurbulenceSpec
+    gusts : tuple of GustSpec
+    """
+
+    wind_n_m_s: float = _ffinite(0.0)
+    wind_e_m_s: float = _ffinite(0.0)
+    wind_d_m_s: float = _ffinite(0.0)
+    turbulence: TurbulenceSpec = TurbulenceSpec()
+    gusts: tuple[GustSpec, ...] = ()
+
+
+@dataclass(frozen=True, kw_only=True)
+class AeroFactorsSpec:
+    """Multiplicative uncertainty on each aerodynamic coefficient (1 = nominal)."""
+
+    CL: float = _frange(0.0, 3.0, 1.0)
+    CD: float = _frange(0.0, 3.0, 1.0)
+    CY: float = _frange(0.0, 3.0, 1.0)
+    Cl: float = _frange(0.0, 3.0, 1.0)
+    Cm: float = _frange(0.0, 3.0, 1.0)
+    Cn: float = _frange(0.0, 3.0, 1.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ActuatorFaultSpec:
+    """An actuator failure from ``start_s`` on.
+
+    Attributes
+    ----------
+    surface : {"aileron", "elevator", "rudder"}
+    mode : {"stuck", "hardover"}
+        ``stuck`` freezes the surface where it is; ``hardover`` drives it to its stop.
+    start_s : float
+        Failure time, s after trim.
+    direction : int
+        Hard-over direction, +1 or −1 (ignored when stuck).
+    """
+
+    surface: Literal["aileron", "elevator", "rudder"] = "aileron"
+    mode: Literal["stuck", "hardover"] = "stuck"
+    start_s: float = _fnonneg()
+    direction: int = field(default=1, metadata=_check(lambda v: v in (-1, 1), "+1 or -1"))
+
+
+@dataclass(frozen=True, kw_only=True)
+class FaultsConfig:
+    """Aircraft faults and model errors.
+
+    Attributes
+    ----------
+    cy0 : float
+        Side-force coefficient at zero sideslip (section 6.5 used −0.013).
+    mass_delta_kg : float
+        Extra mass (payload point mass), kg.
+    cg_shift_x_m : float
+        Payload point-mass position, m aft (+) of the reference CG, carried with ``mass_delta_kg``.
+    aero_factors : AeroFactorsSpec
+    actuators : tuple of ActuatorFaultSpec
+    """
+
+    cy0: float = _frange(-0.2, 0.2, 0.0)
+    mass_delta_kg: float = _frange(-5.0, 10.0, 0.0)
+    cg_shift_x_m: float = _frange(-0.5, 0.5, 0.0)
+    aero_factors: AeroFactorsSpec = AeroFactorsSpec()
+    actuators: tuple[ActuatorFaultSpec, ...] = ()
+
+
+@dataclass(frozen=True, kw_only=True)
+class LimitsConfig:
+    """Conditions that end a run as ``terminated``.
+
+    Attributes
+    ----------
+    ye_max_m : float
+        Divergence: |ye| above this, m.
+    alpha_max_rad : float
+        Stall: |α| above this, rad (file: ``alpha_max_deg``).
+    nz_max_g, nz_min_g : float
+        Load-factor envelope, g.
+    alt_min_agl_m : float
+        Ground impact: height above the terrain below this, m.
+    """
+
+    ye_max_m: float = _fpos(5000.0)
+    alpha_max_rad: float = _frange(0.05, 1.0, math.radians(20.0))
+    nz_max_g: float = _frange(1.0, 20.0, 4.0)
+    nz_min_g: float = _frange(-10.0, 1.0, -2.0)
+    alt_min_agl_m: float = _frange(0.0, 1000.0, 0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class MetricsConfig:
+    """Metric windows.
+
+    Attributes
+    ----------
+    settle_threshold_m : float
+        The |ye| band of ``settle_time_10m_s`` (10 m in the thesis's flights).
+    steady_window_s : tuple of two floats or None
+        [start, end] of the steady-state window, s of run time; None is the last third.
+    """
+
+    settle_threshold_m: float = _fpos(10.0)
+    steady_window_s: tuple[float, float] | None = None
+
+    def _validate(self, err) -> None:
+        w = self.steady_window_s
+        if w is not None and not (len(w) == 2 and 0 <= w[0] < w[1]):
+            err("steady_window_s", "[start_s, end_s] with 0 <= start_s < end_s", repr(w))
+
+
+@dataclass(frozen=True, kw_only=True)
+class Scenario:
+    """One scenario file, validated. ``source`` is the file it came from (not a TOML key)."""
+
+    name: str = field(default=MISSING, metadata=_check(
+        lambda v: v.replace("_", "").replace("-", "").isalnum(),
+        "a name of letters, digits, '_' and '-'"))
+    description: str = ""
+    thesis_section: str = ""
+    sim: SimConfig = SimConfig()
+    rates: RatesConfig = RatesConfig()
+    mission: MissionConfig = field(default=MISSING)
+    initial: InitialConfig = field(default=MISSING)
+    guidance: GuidanceConfig = field(default=MISSING)
+    autopilot: AutopilotConfig = AutopilotConfig()
+    sensors: SensorsConfig = SensorsConfig()
+    disturbances: DisturbancesConfig = DisturbancesConfig()
+    faults: FaultsConfig = FaultsConfig()
+    limits: LimitsConfig = LimitsConfig()
+    metrics: MetricsConfig = MetricsConfig()
+    source: str = field(default="", metadata={"internal": True})
+
+    def _validate(self, err) -> None:
+        base_hz = 1.0 / self.sim.dt_s
+        for f in fields(RatesConfig):
+            rate = getattr(self.rates, f.name)
+            ratio = base_hz / rate
+            if rate > base_hz * (1 + 1e-9) or abs(ratio - round(ratio)) > 1e-6:
+                err(f"rates.{f.name}", f"a rate that divides the base rate 1/dt_s = "
+                    f"{base_hz:g} Hz", f"{rate:g} Hz")
+        _validate_law(self, err)
+        for i, o in enumerate(self.sensors.gps_outages):
+            if o.start_s >= self.sim.duration_s:
+                err(f"sensors.gps_outages.{i}.start_s", "a start before the end of the run "
+                    f"(duration_s = {self.sim.duration_s})", str(o.start_s))
+
+
+def _validate_law(sc: Scenario, err) -> None:
+    """The law must exist and accept the parameters (checked by the guidance library)."""
+    try:
+        from guidance.laws import LAWS, make_params
+    except ImportError:  # the guidance library is not installed: nothing to check against
+        return
+    if sc.guidance.law not in LAWS:
+        err("guidance.law", f"one of {sorted(LAWS)}", repr(sc.guidance.law))
+        return
+    try:
+        make_params(sc.guidance.law, **dict(sc.guidance.params))
+    except (TypeError, ValueError) as exc:
+        err("guidance.params", f"parameters that {sc.guidance.law} accepts", str(exc))
+    if sc.initial.chie_on_sliding_surface:
+        p = dict(sc.guidance.params)
+        if "c1" not in p or "c2" not in p:
+            err("initial.chie_on_sliding_surface", "guidance.params with c1 and c2",
+                "no c1/c2 in guidance.params")
+
+
+# --------------------------------------------------------------------------------------------
+# Loader
+# --------------------------------------------------------------------------------------------
+
+#: Fields written in degrees in the file and stored in radians: file key -> dataclass field.
+_DEG_ALIASES = {
+    "chie_deg": "chie_rad",
+    "gamma_deg": "gamma_rad",
+    "phi_ref_limit_deg": "phi_ref_limit_rad",
+    "theta_ref_min_deg": "theta_ref_min_rad",
+    "theta_ref_max_deg": "theta_ref_max_rad",
+    "alpha_max_deg": "alpha_max_rad",
+    "attitude_noise_deg": "attitude_noise_rad",
+    "attitude_bias_deg": "attitude_bias_rad",
+    "rate_noise_deg_s": "rate_noise_rad_s",
+    "rate_bias_deg_s": "rate_bias_rad_s",
+    "attitude_lsb_deg": "attitude_lsb_rad",
+    "rate_lsb_deg_s": "rate_lsb_rad_s",
+}
+
+
+class _Ctx:
+    def __init__(self, file: str):
+        self.file = file
+
+    def fail(self, path: str, expected: str, got: str) -> typing.NoReturn:
+        raise ScenarioError(f"{self.file}: field '{path}': expected {expected}, got {got}")
+
+
+def _describe(v: Any) -> str:
+    return f"{type(v).__name__} {v!r}"
+
+
+def _convert(tp: Any, raw: Any, path: str, ctx: _Ctx) -> Any:
+    """Convert one raw TOML value to the annotated type, or fail naming the field."""
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if origin in (typing.Union, types.UnionType):
+        inner = [a for a in args if a is not type(None)]
+        if raw is None:
+            return None
+        return _convert(inner[0], raw, path, ctx)
+    if origin is Literal:
+        if raw not in args:
+            ctx.fail(path, "one of " + ", ".join(repr(a) for a in args), _describe(raw))
+        return raw
+    if origin is tuple:
+        if not isinstance(raw, list):
+            ctx.fail(path, "an array", _describe(raw))
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(args[0], r, f"{path}.{i}", ctx) for i, r in enumerate(raw))
+        if len(raw) != len(args):
+            ctx.fail(path, f"an array of {len(args)} values", f"{len(raw)} values")
+        return tuple(_convert(a, r, f"{path}.{i}", ctx) for i, (a, r) in enumerate(zip(args, raw)))
+    if origin in (Mapping, dict):
+        if not isinstance(raw, dict):
+            ctx.fail(path, "a table", _describe(raw))
+        for k, v in raw.items():
+            if isinstance(v, (dict, list)) or not isinstance(v, (int, float, bool, str)):
+                ctx.fail(f"{path}.{k}", "a number, boolean or string", _describe(v))
+            if isinstance(v, float) and not math.isfinite(v):
+                ctx.fail(f"{path}.{k}", "a finite number", repr(v))
+        return dict(raw)
+    if is_dataclass(tp):
+        if not isinstance(raw, dict):
+            ctx.fail(path, f"a table ([{path}])", _describe(raw))
+        return _build(tp, raw, path, ctx)
+    if tp is float:
+        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+            ctx.fail(path, "a number", _describe(raw))
+        return float(raw)
+    if tp is int:
+        if isinstance(raw, bool) or not isinstance(raw, int):
+            ctx.fail(path, "an integer", _describe(raw))
+        return raw
+    if tp is bool:
+        if not isinstance(raw, bool):
+            ctx.fail(path, "true or false", _describe(raw))
+        return raw
+    if tp is str:
+        if not isinstance(raw, str):
+            ctx.fail(path, "a string", _describe(raw))
+        return raw
+    raise TypeError(f"schema type {tp!r} not handled")  # a bug in this module, not in a file
+
+
+def _build(cls: type, raw: dict, prefix: str, ctx: _Ctx) -> Any:
+    """Build dataclass ``cls`` from table ``raw``, validating every key."""
+    hints = typing.get_type_hints(cls)
+    flds = {f.name: f for f in fields(cls) if not f.metadata.get("internal")}
+    raw = dict(raw)
+    # degree aliases: a _deg key becomes the _rad field
+    for deg_key, rad_key in _DEG_ALIASES.items():
+        if deg_key in raw and rad_key in flds:
+            p = f"{prefix}.{deg_key}" if prefix else deg_key
+            if rad_key in raw:
+                ctx.fail(p, f"either {deg_key} or {rad_key}, not both", "both")
+            v = raw.pop(deg_key)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
+                ctx.fail(p, "a number", _describe(v))
+            raw[rad_key] = math.radians(v)
+    unknown = sorted(set(raw) - set(flds))
+    if unknown:
+        k = unknown[0]
+        p = f"{prefix}.{k}" if prefix else k
+        known = sorted(set(flds) | {d for d, r in _DEG_ALIASES.items() if r in flds})
+        ctx.fail(p, f"a known key (one of {', '.join(known)})", f"unknown key {k!r}")
+    kwargs = {}
+    for name, f in flds.items():
+        p = f"{prefix}.{name}" if prefix else name
+        if name not in raw:
+            if f.default is MISSING and f.default_factory is MISSING:
+                ctx.fail(p, "a value (this field is required)", "nothing")
+            continue
+        v = _convert(hints[name], raw[name], p, ctx)
+        chk = f.metadata.get("check")
+        if chk is not None and v is not None:
+            if isinstance(v, float) and not math.isfinite(v):
+                ctx.fail(p, f.metadata["expected"], repr(v))
+            if not chk(v):
+                shown = v
+                if name.endswith("_rad") and not isinstance(v, tuple):
+                    shown = f"{v!r} rad ({math.degrees(v):.6g} deg)"
+                ctx.fail(p, f.metadata["expected"], str(shown))
+        kwargs[name] = v
+    obj = cls(**kwargs)
+    hook = getattr(obj, "_validate", None)
+    if hook is not None:
+        def err(sub: str, expected: str, got: str) -> None:
+            full = sub if (not prefix or sub.startswith(prefix + ".")) else f"{prefix}.{sub}"
+            ctx.fail(full, expected, got)
+        hook(err)
+    return obj
+
+
+def parse_override(item: str) -> tuple[str, Any]:
+    """Parse ``key=value`` (value in TOML syntax; a bare word is taken as a string)."""
+    if "=" not in item:
+        raise ScenarioError(f"--set {item!r}: expected key=value")
+    key, text = item.split("=", 1)
+    key = key.strip()
+    if not key or any(not part for part in key.split(".")):
+        raise ScenarioError(f"--set {item!r}: expected a dotted key such as sim.seed")
+    text = text.strip()
+    try:
+        value = tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = text
+    return key, value
+
+
+def apply_overrides(raw: dict, overrides: Mapping[str, Any] | None, file: str) -> dict:
+    """Return a copy of the raw table with dotted-path overrides applied.
+
+    A path element that is an integer indexes an array (``mission.waypoints.1.east_m``).
+    Whether the resulting key is valid is checked afterwards, exactly as for the file.
+    """
+    import copy
+    out = copy.deepcopy(raw)
+    for key, value in (overrides or {}).items():
+        parts = key.split(".")
+        node: Any = out
+        for i, part in enumerate(parts[:-1]):
+            where = ".".join(parts[: i + 1])
+            if isinstance(node, list):
+                if not part.isdigit() or int(part) >= len(node):
+                    raise ScenarioError(f"{file}: override '{key}': '{where}' is not an index "
+                                        f"of an array of {len(node)}")
+                node = node[int(part)]
+            elif isinstance(node, dict):
+                node = node.setdefault(part, {})
+                if not isinstance(node, (dict, list)):
+                    raise ScenarioError(f"{file}: override '{key}': '{where}' is a value, "
+                                        f"not a table")
+            else:
+                raise ScenarioError(f"{file}: override '{key}': '{where}' is not a table")
+        last = parts[-1]
+        if isinstance(node, list):
+            if not last.isdigit() or int(last) >= len(node):
+                raise ScenarioError(f"{file}: override '{key}': '{last}' is not an index of "
+                                    f"an array of {len(node)}")
+            node[int(last)] = value
+        else:
+            node[last] = value
+    return out
+
+
+def resolve_scenario_path(name_or_path: str | Path) -> Path:
+    """A path to an existing file, or the name of a file in ``scenarios/`` (``.toml`` optional)."""
+    p = Path(name_or_path)
+    if p.suffix == ".toml" and p.is_file():
+        return p
+    cand = SCENARIO_DIR / (p.name if p.suffix == ".toml" else f"{p.name}.toml")
+    if cand.is_file():
+        return cand
+    if p.is_file():
+        return p
+    raise ScenarioError(f"{name_or_path}: no such scenario file (looked for {p} and {cand}; "
+                        f"see run-scenario --list)")
+
+
+def scenario_from_dict(raw: Mapping[str, Any], *, file: str = "<dict>",
+                       overrides: Mapping[str, Any] | None = None,
+                       default_name: str | None = None) -> Scenario:
+    """Validate a raw table (as parsed from TOML) into a :class:`Scenario`."""
+    raw = apply_overrides(dict(raw), overrides, file)
+    if "name" not in raw and default_name is not None:
+        raw["name"] = default_name
+    ctx = _Ctx(file)
+    sc = _build(Scenario, raw, "", ctx)
+    return replace(sc, source=file)
+
+
+def load_scenario(name_or_path: str | Path, overrides: Mapping[str, Any] | None = None
+                  ) -> Scenario:
+    """Load and validate a scenario file.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A scenario name in ``scenarios/`` (e.g. ``"straight_500m"``) or a path to a TOML file.
+    overrides : mapping, optional
+        Dotted key -> value, applied to the file's table before validation (``--set``).
+
+    Raises
+    ------
+    ScenarioError
+        (a ``ValueError``) naming the file, the field and what was expected.
+    """
+    path = resolve_scenario_path(name_or_path)
+    try:
+        with open(path, "rb") as fh:
+            raw = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    return scenario_from_dict(raw, file=str(path), overrides=overrides, default_name=path.stem)
+
+
+def to_plain(obj: Any) -> Any:
+    """The scenario as plain JSON-able data (radians as stored), for ``run.json``."""
+    if is_dataclass(obj):
+        return {f.name: to_plain(getattr(obj, f.name)) for f in fields(obj)}
+    if isinstance(obj, Mapping):
+        return {k: to_plain(v) for k, v in obj.items()}
+    if isinstance(obj, tuple):
+        return [to_plain(v) for v in obj]
+    return obj
+
+
+def list_scenarios(folder: Path = SCENARIO_DIR) -> list[tuple[str, str]]:
+    """(name, description) of every ``*.toml`` in the folder; unreadable files say why."""
+    out = []
+    for p in sorted(folder.glob("*.toml")):
+        try:
+            with open(p, "rb") as fh:
+                desc = tomllib.load(fh).get("description", "")
+        except (OSError, tomllib.TOMLDecodeError) as exc:
+            desc = f"(unreadable: {exc})"
+        out.append((p.stem, str(desc).strip().splitlines()[0] if desc else ""))
+    return out
