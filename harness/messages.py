@@ -59,6 +59,7 @@ class AhrsSample:
     v_north_m_s: float
     v_east_m_s: float
     v_down_m_s: float
+    velocity_valid: bool = True   # False while the GPS that aids the NED velocity is out (NaN)
 
 
 @dataclass(frozen=True, slots=True)

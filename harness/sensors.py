@@ -1,0 +1,580 @@
+"""Sensor models of the flight control computer (thesis Appendix A, "Sensors Block").
+
+Three units flew on the YAK-54 (section 6.4, Appendix A Table 6):
+
+* a MEMS AHRS with an integrated GPS that sends attitude, body rates and NED velocity at
+  100 Hz and latitude, longitude and altitude at 4 Hz (Table 6);
+* an RC-ALTPro3 barometric altimeter with MSL altitude and rate of climb at 10 Hz;
+* a pitot-static airspeed, which the thesis does not specify (the circle flights used an
+  open-loop throttle) but which the navigator needs to dead-reckon through a GPS outage.
+
+Every sample is truth plus bias plus noise, then quantised, and is delivered ``latency_s``
+after the instant it describes. Rates, noise, bias, quantisation and latency are parameters
+(frozen dataclasses); :meth:`SensorParams.ideal` gives a suite with no error at all.
+
+Where the thesis gives a number it is used, and the docstring says so: the update rates
+(Table 6, section 6.4) and the altimeter's 0.1 m / 0.1 m/s resolution, read off the sample
+sentence ``$RCALT,+00531,+023,490,+0351,+04907`` (53.1 m, 2.3 m/s, 490.7 m). The packet field
+sizes of Table 6 (2 bytes for angles, rates and velocities, 4 bytes for latitude/longitude)
+fix the quantisation steps once a full-scale range is chosen. Noise levels and latencies are
+not in the thesis; the defaults are documented engineering values for a low-cost MEMS
+AHRS/GPS of that era (a 2 m CEP GPS, a few tenths of a degree of attitude noise).
+
+The GPS-aided NED velocity of the AHRS is lost during a GPS outage window
+(:attr:`GpsParams.outages_s`): the AHRS then flags it invalid (``AhrsSample.velocity_valid``)
+and the navigator has to dead-reckon without it. Isolated GPS dropouts
+(:attr:`GpsParams.dropout_probability`) only lose that one fix; the AHRS coasts through them.
+
+Randomness: one :class:`numpy.random.SeedSequence` is split, in a fixed order, into one
+generator per sensor. Each sample draws the same numbers whether or not it is in an outage or
+dropout, so a fault changes only what it should and the rest of the noise stays identical.
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field, fields, replace
+
+import numpy as np
+
+from harness.messages import AhrsSample, AirspeedSample, AltimeterSample, GpsFix, Truth
+
+#: Sensor names, in the order in which the seed is split (do not reorder: it changes noise).
+SENSOR_NAMES = ("ahrs", "gps", "altimeter", "airspeed")
+
+DEG = math.pi / 180.0
+
+#: WGS-84 semi-major axis, m, and first eccentricity squared (NIMA TR8350.2).
+WGS84_A_M = 6378137.0
+WGS84_E2 = 6.69437999014e-3
+
+#: Slack when comparing a delivery time with the clock: times are built from integer ticks,
+#: so they agree to rounding error only.
+TIME_EPS_S = 1e-9
+
+# Table 6: angles in 2 bytes. A signed 16-bit count over a full turn gives 2π/65536 rad.
+_ANGLE_QUANTUM_RAD = 2.0 * math.pi / 65536.0
+# Table 6: rates in 2 bytes; full scale ±300 °/s (a common MEMS gyro range) -> 600°/65536.
+_RATE_QUANTUM_RAD_S = 600.0 * DEG / 65536.0
+# Table 6: velocities in 2 bytes; 0.01 m/s per count covers ±327 m/s.
+_VELOCITY_QUANTUM_M_S = 0.01
+# Table 6: latitude/longitude in 4 bytes; 1e-7 degree per count (about 1.1 cm of latitude).
+_LATLON_QUANTUM_DEG = 1e-7
+# Table 6: altitude in 2 bytes; 0.1 m per count covers ±3276 m.
+_GPS_ALT_QUANTUM_M = 0.1
+
+
+def _check_nonneg(owner: str, name: str, value: float) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
+        raise ValueError(f"{owner}.{name} must be a finite number >= 0, got {value!r}")
+
+
+def _check_rate(owner: str, value: float) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+        raise ValueError(f"{owner}.rate_hz must be a finite number > 0, got {value!r}")
+
+
+def _check_triple(owner: str, name: str, value) -> None:
+    if (not isinstance(value, tuple) or len(value) != 3
+            or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in value)):
+        raise ValueError(f"{owner}.{name} must be a tuple of 3 finite numbers, got {value!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class AhrsParams:
+    """AHRS model: attitude, body rates and GPS-aided NED velocity (Appendix A Table 6).
+
+    Attributes
+    ----------
+    rate_hz : float
+        Update rate, Hz. 100 Hz per Table 6 ("36 bytes packet sent every 10 msec").
+    attitude_noise_std_rad : float
+        White noise on roll and pitch, rad (1σ). Default 0.2° (engineering value).
+    heading_noise_std_rad : float
+        White noise on yaw (magnetic heading), rad (1σ). Default 0.5° (engineering value).
+    rate_noise_std_rad_s : float
+        White noise on p, q, r, rad/s (1σ). Default 0.1 °/s (engineering value).
+    velocity_noise_std_m_s : float
+        White noise on each NED velocity component, m/s (1σ). Default 0.1 m/s.
+    attitude_bias_rad : tuple of 3 float
+        Constant bias on (φ, θ, ψ), rad.
+    rate_bias_rad_s : tuple of 3 float
+        Constant bias on (p, q, r), rad/s.
+    velocity_bias_m_s : tuple of 3 float
+        Constant bias on (v_north, v_east, v_down), m/s.
+    attitude_quantum_rad, rate_quantum_rad_s, velocity_quantum_m_s : float
+        Output resolution; 0 disables. Defaults from the 2-byte fields of Table 6:
+        2π/65536 rad, 600°/s/65536 (±300 °/s range) and 0.01 m/s.
+    latency_s : float
+        Delay from the instant a packet describes to its delivery, s. Default 0.01 s (one
+        packet period; engineering value).
+    """
+
+    rate_hz: float = 100.0
+    attitude_noise_std_rad: float = 0.2 * DEG
+    heading_noise_std_rad: float = 0.5 * DEG
+    rate_noise_std_rad_s: float = 0.1 * DEG
+    velocity_noise_std_m_s: float = 0.1
+    attitude_bias_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rate_bias_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    velocity_bias_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    attitude_quantum_rad: float = _ANGLE_QUANTUM_RAD
+    rate_quantum_rad_s: float = _RATE_QUANTUM_RAD_S
+    velocity_quantum_m_s: float = _VELOCITY_QUANTUM_M_S
+    latency_s: float = 0.01
+
+    def __post_init__(self) -> None:
+        _check_rate("AhrsParams", self.rate_hz)
+        for name in ("attitude_noise_std_rad", "heading_noise_std_rad", "rate_noise_std_rad_s",
+                     "velocity_noise_std_m_s", "attitude_quantum_rad", "rate_quantum_rad_s",
+                     "velocity_quantum_m_s", "latency_s"):
+            _check_nonneg("AhrsParams", name, getattr(self, name))
+        for name in ("attitude_bias_rad", "rate_bias_rad_s", "velocity_bias_m_s"):
+            _check_triple("AhrsParams", name, getattr(self, name))
+
+
+@dataclass(frozen=True, slots=True)
+class GpsParams:
+    """GPS position fixes (Appendix A Table 6: latitude, longitude, altitude at 4 Hz).
+
+    Position error is a first-order Gauss-Markov process per axis (stationary standard
+    deviation ``*_noise_std_m``, correlation time ``correlation_time_s``; 0 gives white noise),
+    the usual model of GPS error that wanders slowly rather than jumping fix to fix.
+
+    Attributes
+    ----------
+    rate_hz : float
+        Update rate, Hz. 4 Hz per Table 6 and section 6.4.
+    horizontal_noise_std_m : float
+        1σ error per horizontal axis (north, east), m. Default 1.7 m: a 2 m CEP receiver
+        (CEP = 1.1774 σ for a circular normal error).
+    vertical_noise_std_m : float
+        1σ vertical error, m. Default 3.4 m (twice horizontal, the usual VDOP/HDOP ratio).
+    correlation_time_s : float
+        Correlation time of the Gauss-Markov error, s; 0 makes it white. Default 60 s.
+    bias_ned_m : tuple of 3 float
+        Constant position bias (north, east, down), m.
+    latency_s : float
+        Delivery delay, s. Default 0.1 s (engineering value for a low-cost receiver).
+    latlon_quantum_deg : float
+        Latitude/longitude resolution, deg; default 1e-7 (4-byte field of Table 6).
+    alt_quantum_m : float
+        Altitude resolution, m; default 0.1 m (2-byte field of Table 6).
+    outages_s : tuple of (start, end) pairs
+        Windows [start, end) in s during which there is no fix (``GpsFix.valid`` False) and
+        the AHRS loses its GPS-aided velocity (the section 7.5.3 disturbance).
+    dropout_probability : float
+        Probability that any one fix outside an outage is lost, 0..1.
+    """
+
+    rate_hz: float = 4.0
+    horizontal_noise_std_m: float = 1.7
+    vertical_noise_std_m: float = 3.4
+    correlation_time_s: float = 60.0
+    bias_ned_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    latency_s: float = 0.1
+    latlon_quantum_deg: float = _LATLON_QUANTUM_DEG
+    alt_quantum_m: float = _GPS_ALT_QUANTUM_M
+    outages_s: tuple[tuple[float, float], ...] = ()
+    dropout_probability: float = 0.0
+
+    def __post_init__(self) -> None:
+        _check_rate("GpsParams", self.rate_hz)
+        for name in ("horizontal_noise_std_m", "vertical_noise_std_m", "correlation_time_s",
+                     "latency_s", "latlon_quantum_deg", "alt_quantum_m"):
+            _check_nonneg("GpsParams", name, getattr(self, name))
+        _check_triple("GpsParams", "bias_ned_m", self.bias_ned_m)
+        if not isinstance(self.outages_s, tuple):
+            raise ValueError(f"GpsParams.outages_s must be a tuple of (start_s, end_s) pairs, "
+                             f"got {self.outages_s!r}")
+        for window in self.outages_s:
+            ok = (isinstance(window, tuple) and len(window) == 2
+                  and all(isinstance(v, (int, float)) and math.isfinite(v) for v in window)
+                  and 0.0 <= window[0] < window[1])
+            if not ok:
+                raise ValueError("GpsParams.outages_s: each window must be (start_s, end_s) with "
+                                 f"0 <= start_s < end_s, got {window!r}")
+        p = self.dropout_probability
+        if not (isinstance(p, (int, float)) and 0.0 <= p <= 1.0):
+            raise ValueError(f"GpsParams.dropout_probability must be in [0, 1], got {p!r}")
+
+    def in_outage(self, t_s: float) -> bool:
+        """True if ``t_s`` lies in one of the outage windows [start, end)."""
+        return any(start <= t_s < end for start, end in self.outages_s)
+
+
+@dataclass(frozen=True, slots=True)
+class AltimeterParams:
+    """RC-ALTPro3 barometric altimeter (Appendix A, "Sensors Block"; section 6.4).
+
+    Attributes
+    ----------
+    rate_hz : float
+        10 Hz per Appendix A ("The alt-pro3 outputs data at 10 Hz").
+    noise_std_m : float
+        White altitude noise, m (1σ). Default 0.3 m (engineering value).
+    bias_m : float
+        Altitude bias, m (e.g. a wrong pressure setting).
+    quantum_m : float
+        Altitude resolution; 0.1 m from the sample sentence (``+04907`` = 490.7 m).
+    climb_rate_noise_std_m_s : float
+        White rate-of-climb noise, m/s (1σ). Default 0.2 m/s (engineering value).
+    climb_rate_bias_m_s : float
+        Rate-of-climb bias, m/s.
+    climb_rate_quantum_m_s : float
+        Rate-of-climb resolution; 0.1 m/s from the sample sentence (``+023`` = 2.3 m/s).
+    latency_s : float
+        Delivery delay, s. Default 0.05 s (engineering value: half an output period).
+    """
+
+    rate_hz: float = 10.0
+    noise_std_m: float = 0.3
+    bias_m: float = 0.0
+    quantum_m: float = 0.1
+    climb_rate_noise_std_m_s: float = 0.2
+    climb_rate_bias_m_s: float = 0.0
+    climb_rate_quantum_m_s: float = 0.1
+    latency_s: float = 0.05
+
+    def __post_init__(self) -> None:
+        _check_rate("AltimeterParams", self.rate_hz)
+        for name in ("noise_std_m", "quantum_m", "climb_rate_noise_std_m_s",
+                     "climb_rate_quantum_m_s", "latency_s"):
+            _check_nonneg("AltimeterParams", name, getattr(self, name))
+        for name in ("bias_m", "climb_rate_bias_m_s"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"AltimeterParams.{name} must be finite")
+
+
+@dataclass(frozen=True, slots=True)
+class AirspeedParams:
+    """Pitot-static true airspeed (not specified in the thesis; engineering defaults).
+
+    Attributes
+    ----------
+    rate_hz : float
+        Update rate, Hz. Default 50 Hz (read with the inner loops).
+    noise_std_m_s : float
+        White noise, m/s (1σ). Default 0.3 m/s.
+    bias_m_s : float
+        Bias, m/s.
+    quantum_m_s : float
+        Resolution, m/s; default 0.1 m/s.
+    latency_s : float
+        Delivery delay, s. Default 0.02 s.
+    """
+
+    rate_hz: float = 50.0
+    noise_std_m_s: float = 0.3
+    bias_m_s: float = 0.0
+    quantum_m_s: float = 0.1
+    latency_s: float = 0.02
+
+    def __post_init__(self) -> None:
+        _check_rate("AirspeedParams", self.rate_hz)
+        for name in ("noise_std_m_s", "quantum_m_s", "latency_s"):
+            _check_nonneg("AirspeedParams", name, getattr(self, name))
+        if not math.isfinite(self.bias_m_s):
+            raise ValueError("AirspeedParams.bias_m_s must be finite")
+
+
+#: Fields of each sensor that a :class:`BiasStep` may change.
+BIAS_FIELDS: dict[str, tuple[str, ...]] = {
+    "ahrs": ("phi_rad", "theta_rad", "psi_rad", "p_rad_s", "q_rad_s", "r_rad_s",
+             "v_north_m_s", "v_east_m_s", "v_down_m_s"),
+    "gps": ("north_m", "east_m", "down_m"),
+    "altimeter": ("alt_msl_m", "climb_rate_m_s"),
+    "airspeed": ("tas_m_s",),
+}
+
+
+@dataclass(frozen=True, slots=True)
+class BiasStep:
+    """A step in one sensor bias: from ``t_s`` on, the bias of ``sensor.field`` is ``value``.
+
+    ``value`` replaces the configured bias (it is not added to it); units are those of the
+    field (rad, rad/s, m/s or m). Valid fields are listed in :data:`BIAS_FIELDS`.
+    """
+
+    t_s: float
+    sensor: str
+    field: str
+    value: float
+
+    def __post_init__(self) -> None:
+        if self.sensor not in BIAS_FIELDS:
+            raise ValueError(f"BiasStep.sensor must be one of {sorted(BIAS_FIELDS)}, "
+                             f"got {self.sensor!r}")
+        if self.field not in BIAS_FIELDS[self.sensor]:
+            raise ValueError(f"BiasStep.field for sensor {self.sensor!r} must be one of "
+                             f"{list(BIAS_FIELDS[self.sensor])}, got {self.field!r}")
+        if not (math.isfinite(self.t_s) and self.t_s >= 0.0):
+            raise ValueError(f"BiasStep.t_s must be a finite time >= 0 s, got {self.t_s!r}")
+        if not math.isfinite(self.value):
+            raise ValueError(f"BiasStep.value must be finite, got {self.value!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class SensorParams:
+    """All sensor parameters of one run.
+
+    Attributes
+    ----------
+    ahrs, gps, altimeter, airspeed
+        Per-sensor parameters.
+    groundspeed_scale : float
+        Factor on the measured horizontal velocity (AHRS v_north, v_east), hence on the
+        measured ground speed: 1.1 is the +10 % error V̂g ≈ 1.1 Vg assumed in (6.17)/(6.20).
+    bias_steps : tuple of BiasStep
+        Bias changes during the run.
+    """
+
+    ahrs: AhrsParams = field(default_factory=AhrsParams)
+    gps: GpsParams = field(default_factory=GpsParams)
+    altimeter: AltimeterParams = field(default_factory=AltimeterParams)
+    airspeed: AirspeedParams = field(default_factory=AirspeedParams)
+    groundspeed_scale: float = 1.0
+    bias_steps: tuple[BiasStep, ...] = ()
+
+    def __post_init__(self) -> None:
+        g = self.groundspeed_scale
+        if not (isinstance(g, (int, float)) and math.isfinite(g) and g > 0.0):
+            raise ValueError(f"SensorParams.groundspeed_scale must be > 0, got {g!r}")
+        if not isinstance(self.bias_steps, tuple) or not all(
+                isinstance(b, BiasStep) for b in self.bias_steps):
+            raise ValueError("SensorParams.bias_steps must be a tuple of BiasStep")
+
+    @classmethod
+    def ideal(cls, **rates_hz: float) -> "SensorParams":
+        """Sensors with no noise, bias, quantisation or latency (truth at the update rates).
+
+        Keyword arguments ``ahrs=``, ``gps=``, ``altimeter=``, ``airspeed=`` override rates, Hz.
+        """
+        unknown = set(rates_hz) - set(SENSOR_NAMES)
+        if unknown:
+            raise ValueError(f"SensorParams.ideal: unknown sensor(s) {sorted(unknown)}")
+        zero = {}
+        for name, cls_ in (("ahrs", AhrsParams), ("gps", GpsParams),
+                           ("altimeter", AltimeterParams), ("airspeed", AirspeedParams)):
+            kw = {f.name: 0.0 for f in fields(cls_)
+                  if f.name != "rate_hz" and isinstance(f.default, float)}
+            if name in rates_hz:
+                kw["rate_hz"] = rates_hz[name]
+            zero[name] = cls_(**kw)
+        return cls(**zero)
+
+
+def _radii_m(lat_deg: float, alt_m: float) -> tuple[float, float]:
+    """Meridian and prime-vertical radii of curvature (plus altitude) at ``lat_deg``, m."""
+    s = math.sin(lat_deg * DEG)
+    w = math.sqrt(1.0 - WGS84_E2 * s * s)
+    r_n = WGS84_A_M / w
+    r_m = WGS84_A_M * (1.0 - WGS84_E2) / (w * w * w)
+    return r_m + alt_m, r_n + alt_m
+
+
+def ned_offset_to_latlon(lat_deg: float, lon_deg: float, alt_m: float,
+                         d_north_m: float, d_east_m: float) -> tuple[float, float]:
+    """Latitude/longitude, deg, of a small north/east offset (m) from a point (tangent plane)."""
+    r_m, r_n = _radii_m(lat_deg, alt_m)
+    lat = lat_deg + d_north_m / r_m / DEG
+    lon = lon_deg + d_east_m / (r_n * math.cos(lat_deg * DEG)) / DEG
+    return lat, lon
+
+
+def latlon_to_ned_offset(lat0_deg: float, lon0_deg: float, alt_m: float,
+                         lat_deg: float, lon_deg: float) -> tuple[float, float]:
+    """North/east offset, m, of (lat, lon) from (lat0, lon0) on the tangent plane."""
+    r_m, r_n = _radii_m(lat0_deg, alt_m)
+    return ((lat_deg - lat0_deg) * DEG * r_m,
+            (lon_deg - lon0_deg) * DEG * r_n * math.cos(lat0_deg * DEG))
+
+
+def _quantise(x: float, q: float) -> float:
+    return q * round(x / q) if q > 0.0 else x
+
+
+def _wrap_pi(a: float) -> float:
+    """Wrap an angle to (−π, π]."""
+    w = math.remainder(a, 2.0 * math.pi)
+    return math.pi if w == -math.pi else w
+
+
+class SensorSuite:
+    """The sensors of one run: the scheduler samples them, the navigator reads them.
+
+    Parameters
+    ----------
+    params : SensorParams
+        Sensor parameters.
+    seed : numpy.random.SeedSequence
+        Source of every random number of the suite; split into one stream per sensor in the
+        order of :data:`SENSOR_NAMES`.
+
+    Attributes
+    ----------
+    rates_hz : dict of str to float
+        Update rate of each sensor, Hz; the scheduler calls :meth:`sample` at these rates.
+    """
+
+    def __init__(self, params: SensorParams, seed: np.random.SeedSequence) -> None:
+        if not isinstance(params, SensorParams):
+            raise ValueError(f"SensorSuite needs SensorParams, got {type(params).__name__}")
+        if not isinstance(seed, np.random.SeedSequence):
+            raise ValueError("SensorSuite seed must be a numpy.random.SeedSequence, "
+                             f"got {type(seed).__name__}")
+        self.params = params
+        self._per = {"ahrs": params.ahrs, "gps": params.gps,
+                     "altimeter": params.altimeter, "airspeed": params.airspeed}
+        self.rates_hz: dict[str, float] = {n: self._per[n].rate_hz for n in SENSOR_NAMES}
+        self._rng = dict(zip(SENSOR_NAMES, (np.random.default_rng(s) for s in seed.spawn(4))))
+        # Samples waiting for delivery: (delivery time, sample), oldest first.
+        self._queues: dict[str, deque] = {n: deque() for n in SENSOR_NAMES}
+        self._delivered: dict[str, object] = {n: None for n in SENSOR_NAMES}
+        # Bias steps per (sensor, field), sorted by time.
+        self._steps: dict[tuple[str, str], list[BiasStep]] = {}
+        for step in sorted(params.bias_steps, key=lambda b: b.t_s):
+            self._steps.setdefault((step.sensor, step.field), []).append(step)
+        self._gps_error_ned_m: np.ndarray | None = None  # Gauss-Markov state
+
+    # -- bias ---------------------------------------------------------------------------
+    def _bias(self, sensor: str, name: str, base: float, t_s: float) -> float:
+        steps = self._steps.get((sensor, name))
+        if not steps:
+            return base
+        value = base
+        for step in steps:
+            if step.t_s <= t_s + TIME_EPS_S:
+                value = step.value
+            else:
+                break
+        return value
+
+    # -- sampling -----------------------------------------------------------------------
+    def sample(self, name: str, truth: Truth) -> None:
+        """Measure ``truth`` with sensor ``name``; the sample is delivered after its latency.
+
+        Parameters
+        ----------
+        name : str
+            One of ``"ahrs"``, ``"gps"``, ``"altimeter"``, ``"airspeed"``.
+        truth : Truth
+            True state at the sampling instant (``truth.t_s``).
+        """
+        if name == "ahrs":
+            sample = self._sample_ahrs(truth)
+        elif name == "gps":
+            sample = self._sample_gps(truth)
+        elif name == "altimeter":
+            sample = self._sample_altimeter(truth)
+        elif name == "airspeed":
+            sample = self._sample_airspeed(truth)
+        else:
+            raise ValueError(f"unknown sensor {name!r}; expected one of {list(SENSOR_NAMES)}")
+        self._queues[name].append((truth.t_s + self._per[name].latency_s, sample))
+
+    def latest(self, name: str, t_s: float):
+        """Newest sample of sensor ``name`` delivered by ``t_s`` (after latency), or None.
+
+        Returns
+        -------
+        AhrsSample, GpsFix, AltimeterSample, AirspeedSample or None
+            ``sample.t_s`` is the instant the sample describes, not its delivery time.
+        """
+        if name not in self._queues:
+            raise ValueError(f"unknown sensor {name!r}; expected one of {list(SENSOR_NAMES)}")
+        queue = self._queues[name]
+        while queue and queue[0][0] <= t_s + TIME_EPS_S:
+            self._delivered[name] = queue.popleft()[1]
+        return self._delivered[name]
+
+    def _sample_ahrs(self, truth: Truth) -> AhrsSample:
+        p = self.params.ahrs
+        t = truth.t_s
+        n = self._rng["ahrs"].standard_normal(9)
+        b = BIAS_FIELDS["ahrs"]
+        att_b = p.attitude_bias_rad
+        rate_b = p.rate_bias_rad_s
+        vel_b = p.velocity_bias_m_s
+        qa, qr, qv = p.attitude_quantum_rad, p.rate_quantum_rad_s, p.velocity_quantum_m_s
+        phi = truth.phi_rad + self._bias("ahrs", b[0], att_b[0], t) + p.attitude_noise_std_rad * n[0]
+        theta = truth.theta_rad + self._bias("ahrs", b[1], att_b[1], t) + p.attitude_noise_std_rad * n[1]
+        psi = truth.psi_rad + self._bias("ahrs", b[2], att_b[2], t) + p.heading_noise_std_rad * n[2]
+        rates = [getattr(truth, b[3 + i]) + self._bias("ahrs", b[3 + i], rate_b[i], t)
+                 + p.rate_noise_std_rad_s * n[3 + i] for i in range(3)]
+        gs = self.params.groundspeed_scale
+        vel_true = (truth.v_north_m_s * gs, truth.v_east_m_s * gs, truth.v_down_m_s)
+        velocity_valid = not self.params.gps.in_outage(t)
+        if velocity_valid:
+            vel = [_quantise(vel_true[i] + self._bias("ahrs", b[6 + i], vel_b[i], t)
+                             + p.velocity_noise_std_m_s * n[6 + i], qv) for i in range(3)]
+        else:
+            vel = [math.nan] * 3
+        return AhrsSample(
+            t_s=t,
+            phi_rad=_quantise(_wrap_pi(phi), qa),
+            theta_rad=_quantise(theta, qa),
+            psi_rad=_wrap_pi(_quantise(_wrap_pi(psi), qa)),
+            p_rad_s=_quantise(rates[0], qr),
+            q_rad_s=_quantise(rates[1], qr),
+            r_rad_s=_quantise(rates[2], qr),
+            v_north_m_s=vel[0], v_east_m_s=vel[1], v_down_m_s=vel[2],
+            velocity_valid=velocity_valid,
+        )
+
+    def _sample_gps(self, truth: Truth) -> GpsFix:
+        p = self.params.gps
+        t = truth.t_s
+        rng = self._rng["gps"]
+        w = rng.standard_normal(3)
+        u = rng.random()
+        std = np.array([p.horizontal_noise_std_m, p.horizontal_noise_std_m,
+                        p.vertical_noise_std_m])
+        # First-order Gauss-Markov error, stationary std `std` (exact discretisation).
+        if self._gps_error_ned_m is None:
+            self._gps_error_ned_m = std * w
+        else:
+            a = math.exp(-1.0 / (p.rate_hz * p.correlation_time_s)) if p.correlation_time_s > 0 else 0.0
+            self._gps_error_ned_m = a * self._gps_error_ned_m + math.sqrt(1.0 - a * a) * std * w
+        if p.in_outage(t) or u < p.dropout_probability:
+            return GpsFix(t_s=t, lat_deg=math.nan, lon_deg=math.nan, alt_msl_m=math.nan,
+                          valid=False)
+        b = BIAS_FIELDS["gps"]
+        err = [self._gps_error_ned_m[i] + self._bias("gps", b[i], p.bias_ned_m[i], t)
+               for i in range(3)]
+        lat, lon = ned_offset_to_latlon(truth.lat_deg, truth.lon_deg, truth.alt_msl_m,
+                                        err[0], err[1])
+        return GpsFix(
+            t_s=t,
+            lat_deg=_quantise(lat, p.latlon_quantum_deg),
+            lon_deg=_quantise(lon, p.latlon_quantum_deg),
+            alt_msl_m=_quantise(truth.alt_msl_m - err[2], p.alt_quantum_m),
+            valid=True,
+        )
+
+    def _sample_altimeter(self, truth: Truth) -> AltimeterSample:
+        p = self.params.altimeter
+        t = truth.t_s
+        n = self._rng["altimeter"].standard_normal(2)
+        alt = truth.alt_msl_m + self._bias("altimeter", "alt_msl_m", p.bias_m, t) + p.noise_std_m * n[0]
+        roc = (truth.climb_rate_m_s + self._bias("altimeter", "climb_rate_m_s",
+                                                 p.climb_rate_bias_m_s, t)
+               + p.climb_rate_noise_std_m_s * n[1])
+        return AltimeterSample(t_s=t, alt_msl_m=_quantise(alt, p.quantum_m),
+                               climb_rate_m_s=_quantise(roc, p.climb_rate_quantum_m_s))
+
+    def _sample_airspeed(self, truth: Truth) -> AirspeedSample:
+        p = self.params.airspeed
+        t = truth.t_s
+        n = self._rng["airspeed"].standard_normal()
+        tas = truth.tas_m_s + self._bias("airspeed", "tas_m_s", p.bias_m_s, t) + p.noise_std_m_s * n
+        return AirspeedSample(t_s=t, tas_m_s=_quantise(tas, p.quantum_m_s))
+
+
+def with_rates(params: SensorParams, **rates_hz: float) -> SensorParams:
+    """Copy of ``params`` with the update rate of some sensors changed (Hz)."""
+    unknown = set(rates_hz) - set(SENSOR_NAMES)
+    if unknown:
+        raise ValueError(f"with_rates: unknown sensor(s) {sorted(unknown)}")
+    return replace(params, **{n: replace(getattr(params, n), rate_hz=r)
+                              for n, r in rates_hz.items()})
