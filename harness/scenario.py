@@ -20,6 +20,8 @@ from pathlib import Path
 from typing import Any, Literal
 from collections.abc import Mapping
 
+from harness.sensors import SensorParams
+
 #: Folder that holds the scenario files shipped with the project.
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -97,18 +99,12 @@ class SimConfig:
 
 @dataclass(frozen=True, kw_only=True)
 class RatesConfig:
-    """Block rates, Hz. Defaults are the mission computer's (Appendix A, Tables 6 and 7).
+    """Mission-computer block rates, Hz. Defaults are Appendix A Table 7's.
+
+    Sensor update rates are ``sensors.<name>.rate_hz`` (:mod:`harness.sensors`, Table 6).
 
     Attributes
     ----------
-    ahrs_hz : float
-        AHRS attitude, body rates and NED velocity (Table 6: 100 Hz).
-    gps_hz : float
-        GPS position (Table 6: 4 Hz).
-    altimeter_hz : float
-        Barometric altitude and climb rate (RC-ALTPro3: 10 Hz).
-    airspeed_hz : float
-        Pitot airspeed (not in Table 7; 10 Hz, the altimeter's rate, assumed).
     lateral_guidance_hz : float
         LATCONT(), φ_ref every 0.25 s (Table 7: 4 Hz).
     longitudinal_guidance_hz : float
@@ -119,10 +115,6 @@ class RatesConfig:
         TELMS() data-logger rate (Table 7: 50 Hz): one telemetry row per tick at this rate.
     """
 
-    ahrs_hz: float = _fpos(100.0)
-    gps_hz: float = _fpos(4.0)
-    altimeter_hz: float = _fpos(10.0)
-    airspeed_hz: float = _fpos(10.0)
     lateral_guidance_hz: float = _fpos(4.0)
     longitudinal_guidance_hz: float = _fpos(10.0)
     inner_loop_hz: float = _fpos(50.0)
@@ -270,101 +262,6 @@ class AutopilotConfig:
         lambda v: 0.0 <= v <= 1.0, "a throttle in [0, 1]"))
     tas_ref_m_s: float | None = field(default=None, metadata=_check(
         lambda v: 10.0 <= v <= 80.0, "an airspeed in [10, 80] m/s"))
-
-
-@dataclass(frozen=True, kw_only=True)
-class AhrsSensorConfig:
-    """AHRS error model (attitude, rates, NED velocity). Zero everything for a perfect AHRS.
-
-    Noise figures are 1-σ white noise per sample; bias is constant; quantisation is the
-    least significant bit (0 = none); latency is a pure delay, s.
-    """
-
-    attitude_noise_rad: float = _fnonneg(0.0)
-    attitude_bias_rad: float = _ffinite(0.0)
-    rate_noise_rad_s: float = _fnonneg(0.0)
-    rate_bias_rad_s: float = _ffinite(0.0)
-    velocity_noise_m_s: float = _fnonneg(0.0)
-    velocity_bias_m_s: float = _ffinite(0.0)
-    attitude_lsb_rad: float = _fnonneg(0.0)
-    rate_lsb_rad_s: float = _fnonneg(0.0)
-    velocity_lsb_m_s: float = _fnonneg(0.0)
-    latency_s: float = _fnonneg(0.0)
-
-
-@dataclass(frozen=True, kw_only=True)
-class GpsSensorConfig:
-    """GPS position error model; noise/bias in metres of north/east/up."""
-
-    horizontal_noise_m: float = _fnonneg(0.0)
-    vertical_noise_m: float = _fnonneg(0.0)
-    horizontal_bias_m: float = _ffinite(0.0)
-    vertical_bias_m: float = _ffinite(0.0)
-    latency_s: float = _fnonneg(0.0)
-    dropout_probability: float = _frange(0.0, 1.0, 0.0)
-
-
-@dataclass(frozen=True, kw_only=True)
-class AltimeterSensorConfig:
-    """Barometric altimeter error model (RC-ALTPro3 resolves 0.1 m)."""
-
-    alt_noise_m: float = _fnonneg(0.0)
-    alt_bias_m: float = _ffinite(0.0)
-    climb_rate_noise_m_s: float = _fnonneg(0.0)
-    alt_lsb_m: float = _fnonneg(0.0)
-    latency_s: float = _fnonneg(0.0)
-
-
-@dataclass(frozen=True, kw_only=True)
-class AirspeedSensorConfig:
-    """Pitot airspeed error model."""
-
-    noise_m_s: float = _fnonneg(0.0)
-    bias_m_s: float = _ffinite(0.0)
-    latency_s: float = _fnonneg(0.0)
-
-
-@dataclass(frozen=True, kw_only=True)
-class GpsOutageSpec:
-    """A window with no GPS: navigation dead-reckons, then snaps back (section 7.5.3)."""
-
-    start_s: float = _fnonneg()
-    end_s: float = _fpos()
-
-    def _validate(self, err) -> None:
-        if not self.end_s > self.start_s:
-            err("end_s", "end_s > start_s", f"end_s = {self.end_s}, start_s = {self.start_s}")
-
-
-@dataclass(frozen=True, kw_only=True)
-class BiasStepSpec:
-    """A sensor bias that steps to ``value`` at ``t_s`` (SI units of the channel)."""
-
-    t_s: float = _fnonneg()
-    channel: Literal["phi", "theta", "psi", "p", "q", "r", "v_north", "v_east", "v_down",
-                     "gps_north", "gps_east", "gps_alt", "alt", "climb_rate", "tas"] = "phi"
-    value: float = _ffinite()
-
-
-@dataclass(frozen=True, kw_only=True)
-class SensorsConfig:
-    """All sensors; the defaults are perfect sensors (zero noise, bias and latency).
-
-    Attributes
-    ----------
-    ground_speed_error_frac : float
-        Fractional error on the measured ground speed given to guidance (chapter 6: 0.1).
-    gps_outages : tuple of GpsOutageSpec
-    bias_steps : tuple of BiasStepSpec
-    """
-
-    ahrs: AhrsSensorConfig = AhrsSensorConfig()
-    gps: GpsSensorConfig = GpsSensorConfig()
-    altimeter: AltimeterSensorConfig = AltimeterSensorConfig()
-    airspeed: AirspeedSensorConfig = AirspeedSensorConfig()
-    ground_speed_error_frac: float = _frange(-0.5, 0.5, 0.0)
-    gps_outages: tuple[GpsOutageSpec, ...] = ()
-    bias_steps: tuple[BiasStepSpec, ...] = ()
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -551,7 +448,7 @@ class Scenario:
     initial: InitialConfig = field(default=MISSING)
     guidance: GuidanceConfig = field(default=MISSING)
     autopilot: AutopilotConfig = AutopilotConfig()
-    sensors: SensorsConfig = SensorsConfig()
+    sensors: SensorParams = field(default_factory=SensorParams)
     disturbances: DisturbancesConfig = DisturbancesConfig()
     faults: FaultsConfig = FaultsConfig()
     limits: LimitsConfig = LimitsConfig()
@@ -560,17 +457,15 @@ class Scenario:
 
     def _validate(self, err) -> None:
         base_hz = 1.0 / self.sim.dt_s
-        for f in fields(RatesConfig):
-            rate = getattr(self.rates, f.name)
+        rates = [(f"rates.{f.name}", getattr(self.rates, f.name)) for f in fields(RatesConfig)]
+        rates += [(f"sensors.{n}.rate_hz", getattr(self.sensors, n).rate_hz)
+                  for n in ("ahrs", "gps", "altimeter", "airspeed")]
+        for where, rate in rates:
             ratio = base_hz / rate
             if rate > base_hz * (1 + 1e-9) or abs(ratio - round(ratio)) > 1e-6:
-                err(f"rates.{f.name}", f"a rate that divides the base rate 1/dt_s = "
-                    f"{base_hz:g} Hz", f"{rate:g} Hz")
+                err(where, f"a rate that divides the base rate 1/dt_s = {base_hz:g} Hz",
+                    f"{rate:g} Hz")
         _validate_law(self, err)
-        for i, o in enumerate(self.sensors.gps_outages):
-            if o.start_s >= self.sim.duration_s:
-                err(f"sensors.gps_outages.{i}.start_s", "a start before the end of the run "
-                    f"(duration_s = {self.sim.duration_s})", str(o.start_s))
 
 
 def _validate_law(sc: Scenario, err) -> None:
@@ -605,12 +500,13 @@ _DEG_ALIASES = {
     "theta_ref_min_deg": "theta_ref_min_rad",
     "theta_ref_max_deg": "theta_ref_max_rad",
     "alpha_max_deg": "alpha_max_rad",
-    "attitude_noise_deg": "attitude_noise_rad",
+    "attitude_noise_std_deg": "attitude_noise_std_rad",
+    "heading_noise_std_deg": "heading_noise_std_rad",
+    "rate_noise_std_deg_s": "rate_noise_std_rad_s",
     "attitude_bias_deg": "attitude_bias_rad",
-    "rate_noise_deg_s": "rate_noise_rad_s",
     "rate_bias_deg_s": "rate_bias_rad_s",
-    "attitude_lsb_deg": "attitude_lsb_rad",
-    "rate_lsb_deg_s": "rate_lsb_rad_s",
+    "attitude_quantum_deg": "attitude_quantum_rad",
+    "rate_quantum_deg_s": "rate_quantum_rad_s",
 }
 
 
@@ -684,6 +580,7 @@ def _build(cls: type, raw: dict, prefix: str, ctx: _Ctx) -> Any:
     hints = typing.get_type_hints(cls)
     flds = {f.name: f for f in fields(cls) if not f.metadata.get("internal")}
     raw = dict(raw)
+    shown_as: dict[str, str] = {}
     # degree aliases: a _deg key becomes the _rad field
     for deg_key, rad_key in _DEG_ALIASES.items():
         if deg_key in raw and rad_key in flds:
@@ -691,9 +588,14 @@ def _build(cls: type, raw: dict, prefix: str, ctx: _Ctx) -> Any:
             if rad_key in raw:
                 ctx.fail(p, f"either {deg_key} or {rad_key}, not both", "both")
             v = raw.pop(deg_key)
-            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
-                ctx.fail(p, "a number", _describe(v))
-            raw[rad_key] = math.radians(v)
+            if isinstance(v, list) and all(isinstance(x, (int, float)) and
+                                           not isinstance(x, bool) for x in v):
+                raw[rad_key] = [math.radians(x) for x in v]
+            elif isinstance(v, bool) or not isinstance(v, (int, float)):
+                ctx.fail(p, "a number (or an array of numbers)", _describe(v))
+            else:
+                raw[rad_key] = math.radians(v)
+            shown_as[rad_key] = deg_key
     unknown = sorted(set(raw) - set(flds))
     if unknown:
         k = unknown[0]
@@ -702,7 +604,8 @@ def _build(cls: type, raw: dict, prefix: str, ctx: _Ctx) -> Any:
         ctx.fail(p, f"a known key (one of {', '.join(known)})", f"unknown key {k!r}")
     kwargs = {}
     for name, f in flds.items():
-        p = f"{prefix}.{name}" if prefix else name
+        key = shown_as.get(name, name)
+        p = f"{prefix}.{key}" if prefix else key
         if name not in raw:
             if f.default is MISSING and f.default_factory is MISSING:
                 ctx.fail(p, "a value (this field is required)", "nothing")
@@ -714,11 +617,16 @@ def _build(cls: type, raw: dict, prefix: str, ctx: _Ctx) -> Any:
                 ctx.fail(p, f.metadata["expected"], repr(v))
             if not chk(v):
                 shown = v
-                if name.endswith("_rad") and not isinstance(v, tuple):
+                if key.endswith("_deg") and isinstance(v, float):
+                    shown = f"{math.degrees(v):.6g} deg"
+                elif name.endswith("_rad") and not isinstance(v, tuple):
                     shown = f"{v!r} rad ({math.degrees(v):.6g} deg)"
                 ctx.fail(p, f.metadata["expected"], str(shown))
         kwargs[name] = v
-    obj = cls(**kwargs)
+    try:
+        obj = cls(**kwargs)
+    except ValueError as exc:   # the component's own checks (e.g. harness.sensors)
+        ctx.fail(prefix or "<top level>", "values the component accepts", str(exc))
     hook = getattr(obj, "_validate", None)
     if hook is not None:
         def err(sub: str, expected: str, got: str) -> None:

@@ -1,0 +1,191 @@
+"""The one adapter between the harness and JSBSim's property tree.
+
+Every read and write of a JSBSim property outside :mod:`harness.airframe` goes through here.
+Properties are looked up once and kept as cached property nodes
+(``fdm.get_property_manager().get_node(name)``), which the hot loop reads far faster than
+``fdm[name]``; values are converted to SI on the way out and from SI on the way in. Past this
+module nothing speaks feet, slugs, knots or property strings.
+"""
+from __future__ import annotations
+
+import math
+
+import jsbsim
+
+from guidance.geodesy import geodetic_to_enu
+from harness.messages import SurfaceCommand, Truth
+
+FT_M = 0.3048                       #: metres per foot (exact)
+SLUG_FT3_KG_M3 = 515.378818         #: kg/m³ per slug/ft³
+PSF_PA = 47.880259                  #: Pa per lbf/ft²
+LB_KG = 0.45359237                  #: kg per pound-mass (exact)
+IN_M = 0.0254                       #: metres per inch (exact)
+
+#: Surface command / position properties the aircraft model exposes (aircraft/yak54/README.md).
+SURFACES = ("aileron", "elevator", "rudder")
+
+
+class JSBSimIO:
+    """Cached-node access to one ``FGFDMExec``, in SI.
+
+    Parameters
+    ----------
+    fdm : jsbsim.FGFDMExec
+        A loaded model.
+    origin_lat_deg, origin_lon_deg, origin_alt_msl_m : float
+        Origin of the local north/east frame in which :class:`Truth` reports position.
+    """
+
+    def __init__(self, fdm: jsbsim.FGFDMExec, origin_lat_deg: float, origin_lon_deg: float,
+                 origin_alt_msl_m: float = 0.0):
+        self.fdm = fdm
+        self.origin = (origin_lat_deg, origin_lon_deg, origin_alt_msl_m)
+        self._pm = fdm.get_property_manager()
+        self._nodes: dict[str, object] = {}
+        n = self.node
+        # reads used by truth(): bound getters, in Truth's field order
+        self._lat = n("position/lat-geod-deg").get_double_value
+        self._lon = n("position/long-gc-deg").get_double_value
+        self._h = n("position/h-sl-ft").get_double_value
+        self._agl = n("position/h-agl-ft").get_double_value
+        self._phi = n("attitude/phi-rad").get_double_value
+        self._theta = n("attitude/theta-rad").get_double_value
+        self._psi = n("attitude/psi-rad").get_double_value
+        self._p = n("velocities/p-rad_sec").get_double_value
+        self._q = n("velocities/q-rad_sec").get_double_value
+        self._r = n("velocities/r-rad_sec").get_double_value
+        self._vn = n("velocities/v-north-fps").get_double_value
+        self._ve = n("velocities/v-east-fps").get_double_value
+        self._vd = n("velocities/v-down-fps").get_double_value
+        self._vt = n("velocities/vtrue-fps").get_double_value
+        self._alpha = n("aero/alpha-rad").get_double_value
+        self._beta = n("aero/beta-rad").get_double_value
+        self._wn = n("atmosphere/total-wind-north-fps").get_double_value
+        self._we = n("atmosphere/total-wind-east-fps").get_double_value
+        self._wd = n("atmosphere/total-wind-down-fps").get_double_value
+        self._rho = n("atmosphere/rho-slugs_ft3").get_double_value
+        self._qbar = n("aero/qbar-psf").get_double_value
+        self._nz = n("accelerations/Nz").get_double_value
+        self._t = n("simulation/sim-time-sec").get_double_value
+        # writes at the inner-loop rate
+        self._cmd_set = tuple(n(f"fcs/{s}-cmd-rad").set_double_value for s in SURFACES)
+        self._thr_set = n("fcs/throttle-cmd-norm").set_double_value
+        self._pos_get = tuple(n(f"fcs/{s}-pos-rad").get_double_value for s in SURFACES)
+        self._thr_get = n("fcs/throttle-cmd-norm").get_double_value
+
+    # ---------------------------------------------------------------- generic access
+    def node(self, name: str):
+        """The cached property node ``name`` (created if JSBSim allows; ValueError if not)."""
+        nd = self._nodes.get(name)
+        if nd is None:
+            nd = self._pm.get_node(name, False)
+            if nd is None:
+                raise ValueError(f"JSBSim property {name!r} does not exist on this model")
+            self._nodes[name] = nd
+        return nd
+
+    def has(self, name: str) -> bool:
+        """Whether the model has property ``name``."""
+        return self._pm.hasNode(name)
+
+    def get(self, name: str) -> float:
+        """Raw value of a property, in JSBSim's own units (for the adapter's helpers)."""
+        return self.node(name).get_double_value()
+
+    def set(self, name: str, value: float) -> None:
+        """Set a property, in JSBSim's own units."""
+        self.node(name).set_double_value(float(value))
+
+    # ---------------------------------------------------------------- state
+    def sim_time_s(self) -> float:
+        """JSBSim's own clock, s (for checks only: the scheduler counts ticks)."""
+        return self._t()
+
+    def truth(self, t_s: float) -> Truth:
+        """The true state now, SI (see :class:`harness.messages.Truth`)."""
+        lat, lon, h_ft = self._lat(), self._lon(), self._h()
+        alt = h_ft * FT_M
+        e, nrt, _ = geodetic_to_enu(lat, lon, alt, *self.origin)
+        vn, ve, vd = self._vn() * FT_M, self._ve() * FT_M, self._vd() * FT_M
+        vg = math.hypot(vn, ve)
+        return Truth(
+            t_s=t_s, lat_deg=lat, lon_deg=lon, alt_msl_m=alt, north_m=nrt, east_m=e,
+            phi_rad=self._phi(), theta_rad=self._theta(), psi_rad=self._psi(),
+            p_rad_s=self._p(), q_rad_s=self._q(), r_rad_s=self._r(),
+            v_north_m_s=vn, v_east_m_s=ve, v_down_m_s=vd, tas_m_s=self._vt() * FT_M,
+            alpha_rad=self._alpha(), beta_rad=self._beta(),
+            wind_n_m_s=self._wn() * FT_M, wind_e_m_s=self._we() * FT_M,
+            wind_d_m_s=self._wd() * FT_M,
+            vg_m_s=vg, chi_rad=math.atan2(ve, vn), gamma_rad=math.atan2(-vd, vg),
+            climb_rate_m_s=-vd, rho_kg_m3=self._rho() * SLUG_FT3_KG_M3,
+            qbar_pa=self._qbar() * PSF_PA, nz_g=self._nz())
+
+    def alt_agl_m(self) -> float:
+        """Height above the terrain, m."""
+        return self._agl() * FT_M
+
+    # ---------------------------------------------------------------- commands
+    def write_surfaces(self, cmd: SurfaceCommand) -> None:
+        """Write servo commands (rad of surface, normalised throttle)."""
+        a, e, r = self._cmd_set
+        a(cmd.aileron_rad)
+        e(cmd.elevator_rad)
+        r(cmd.rudder_rad)
+        self._thr_set(cmd.throttle_norm)
+
+    def surfaces(self) -> tuple[float, float, float]:
+        """Surface positions read back (aileron, elevator, rudder), rad."""
+        a, e, r = self._pos_get
+        return a(), e(), r()
+
+    def throttle_cmd(self) -> float:
+        """Throttle command in JSBSim, 0..1."""
+        return self._thr_get()
+
+    # ---------------------------------------------------------------- environment
+    def set_wind_ned(self, n_m_s: float, e_m_s: float, d_m_s: float) -> None:
+        """Steady wind, m/s, NED (the velocity of the air)."""
+        self.set("atmosphere/wind-north-fps", n_m_s / FT_M)
+        self.set("atmosphere/wind-east-fps", e_m_s / FT_M)
+        self.set("atmosphere/wind-down-fps", d_m_s / FT_M)
+
+    def set_terrain_elevation(self, alt_msl_m: float) -> None:
+        """Terrain elevation under the aircraft, m MSL."""
+        self.set("position/terrain-elevation-asl-ft", alt_msl_m / FT_M)
+
+    def set_turbulence(self, model: str, severity: int, wind_at_20ft_m_s: float) -> None:
+        """JSBSim turbulence: ``none``, ``milspec`` (Dryden, turb-type 3) or ``tustin`` (4)."""
+        kind = {"none": 0, "milspec": 3, "tustin": 4}[model]
+        self.set("atmosphere/turb-type", kind)
+        if kind:
+            self.set("atmosphere/turbulence/milspec/severity", severity)
+            self.set("atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps",
+                     wind_at_20ft_m_s / FT_M)
+
+    def start_cosine_gust(self, rise_s: float, steady_s: float, fall_s: float,
+                          magnitude_m_s: float, north: float, east: float, down: float) -> None:
+        """Start a one-minus-cosine gust now, direction in the local NED frame."""
+        self.set("atmosphere/cosine-gust/startup-duration-sec", rise_s)
+        self.set("atmosphere/cosine-gust/steady-duration-sec", steady_s)
+        self.set("atmosphere/cosine-gust/end-duration-sec", fall_s)
+        self.set("atmosphere/cosine-gust/magnitude-ft_sec", magnitude_m_s / FT_M)
+        self.set("atmosphere/cosine-gust/frame", 3)   # FGWinds::gfLocal, NED
+        self.set("atmosphere/cosine-gust/X-velocity-ft_sec", north)
+        self.set("atmosphere/cosine-gust/Y-velocity-ft_sec", east)
+        self.set("atmosphere/cosine-gust/Z-velocity-ft_sec", down)
+        self.set("atmosphere/cosine-gust/start", 1)
+
+    def set_random_seed(self, seed: int) -> None:
+        """JSBSim's random seeds (simulation and atmosphere), non-negative int < 2**31."""
+        self.set("simulation/randomseed", seed)
+        if self.has("atmosphere/randomseed"):
+            self.set("atmosphere/randomseed", seed)
+
+    # ---------------------------------------------------------------- mass
+    def mass_kg(self) -> float:
+        """Total mass, kg."""
+        return self.get("inertia/weight-lbs") * LB_KG
+
+    def cg_x_m(self) -> float:
+        """CG x position in the structural frame, m (JSBSim: inches, aft positive)."""
+        return self.get("inertia/cg-x-in") * IN_M
