@@ -27,6 +27,7 @@ class PathErrors:
     chipdot_rad_s : float
         Rate of the desired course χ̇p, rad/s: 0 on straight legs, ±Vg/R on arcs and circles
         (positive for a clockwise, i.e. right-hand, circle).
+        The cross-track error y_e of a circle is measured from the circle's nearest point.
     ze_m : float
         Vertical error, m, positive when the vehicle is below the path (chapter 3.3 / 3.4).
     gammae_rad : float
@@ -36,7 +37,8 @@ class PathErrors:
     gammapdot_rad_s : float
         Rate of the desired flight-path angle, rad/s.
     leg_index : int
-        Index of the active leg in the mission.
+        Index of the active segment in ``PathManager.segments`` (straight legs, turn arcs
+        and the loiter circle in flying order; without arcs, leg i joins waypoints i, i+1).
     leg_kind : str
         ``"straight"``, ``"turn"`` or ``"loiter"``.
     radius_m : float
@@ -47,6 +49,24 @@ class PathErrors:
         True on the step where the active leg changed.
     mission_complete : bool
         True once the last waypoint has been achieved.
+    he_m : float
+        Vertical error h − h_ref, m, positive when the vehicle is ABOVE the path (Fig. 3.7:
+        h_e and z_e have opposite signs; on a path of slope γp, z_e = −h_e cos γp).
+    along_track_m : float
+        Distance covered along the active straight leg from its first waypoint, m (negative
+        before the waypoint), or along the active arc from its start; NaN on a loiter circle.
+    waypoint_achieved : bool
+        True on the step where a waypoint was achieved (section 2.2.5: distance covered
+        exceeds the leg length on a straight waypoint, bisector crossed on a turning one).
+
+    Notes
+    -----
+    Sign conventions (thesis Figs. 3.2, 3.3, 3.7), which every law in :mod:`guidance.laws`
+    uses: y_e > 0 right of the path so that ẏe = Vg sin χe (3.15); χe > 0 when the course is
+    clockwise of the path; z_e > 0 below the path so that że = −Vg sin γe (3.22). On a
+    clockwise circle the centre is on the right, so y_e = R − d (d = distance from the
+    centre, positive inside, as y0 = R − r0 of section 5.4.1.2) and χ̇p = +Vg/R; on an
+    anticlockwise circle y_e = d − R and χ̇p = −Vg/R.
     """
 
     ye_m: float
@@ -63,6 +83,9 @@ class PathErrors:
     distance_to_go_m: float = NAN
     leg_switched: bool = False
     mission_complete: bool = False
+    he_m: float = NAN
+    along_track_m: float = NAN
+    waypoint_achieved: bool = False
 
 
 @dataclass(frozen=True, slots=True)

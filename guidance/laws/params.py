@@ -1,0 +1,85 @@
+"""Validation of law parameter sets: parameters are data, checked at the edge.
+
+Every parameter dataclass declares its fields with :func:`param`, giving the allowed range;
+:func:`validate` checks types and ranges and raises ValueError naming the source (file or
+caller), the field and what was expected.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+DEG = math.pi / 180.0
+
+
+def param(default, lo=None, hi=None, *, lo_open=False, hi_open=False, doc=""):
+    """A dataclass field with an allowed range ``[lo, hi]`` (ends open when asked)."""
+    return dataclasses.field(default=default, metadata={
+        "lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open, "doc": doc})
+
+
+def _range_text(md) -> str:
+    lo, hi = md.get("lo"), md.get("hi")
+    left = "(" if md.get("lo_open") else "["
+    right = ")" if md.get("hi_open") else "]"
+    return f"{left}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{right}"
+
+
+def validate(obj, source: str) -> None:
+    """Check every field of a parameter dataclass instance; raise ValueError if one is bad."""
+    name = type(obj).__name__
+    for f in dataclasses.fields(obj):
+        v = getattr(obj, f.name)
+        where = f"{source}: {name}.{f.name}"
+        if isinstance(f.default, bool):
+            if not isinstance(v, bool):
+                raise ValueError(f"{where} must be true or false, got {v!r}")
+            continue
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ValueError(f"{where} must be a number, got {v!r}")
+        if not math.isfinite(v):
+            raise ValueError(f"{where} must be finite, got {v!r}")
+        md = f.metadata
+        lo, hi = md.get("lo"), md.get("hi")
+        bad_lo = lo is not None and (v <= lo if md.get("lo_open") else v < lo)
+        bad_hi = hi is not None and (v >= hi if md.get("hi_open") else v > hi)
+        if bad_lo or bad_hi:
+            raise ValueError(f"{where} = {v!r} is out of range; expected a value in {_range_text(md)}")
+    check = getattr(obj, "check", None)
+    if check is not None:
+        msg = check()
+        if msg:
+            raise ValueError(f"{source}: {name}: {msg}")
+
+
+def build(params_type: type, values: dict, source: str) -> Any:
+    """Build ``params_type`` from a mapping; unknown keys and bad values raise ValueError."""
+    if not isinstance(values, dict):
+        raise ValueError(f"{source}: parameters must be a mapping of name to value, got {type(values).__name__}")
+    names = {f.name: f for f in dataclasses.fields(params_type)}
+    unknown = sorted(set(values) - set(names))
+    if unknown:
+        raise ValueError(f"{source}: unknown parameter(s) {unknown} for {params_type.__name__}; "
+                         f"expected some of {sorted(names)}")
+    kw = {}
+    for k, v in values.items():
+        if isinstance(names[k].default, bool):
+            kw[k] = v
+        elif isinstance(v, int) and not isinstance(v, bool):
+            kw[k] = float(v)
+        else:
+            kw[k] = v
+    obj = params_type.__new__(params_type)
+    # build without __post_init__ so that the error names the caller's source
+    for f in dataclasses.fields(params_type):
+        object.__setattr__(obj, f.name, kw.get(f.name, f.default))
+    validate(obj, source)
+    return params_type(**kw)
+
+
+class Checked:
+    """Mixin: validate on construction (source = the class name)."""
+
+    def __post_init__(self):
+        validate(self, f"<{type(self).__name__}>")
