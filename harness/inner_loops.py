@@ -1,0 +1,518 @@
+"""Inner loops of the flight control computer (thesis Appendix B; Appendix A Table 7).
+
+Channels, each with its rate (Table 7):
+
+* **roll** (50 Hz, ``CONTROL()``): φ filter and lead compensator in the measured-φ path, lag
+  compensator on the error, to aileron (Appendix B, "Lateral Dynamics", Fig. 12);
+* **pitch** (50 Hz): θ filter and lead in the measured-θ path, lag on the error, to elevator
+  (Appendix B, Fig. 6: "Filter_θ and Klead_θ are placed in measured θ path");
+* **altitude** (10 Hz, ``LONGCONT()``): lag controller and filter on the altitude error, to
+  θ_ref (Appendix B, "Outer height Controller");
+* **yaw** (50 Hz): washed-out yaw-rate damper plus aileron-to-rudder interconnect for turn
+  coordination (the thesis gives no rudder law; see ``docs/inner_loops.md``);
+* **airspeed** (50 Hz): fixed throttle (the circle flights, section 6.4.2) or a PI throttle
+  loop on true airspeed.
+
+Every compensator is data: a continuous transfer function in descending powers of s
+(:class:`ContinuousTF`), discretised at the loop rate by the bilinear (Tustin) transform
+without pre-warping, :func:`scipy.signal.cont2discrete` ``method="bilinear"``, and run as a
+direct-form-II-transposed filter (:class:`DiscreteFilter`). Appendix B writes its compensators
+in degrees in and degrees out; a linear compensator with equal input and output units has the
+same coefficients in radians, so all signals here are radians.
+
+Structure and signs
+-------------------
+With the filter and lead in the measured path, the loop's steady state is φ = φ_ref / K_m(0),
+where K_m(0) is the DC gain of filter × lead (0.378 for roll, 0.447 for pitch): the thesis's
+lead has unity gain at its centre frequency, not at DC. The reference is therefore scaled by
+K_m(0) (computed from the transfer functions, ``reference_gain = "dc"``) so that a steady
+reference gives a steady attitude equal to it (up to the lag's finite DC gain). Figure 6 and
+Figure 12 are not in the text; this is our reading, stated in ``docs/inner_loops.md``.
+
+Surface signs are those of the JSBSim model, checked on it (``tests/harness``): positive
+``fcs/aileron-pos-rad`` rolls right (Clδa > 0), positive ``fcs/elevator-pos-rad`` pitches nose
+down (Cmδe < 0, as the thesis's θ/δe whose DC gain is negative), positive
+``fcs/rudder-pos-rad`` yaws nose left (Cnδr < 0). Hence ``surface_sign`` is +1 for roll and −1
+for pitch: δe = δe_trim − Klag(e).
+
+Start at trim
+-------------
+:class:`Autopilot` starts every filter in the steady state of the trim point, so at zero
+error the outputs equal the trim surfaces and throttle (a bumpless start).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+from scipy import signal
+
+from harness.messages import AutopilotReference, NavState, SurfaceCommand
+
+DEG = math.pi / 180.0
+
+
+def _finite_tuple(owner: str, name: str, value) -> tuple[float, ...]:
+    try:
+        vals = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{owner}.{name} must be a sequence of numbers, got {value!r}") from None
+    if not vals or not all(math.isfinite(v) for v in vals):
+        raise ValueError(f"{owner}.{name} must be a non-empty sequence of finite numbers, "
+                         f"got {value!r}")
+    return vals
+
+
+@dataclass(frozen=True, slots=True)
+class ContinuousTF:
+    """A proper continuous transfer function num(s)/den(s), coefficients in descending powers.
+
+    Attributes
+    ----------
+    num, den : tuple of float
+        Numerator and denominator coefficients; ``len(num) <= len(den)``, ``den[0] != 0``.
+    """
+
+    num: tuple[float, ...]
+    den: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        num = _finite_tuple("ContinuousTF", "num", self.num)
+        den = _finite_tuple("ContinuousTF", "den", self.den)
+        if den[0] == 0.0:
+            raise ValueError(f"ContinuousTF.den: leading coefficient must be non-zero, got {den}")
+        if len(num) > len(den):
+            raise ValueError(f"ContinuousTF must be proper: num {num} has higher order than "
+                             f"den {den}")
+        object.__setattr__(self, "num", num)
+        object.__setattr__(self, "den", den)
+
+    @property
+    def dc_gain(self) -> float:
+        """Gain at s = 0 (inf if the denominator has a pole at the origin)."""
+        return self.num[-1] / self.den[-1] if self.den[-1] != 0.0 else math.inf
+
+    def __call__(self, s: complex | np.ndarray) -> complex | np.ndarray:
+        """Frequency response at complex frequency ``s`` (rad/s)."""
+        return np.polyval(self.num, s) / np.polyval(self.den, s)
+
+
+class DiscreteFilter:
+    """Direct-form-II-transposed filter b(z)/a(z), ``a[0] == 1``.
+
+    Parameters
+    ----------
+    b, a : sequence of float
+        Numerator and denominator in descending powers of z, equal lengths.
+    """
+
+    __slots__ = ("b", "a", "n", "z")
+
+    def __init__(self, b, a) -> None:
+        b = [float(x) for x in b]
+        a = [float(x) for x in a]
+        if len(b) < len(a):
+            b = [0.0] * (len(a) - len(b)) + b
+        if len(b) != len(a) or a[0] == 0.0:
+            raise ValueError(f"DiscreteFilter: need len(b) == len(a) and a[0] != 0, got {b}, {a}")
+        self.b = [x / a[0] for x in b]
+        self.a = [x / a[0] for x in a]
+        self.n = len(a) - 1
+        self.z = [0.0] * self.n
+
+    @classmethod
+    def from_continuous(cls, tf: ContinuousTF, dt_s: float) -> "DiscreteFilter":
+        """Tustin (bilinear, no pre-warp) discretisation of ``tf`` at step ``dt_s``."""
+        if not (math.isfinite(dt_s) and dt_s > 0.0):
+            raise ValueError(f"dt_s must be > 0 s, got {dt_s!r}")
+        num, den, _ = signal.cont2discrete((tf.num, tf.den), dt_s, method="bilinear")
+        return cls(np.ravel(num), den)
+
+    @property
+    def dc_gain(self) -> float:
+        """Gain at z = 1."""
+        den = sum(self.a)
+        return sum(self.b) / den if den != 0.0 else math.inf
+
+    def response(self, omega_rad_s: np.ndarray, dt_s: float) -> np.ndarray:
+        """Frequency response at ``exp(j ω dt)``."""
+        zinv = np.exp(-1j * np.asarray(omega_rad_s) * dt_s)
+        num = sum(c * zinv ** k for k, c in enumerate(self.b))
+        den = sum(c * zinv ** k for k, c in enumerate(self.a))
+        return num / den
+
+    def reset(self, u0: float) -> float:
+        """Put the filter in its steady state for a constant input ``u0``; return the output."""
+        y0 = self.dc_gain * u0
+        if not math.isfinite(y0):
+            raise ValueError("DiscreteFilter.reset: no finite steady state (pole at z = 1)")
+        b, a = self.b, self.a
+        acc = 0.0
+        for i in range(self.n, 0, -1):
+            acc += b[i] * u0 - a[i] * y0
+            self.z[i - 1] = acc
+        return y0
+
+    def set_output(self, u: float, y: float) -> None:
+        """First-order filters only: set the state so that input ``u`` now gives output ``y``."""
+        if self.n != 1:
+            raise ValueError("DiscreteFilter.set_output needs a first-order filter")
+        self.z[0] = y - self.b[0] * u
+
+    def step(self, u: float) -> float:
+        """Advance one sample with input ``u``; return the output."""
+        b, a, z = self.b, self.a, self.z
+        y = b[0] * u + (z[0] if self.n else 0.0)
+        n = self.n
+        for i in range(n - 1):
+            z[i] = b[i + 1] * u - a[i + 1] * y + z[i + 1]
+        if n:
+            z[n - 1] = b[n] * u - a[n] * y
+        return y
+
+
+# ---------------------------------------------------------------------------------------
+# Parameters (every gain and transfer function is data)
+# ---------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, slots=True)
+class AttitudeLoopParams:
+    """One attitude loop: filter and lead on the measurement, lag on the error.
+
+    Attributes
+    ----------
+    filter, lead, lag : ContinuousTF
+        Compensators, rad/rad (equivalently deg/deg).
+    surface_sign : float
+        +1 or −1: surface deflection (JSBSim convention) per unit of lag output.
+    reference_gain : str or float
+        ``"dc"``: scale the reference by the DC gain of filter × lead, so that a steady
+        reference gives that attitude; or a number to use instead.
+    """
+
+    filter: ContinuousTF
+    lead: ContinuousTF
+    lag: ContinuousTF
+    surface_sign: float
+    reference_gain: str | float = "dc"
+
+    def __post_init__(self) -> None:
+        if self.surface_sign not in (1.0, -1.0):
+            raise ValueError(f"AttitudeLoopParams.surface_sign must be +1 or -1, "
+                             f"got {self.surface_sign!r}")
+        rg = self.reference_gain
+        if not (rg == "dc" or (isinstance(rg, (int, float)) and math.isfinite(rg) and rg > 0)):
+            raise ValueError(f"AttitudeLoopParams.reference_gain must be 'dc' or a number > 0, "
+                             f"got {rg!r}")
+
+    @property
+    def reference_gain_value(self) -> float:
+        """The reference scaling actually used."""
+        if self.reference_gain == "dc":
+            return self.filter.dc_gain * self.lead.dc_gain
+        return float(self.reference_gain)
+
+
+def thesis_roll_loop() -> AttitudeLoopParams:
+    """Appendix B roll loop: Filter_φ = 4900/(s²+70s+4900), Klead_φ = (2.646s+20)/(s+52.92),
+    Klag_φ = (s+1)/(s+0.1); positive aileron rolls right (surface_sign +1)."""
+    return AttitudeLoopParams(filter=ContinuousTF((4900.0,), (1.0, 70.0, 4900.0)),
+                              lead=ContinuousTF((2.646, 20.0), (1.0, 52.92)),
+                              lag=ContinuousTF((1.0, 1.0), (1.0, 0.1)),
+                              surface_sign=1.0)
+
+
+def thesis_pitch_loop() -> AttitudeLoopParams:
+    """Appendix B pitch loop: Filter_θ = 100²/(s²+120s+100²), Klead_θ = (2.236s+15)/(s+33.54),
+    Klag_θ = (1.5s+1.5)/(s+0.05); positive elevator pitches nose down (surface_sign −1)."""
+    return AttitudeLoopParams(filter=ContinuousTF((1.0e4,), (1.0, 120.0, 1.0e4)),
+                              lead=ContinuousTF((2.236, 15.0), (1.0, 33.54)),
+                              lag=ContinuousTF((1.5, 1.5), (1.0, 0.05)),
+                              surface_sign=-1.0)
+
+
+@dataclass(frozen=True, slots=True)
+class AltitudeLoopParams:
+    """Outer altitude loop: θ_ref = θ_trim + Klag_alt(Filter_alt(h_ref − h)).
+
+    Attributes
+    ----------
+    lag, filter : ContinuousTF
+        Appendix B: Klag_alt = (0.6s+0.06)/(s+0.01), Filter_alt = 8/(s+8), in degrees of θ_ref
+        per unit of altitude error.
+    error_unit_m : float
+        Length of the altitude unit the thesis's gains are written in, m. Appendix B's plant
+        models are in feet (0.3048); see ``docs/inner_loops.md`` for which reading was kept.
+    """
+
+    lag: ContinuousTF = field(default_factory=lambda: ContinuousTF((0.6, 0.06), (1.0, 0.01)))
+    filter: ContinuousTF = field(default_factory=lambda: ContinuousTF((8.0,), (1.0, 8.0)))
+    error_unit_m: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.error_unit_m) and self.error_unit_m > 0.0):
+            raise ValueError(f"AltitudeLoopParams.error_unit_m must be > 0 m, "
+                             f"got {self.error_unit_m!r}")
+
+    @property
+    def rad_per_m(self) -> float:
+        """Factor from altitude error in m to the lag/filter input (deg of θ per unit → rad)."""
+        return DEG / self.error_unit_m
+
+
+@dataclass(frozen=True, slots=True)
+class YawLoopParams:
+    """Rudder channel: δr = δr_trim + sign·k_r·washout(r) + k_ari·(δa − δa_trim).
+
+    Attributes
+    ----------
+    yaw_damper_gain_rad_per_rad_s : float
+        Rudder per unit of washed-out yaw rate, rad/(rad/s), applied with the sign that
+        opposes the yaw rate (positive rudder yaws nose left on this model).
+    washout_time_constant_s : float
+        τ of the washout τs/(τs+1), s: steady turn rates pass without rudder.
+    aileron_to_rudder : float
+        Aileron-rudder interconnect, rad of rudder per rad of aileron (adverse-yaw
+        compensation), 0 to disable.
+    """
+
+    yaw_damper_gain_rad_per_rad_s: float = 0.0
+    washout_time_constant_s: float = 1.0
+    aileron_to_rudder: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("yaw_damper_gain_rad_per_rad_s", "aileron_to_rudder"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"YawLoopParams.{name} must be finite")
+        if not (math.isfinite(self.washout_time_constant_s) and self.washout_time_constant_s > 0):
+            raise ValueError("YawLoopParams.washout_time_constant_s must be > 0 s")
+
+
+@dataclass(frozen=True, slots=True)
+class AirspeedLoopParams:
+    """Throttle loop: throttle = trim + kp·e + ki·∫e, e = V_ref − V (m/s), clamped 0..1.
+
+    Attributes
+    ----------
+    kp_per_m_s : float
+        Proportional gain, throttle per m/s.
+    ki_per_m : float
+        Integral gain, throttle per m (per m/s·s).
+    throttle_min, throttle_max : float
+        Throttle limits, normalised.
+    """
+
+    kp_per_m_s: float = 0.05
+    ki_per_m: float = 0.01
+    throttle_min: float = 0.0
+    throttle_max: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (self.kp_per_m_s >= 0.0 and self.ki_per_m >= 0.0):
+            raise ValueError("AirspeedLoopParams gains must be >= 0")
+        if not (0.0 <= self.throttle_min < self.throttle_max <= 1.0):
+            raise ValueError("AirspeedLoopParams needs 0 <= throttle_min < throttle_max <= 1")
+
+
+@dataclass(frozen=True, slots=True)
+class InnerLoopParams:
+    """All inner-loop parameters and command limits.
+
+    Attributes
+    ----------
+    roll, pitch : AttitudeLoopParams
+    altitude : AltitudeLoopParams
+    yaw : YawLoopParams
+    airspeed : AirspeedLoopParams
+    phi_ref_max_rad : float
+        Roll-reference limit, rad (35° in the thesis, section 6.3).
+    theta_ref_min_rad, theta_ref_max_rad : float
+        Pitch-reference limits, rad.
+    aileron_limit_rad, elevator_limit_rad, rudder_limit_rad : float
+        Command limits, rad (the YAK-54 model's surface stops are ±25°).
+    """
+
+    roll: AttitudeLoopParams = field(default_factory=thesis_roll_loop)
+    pitch: AttitudeLoopParams = field(default_factory=thesis_pitch_loop)
+    altitude: AltitudeLoopParams = field(default_factory=AltitudeLoopParams)
+    yaw: YawLoopParams = field(default_factory=YawLoopParams)
+    airspeed: AirspeedLoopParams = field(default_factory=AirspeedLoopParams)
+    phi_ref_max_rad: float = 35.0 * DEG
+    theta_ref_min_rad: float = -15.0 * DEG
+    theta_ref_max_rad: float = 20.0 * DEG
+    aileron_limit_rad: float = 25.0 * DEG
+    elevator_limit_rad: float = 25.0 * DEG
+    rudder_limit_rad: float = 25.0 * DEG
+
+    def __post_init__(self) -> None:
+        for name in ("phi_ref_max_rad", "aileron_limit_rad", "elevator_limit_rad",
+                     "rudder_limit_rad"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
+                raise ValueError(f"InnerLoopParams.{name} must be a finite angle > 0 rad, "
+                                 f"got {v!r}")
+        if not (self.theta_ref_min_rad < self.theta_ref_max_rad):
+            raise ValueError("InnerLoopParams: theta_ref_min_rad must be < theta_ref_max_rad")
+
+
+class TrimPoint(Protocol):
+    """What the autopilot reads of a trim result (``harness.airframe.TrimResult``)."""
+
+    aileron_rad: float
+    elevator_rad: float
+    rudder_rad: float
+    throttle_norm: float
+    theta_rad: float
+    alt_msl_m: float
+
+
+def _clip(x: float, lo: float, hi: float) -> float:
+    return lo if x < lo else hi if x > hi else x
+
+
+class Autopilot:
+    """Roll, pitch, yaw, altitude and airspeed loops around a trim point.
+
+    Parameters
+    ----------
+    params : InnerLoopParams
+        Gains, transfer functions and limits.
+    trim : TrimPoint
+        Trim surfaces (rad, JSBSim sign), throttle (0..1), pitch angle (rad) and altitude MSL
+        (m) at hand-over.
+    inner_dt_s : float
+        Step of :meth:`update_inner`, s (50 Hz per Table 7).
+    outer_dt_s : float
+        Step of :meth:`update_outer`, s (10 Hz per Table 7).
+    """
+
+    def __init__(self, params: InnerLoopParams, trim: TrimPoint, inner_dt_s: float = 0.02,
+                 outer_dt_s: float = 0.1) -> None:
+        if not isinstance(params, InnerLoopParams):
+            raise ValueError(f"Autopilot needs InnerLoopParams, got {type(params).__name__}")
+        for name in ("inner_dt_s", "outer_dt_s"):
+            v = locals()[name]
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
+                raise ValueError(f"Autopilot.{name} must be > 0 s, got {v!r}")
+        self.params = params
+        self.inner_dt_s = float(inner_dt_s)
+        self.outer_dt_s = float(outer_dt_s)
+        self.trim_aileron_rad = float(trim.aileron_rad)
+        self.trim_elevator_rad = float(trim.elevator_rad)
+        self.trim_rudder_rad = float(trim.rudder_rad)
+        self.trim_throttle = float(trim.throttle_norm)
+        self.trim_theta_rad = float(trim.theta_rad)
+        self.trim_alt_m = float(trim.alt_msl_m)
+
+        d = DiscreteFilter.from_continuous
+        p = params
+        self._phi_filter = d(p.roll.filter, inner_dt_s)
+        self._phi_lead = d(p.roll.lead, inner_dt_s)
+        self._phi_lag = d(p.roll.lag, inner_dt_s)
+        self._phi_ref_gain = p.roll.reference_gain_value
+        self._theta_filter = d(p.pitch.filter, inner_dt_s)
+        self._theta_lead = d(p.pitch.lead, inner_dt_s)
+        self._theta_lag = d(p.pitch.lag, inner_dt_s)
+        self._theta_ref_gain = p.pitch.reference_gain_value
+        self._alt_filter = d(p.altitude.filter, outer_dt_s)
+        self._alt_lag = d(p.altitude.lag, outer_dt_s)
+        tau = p.yaw.washout_time_constant_s
+        self._washout = d(ContinuousTF((tau, 0.0), (tau, 1.0)), inner_dt_s)
+        self._airspeed_integral = 0.0
+        self._alt_loop_active = False
+        self.theta_ref_rad = self.trim_theta_rad
+        self.last_command = SurfaceCommand(self.trim_aileron_rad, self.trim_elevator_rad,
+                                           self.trim_rudder_rad, self.trim_throttle)
+        self.reset(phi_rad=0.0, theta_rad=self.trim_theta_rad)
+
+    def reset(self, phi_rad: float, theta_rad: float) -> None:
+        """Steady state at the given attitude with zero error (outputs equal trim)."""
+        # Measured paths carry the attitude; the lag inputs (errors) are zero.
+        self._phi_lead.reset(self._phi_filter.reset(phi_rad))
+        self._phi_lag.reset(0.0)
+        self._theta_lead.reset(self._theta_filter.reset(theta_rad))
+        self._theta_lag.reset(0.0)
+        self._alt_filter.reset(0.0)
+        self._alt_lag.reset(0.0)
+        self._washout.reset(0.0)
+        self._airspeed_integral = 0.0
+        self.theta_ref_rad = theta_rad
+
+    # -- outer (10 Hz) ------------------------------------------------------------------
+    def update_outer(self, ref: AutopilotReference, nav: NavState) -> float:
+        """Pitch reference θ_ref, rad, for the next inner steps.
+
+        The given ``ref.theta_ref_rad`` (limited) when it is not NaN; otherwise the altitude
+        loop of Appendix B on ``ref.alt_ref_m`` (the trim altitude when that is NaN too). A
+        NaN measured altitude holds the previous θ_ref.
+        """
+        p = self.params
+        if not math.isnan(ref.theta_ref_rad):
+            theta_ref = ref.theta_ref_rad
+            self._alt_loop_active = False
+        else:
+            alt_ref = self.trim_alt_m if math.isnan(ref.alt_ref_m) else ref.alt_ref_m
+            err = (alt_ref - nav.alt_msl_m) * p.altitude.rad_per_m
+            if not math.isfinite(err):
+                return self.theta_ref_rad
+            if not self._alt_loop_active:
+                # Bumpless entry: filter steady at the present error, lag holding the
+                # present θ_ref (the next step then returns exactly that).
+                f0 = self._alt_filter.reset(err)
+                self._alt_lag.set_output(f0, self.theta_ref_rad - self.trim_theta_rad)
+                self._alt_loop_active = True
+            theta_ref = self.trim_theta_rad + self._alt_lag.step(self._alt_filter.step(err))
+        self.theta_ref_rad = _clip(theta_ref, p.theta_ref_min_rad, p.theta_ref_max_rad)
+        return self.theta_ref_rad
+
+    # -- inner (50 Hz) ------------------------------------------------------------------
+    def update_inner(self, ref: AutopilotReference, nav: NavState) -> SurfaceCommand:
+        """Surface and throttle commands from the references and the navigation state.
+
+        θ_ref is the latest :meth:`update_outer` output. If the attitude, rates or (with the
+        airspeed loop) airspeed are NaN, the previous command is held and no state advances.
+        """
+        p = self.params
+        phi, theta, r = nav.phi_rad, nav.theta_rad, nav.r_rad_s
+        if not (math.isfinite(phi) and math.isfinite(theta) and math.isfinite(r)):
+            return self.last_command
+        phi_ref = _clip(ref.phi_ref_rad, -p.phi_ref_max_rad, p.phi_ref_max_rad)
+
+        # Roll: e = K_m(0) φ_ref − Klead(Filter(φ)); δa = δa_trim + sign·Klag(e).
+        phi_m = self._phi_lead.step(self._phi_filter.step(phi))
+        da = self.trim_aileron_rad + p.roll.surface_sign * self._phi_lag.step(
+            self._phi_ref_gain * phi_ref - phi_m)
+        da = _clip(da, -p.aileron_limit_rad, p.aileron_limit_rad)
+
+        # Pitch: e = K_m(0) (θ_ref) − Klead(Filter(θ)); δe = δe_trim + sign·Klag(e).
+        theta_m = self._theta_lead.step(self._theta_filter.step(theta))
+        de = self.trim_elevator_rad + p.pitch.surface_sign * self._theta_lag.step(
+            self._theta_ref_gain * self.theta_ref_rad - theta_m)
+        de = _clip(de, -p.elevator_limit_rad, p.elevator_limit_rad)
+
+        # Yaw: positive rudder yaws nose left here, so +k·r opposes the yaw rate.
+        y = p.yaw
+        dr = (self.trim_rudder_rad + y.yaw_damper_gain_rad_per_rad_s * self._washout.step(r)
+              + y.aileron_to_rudder * (da - self.trim_aileron_rad))
+        dr = _clip(dr, -p.rudder_limit_rad, p.rudder_limit_rad)
+
+        # Throttle: fixed, or PI on airspeed with a clamped (conditional) integrator.
+        if not math.isnan(ref.throttle_fixed):
+            thr = _clip(ref.throttle_fixed, 0.0, 1.0)
+        elif not math.isnan(ref.tas_ref_m_s) and math.isfinite(nav.tas_m_s):
+            a = p.airspeed
+            err = ref.tas_ref_m_s - nav.tas_m_s
+            trial = self._airspeed_integral + err * self.inner_dt_s
+            raw = self.trim_throttle + a.kp_per_m_s * err + a.ki_per_m * trial
+            winding_up = (raw > a.throttle_max and err > 0.0) or (raw < a.throttle_min and err < 0.0)
+            if not winding_up:
+                self._airspeed_integral = trial
+            thr = _clip(self.trim_throttle + a.kp_per_m_s * err
+                        + a.ki_per_m * self._airspeed_integral, a.throttle_min, a.throttle_max)
+        else:
+            thr = self.last_command.throttle_norm
+        self.last_command = SurfaceCommand(aileron_rad=da, elevator_rad=de, rudder_rad=dr,
+                                           throttle_norm=thr)
+        return self.last_command
