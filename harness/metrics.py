@@ -30,9 +30,18 @@ def _engaged(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def engage_time_s(df: pd.DataFrame) -> float:
-    """Run time at which guidance engaged, s (NaN if it never did)."""
+    """Run time at which guidance engaged, s (NaN if it never did).
+
+    The time of the lateral-guidance step that engaged (``lat_guidance_t_s`` of the first
+    engaged row) when the log has it, since that step need not fall on a telemetry tick;
+    else the first engaged row's ``t_s``.
+    """
     e = _engaged(df)
-    return float(e["t_s"].iloc[0]) if len(e) else math.nan
+    if not len(e):
+        return math.nan
+    if "lat_guidance_t_s" in e.columns and math.isfinite(e["lat_guidance_t_s"].iloc[0]):
+        return float(e["lat_guidance_t_s"].iloc[0])
+    return float(e["t_s"].iloc[0])
 
 
 def settle_time_s(t_s: np.ndarray, err: np.ndarray, threshold: float) -> float:
@@ -131,8 +140,10 @@ def compute_metrics(df: pd.DataFrame, *, settle_threshold_m: float = 10.0,
         out.update({k: math.nan for k in keys})
         return out
     t = e["t_s"].to_numpy(dtype=float)
+    t0 = out["engage_time_s"]
     ye = e["ye_m"].to_numpy(dtype=float)
-    out["settle_time_10m_s"] = settle_time_s(t, ye, settle_threshold_m)
+    # settle_time_s counts from t[0]; shift to the engagement instant
+    out["settle_time_10m_s"] = settle_time_s(t, ye, settle_threshold_m) + (t[0] - t0)
     phi_ref = np.abs(e["phi_ref_rad"].to_numpy(dtype=float))
     if np.isfinite(phi_ref).any():
         i = int(np.nanargmax(phi_ref))
@@ -149,7 +160,7 @@ def compute_metrics(df: pd.DataFrame, *, settle_threshold_m: float = 10.0,
         vertical = "s2" in e.columns and bool(np.isfinite(e["s2"].to_numpy(dtype=float)).any())
     if vertical:
         ze = e["ze_m"].to_numpy(dtype=float)
-        out["settle_time_ze_s"] = settle_time_s(t, ze, settle_threshold_m)
+        out["settle_time_ze_s"] = settle_time_s(t, ze, settle_threshold_m) + (t[0] - t0)
         out["max_abs_ze_m"] = _max_abs(ze)
         out["overshoot_ze_m"] = overshoot_m(ze)
         out["steady_ze_rms_m"] = _rms(st["ze_m"])

@@ -20,6 +20,8 @@ from pathlib import Path
 from typing import Any, Literal
 from collections.abc import Mapping
 
+from harness.inner_loops import InnerLoopParams
+from harness.navigation import NavParams
 from harness.sensors import SensorParams
 
 #: Folder that holds the scenario files shipped with the project.
@@ -241,27 +243,29 @@ class GuidanceConfig:
 
 @dataclass(frozen=True, kw_only=True)
 class AutopilotConfig:
-    """Inner-loop settings the scenario chooses (gains live with the inner loops).
+    """Inner-loop settings (Appendix B loops of :mod:`harness.inner_loops`).
 
     Attributes
     ----------
-    theta_ref_min_rad, theta_ref_max_rad : float
-        Pitch-reference limits, rad (file: ``_deg``).
     throttle_mode : {"fixed", "airspeed"}
         ``fixed`` holds the throttle (the circle flights did), ``airspeed`` runs the throttle loop.
     throttle_fixed : float or None
         Fixed throttle 0..1; None keeps the trim throttle.
     tas_ref_m_s : float or None
         Airspeed reference of the throttle loop; None keeps the initial airspeed.
+    loops : InnerLoopParams
+        Gains, compensators and limits; a table in the file changes only the keys it gives
+        (e.g. ``[autopilot.loops.yaw]`` ``yaw_damper_gain_rad_per_rad_s = 0.1``). Its roll
+        limit ``phi_ref_max_rad`` is replaced by ``guidance.phi_ref_limit_deg``, the one roll
+        limit of a scenario.
     """
 
-    theta_ref_min_rad: float = _frange(-0.6, 0.0, math.radians(-15.0))
-    theta_ref_max_rad: float = _frange(0.0, 0.6, math.radians(20.0))
     throttle_mode: Literal["fixed", "airspeed"] = "fixed"
     throttle_fixed: float | None = field(default=None, metadata=_check(
         lambda v: 0.0 <= v <= 1.0, "a throttle in [0, 1]"))
     tas_ref_m_s: float | None = field(default=None, metadata=_check(
         lambda v: 10.0 <= v <= 80.0, "an airspeed in [10, 80] m/s"))
+    loops: InnerLoopParams = field(default_factory=InnerLoopParams)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -347,23 +351,22 @@ class AeroFactorsSpec:
 
 @dataclass(frozen=True, kw_only=True)
 class ActuatorFaultSpec:
-    """An actuator failure from ``start_s`` on.
+    """An actuator failure from ``start_s`` on (JSBSim actuator malfunction properties).
 
     Attributes
     ----------
     surface : {"aileron", "elevator", "rudder"}
-    mode : {"stuck", "hardover"}
-        ``stuck`` freezes the surface where it is; ``hardover`` drives it to its stop.
+    mode : {"stuck", "hardover", "zero"}
+        ``stuck`` freezes the servo where it is; ``hardover`` drives it to its ±50° stop on
+        the side it is deflected to at the failure instant (JSBSim's ``fail_hardover``), which
+        the ±25° surface stop then limits; ``zero`` centres it.
     start_s : float
         Failure time, s after trim.
-    direction : int
-        Hard-over direction, +1 or −1 (ignored when stuck).
     """
 
     surface: Literal["aileron", "elevator", "rudder"] = "aileron"
-    mode: Literal["stuck", "hardover"] = "stuck"
+    mode: Literal["stuck", "hardover", "zero"] = "stuck"
     start_s: float = _fnonneg()
-    direction: int = field(default=1, metadata=_check(lambda v: v in (-1, 1), "+1 or -1"))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -449,6 +452,7 @@ class Scenario:
     guidance: GuidanceConfig = field(default=MISSING)
     autopilot: AutopilotConfig = AutopilotConfig()
     sensors: SensorParams = field(default_factory=SensorParams)
+    navigation: NavParams = field(default_factory=NavParams)
     disturbances: DisturbancesConfig = DisturbancesConfig()
     faults: FaultsConfig = FaultsConfig()
     limits: LimitsConfig = LimitsConfig()
@@ -470,22 +474,49 @@ class Scenario:
 
 def _validate_law(sc: Scenario, err) -> None:
     """The law must exist and accept the parameters (checked by the guidance library)."""
-    try:
-        from guidance.laws import LAWS, make_params
-    except ImportError:  # the guidance library is not installed: nothing to check against
-        return
+    from guidance.laws import LAWS
     if sc.guidance.law not in LAWS:
         err("guidance.law", f"one of {sorted(LAWS)}", repr(sc.guidance.law))
         return
     try:
-        make_params(sc.guidance.law, **dict(sc.guidance.params))
-    except (TypeError, ValueError) as exc:
-        err("guidance.params", f"parameters that {sc.guidance.law} accepts", str(exc))
-    if sc.initial.chie_on_sliding_surface:
-        p = dict(sc.guidance.params)
-        if "c1" not in p or "c2" not in p:
-            err("initial.chie_on_sliding_surface", "guidance.params with c1 and c2",
-                "no c1/c2 in guidance.params")
+        p = law_params(sc)
+    except ValueError as exc:   # make_params names the file and the field itself
+        raise ScenarioError(str(exc)) from None
+    if sc.initial.chie_on_sliding_surface and sliding_surface_coeffs(p) is None:
+        err("initial.chie_on_sliding_surface", "a law with a surface s1 = chi_e + c1 atan(c2 "
+            "y_e) (c1 and c2 parameters)", f"law {sc.guidance.law!r}")
+
+
+def law_params(sc: Scenario):
+    """The law's parameter dataclass, built by :func:`guidance.laws.make_params`.
+
+    A law with a ``phi_max_rad`` parameter that the file does not set gets the scenario's
+    ``guidance.phi_ref_limit_rad``, so that the law and the harness limit agree.
+    """
+    from dataclasses import fields as dc_fields
+
+    from guidance.laws import LAWS, make_params
+    values = dict(sc.guidance.params)
+    names = {f.name for f in dc_fields(LAWS[sc.guidance.law].params_type)}
+    if "phi_max_rad" in names and "phi_max_rad" not in values:
+        values["phi_max_rad"] = sc.guidance.phi_ref_limit_rad
+    return make_params(sc.guidance.law, values,
+                       source=f"{sc.source or 'scenario'}: guidance.params")
+
+
+def sliding_surface_coeffs(params) -> tuple[float, float] | None:
+    """(c1, c2 in 1/m) of a law with the nonlinear surface (5.1), or None."""
+    c1 = getattr(params, "c1", None)
+    c2 = getattr(params, "c2_per_m", getattr(params, "c2", None))
+    return None if c1 is None or c2 is None else (float(c1), float(c2))
+
+
+def initial_course_error_rad(sc: Scenario) -> float:
+    """χe(0), rad: given, or on the sliding surface χe = −c1·atan(c2·ye(0)) of (5.1)/(6.1)."""
+    if not sc.initial.chie_on_sliding_surface:
+        return sc.initial.chie_rad
+    c1, c2 = sliding_surface_coeffs(law_params(sc))
+    return -c1 * math.atan(c2 * sc.initial.ye_m)
 
 
 # --------------------------------------------------------------------------------------------
@@ -522,7 +553,7 @@ def _describe(v: Any) -> str:
     return f"{type(v).__name__} {v!r}"
 
 
-def _convert(tp: Any, raw: Any, path: str, ctx: _Ctx) -> Any:
+def _convert(tp: Any, raw: Any, path: str, ctx: _Ctx, base: Any = None) -> Any:
     """Convert one raw TOML value to the annotated type, or fail naming the field."""
     origin = typing.get_origin(tp)
     args = typing.get_args(tp)
@@ -530,7 +561,14 @@ def _convert(tp: Any, raw: Any, path: str, ctx: _Ctx) -> Any:
         inner = [a for a in args if a is not type(None)]
         if raw is None:
             return None
-        return _convert(inner[0], raw, path, ctx)
+        if len(inner) == 1:
+            return _convert(inner[0], raw, path, ctx, base)
+        for alt in inner:      # the first alternative that accepts the value
+            try:
+                return _convert(alt, raw, path, ctx, base)
+            except ScenarioError:
+                continue
+        ctx.fail(path, " or ".join(getattr(a, "__name__", str(a)) for a in inner), _describe(raw))
     if origin is Literal:
         if raw not in args:
             ctx.fail(path, "one of " + ", ".join(repr(a) for a in args), _describe(raw))
@@ -555,7 +593,7 @@ def _convert(tp: Any, raw: Any, path: str, ctx: _Ctx) -> Any:
     if is_dataclass(tp):
         if not isinstance(raw, dict):
             ctx.fail(path, f"a table ([{path}])", _describe(raw))
-        return _build(tp, raw, path, ctx)
+        return _build(tp, raw, path, ctx, base)
     if tp is float:
         if isinstance(raw, bool) or not isinstance(raw, (int, float)):
             ctx.fail(path, "a number", _describe(raw))
@@ -575,11 +613,16 @@ def _convert(tp: Any, raw: Any, path: str, ctx: _Ctx) -> Any:
     raise TypeError(f"schema type {tp!r} not handled")  # a bug in this module, not in a file
 
 
-def _build(cls: type, raw: dict, prefix: str, ctx: _Ctx) -> Any:
-    """Build dataclass ``cls`` from table ``raw``, validating every key."""
+def _build(cls: type, raw: dict, prefix: str, ctx: _Ctx, base: Any = None) -> Any:
+    """Build dataclass ``cls`` from table ``raw``, validating every key.
+
+    Keys the table does not give take their value from ``base`` (the default instance of a
+    nested table) when there is one, else from the field's default.
+    """
     hints = typing.get_type_hints(cls)
-    flds = {f.name: f for f in fields(cls) if not f.metadata.get("internal")}
+    flds = {f.name: f for f in fields(cls)}
     raw = dict(raw)
+
     shown_as: dict[str, str] = {}
     # degree aliases: a _deg key becomes the _rad field
     for deg_key, rad_key in _DEG_ALIASES.items():
@@ -607,10 +650,21 @@ def _build(cls: type, raw: dict, prefix: str, ctx: _Ctx) -> Any:
         key = shown_as.get(name, name)
         p = f"{prefix}.{key}" if prefix else key
         if name not in raw:
-            if f.default is MISSING and f.default_factory is MISSING:
+            if base is not None:
+                kwargs[name] = getattr(base, name)
+            elif f.default is MISSING and f.default_factory is MISSING:
                 ctx.fail(p, "a value (this field is required)", "nothing")
             continue
-        v = _convert(hints[name], raw[name], p, ctx)
+        sub_base = None
+        if base is not None:
+            sub_base = getattr(base, name)
+        elif f.default is not MISSING:
+            sub_base = f.default
+        elif f.default_factory is not MISSING:
+            sub_base = f.default_factory()
+        if not is_dataclass(sub_base):
+            sub_base = None
+        v = _convert(hints[name], raw[name], p, ctx, sub_base)
         chk = f.metadata.get("check")
         if chk is not None and v is not None:
             if isinstance(v, float) and not math.isfinite(v):
@@ -710,8 +764,11 @@ def scenario_from_dict(raw: Mapping[str, Any], *, file: str = "<dict>",
     if "name" not in raw and default_name is not None:
         raw["name"] = default_name
     ctx = _Ctx(file)
-    sc = _build(Scenario, raw, "", ctx)
-    return replace(sc, source=file)
+    if "source" in raw:
+        ctx.fail("source", "no 'source' key (it is set to the file's path by the loader)",
+                 repr(raw["source"]))
+    raw["source"] = file
+    return _build(Scenario, raw, "", ctx)
 
 
 def load_scenario(name_or_path: str | Path, overrides: Mapping[str, Any] | None = None

@@ -1,0 +1,459 @@
+"""The stepping loop: one scenario, one ``FGFDMExec``, the mission computer at its rates.
+
+Order of work on a base tick where blocks are due (Appendix A Table 7's calling order):
+events (gusts, failures) → sensors sample the truth → navigation → path manager → lateral
+guidance (φ_ref) → longitudinal guidance / altitude loop (θ_ref) → inner loops (servo
+commands written to JSBSim) → telemetry row and end-of-run checks; then JSBSim steps
+``stride`` times in a tight loop to the next tick where anything can be due.
+
+Guidance engages at the first lateral-guidance tick at or after ``sim.guidance_delay_s``
+when the navigation solution is complete; until then the autopilot holds the trimmed,
+wings-level flight (φ_ref = 0, θ_ref from the altitude loop on the initial altitude).
+"""
+from __future__ import annotations
+
+import math
+import signal
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from guidance.geodesy import enu_to_geodetic
+from guidance.laws import LAWS
+from guidance.messages import GuidanceCommand, MeasuredMotion, PathErrors
+from guidance.path_manager import Mission, PathManager, mission_from_local
+from harness import disturbances, logs
+from harness.airframe import new_fdm, trim_level
+from harness.inner_loops import Autopilot
+from harness.jsbsim_io import JSBSimIO
+from harness.messages import AutopilotReference, NavState, SurfaceCommand
+from harness.metrics import compute_metrics
+from harness.navigation import Navigator
+from harness.scenario import (Scenario, initial_course_error_rad, law_params, to_plain)
+from harness.scheduler import Scheduler
+from harness.sensors import SENSOR_NAMES, SensorSuite
+
+#: Order in which the seed sequence is split (never reorder: it changes every noise source).
+SEED_STREAMS = ("sensors", "jsbsim")
+
+#: Telemetry columns: (name, kind). The issue's list first, then extras; units in every name.
+TELEMETRY_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("t_s", "f8"),
+    ("north_m", "f8"), ("east_m", "f8"), ("alt_m", "f8"), ("lat_deg", "f8"), ("lon_deg", "f8"),
+    ("phi_rad", "f8"), ("theta_rad", "f8"), ("psi_rad", "f8"),
+    ("p_rad_s", "f8"), ("q_rad_s", "f8"), ("r_rad_s", "f8"),
+    ("tas_m_s", "f8"), ("vg_m_s", "f8"), ("chi_rad", "f8"), ("gamma_rad", "f8"),
+    ("alpha_rad", "f8"), ("beta_rad", "f8"),
+    ("wind_n_m_s", "f8"), ("wind_e_m_s", "f8"), ("wind_d_m_s", "f8"),
+    ("ye_m", "f8"), ("chie_rad", "f8"), ("ze_m", "f8"), ("gammae_rad", "f8"),
+    ("s1", "f8"), ("s2", "f8"), ("leg", "i8"),
+    ("phi_ref_rad", "f8"), ("theta_ref_rad", "f8"),
+    ("aileron_cmd_rad", "f8"), ("elevator_cmd_rad", "f8"), ("rudder_cmd_rad", "f8"),
+    ("throttle_cmd", "f8"),
+    ("aileron_rad", "f8"), ("elevator_rad", "f8"), ("rudder_rad", "f8"),
+    # extras
+    ("guidance_engaged", "b1"), ("chip_rad", "f8"), ("he_m", "f8"), ("alt_ref_m", "f8"),
+    ("alt_agl_m", "f8"), ("nz_g", "f8"), ("qbar_pa", "f8"),
+    ("nav_lat_deg", "f8"), ("nav_lon_deg", "f8"), ("nav_alt_m", "f8"),
+    ("nav_phi_rad", "f8"), ("nav_theta_rad", "f8"), ("nav_psi_rad", "f8"),
+    ("nav_vg_m_s", "f8"), ("nav_chi_rad", "f8"), ("nav_gamma_rad", "f8"),
+    ("nav_tas_m_s", "f8"), ("nav_gps_valid", "b1"),
+    # when each block last ran / which sample it last had (for measuring rates from the log)
+    ("lat_guidance_t_s", "f8"), ("lon_guidance_t_s", "f8"), ("inner_loop_t_s", "f8"),
+    ("ahrs_sample_t_s", "f8"), ("gps_fix_t_s", "f8"), ("altimeter_sample_t_s", "f8"),
+    ("airspeed_sample_t_s", "f8"),
+)
+COLUMN_NAMES = tuple(c[0] for c in TELEMETRY_COLUMNS)
+NAN = math.nan
+
+
+class RunInterrupted(Exception):
+    """Raised inside the loop by SIGTERM (Ctrl-C raises KeyboardInterrupt)."""
+
+
+@dataclass
+class RunOutcome:
+    """How a run ended and where its files are."""
+
+    out_dir: Path
+    status: str                     # completed | terminated | interrupted
+    reason: str
+    metrics: dict[str, float]
+    rows: int
+    wall_time_s: float
+    sim_time_s: float
+    run_info: dict[str, Any] = field(default_factory=dict)
+
+
+def seeds_for(seed: int) -> dict[str, np.random.SeedSequence]:
+    """The scenario seed's child sequences, one per stream of :data:`SEED_STREAMS`."""
+    return dict(zip(SEED_STREAMS, np.random.SeedSequence(seed).spawn(len(SEED_STREAMS))))
+
+
+def jsbsim_seed(seq: np.random.SeedSequence) -> int:
+    """A non-negative 31-bit integer for JSBSim's ``simulation/randomseed``."""
+    return int(seq.generate_state(1, dtype=np.uint32)[0] & 0x7FFFFFFF)
+
+
+def build_mission(sc: Scenario) -> Mission:
+    """The guidance library's Mission from the scenario's local-frame waypoints."""
+    m = sc.mission
+    kw: dict[str, Any] = {}
+    if m.loiter is not None:
+        lo = m.loiter
+        kw["loiter"] = {"centre_ned_m": (lo.center_north_m, lo.center_east_m, lo.alt_msl_m),
+                        "radius_m": lo.radius_m, "clockwise": lo.clockwise}
+    if m.leg_switch_distance_m is not None:
+        kw["switch_distance_m"] = m.leg_switch_distance_m
+    pts = [(w.north_m, w.east_m, w.alt_msl_m) for w in m.waypoints]
+    try:
+        return mission_from_local(m.origin_lat_deg, m.origin_lon_deg, 0.0, pts, **kw)
+    except ValueError as exc:
+        raise ValueError(f"{sc.source}: field 'mission': {exc}") from None
+
+
+@dataclass(frozen=True)
+class InitialPose:
+    """Initial position and course in the local frame (from the scenario's relative IC)."""
+
+    north_m: float
+    east_m: float
+    alt_msl_m: float
+    lat_deg: float
+    lon_deg: float
+    course_rad: float
+    chip_rad: float
+    chie_rad: float
+
+
+def initial_pose(sc: Scenario) -> InitialPose:
+    """Place the aircraft ``ye_m`` to the right of the first leg (or the loiter circle),
+    ``along_track_m`` along it, flying the course χp + χe(0)."""
+    m, ic = sc.mission, sc.initial
+    chie = initial_course_error_rad(sc)
+    if len(m.waypoints) >= 2:
+        a, b = m.waypoints[0], m.waypoints[1]
+        dn, de = b.north_m - a.north_m, b.east_m - a.east_m
+        length = math.hypot(dn, de)
+        un, ue = dn / length, de / length
+        # right of the path direction (un, ue) is (−ue, un)  (thesis Fig. 3.2: ye > 0 right)
+        n = a.north_m + ic.along_track_m * un - ic.ye_m * ue
+        e = a.east_m + ic.along_track_m * ue + ic.ye_m * un
+        chip = math.atan2(ue, un)
+        frac = ic.along_track_m / length
+        path_alt = a.alt_msl_m + (b.alt_msl_m - a.alt_msl_m) * min(max(frac, 0.0), 1.0)
+    else:
+        lo = m.loiter
+        sigma = 1.0 if lo.clockwise else -1.0
+        # clockwise: ye = R − d (centre on the right); anticlockwise: ye = d − R
+        d = lo.radius_m - sigma * ic.ye_m
+        if d <= 0.0:
+            raise ValueError(f"{sc.source}: field 'initial.ye_m': the start must be outside the "
+                             f"loiter centre (|ye| < radius), got ye = {ic.ye_m} m")
+        bearing = ic.along_track_m / lo.radius_m           # along the circle from north
+        n = lo.center_north_m + d * math.cos(bearing)
+        e = lo.center_east_m + d * math.sin(bearing)
+        chip = bearing + sigma * math.pi / 2.0
+        path_alt = lo.alt_msl_m
+    alt = path_alt if ic.alt_msl_m is None else ic.alt_msl_m
+    lat, lon, _ = enu_to_geodetic(e, n, 0.0, m.origin_lat_deg, m.origin_lon_deg, 0.0)
+    return InitialPose(n, e, alt, lat, lon, math.remainder(chip + chie, 2 * math.pi),
+                       chip, chie)
+
+
+def _motion(nav: NavState) -> MeasuredMotion:
+    """What guidance measures of the motion (navigation solution; no wind estimate)."""
+    return MeasuredMotion(vg_m_s=nav.vg_m_s, chi_rad=nav.chi_rad, gamma_rad=nav.gamma_rad,
+                          va_m_s=nav.tas_m_s)
+
+
+def _nav_complete(nav: NavState) -> bool:
+    return (math.isfinite(nav.lat_deg) and math.isfinite(nav.lon_deg)
+            and math.isfinite(nav.alt_msl_m) and math.isfinite(nav.chi_rad)
+            and math.isfinite(nav.phi_rad))
+
+
+class Runner:
+    """One run of one scenario. Build it, then call :meth:`run`.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Validated scenario (after any overrides).
+    out_dir : Path
+        Existing, empty directory for the run's files.
+    on_progress : callable, optional
+        Called as ``on_progress(t_s, duration_s)`` about once per simulated second.
+    """
+
+    def __init__(self, scenario: Scenario, out_dir: Path,
+                 on_progress: Callable[[float, float], None] | None = None):
+        self.sc = sc = scenario
+        self.out_dir = Path(out_dir)
+        self.on_progress = on_progress
+        dt = sc.sim.dt_s
+        r = sc.rates
+        rates = {name: getattr(sc.sensors, name).rate_hz for name in SENSOR_NAMES}
+        rates.update(lateral=r.lateral_guidance_hz, longitudinal=r.longitudinal_guidance_hz,
+                     inner=r.inner_loop_hz, telemetry=r.telemetry_hz)
+        self.sched = Scheduler(dt, rates)
+        self.law = LAWS[sc.guidance.law]
+        self.law_params = law_params(sc)
+        self.lat_law = "lateral" in self.law.axes
+        self.lon_law = "longitudinal" in self.law.axes
+        self.pose = initial_pose(sc)
+        self.mission = build_mission(sc)
+        self.seeds = seeds_for(sc.sim.seed)
+
+    # ------------------------------------------------------------------ set-up
+    def _setup(self) -> None:
+        sc, pose = self.sc, self.pose
+        self.fdm = new_fdm(sc.sim.dt_s)
+        m = sc.mission
+        self.io = io = JSBSimIO(self.fdm, m.origin_lat_deg, m.origin_lon_deg, 0.0)
+        io.set_random_seed(jsbsim_seed(self.seeds["jsbsim"]))
+        io.set("ic/terrain-elevation-ft", m.ground_alt_msl_m / 0.3048)
+        disturbances.apply_aircraft_faults(io, sc)
+        d = sc.disturbances
+        psi = disturbances.wind_triangle_heading_rad(pose.course_rad, sc.initial.tas_m_s,
+                                                     d.wind_n_m_s, d.wind_e_m_s)
+        self.trim = trim_level(self.fdm, tas_m_s=sc.initial.tas_m_s, alt_msl_m=pose.alt_msl_m,
+                               psi_rad=psi, lat_deg=pose.lat_deg, lon_deg=pose.lon_deg,
+                               wind_ned_m_s=(d.wind_n_m_s, d.wind_e_m_s, d.wind_d_m_s),
+                               gamma_rad=sc.initial.gamma_rad)
+        io.set_terrain_elevation(m.ground_alt_msl_m)
+        disturbances.apply_after_trim(io, sc)
+        self.events = disturbances.timed_events(io, sc, sc.sim.dt_s, self.sched.stride)
+        self.sensors = SensorSuite(sc.sensors, self.seeds["sensors"])
+        self.nav = Navigator(sc.navigation, self.sensors)
+        self.pm = PathManager(self.mission)
+        ap = sc.autopilot
+        loops = replace(ap.loops, phi_ref_max_rad=sc.guidance.phi_ref_limit_rad)
+        self.inner = Autopilot(loops, self.trim, inner_dt_s=1.0 / sc.rates.inner_loop_hz,
+                               outer_dt_s=1.0 / sc.rates.longitudinal_guidance_hz)
+        self.throttle_fixed = (NAN if ap.throttle_mode == "airspeed" else
+                               (ap.throttle_fixed if ap.throttle_fixed is not None
+                                else self.trim.throttle_norm))
+        self.tas_ref = ap.tas_ref_m_s if ap.tas_ref_m_s is not None else sc.initial.tas_m_s
+
+    # ------------------------------------------------------------------ loop
+    def run(self) -> RunOutcome:
+        """Fly the scenario; always writes telemetry, run.json and metrics.json."""
+        sc = self.sc
+        wall0 = time.perf_counter()
+        started = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+        info: dict[str, Any] = {
+            "scenario": to_plain(sc), "scenario_name": sc.name, "seed": sc.sim.seed,
+            "status": "running", "reason": "", "started_at": started,
+            "code_commit": logs.git_commit(), "versions": logs.versions(),
+            "base_dt_s": sc.sim.dt_s, "block_periods_ticks": dict(self.sched.periods),
+            "telemetry_columns": list(COLUMN_NAMES),
+        }
+        logs.write_json(self.out_dir / logs.RUN_FILE, info)
+        writer = logs.TelemetryWriter(self.out_dir / logs.TELEMETRY_FILE, TELEMETRY_COLUMNS)
+        status, reason, t_end = "completed", "", 0.0
+        old_term = None
+        if threading.current_thread() is threading.main_thread():
+            def _on_term(signum, frame):
+                raise RunInterrupted("SIGTERM")
+            old_term = signal.signal(signal.SIGTERM, _on_term)
+        try:
+            self._setup()
+            info["trim"] = {f.name: getattr(self.trim, f.name) for f in fields(self.trim)} \
+                if hasattr(self.trim, "__dataclass_fields__") else repr(self.trim)
+            info["initial_pose"] = to_plain(self.pose)
+            status, reason, t_end = self._loop(writer)
+        except KeyboardInterrupt:
+            status, reason = "interrupted", "keyboard interrupt (SIGINT)"
+        except RunInterrupted as exc:
+            status, reason = "interrupted", str(exc)
+        except Exception as exc:   # record the failure in run.json, then re-raise
+            status, reason = "error", f"{type(exc).__name__}: {exc}"
+            raise
+        finally:
+            if old_term is not None:
+                signal.signal(signal.SIGTERM, old_term)
+            writer.close()
+            t_end = getattr(self, "_t_last", t_end)
+            wall = time.perf_counter() - wall0
+            metrics: dict[str, float] = {}
+            if writer.rows:
+                import pandas as pd
+                df = pd.read_parquet(self.out_dir / logs.TELEMETRY_FILE)
+                metrics = compute_metrics(
+                    df, settle_threshold_m=sc.metrics.settle_threshold_m,
+                    steady_window_s=sc.metrics.steady_window_s,
+                    vertical=self.lon_law or None)
+            metrics["status"] = status
+            logs.write_json(self.out_dir / logs.METRICS_FILE, metrics)
+            info.update(status=status, reason=reason, wall_time_s=wall, sim_time_s=t_end,
+                        telemetry_rows=writer.rows,
+                        finished_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
+            logs.write_json(self.out_dir / logs.RUN_FILE, info)
+        return RunOutcome(self.out_dir, status, reason, metrics, writer.rows, wall, t_end, info)
+
+    def _loop(self, writer: logs.TelemetryWriter) -> tuple[str, str, float]:
+        sc, sched, io = self.sc, self.sched, self.io
+        fdm_run = self.fdm.run
+        sensors, nav_, pm, inner = self.sensors, self.nav, self.pm, self.inner
+        lim = sc.limits
+        n_ticks = sched.ticks(sc.sim.duration_s)
+        stride = sched.stride
+        cycle = sched.cycle()
+        hyper = sched.hyperperiod
+        engage_tick = sched.ticks(sc.sim.guidance_delay_s)
+        phi_limit = sc.guidance.phi_ref_limit_rad
+        events = list(self.events)
+        law_fn, law_p = self.law.fn, self.law_params
+        sensor_set = set(SENSOR_NAMES)
+        progress_every = max(1, sched.ticks(1.0) // stride) * stride
+
+        engaged = False
+        truth = None
+        nav: NavState | None = None
+        err: PathErrors | None = None
+        cmd_lat = GuidanceCommand()
+        cmd_lon = GuidanceCommand()
+        phi_ref = 0.0
+        alt_ref = self.pose.alt_msl_m
+        theta_ref = self.trim.theta_rad
+        surf = SurfaceCommand(self.trim.aileron_rad, self.trim.elevator_rad,
+                              self.trim.rudder_rad, self.trim.throttle_norm)
+        t_lat = t_lon = t_inner = NAN
+        sample_t = {n: NAN for n in SENSOR_NAMES}
+        tick = 0
+        self._t_last = 0.0
+        while tick <= n_ticks:
+            t = tick * sched.dt_s
+            while events and events[0].tick <= tick:
+                events.pop(0).action()
+            due = cycle[(tick % hyper) // stride]
+            if due:
+                truth = None
+                need_nav = False
+                for name in due:
+                    if name in sensor_set:
+                        if truth is None:
+                            truth = io.truth(t)
+                        sensors.sample(name, truth)
+                    elif name != "telemetry":
+                        need_nav = True
+                if need_nav:
+                    nav = nav_.update(t)
+                    ok = _nav_complete(nav)
+                    lat_due = "lateral" in due
+                    lon_due = "longitudinal" in due
+                    if (lat_due or lon_due) and ok:
+                        motion = _motion(nav)
+                        err = pm.update(nav.lat_deg, nav.lon_deg, nav.alt_msl_m, motion)
+                        if lat_due and not engaged and tick >= engage_tick:
+                            engaged = True
+                        if err.he_m == err.he_m:
+                            alt_ref = nav.alt_msl_m - err.he_m
+                        if lat_due:
+                            t_lat = t
+                            if engaged and self.lat_law:
+                                cmd_lat = law_fn(err, motion, law_p)
+                                phi_ref = max(-phi_limit, min(phi_limit, cmd_lat.phi_ref_rad))
+                        if lon_due:
+                            t_lon = t
+                            th = NAN
+                            if engaged and self.lon_law:
+                                cmd_lon = law_fn(err, motion, law_p)
+                                th = cmd_lon.theta_ref_rad
+                            # θ_ref: the law's (limited) or, if NaN, the altitude loop's
+                            theta_ref = inner.update_outer(AutopilotReference(
+                                phi_ref_rad=phi_ref, theta_ref_rad=th, alt_ref_m=alt_ref),
+                                nav)
+                    if "inner" in due and math.isfinite(nav.phi_rad):
+                        t_inner = t
+                        ref = AutopilotReference(phi_ref_rad=phi_ref, theta_ref_rad=theta_ref,
+                                                 alt_ref_m=alt_ref, tas_ref_m_s=self.tas_ref,
+                                                 throttle_fixed=self.throttle_fixed)
+                        surf = inner.update_inner(ref, nav)
+                        io.write_surfaces(surf)
+                if "telemetry" in due:
+                    if truth is None:
+                        truth = io.truth(t)
+                    for n in SENSOR_NAMES:
+                        s = sensors.latest(n, t)
+                        sample_t[n] = s.t_s if s is not None else NAN
+                    self._t_last = t
+                    row = self._row(truth, nav, err, engaged, cmd_lat, cmd_lon, phi_ref,
+                                    theta_ref, alt_ref, surf, t_lat, t_lon, t_inner, sample_t)
+                    writer.append(row)
+                    end = self._check_end(truth, err, engaged, lim)
+                    if end is not None:
+                        return "terminated", end, t
+                    if tick % progress_every == 0 and self.on_progress is not None:
+                        self.on_progress(t, sc.sim.duration_s)
+            if tick == n_ticks:
+                break
+            for _ in range(stride):
+                fdm_run()
+            tick += stride
+        return "completed", "", self._t_last
+
+    def _row(self, tr, nav, err, engaged, cmd_lat, cmd_lon, phi_ref, theta_ref, alt_ref,
+             surf, t_lat, t_lon, t_inner, sample_t) -> list[float]:
+        io = self.io
+        a, e, r = io.surfaces()
+        if err is None:
+            ye = chie = ze = gammae = chip = he = NAN
+            leg = -1
+        else:
+            ye, chie, ze, gammae = err.ye_m, err.chie_rad, err.ze_m, err.gammae_rad
+            chip, he, leg = err.chip_rad, err.he_m, err.leg_index
+        s1 = cmd_lat.s1 if engaged else NAN
+        s2 = cmd_lon.s2 if engaged and self.lon_law else (cmd_lat.s2 if engaged else NAN)
+        if nav is None:
+            nv = (NAN,) * 10 + (0.0,)
+        else:
+            nv = (nav.lat_deg, nav.lon_deg, nav.alt_msl_m, nav.phi_rad, nav.theta_rad,
+                  nav.psi_rad, nav.vg_m_s, nav.chi_rad, nav.gamma_rad, nav.tas_m_s,
+                  1.0 if nav.gps_valid else 0.0)
+        return [
+            tr.t_s, tr.north_m, tr.east_m, tr.alt_msl_m, tr.lat_deg, tr.lon_deg,
+            tr.phi_rad, tr.theta_rad, tr.psi_rad, tr.p_rad_s, tr.q_rad_s, tr.r_rad_s,
+            tr.tas_m_s, tr.vg_m_s, tr.chi_rad, tr.gamma_rad, tr.alpha_rad, tr.beta_rad,
+            tr.wind_n_m_s, tr.wind_e_m_s, tr.wind_d_m_s,
+            ye, chie, ze, gammae, s1, s2, leg,
+            phi_ref, theta_ref,
+            surf.aileron_rad, surf.elevator_rad, surf.rudder_rad, surf.throttle_norm,
+            a, e, r,
+            1.0 if engaged else 0.0, chip, he, alt_ref,
+            io.alt_agl_m(), tr.nz_g, tr.qbar_pa,
+            *nv,
+            t_lat, t_lon, t_inner,
+            sample_t["ahrs"], sample_t["gps"], sample_t["altimeter"], sample_t["airspeed"],
+        ]
+
+    @staticmethod
+    def _state_finite(tr) -> bool:
+        return all(math.isfinite(v) for v in (
+            tr.lat_deg, tr.lon_deg, tr.alt_msl_m, tr.phi_rad, tr.theta_rad, tr.psi_rad,
+            tr.p_rad_s, tr.q_rad_s, tr.r_rad_s, tr.tas_m_s, tr.alpha_rad, tr.beta_rad))
+
+    def _check_end(self, tr, err, engaged, lim) -> str | None:
+        """Reason to terminate now, or None."""
+        if not self._state_finite(tr):
+            return f"nan: non-finite aircraft state at t = {tr.t_s:.2f} s"
+        agl = self.io.alt_agl_m()
+        if agl < lim.alt_min_agl_m:
+            return (f"ground impact: height {agl:.1f} m above terrain < "
+                    f"alt_min_agl_m = {lim.alt_min_agl_m:g} m at t = {tr.t_s:.2f} s")
+        if abs(tr.alpha_rad) > lim.alpha_max_rad:
+            return (f"stall: |alpha| = {math.degrees(abs(tr.alpha_rad)):.1f} deg > "
+                    f"alpha_max = {math.degrees(lim.alpha_max_rad):.1f} deg at t = {tr.t_s:.2f} s")
+        if not (lim.nz_min_g <= tr.nz_g <= lim.nz_max_g):
+            return (f"load factor: nz = {tr.nz_g:.2f} g outside [{lim.nz_min_g:g}, "
+                    f"{lim.nz_max_g:g}] g at t = {tr.t_s:.2f} s")
+        if err is not None and engaged and abs(err.ye_m) > lim.ye_max_m:
+            return (f"divergence: |ye| = {abs(err.ye_m):.0f} m > ye_max_m = {lim.ye_max_m:g} m "
+                    f"at t = {tr.t_s:.2f} s")
+        return None
