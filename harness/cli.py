@@ -1,0 +1,93 @@
+"""``run-scenario``: fly one scenario and write its run directory.
+
+    run-scenario NAME_OR_PATH [--out DIR] [--seed N] [--set key=value ...] [--no-plots]
+    run-scenario --list
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from harness.scenario import ScenarioError, list_scenarios, parse_override
+
+#: Metrics shown in the one-screen summary, with their display format.
+SUMMARY_METRICS = (
+    ("settle_time_10m_s", "settle to 10 m", "{:.2f} s"),
+    ("max_abs_phi_ref_deg", "peak |phi_ref|", "{:.1f} deg"),
+    ("ye_at_max_phi_ref_m", "ye at peak phi_ref", "{:.1f} m"),
+    ("overshoot_m", "overshoot", "{:.2f} m"),
+    ("steady_ye_rms_m", "steady ye rms", "{:.2f} m"),
+    ("steady_ye_max_m", "steady |ye| max", "{:.2f} m"),
+    ("max_abs_s1", "max |s1|", "{:.3f}"),
+    ("settle_time_ze_s", "ze settle", "{:.2f} s"),
+    ("max_abs_ze_m", "max |ze|", "{:.1f} m"),
+    ("steady_ze_rms_m", "steady ze rms", "{:.2f} m"),
+    ("max_abs_s2", "max |s2|", "{:.3f}"),
+)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="run-scenario", description=(
+        "Fly a scenario on the JSBSim YAK-54 and write telemetry.parquet, run.json, "
+        "metrics.json and plots."))
+    p.add_argument("scenario", nargs="?", help="scenario name in scenarios/ or a TOML path")
+    p.add_argument("--out", metavar="DIR", help="run directory (default: a new "
+                   "runs/<scenario>-<YYYYmmdd-HHMMSS>[-N])")
+    p.add_argument("--seed", type=int, help="replace sim.seed")
+    p.add_argument("--set", dest="overrides", action="append", default=[],
+                   metavar="KEY=VALUE", help="override a scenario field by dotted path, "
+                   "value in TOML syntax (repeatable), e.g. --set guidance.params.k=0.3")
+    p.add_argument("--no-plots", action="store_true", help="do not write the figures")
+    p.add_argument("--list", action="store_true", help="list the scenarios and exit")
+    return p
+
+
+def _fmt(v, fmt: str) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "n/a"
+    return fmt.format(v)
+
+
+def run_scenario_main(argv: list[str] | None = None) -> int:
+    """Entry point of ``run-scenario``; returns the process exit code.
+
+    0: completed; 1: terminated (the reason is printed); 2: bad input; 130: interrupted.
+    """
+    args = _parser().parse_args(argv)
+    if args.list:
+        rows = list_scenarios()
+        width = max((len(n) for n, _ in rows), default=0)
+        for name, desc in rows:
+            print(f"{name:<{width}}  {desc}")
+        return 0
+    if not args.scenario:
+        _parser().print_usage(sys.stderr)
+        print("run-scenario: error: give a scenario name or path (or --list)", file=sys.stderr)
+        return 2
+    from harness.api import run_scenario
+    try:
+        overrides = dict(parse_override(s) for s in args.overrides)
+        res = run_scenario(args.scenario, out_dir=args.out, seed=args.seed,
+                           overrides=overrides, plots=not args.no_plots)
+    except (ScenarioError, ValueError) as exc:
+        print(f"run-scenario: error: {exc}", file=sys.stderr)
+        return 2
+    sc = res.scenario
+    print(f"scenario  {sc.name}  ({sc.description})")
+    print(f"law       {sc.guidance.law}  seed {sc.sim.seed}  duration {sc.sim.duration_s:g} s"
+          f"  wall {res.wall_time_s:.2f} s")
+    line = f"status    {res.status}"
+    if res.reason:
+        line += f": {res.reason}"
+    print(line)
+    for key, label, fmt in SUMMARY_METRICS:
+        if key in res.metrics:
+            print(f"  {label:<20} {_fmt(res.metrics[key], fmt)}")
+    print(f"files     {res.out_dir}/  (telemetry.parquet, run.json, metrics.json"
+          + (", " + ", ".join(p.name for p in res.plots) if res.plots else "") + ")")
+    return {"completed": 0, "terminated": 1, "interrupted": 130}.get(res.status, 1)
+
+
+if __name__ == "__main__":   # python -m harness.cli
+    sys.exit(run_scenario_main())

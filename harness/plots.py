@@ -1,0 +1,165 @@
+"""The thesis's figure set for one run (matplotlib, Agg backend, PNG files).
+
+* ``ground_track.png``: desired path (waypoints, loiter circle) and the flown track (truth),
+  north up (Figs. 6.19, 6.21, 6.25);
+* ``errors.png``: ye and χe against time (Figs. 6.13, 6.16);
+* ``phase_portrait.png``: χe against ye with the sliding surface χe = −c1 atan(c2 ye)
+  (Figs. 6.14, 6.17), when the law has one;
+* ``roll.png``: φ_ref, φ and δa against time (Figs. 6.15, 6.18);
+* ``vertical.png``: ze, γe, θ_ref / θ against time, when the run has vertical guidance
+  (Figs. 7.10-7.12).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+DEG = 180.0 / math.pi
+
+
+def _surface(meta: dict) -> tuple[float, float] | None:
+    params = meta.get("scenario", {}).get("guidance", {}).get("params", {})
+    c1, c2 = params.get("c1"), params.get("c2", params.get("c2_per_m"))
+    return (float(c1), float(c2)) if c1 is not None and c2 is not None else None
+
+
+def _engaged(df):
+    return df[df["guidance_engaged"]] if "guidance_engaged" in df.columns else df
+
+
+def plot_ground_track(df, meta: dict, path: Path) -> Path:
+    """Desired path and flown track, east (x) against north (y), m."""
+    fig, ax = plt.subplots(figsize=(7, 6))
+    mission = meta.get("scenario", {}).get("mission", {})
+    wps = mission.get("waypoints", [])
+    if wps:
+        ax.plot([w["east_m"] for w in wps], [w["north_m"] for w in wps], "k--o",
+                lw=1, ms=4, label="desired path")
+    lo = mission.get("loiter")
+    if lo:
+        a = np.linspace(0, 2 * np.pi, 361)
+        ax.plot(lo["center_east_m"] + lo["radius_m"] * np.sin(a),
+                lo["center_north_m"] + lo["radius_m"] * np.cos(a), "k--", lw=1,
+                label="loiter circle")
+    ax.plot(df["east_m"], df["north_m"], "b-", lw=1.5, label="flown (truth)")
+    ax.plot(df["east_m"].iloc[0], df["north_m"].iloc[0], "bs", label="start")
+    ax.set_xlabel("east, m")
+    ax.set_ylabel("north, m")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best")
+    ax.set_title(f"{meta.get('scenario_name', '')}: ground track")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_errors(df, meta: dict, path: Path) -> Path:
+    """ye and χe (as guidance saw them) against time."""
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    a1.plot(df["t_s"], df["ye_m"], "b-")
+    a1.axhline(0, color="k", lw=0.5)
+    a1.set_ylabel("y_e, m")
+    a1.grid(True, alpha=0.3)
+    a2.plot(df["t_s"], df["chie_rad"] * DEG, "r-")
+    a2.axhline(0, color="k", lw=0.5)
+    a2.set_ylabel("χ_e, deg")
+    a2.set_xlabel("t, s")
+    a2.grid(True, alpha=0.3)
+    a1.set_title(f"{meta.get('scenario_name', '')}: cross-track and course errors")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_phase_portrait(df, meta: dict, path: Path) -> Path | None:
+    """χe against ye with the sliding surface χe = −c1 atan(c2 ye) of (5.1)/(6.1)."""
+    cs = _surface(meta)
+    if cs is None:
+        return None
+    c1, c2 = cs
+    e = _engaged(df)
+    fig, ax = plt.subplots(figsize=(7, 5))
+    ye = e["ye_m"].to_numpy()
+    span = np.nanmax(np.abs(ye)) if np.isfinite(ye).any() else 100.0
+    y = np.linspace(-1.1 * span, 1.1 * span, 400)
+    ax.plot(y, -c1 * np.arctan(c2 * y) * DEG, "k--", label=f"s1 = 0 (c1 {c1:g}, c2 {c2:g})")
+    ax.plot(ye, e["chie_rad"] * DEG, "b-", label="flown")
+    if len(e):
+        ax.plot(ye[0], e["chie_rad"].iloc[0] * DEG, "bs", label="engage")
+    ax.set_xlabel("y_e, m")
+    ax.set_ylabel("χ_e, deg")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best")
+    ax.set_title(f"{meta.get('scenario_name', '')}: phase portrait")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_roll(df, meta: dict, path: Path) -> Path:
+    """φ_ref, φ (truth) and aileron deflection against time."""
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    a1.plot(df["t_s"], df["phi_ref_rad"] * DEG, "r-", label="φ_ref")
+    a1.plot(df["t_s"], df["phi_rad"] * DEG, "b-", label="φ")
+    a1.set_ylabel("roll, deg")
+    a1.grid(True, alpha=0.3)
+    a1.legend(loc="best")
+    a2.plot(df["t_s"], df["aileron_rad"] * DEG, "g-", label="δa (surface)")
+    a2.set_ylabel("δa, deg")
+    a2.set_xlabel("t, s")
+    a2.grid(True, alpha=0.3)
+    a1.set_title(f"{meta.get('scenario_name', '')}: roll reference, roll and aileron")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_vertical(df, meta: dict, path: Path) -> Path:
+    """ze, γe and θ_ref / θ against time."""
+    fig, axs = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    axs[0].plot(df["t_s"], df["ze_m"], "b-")
+    axs[0].set_ylabel("z_e, m")
+    axs[1].plot(df["t_s"], df["gammae_rad"] * DEG, "r-")
+    axs[1].set_ylabel("γ_e, deg")
+    axs[2].plot(df["t_s"], df["theta_ref_rad"] * DEG, "r-", label="θ_ref")
+    axs[2].plot(df["t_s"], df["theta_rad"] * DEG, "b-", label="θ")
+    axs[2].set_ylabel("pitch, deg")
+    axs[2].set_xlabel("t, s")
+    axs[2].legend(loc="best")
+    for a in axs:
+        a.grid(True, alpha=0.3)
+    axs[0].set_title(f"{meta.get('scenario_name', '')}: vertical errors and pitch")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def has_vertical(df, meta: dict) -> bool:
+    """Whether the run had vertical guidance (a law with the longitudinal axis)."""
+    return "s2" in df.columns and bool(np.isfinite(df["s2"].to_numpy(dtype=float)).any())
+
+
+def plot_run(run_dir: str | Path) -> list[Path]:
+    """Write the figure set of a run directory; returns the files written."""
+    from harness.api import load_run
+    run = load_run(run_dir)
+    df, meta, d = run.telemetry, run.meta, Path(run_dir)
+    out = [plot_ground_track(df, meta, d / "ground_track.png"),
+           plot_errors(df, meta, d / "errors.png"),
+           plot_phase_portrait(df, meta, d / "phase_portrait.png"),
+           plot_roll(df, meta, d / "roll.png")]
+    if has_vertical(df, meta):
+        out.append(plot_vertical(df, meta, d / "vertical.png"))
+    return [p for p in out if p is not None]
