@@ -36,9 +36,9 @@ TABLE_6_2 = {
 #: printed digits: 0.01 and 0.0005).
 C1_GRID_STRAIGHT = np.round(np.arange(0.50, 1.0 + 1e-9, 0.01), 4)
 C2_GRID_STRAIGHT = np.round(np.arange(0.005, 0.04 + 1e-9, 0.0005), 5)
-#: Circle grid (Figs. 6.7-6.8 do not print their axes): c1 0.1..1.0, c2 0.0005..0.01.
+#: Circle grid (Figs. 6.7-6.8 do not print their axes): c1 0.1..1.0, c2 0.0005..0.03.
 C1_GRID_CIRCLE = np.round(np.arange(0.10, 1.0 + 1e-9, 0.01), 4)
-C2_GRID_CIRCLE = np.round(np.arange(0.0005, 0.01 + 1e-9, 0.0005), 5)
+C2_GRID_CIRCLE = np.round(np.arange(0.0005, 0.03 + 1e-9, 0.0005), 5)
 #: Relative excess over the best length that still counts as "near optimum". The thesis
 #: does not define Table 6.2's last column; 3 % gives ranges close to the printed ones.
 NEAR_OPTIMUM_REL = 0.03
