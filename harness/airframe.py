@@ -1,10 +1,23 @@
-"""Where the aircraft lives and how a fresh JSBSim instance of it is made.
+"""Where the aircraft lives, how a fresh JSBSim instance of it is made, and how it is trimmed.
 
 This is part of the one place that speaks JSBSim (with :mod:`harness.jsbsim_io`): nothing
 past it uses feet, slugs or property strings.
+
+The YAK-54 model (``aircraft/yak54``) is documented in ``aircraft/yak54/README.md``.
+After :func:`trim_level` returns, the aircraft is driven only by
+
+* ``fcs/aileron-cmd-rad``, ``fcs/elevator-cmd-rad``, ``fcs/rudder-cmd-rad`` (servo commands,
+  rad of surface deflection, JSBSim signs: elevator trailing edge down, rudder trailing edge
+  left, aileron right-wing-down rolling moment positive), and
+* ``fcs/throttle-cmd-norm`` (0..1),
+
+and the surfaces read back on ``fcs/aileron-pos-rad``, ``fcs/elevator-pos-rad``,
+``fcs/rudder-pos-rad``.
 """
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import jsbsim
@@ -15,7 +28,104 @@ ROOT = Path(__file__).resolve().parents[1]
 JSBSIM_ROOT = ROOT
 AIRCRAFT_NAME = "yak54"
 
+FT_M = 0.3048                 # m per ft (exact)
+LBF_N = 4.4482216152605       # N per lbf (exact)
+
+#: Default trim location. The thesis does not say where it flew; 33.6 N, 73.0 E
+#: (Islamabad/Rawalpindi area) is the project's default, at the thesis's 500 m MSL.
+DEFAULT_LAT_DEG = 33.6
+DEFAULT_LON_DEG = 73.0
+DEFAULT_ALT_MSL_M = 500.0
+
+#: Surfaces of the model, in the order of :class:`TrimResult`'s fields.
+SURFACES = ("aileron", "elevator", "rudder")
+#: JSBSim's normalised channels that the servo inputs add (25 deg per unit; FGTrim drives
+#: aileron-cmd-norm, pitch-trim-cmd-norm, rudder-cmd-norm). Zeroed at hand-over.
+NORM_CHANNELS = ("fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/pitch-trim-cmd-norm",
+                 "fcs/rudder-cmd-norm", "fcs/roll-trim-cmd-norm", "fcs/yaw-trim-cmd-norm")
+TRIM_BYPASS_PROPERTY = "fcs/servo-trim-bypass"
+
+#: Hand-over check: after re-initialising from the trimmed state, the translational and
+#: rotational accelerations must stay within what FGTrim itself accepts (its default
+#: tolerances are 1e-3 ft/s^2 on udot/vdot/wdot and 1e-4 rad/s^2 on pdot/qdot/rdot) with a
+#: factor 10 margin, else the hand-over has changed the state and we say so.
+HANDOVER_ACCEL_TOL_M_S2 = 10 * 1e-3 * FT_M
+HANDOVER_ANG_ACCEL_TOL_RAD_S2 = 10 * 1e-4
+
+#: Servo filter settling at hand-over: 729/(s^2+48s+729) decays as exp(-24 t) (zeta*omega_n
+#: = 24 /s), so 1.5 s of frozen-state FCS frames brings a 1 rad offset below 1e-15 rad;
+#: the check allows 1e-9 rad (2e-8 deg), far below the 0.1 deg dead zone.
+SERVO_SETTLE_S = 1.5
+SERVO_SETTLE_TOL_RAD = 1e-9
+
+#: The trimmed condition must be the one asked for: airspeed, wind, heading and climb rate
+#: through the air within 1e-6 (m/s, rad), far below what any test or sensor resolves;
+#: JSBSim's trim moves alpha, theta, phi and the controls only.
+TRIM_CONDITION_TOL = 1e-6
+
+#: Airspeeds for which the model is validated (Appendix A data; thesis cruise 30-40 m/s).
+TAS_RANGE_M_S = (20.0, 45.0)
+
 _quiet = False
+
+
+class TrimError(RuntimeError):
+    """JSBSim's full trim did not converge, or the hand-over left the aircraft untrimmed."""
+
+
+@dataclass(frozen=True, slots=True)
+class TrimResult:
+    """A trimmed flight condition, after hand-over to the ``*-cmd-rad`` properties.
+
+    Attributes
+    ----------
+    tas_m_s : float
+        True airspeed, m/s.
+    alt_msl_m : float
+        Altitude above mean sea level, m.
+    alpha_rad, theta_rad : float
+        Angle of attack and pitch attitude, rad, positive nose up.
+    elevator_rad, aileron_rad, rudder_rad : float
+        Servo commands that hold the trim, rad of surface deflection, JSBSim signs (elevator
+        trailing edge down positive, rudder trailing edge left positive, aileron positive for
+        a right-wing-down rolling moment). These are the values that ``fcs/*-cmd-rad`` hold
+        after hand-over; because of the servo's ±0.1° dead zone they differ from the
+        surface positions (``*_pos_rad``) by 0.1° in the direction of the deflection, or lie
+        inside ±0.1° when the surface rests at 0.
+    throttle_norm : float
+        Throttle command 0..1 that holds the trim.
+    udot_m_s2, vdot_m_s2, wdot_m_s2 : float
+        Body-axis translational accelerations after hand-over (trim residuals), m/s^2.
+    pdot_rad_s2, qdot_rad_s2, rdot_rad_s2 : float
+        Body-axis angular accelerations after hand-over (trim residuals), rad/s^2.
+    beta_rad, phi_rad, psi_rad, gamma_rad : float
+        Sideslip, bank, heading (true, clockwise from north, wrapped to (-pi, pi]) and
+        flight-path angle over ground (positive climbing), rad.
+    elevator_pos_rad, aileron_pos_rad, rudder_pos_rad : float
+        Trimmed surface positions, rad, same signs as the commands.
+    """
+
+    tas_m_s: float
+    alt_msl_m: float
+    alpha_rad: float
+    theta_rad: float
+    elevator_rad: float
+    aileron_rad: float
+    rudder_rad: float
+    throttle_norm: float
+    udot_m_s2: float
+    vdot_m_s2: float
+    wdot_m_s2: float
+    pdot_rad_s2: float
+    qdot_rad_s2: float
+    rdot_rad_s2: float
+    beta_rad: float = 0.0
+    phi_rad: float = 0.0
+    psi_rad: float = 0.0
+    gamma_rad: float = 0.0
+    elevator_pos_rad: float = 0.0
+    aileron_pos_rad: float = 0.0
+    rudder_pos_rad: float = 0.0
 
 
 def quiet_jsbsim() -> None:
@@ -30,14 +140,223 @@ def new_fdm(dt_s: float) -> jsbsim.FGFDMExec:
     """Return a fresh ``FGFDMExec`` with the YAK-54 loaded at time step ``dt_s``.
 
     The time step is set before the model loads, because JSBSim discretises its filters
-    (Tustin) once at load time.
+    (Tustin) and sizes the servo delay buffers once at load time.
     """
-    if not dt_s > 0.0:
-        raise ValueError(f"dt_s must be > 0 s, got {dt_s!r}")
+    if not (isinstance(dt_s, (int, float)) and math.isfinite(dt_s) and dt_s > 0.0):
+        raise ValueError(f"dt_s must be a finite time step > 0 s, got {dt_s!r}")
     quiet_jsbsim()
     fdm = jsbsim.FGFDMExec(str(JSBSIM_ROOT / "aircraft"))
+    fdm.set_debug_level(0)          # no per-component load messages on stdout
     fdm.set_aircraft_path(".")
     fdm.set_dt(dt_s)
     if not fdm.load_model(AIRCRAFT_NAME):
         raise RuntimeError(f"JSBSim could not load aircraft/{AIRCRAFT_NAME}/{AIRCRAFT_NAME}.xml")
     return fdm
+
+
+def _check_finite(name: str, value: float) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"trim_level: {name} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"trim_level: {name} must be finite, got {value!r}")
+    return v
+
+
+def trim_level(fdm: jsbsim.FGFDMExec, tas_m_s: float, alt_msl_m: float = DEFAULT_ALT_MSL_M,
+               psi_rad: float = 0.0, lat_deg: float = DEFAULT_LAT_DEG,
+               lon_deg: float = DEFAULT_LON_DEG,
+               wind_ned_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0),
+               gamma_rad: float = 0.0) -> TrimResult:
+    """Trim the aircraft (JSBSim FULL trim) and hand over to the servo command properties.
+
+    Parameters
+    ----------
+    fdm : jsbsim.FGFDMExec
+        Instance from :func:`new_fdm` (any time step).
+    tas_m_s : float
+        True airspeed, m/s, within :data:`TAS_RANGE_M_S`.
+    alt_msl_m : float
+        Altitude above mean sea level, m (default 500 m, the thesis's trim altitude).
+    psi_rad : float
+        True heading, rad, clockwise from north.
+    lat_deg, lon_deg : float
+        Geodetic latitude and longitude, deg (default 33.6 N, 73.0 E).
+    wind_ned_m_s : tuple of 3 float
+        Steady wind, m/s, NED, the velocity *towards* which the air moves. The down component
+        must be 0: JSBSim's initial conditions carry horizontal wind only and trim resets the
+        wind to them.
+    gamma_rad : float
+        Flight-path angle through the air mass, rad, positive climbing (0: level). With a
+        horizontal wind the climb rate is the same over ground, the angle over ground is not.
+
+    Returns
+    -------
+    TrimResult
+        The trimmed condition. Afterwards ``fcs/*-cmd-rad`` and ``fcs/throttle-cmd-norm``
+        hold the trimmed commands, every JSBSim normalised channel is 0, the servo filters
+        and delay lines are at rest at the trimmed deflections, and the wind is set in
+        ``atmosphere/wind-*-fps``. Stepping
+        ``fdm.run()`` with fixed commands continues the trimmed flight with no jump.
+
+    Raises
+    ------
+    ValueError
+        For a non-finite or out-of-range argument.
+    TrimError
+        When JSBSim's trim fails, or the hand-over does not preserve the trim.
+    """
+    tas = _check_finite("tas_m_s", tas_m_s)
+    alt = _check_finite("alt_msl_m", alt_msl_m)
+    psi = _check_finite("psi_rad", psi_rad)
+    lat = _check_finite("lat_deg", lat_deg)
+    lon = _check_finite("lon_deg", lon_deg)
+    gamma = _check_finite("gamma_rad", gamma_rad)
+    if not TAS_RANGE_M_S[0] <= tas <= TAS_RANGE_M_S[1]:
+        raise ValueError(f"trim_level: tas_m_s must be within {TAS_RANGE_M_S} m/s "
+                         f"(the model's validated range), got {tas}")
+    if not -100.0 <= alt <= 10000.0:
+        raise ValueError(f"trim_level: alt_msl_m must be within [-100, 10000] m, got {alt}")
+    if not -90.0 <= lat <= 90.0:
+        raise ValueError(f"trim_level: lat_deg must be within [-90, 90] deg, got {lat}")
+    if not -180.0 <= lon <= 360.0:
+        raise ValueError(f"trim_level: lon_deg must be within [-180, 360] deg, got {lon}")
+    if abs(gamma) > math.radians(15.0):
+        raise ValueError(f"trim_level: |gamma_rad| must be <= 15 deg (0.2618 rad), got {gamma}")
+    try:
+        wn, we, wd = (_check_finite(f"wind_ned_m_s[{i}]", w) for i, w in
+                      enumerate(wind_ned_m_s))
+    except TypeError:
+        raise ValueError(f"trim_level: wind_ned_m_s must be 3 numbers (north, east, down) m/s, "
+                         f"got {wind_ned_m_s!r}") from None
+    except ValueError as err:
+        if "must be" in str(err):
+            raise
+        raise ValueError(f"trim_level: wind_ned_m_s must be 3 numbers (north, east, down) m/s, "
+                         f"got {wind_ned_m_s!r}") from None
+    if wd != 0.0:
+        raise ValueError("trim_level: wind_ned_m_s[2] (down) must be 0: JSBSim's initial "
+                         "conditions hold horizontal wind only and trim resets the wind to "
+                         f"them; set a vertical wind after trimming. Got {wd} m/s")
+    if math.hypot(wn, we) >= 0.8 * tas:
+        raise ValueError(f"trim_level: horizontal wind {math.hypot(wn, we):.1f} m/s must be "
+                         f"below 0.8 x tas_m_s = {0.8 * tas:.1f} m/s")
+
+    # --- initial conditions (JSBSim units) -------------------------------------------------
+    for s in SURFACES:
+        fdm[f"fcs/{s}-cmd-rad"] = 0.0
+    for name in NORM_CHANNELS:
+        fdm[name] = 0.0
+    fdm["fcs/throttle-cmd-norm"] = 0.5
+    fdm["ic/lat-geod-deg"] = lat
+    fdm["ic/long-gc-deg"] = lon
+    fdm["ic/h-sl-ft"] = alt / FT_M
+    fdm["ic/psi-true-rad"] = psi
+    fdm["ic/phi-rad"] = 0.0
+    fdm["ic/p-rad_sec"] = fdm["ic/q-rad_sec"] = fdm["ic/r-rad_sec"] = 0.0
+    # Air-relative velocity first (no wind: ground = air), then the wind, then the ground
+    # velocity = air + wind. JSBSim's IC keeps the ground velocity when the wind is set and
+    # keeps the wind when the ground velocity is set, so this order leaves both as asked
+    # (ic/vw-dir-deg is the direction the air moves towards: north 0, east 90).
+    fdm["ic/vt-fps"] = tas / FT_M
+    fdm["ic/gamma-rad"] = gamma
+    fdm["ic/vw-mag-fps"] = math.hypot(wn, we) / FT_M
+    fdm["ic/vw-dir-deg"] = math.degrees(math.atan2(we, wn))
+    air_h = tas * math.cos(gamma)
+    fdm["ic/vn-fps"] = (air_h * math.cos(psi) + wn) / FT_M
+    fdm["ic/ve-fps"] = (air_h * math.sin(psi) + we) / FT_M
+    fdm["ic/vd-fps"] = -tas * math.sin(gamma) / FT_M
+    fdm[TRIM_BYPASS_PROPERTY] = 1.0
+    fdm.run_ic()
+
+    # --- JSBSim full trim --------------------------------------------------------------------
+    where = (f"tas {tas} m/s, alt {alt} m MSL, psi {psi} rad, gamma {gamma} rad, "
+             f"wind NED ({wn}, {we}, {wd}) m/s")
+    try:
+        converged = jsbsim.FGTrim(fdm, jsbsim.TrimMode.FULL).do_trim()
+    except jsbsim.TrimFailureError as err:
+        fdm[TRIM_BYPASS_PROPERTY] = 0.0
+        raise TrimError(f"JSBSim full trim failed at {where}: {err}") from err
+    if converged is False:
+        fdm[TRIM_BYPASS_PROPERTY] = 0.0
+        raise TrimError(f"JSBSim full trim did not converge at {where}")
+    got = {"tas_m_s": (fdm["velocities/vt-fps"] * FT_M, tas),
+           "wind north m/s": (fdm["atmosphere/wind-north-fps"] * FT_M, wn),
+           "wind east m/s": (fdm["atmosphere/wind-east-fps"] * FT_M, we),
+           "heading error rad": (math.remainder(fdm["attitude/psi-rad"] - psi, math.tau), 0.0),
+           "climb rate through the air m/s": (
+               -(fdm["velocities/v-down-fps"] - fdm["atmosphere/wind-down-fps"]) * FT_M,
+               tas * math.sin(gamma))}
+    for what, (value, wanted) in got.items():
+        if abs(value - wanted) > TRIM_CONDITION_TOL:
+            fdm[TRIM_BYPASS_PROPERTY] = 0.0
+            raise TrimError(f"trim at {where} ended with {what} = {value:.9g}, "
+                            f"asked for {wanted:.9g}")
+
+    # --- hand-over ---------------------------------------------------------------------------
+    # The servo inputs the trim found move into the *-cmd-rad properties and the normalised
+    # channels go to zero, so the servo sees the same input. The servo filters ran with dt = 0
+    # during trim (state not at rest); they are settled by stepping the FCS with the
+    # integration suspended (aircraft state frozen) until their state has converged onto the
+    # constant input. Trim status stays on meanwhile, so that the actuators skip their rate
+    # limit and fill their delay lines with the trimmed servo position.
+    cmd = {s: fdm[f"fcs/{s}-servo-cmd-rad"] for s in SURFACES}
+    throttle = fdm["fcs/throttle-cmd-norm"]
+    _set_commands(fdm, cmd, throttle)
+    fdm[TRIM_BYPASS_PROPERTY] = 0.0
+    n_settle = math.ceil(SERVO_SETTLE_S / fdm.get_delta_t())
+    fdm.set_trim_status(True)
+    fdm.suspend_integration()
+    try:
+        for _ in range(n_settle):
+            fdm.run()
+    finally:
+        fdm.resume_integration()
+        fdm.set_trim_status(False)
+    unsettled = max(abs(fdm[f"fcs/{s}-servo-filter-rad"] - cmd[s]) for s in SURFACES)
+    if unsettled > SERVO_SETTLE_TOL_RAD:
+        raise TrimError(f"servo filters did not settle on the trimmed commands after "
+                        f"{n_settle} frames: {unsettled:.2e} rad off")
+    fdm["atmosphere/wind-north-fps"] = wn / FT_M
+    fdm["atmosphere/wind-east-fps"] = we / FT_M
+    fdm["atmosphere/wind-down-fps"] = 0.0
+
+    result = TrimResult(
+        tas_m_s=fdm["velocities/vt-fps"] * FT_M,
+        alt_msl_m=fdm["position/h-sl-ft"] * FT_M,
+        alpha_rad=fdm["aero/alpha-rad"],
+        theta_rad=fdm["attitude/theta-rad"],
+        elevator_rad=cmd["elevator"],
+        aileron_rad=cmd["aileron"],
+        rudder_rad=cmd["rudder"],
+        throttle_norm=throttle,
+        udot_m_s2=fdm["accelerations/udot-ft_sec2"] * FT_M,
+        vdot_m_s2=fdm["accelerations/vdot-ft_sec2"] * FT_M,
+        wdot_m_s2=fdm["accelerations/wdot-ft_sec2"] * FT_M,
+        pdot_rad_s2=fdm["accelerations/pdot-rad_sec2"],
+        qdot_rad_s2=fdm["accelerations/qdot-rad_sec2"],
+        rdot_rad_s2=fdm["accelerations/rdot-rad_sec2"],
+        beta_rad=fdm["aero/beta-rad"],
+        phi_rad=fdm["attitude/phi-rad"],
+        psi_rad=math.remainder(fdm["attitude/psi-rad"], math.tau),
+        gamma_rad=fdm["flight-path/gamma-rad"],
+        elevator_pos_rad=fdm["fcs/elevator-pos-rad"],
+        aileron_pos_rad=fdm["fcs/aileron-pos-rad"],
+        rudder_pos_rad=fdm["fcs/rudder-pos-rad"],
+    )
+    worst_lin = max(abs(result.udot_m_s2), abs(result.vdot_m_s2), abs(result.wdot_m_s2))
+    worst_ang = max(abs(result.pdot_rad_s2), abs(result.qdot_rad_s2), abs(result.rdot_rad_s2))
+    if worst_lin > HANDOVER_ACCEL_TOL_M_S2 or worst_ang > HANDOVER_ANG_ACCEL_TOL_RAD_S2:
+        raise TrimError(f"hand-over after trim at {tas} m/s left residual accelerations "
+                        f"{worst_lin:.2e} m/s^2 / {worst_ang:.2e} rad/s^2 (limits "
+                        f"{HANDOVER_ACCEL_TOL_M_S2:.1e} / {HANDOVER_ANG_ACCEL_TOL_RAD_S2:.1e})")
+    return result
+
+
+def _set_commands(fdm: jsbsim.FGFDMExec, cmd: dict[str, float], throttle: float) -> None:
+    for s in SURFACES:
+        fdm[f"fcs/{s}-cmd-rad"] = cmd[s]
+    for name in NORM_CHANNELS:
+        fdm[name] = 0.0
+    fdm["fcs/throttle-cmd-norm"] = throttle
