@@ -233,6 +233,15 @@ def thesis_pitch_loop() -> AttitudeLoopParams:
                               surface_sign=-1.0)
 
 
+def retuned_roll_loop() -> AttitudeLoopParams:
+    """Roll loop retuned for the JSBSim YAK-54 at 50 Hz: the thesis's filter and lead, lag
+    gain 0.6 instead of 1, Klag_φ = 0.6(s+1)/(s+0.1). With the servo delay and AHRS latency
+    the thesis's gain leaves 2.6 dB of gain margin; 0.6 gives 7 dB and 63° (docs/inner_loops.md)."""
+    thesis = thesis_roll_loop()
+    return AttitudeLoopParams(filter=thesis.filter, lead=thesis.lead,
+                              lag=ContinuousTF((0.6, 0.6), (1.0, 0.1)), surface_sign=1.0)
+
+
 @dataclass(frozen=True, slots=True)
 class AltitudeLoopParams:
     """Outer altitude loop: θ_ref = θ_trim + Klag_alt(Filter_alt(h_ref − h)).
@@ -323,6 +332,7 @@ class InnerLoopParams:
     Attributes
     ----------
     roll, pitch : AttitudeLoopParams
+        Default: :func:`retuned_roll_loop` and :func:`thesis_pitch_loop`.
     altitude : AltitudeLoopParams
     yaw : YawLoopParams
     airspeed : AirspeedLoopParams
@@ -334,7 +344,7 @@ class InnerLoopParams:
         Command limits, rad (the YAK-54 model's surface stops are ±25°).
     """
 
-    roll: AttitudeLoopParams = field(default_factory=thesis_roll_loop)
+    roll: AttitudeLoopParams = field(default_factory=retuned_roll_loop)
     pitch: AttitudeLoopParams = field(default_factory=thesis_pitch_loop)
     altitude: AltitudeLoopParams = field(default_factory=AltitudeLoopParams)
     yaw: YawLoopParams = field(default_factory=YawLoopParams)

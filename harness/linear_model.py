@@ -1,0 +1,392 @@
+"""Linear models of the JSBSim YAK-54 for inner-loop design and checking.
+
+:func:`linearise` trims a throw-away JSBSim instance with :func:`harness.airframe.trim_level`
+and takes the state matrix A from :class:`jsbsim.FGLinearization`. The input matrix is
+taken per **surface position** instead of JSBSim's normalised commands: on this model every
+command passes through the HS-5645MG servo chain (second-order filter, 25 ms delay line), so
+a perturbed command has not reached the surface when FGLinearization reads the derivatives
+(its aileron and rudder columns come out zero; the elevator column agrees with ours). The
+surface columns are central differences of JSBSim's own body accelerations with the
+aircraft state frozen (``suspend_integration``) while the servo chain settles onto the
+perturbed deflection. The servo (Appendix A: 729/(s²+48s+729), 25 ms delay) is then put
+back explicitly in the loop analysis.
+
+Units: SI. States ``x = [V (m/s), α, θ, q, β, φ, p, ψ, r, h (m)]`` (rad, rad/s); inputs
+``u = [δa, δe, δr (rad, JSBSim signs), throttle (0..1)]``.
+
+:func:`loop_margins` evaluates a sampled-data loop in the frequency domain,
+``L(jω) = C(e^{jωT}) · ZOH(jω) · e^{−jωτ} · G(jω)``, the usual approximation below the
+Nyquist frequency; :func:`step_metrics` summarises a step response.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import jsbsim
+import numpy as np
+from scipy import linalg, optimize
+
+from harness import airframe
+
+FT_M = airframe.FT_M
+STATE_NAMES = ("V_m_s", "alpha_rad", "theta_rad", "q_rad_s", "beta_rad", "phi_rad", "p_rad_s",
+               "psi_rad", "r_rad_s", "h_m")
+INPUT_NAMES = ("aileron_rad", "elevator_rad", "rudder_rad", "throttle_norm")
+#: JSBSim's FGLinearization state order and the rows/columns we keep (drop lat, lon).
+_JSBSIM_STATES = ("Vt", "Alpha", "Theta", "Q", "Beta", "Phi", "P", "Psi", "R", "Alt")
+
+#: Surface perturbation for the central differences, rad (0.5°: well above the servo's
+#: ±0.1° dead zone, small enough for the aerodynamics, which are linear in δ here).
+SURFACE_STEP_RAD = 0.5 * math.pi / 180.0
+THROTTLE_STEP = 0.05
+#: Frozen-state FCS frames for the servo to settle on a perturbed command (1.5 s, as the
+#: trim hand-over uses).
+SETTLE_S = 1.5
+
+#: HS-5645MG servo of Appendix A and the effective delay of its JSBSim delay line.
+SERVO_NUM = (729.0,)
+SERVO_DEN = (1.0, 48.0, 729.0)
+SERVO_DELAY_S = 0.025
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """x' = A x + B u about a trim point (SI units; see module docstring).
+
+    Attributes
+    ----------
+    A : ndarray (10, 10)
+    B : ndarray (10, 4)
+    trim : harness.airframe.TrimResult
+    B_fglin_elevator : ndarray (10,)
+        FGLinearization's own elevator column converted per rad (a cross-check).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    trim: object
+    B_fglin_elevator: np.ndarray
+
+    def index(self, name: str) -> int:
+        return STATE_NAMES.index(name)
+
+    def eig(self) -> np.ndarray:
+        """Eigenvalues of the rigid-body dynamics without ψ and h (always 0), 1/s."""
+        keep = [i for i, n in enumerate(STATE_NAMES) if n not in ("psi_rad", "h_m")]
+        return np.linalg.eigvals(self.A[np.ix_(keep, keep)])
+
+
+def _scale_vectors() -> np.ndarray:
+    """Factor from JSBSim's state units to SI, per kept state."""
+    return np.array([FT_M, 1, 1, 1, 1, 1, 1, 1, 1, FT_M])
+
+
+def _state_derivative(fdm) -> np.ndarray:
+    """[V', α', θ', q', β', φ', p', ψ', r', h'] from JSBSim's accelerations (SI)."""
+    u, v, w = (fdm[f"velocities/{c}-aero-fps"] * FT_M for c in "uvw")
+    ud, vd, wd = (fdm[f"accelerations/{c}dot-ft_sec2"] * FT_M for c in "uvw")
+    vt = math.sqrt(u * u + v * v + w * w)
+    vtd = (u * ud + v * vd + w * wd) / vt
+    alphad = (u * wd - w * ud) / (u * u + w * w)
+    betad = (vt * vd - v * vtd) / (vt * vt * math.sqrt(1.0 - (v / vt) ** 2))
+    return np.array([vtd, alphad, 0.0, fdm["accelerations/qdot-rad_sec2"], betad, 0.0,
+                     fdm["accelerations/pdot-rad_sec2"], 0.0,
+                     fdm["accelerations/rdot-rad_sec2"], 0.0])
+
+
+def _surface_column(fdm, trim, which: str) -> np.ndarray:
+    """Central difference of the accelerations for one input, state frozen.
+
+    The difference is divided by the change of the surface *position* (the servo's ±0.1°
+    dead zone makes it smaller than the change of command) or of the throttle command.
+    """
+    dt = fdm.get_delta_t()
+    n = math.ceil(SETTLE_S / dt)
+    out, pos = [], []
+    for sign in (1.0, -1.0):
+        if which == "throttle":
+            fdm["fcs/throttle-cmd-norm"] = trim.throttle_norm + sign * THROTTLE_STEP
+        else:
+            fdm[f"fcs/{which}-cmd-rad"] = getattr(trim, f"{which}_rad") + sign * SURFACE_STEP_RAD
+        fdm.set_trim_status(True)      # actuators skip rate limit and fill their delay line
+        fdm.suspend_integration()
+        try:
+            for _ in range(n):
+                fdm.run()
+        finally:
+            fdm.resume_integration()
+            fdm.set_trim_status(False)
+        out.append(_state_derivative(fdm))
+        pos.append(fdm["fcs/throttle-pos-norm"] if which == "throttle"
+                   else fdm[f"fcs/{which}-pos-rad"])
+    if which == "throttle":
+        fdm["fcs/throttle-cmd-norm"] = trim.throttle_norm
+    else:
+        fdm[f"fcs/{which}-cmd-rad"] = getattr(trim, f"{which}_rad")
+    return (out[0] - out[1]) / (pos[0] - pos[1])
+
+
+def linearise(tas_m_s: float = 35.0, alt_msl_m: float = airframe.DEFAULT_ALT_MSL_M,
+              dt_s: float = 0.005) -> LinearModel:
+    """Trim the YAK-54 in level flight and linearise it (a throw-away JSBSim instance).
+
+    Parameters
+    ----------
+    tas_m_s : float
+        True airspeed, m/s.
+    alt_msl_m : float
+        Altitude MSL, m.
+    dt_s : float
+        JSBSim time step of the throw-away instance, s.
+    """
+    fdm = airframe.new_fdm(dt_s)
+    trim = airframe.trim_level(fdm, tas_m_s, alt_msl_m)
+    # Input columns first: FGLinearization leaves the instance with dt = 0.
+    cols = [_surface_column(fdm, trim, s) for s in ("aileron", "elevator", "rudder", "throttle")]
+    lin = jsbsim.FGLinearization(fdm)
+    names = list(lin.x_names)
+    idx = [names.index(n) for n in _JSBSIM_STATES]
+    a_js, b_js = (np.asarray(m) for m in lin.state_space[:2])
+    scale = _scale_vectors()
+    A = a_js[np.ix_(idx, idx)] * scale[:, None] / scale[None, :]
+    # Kinematic rows (θ', φ', ψ', h') are exact in A; the surfaces act on the others.
+    B = np.column_stack(cols)
+    for i, n in enumerate(STATE_NAMES):
+        if n in ("theta_rad", "phi_rad", "psi_rad", "h_m"):
+            B[i, :] = 0.0
+    u_names = list(lin.u_names)
+    de_norm_rad = 25.0 * math.pi / 180.0   # servo input per unit of elevator-cmd-norm
+    b_de = b_js[idx, u_names.index("DeCmd")] * scale / de_norm_rad
+    return LinearModel(A=A, B=B, trim=trim, B_fglin_elevator=b_de)
+
+
+# ---------------------------------------------------------------------------------------
+# Frequency-domain loop analysis
+# ---------------------------------------------------------------------------------------
+
+def plant_response(model: LinearModel, omega: np.ndarray, out: str, inp: str,
+                   closed=None) -> np.ndarray:
+    """G(jω) from input ``inp`` to state ``out`` of ``A + B K`` (``closed`` = K or None)."""
+    A = model.A if closed is None else model.A + model.B @ closed
+    b = model.B[:, INPUT_NAMES.index(inp)]
+    i = STATE_NAMES.index(out)
+    eye = np.eye(A.shape[0])
+    return np.array([np.linalg.solve(1j * w * eye - A, b)[i] for w in omega])
+
+
+def servo_response(omega: np.ndarray, delay_s: float = SERVO_DELAY_S) -> np.ndarray:
+    """HS-5645MG servo with its delay line, surface per command."""
+    s = 1j * omega
+    return np.polyval(SERVO_NUM, s) / np.polyval(SERVO_DEN, s) * np.exp(-s * delay_s)
+
+
+def zoh_response(omega: np.ndarray, dt_s: float) -> np.ndarray:
+    """Zero-order hold including the sampler's 1/T: (1 − e^{−jωT})/(jωT)."""
+    x = 1j * omega * dt_s
+    return np.where(np.abs(x) > 1e-12, (1.0 - np.exp(-x)) / np.where(x == 0, 1, x), 1.0)
+
+
+@dataclass(frozen=True)
+class Margins:
+    """Stability margins of a loop L (closed loop L/(1+L)).
+
+    Attributes
+    ----------
+    gain_margin_db : float
+        At the first phase crossover (−180°) above the gain crossover; inf if none.
+    phase_crossover_rad_s : float
+    phase_margin_deg : float
+        At the gain crossover |L| = 1 (the highest one).
+    gain_crossover_rad_s : float
+    """
+
+    gain_margin_db: float
+    phase_crossover_rad_s: float
+    phase_margin_deg: float
+    gain_crossover_rad_s: float
+
+
+def loop_margins(loop, omega_min: float = 1e-3, omega_max: float | None = None,
+                 n: int = 4000) -> Margins:
+    """Gain and phase margins of ``loop(omega) -> L(jω)`` (vectorised callable)."""
+    if omega_max is None:
+        omega_max = 1e3
+    w = np.logspace(math.log10(omega_min), math.log10(omega_max), n)
+    L = loop(w)
+    mag = np.abs(L)
+    phase = np.unwrap(np.angle(L))
+    # Gain crossover: the highest frequency where |L| passes 1.
+    idx = np.nonzero(np.diff(np.sign(mag - 1.0)))[0]
+    if len(idx):
+        k = idx[-1]
+        wc = optimize.brentq(lambda x: abs(loop(np.array([x]))[0]) - 1.0, w[k], w[k + 1])
+        ph = np.angle(loop(np.array([wc]))[0], deg=True)
+        pm = (ph + 180.0) % 360.0
+        pm = pm - 360.0 if pm > 180.0 else pm
+    else:
+        wc, pm = math.nan, math.inf
+    # Phase crossover: phase through −180° (mod 360) where |L| < 1, first above wc.
+    ph_deg = np.degrees(phase)
+    shifted = (ph_deg + 180.0) / 360.0
+    cross = np.nonzero(np.diff(np.floor(shifted)))[0]
+    gm, wp = math.inf, math.nan
+    for k in cross:
+        if math.isfinite(wc) and w[k + 1] < wc:
+            continue
+        target = 360.0 * np.floor(shifted[k + 1]) - 180.0
+        f = lambda x: np.interp(x, w, ph_deg) - target
+        try:
+            wp = optimize.brentq(f, w[k], w[k + 1])
+        except ValueError:
+            wp = w[k]
+        gm = -20.0 * math.log10(abs(loop(np.array([wp]))[0]))
+        break
+    return Margins(gain_margin_db=gm, phase_crossover_rad_s=wp, phase_margin_deg=pm,
+                   gain_crossover_rad_s=wc)
+
+
+@dataclass(frozen=True)
+class StepMetrics:
+    """Step-response summary.
+
+    Attributes
+    ----------
+    rise_time_s : float
+        10 % to 90 % of the final value.
+    overshoot_pct : float
+        Peak above the final value, % of the final value.
+    settling_time_s : float
+        Last time the response is outside ±5 % of the final value.
+    final_value : float
+        Mean over the last 10 % of the record.
+    """
+
+    rise_time_s: float
+    overshoot_pct: float
+    settling_time_s: float
+    final_value: float
+
+
+def step_metrics(t_s: np.ndarray, y: np.ndarray, y0: float = 0.0) -> StepMetrics:
+    """Metrics of a step response ``y(t)`` starting from ``y0``."""
+    t_s = np.asarray(t_s)
+    y = np.asarray(y) - y0
+    final = float(np.mean(y[int(0.9 * len(y)):]))
+    if final == 0.0:
+        raise ValueError("step_metrics: final value is zero")
+    yn = y / final
+    t10 = t_s[np.argmax(yn >= 0.1)]
+    t90 = t_s[np.argmax(yn >= 0.9)]
+    outside = np.nonzero(np.abs(yn - 1.0) > 0.05)[0]
+    settle = float(t_s[outside[-1]]) if len(outside) else 0.0
+    return StepMetrics(rise_time_s=float(t90 - t10),
+                       overshoot_pct=float(max(0.0, (yn.max() - 1.0) * 100.0)),
+                       settling_time_s=settle, final_value=final + y0)
+
+
+def discretise_zoh(A: np.ndarray, B: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretisation of x' = A x + B u."""
+    n, m = B.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n] = A
+    M[:n, n:] = B
+    E = linalg.expm(M * dt_s)
+    return E[:n, :n], E[:n, n:]
+
+
+# ---------------------------------------------------------------------------------------
+# The autopilot's loops on a linear model
+# ---------------------------------------------------------------------------------------
+
+#: Measurement delays of the default sensors (harness.sensors): AHRS 10 ms, altimeter 50 ms,
+#: airspeed 20 ms.
+AHRS_LATENCY_S = 0.01
+ALTIMETER_LATENCY_S = 0.05
+AIRSPEED_LATENCY_S = 0.02
+
+
+def attitude_loop(model: LinearModel, loop, out: str, inp: str, dt_s: float,
+                  sensor_delay_s: float = AHRS_LATENCY_S):
+    """Loop transfer and closed-loop responses of one attitude loop (roll or pitch).
+
+    Parameters
+    ----------
+    loop : harness.inner_loops.AttitudeLoopParams
+    out, inp : str
+        State and input names (``"phi_rad"``/``"aileron_rad"`` or ``"theta_rad"``/
+        ``"elevator_rad"``).
+
+    Returns
+    -------
+    L, T, U : callables of ω (rad/s)
+        Loop transfer broken at the servo command, reference→attitude, and
+        reference→surface command.
+    """
+    from harness.inner_loops import DiscreteFilter
+    f = DiscreteFilter.from_continuous(loop.filter, dt_s)
+    lead = DiscreteFilter.from_continuous(loop.lead, dt_s)
+    lag = DiscreteFilter.from_continuous(loop.lag, dt_s)
+
+    def L(w):
+        G = plant_response(model, w, out, inp)
+        return (loop.surface_sign * lag.response(w, dt_s) * f.response(w, dt_s)
+                * lead.response(w, dt_s) * np.exp(-1j * w * sensor_delay_s)
+                * zoh_response(w, dt_s) * servo_response(w) * G)
+
+    def U(w):
+        fwd = loop.reference_gain_value * loop.surface_sign * lag.response(w, dt_s)
+        return fwd / (1.0 + L(w))
+
+    def T(w):
+        return U(w) * zoh_response(w, dt_s) * servo_response(w) * plant_response(model, w, out, inp)
+
+    return L, T, U
+
+
+def altitude_loop(model: LinearModel, params, inner_dt_s: float, outer_dt_s: float,
+                  sensor_delay_s: float = ALTIMETER_LATENCY_S):
+    """Loop transfer of the altitude loop around the closed pitch loop, broken at h."""
+    from harness.inner_loops import DiscreteFilter
+    a = params.altitude
+    f = DiscreteFilter.from_continuous(a.filter, outer_dt_s)
+    lag = DiscreteFilter.from_continuous(a.lag, outer_dt_s)
+    _, _, U = attitude_loop(model, params.pitch, "theta_rad", "elevator_rad", inner_dt_s)
+
+    def L(w):
+        h_per_theta_ref = (U(w) * zoh_response(w, inner_dt_s) * servo_response(w)
+                           * plant_response(model, w, "h_m", "elevator_rad"))
+        return (f.response(w, outer_dt_s) * lag.response(w, outer_dt_s) * a.rad_per_m
+                * zoh_response(w, outer_dt_s) * h_per_theta_ref
+                * np.exp(-1j * w * sensor_delay_s))
+    return L
+
+
+def airspeed_loop(model: LinearModel, params, dt_s: float,
+                  sensor_delay_s: float = AIRSPEED_LATENCY_S):
+    """Loop transfer of the PI throttle loop (pitch loop open, elevator at trim)."""
+    a = params.airspeed
+
+    def L(w):
+        z = np.exp(1j * w * dt_s)
+        # Forward-Euler accumulation as in Autopilot: integral += e dt, used the same step.
+        pi = a.kp_per_m_s + a.ki_per_m * dt_s * z / (z - 1.0)
+        return (pi * zoh_response(w, dt_s) * np.exp(-1j * w * sensor_delay_s)
+                * plant_response(model, w, "V_m_s", "throttle_norm"))
+    return L
+
+
+def all_margins(model: LinearModel, params, inner_dt_s: float = 0.02,
+                outer_dt_s: float = 0.1) -> dict[str, Margins]:
+    """Margins of the roll, pitch, altitude and airspeed loops of ``params`` on ``model``."""
+    nyq_in = 0.999 * math.pi / inner_dt_s
+    nyq_out = 0.999 * math.pi / outer_dt_s
+    roll_L, _, _ = attitude_loop(model, params.roll, "phi_rad", "aileron_rad", inner_dt_s)
+    pitch_L, _, _ = attitude_loop(model, params.pitch, "theta_rad", "elevator_rad", inner_dt_s)
+    return {
+        "roll": loop_margins(roll_L, omega_max=nyq_in),
+        "pitch": loop_margins(pitch_L, omega_max=nyq_in),
+        "altitude": loop_margins(altitude_loop(model, params, inner_dt_s, outer_dt_s),
+                                 omega_max=nyq_out),
+        "airspeed": loop_margins(airspeed_loop(model, params, inner_dt_s), omega_max=nyq_in),
+    }
