@@ -1,0 +1,51 @@
+"""Run directories, incremental Parquet writer, JSON files."""
+import datetime as dt
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from harness import logs
+
+
+def test_run_dirs_never_overwrite(tmp_path):
+    now = dt.datetime(2024, 5, 1, 12, 0, 0)
+    a = logs.new_run_dir("s", tmp_path, now)
+    b = logs.new_run_dir("s", tmp_path, now)
+    c = logs.new_run_dir("s", tmp_path, now)
+    assert [p.name for p in (a, b, c)] == ["s-20240501-120000", "s-20240501-120000-1",
+                                          "s-20240501-120000-2"]
+
+
+def test_out_dir_with_a_run_is_refused(tmp_path):
+    (tmp_path / logs.RUN_FILE).write_text("{}")
+    with pytest.raises(ValueError, match="never overwritten"):
+        logs.prepare_out_dir(tmp_path)
+
+
+def test_writer_round_trip_across_row_groups(tmp_path):
+    cols = [("t_s", "f8"), ("leg", "i8"), ("guidance_engaged", "b1")]
+    w = logs.TelemetryWriter(tmp_path / "t.parquet", cols)
+    n = logs.CHUNK_ROWS * 2 + 17
+    for i in range(n):
+        w.append((i * 0.02, i % 3, i % 2))
+    w.close()
+    w.close()                                    # idempotent
+    df = pd.read_parquet(tmp_path / "t.parquet")
+    assert len(df) == n == w.rows
+    assert list(df.columns) == ["t_s", "leg", "guidance_engaged"]
+    assert df["leg"].dtype == np.int64 and df["guidance_engaged"].dtype == bool
+    assert df["t_s"].iloc[-1] == (n - 1) * 0.02
+    assert df["leg"].iloc[5] == 2 and bool(df["guidance_engaged"].iloc[5])
+
+
+def test_json_nan_becomes_null(tmp_path):
+    logs.write_json(tmp_path / "m.json", {"a": math.nan, "b": [1.0, math.inf], "c": np.float64(2)})
+    assert json.loads((tmp_path / "m.json").read_text()) == {"a": None, "b": [1.0, None], "c": 2.0}
+
+
+def test_git_commit_outside_repo(tmp_path):
+    assert logs.git_commit(tmp_path) == "unknown"
+    assert len(logs.git_commit()) in (40, len("unknown"))

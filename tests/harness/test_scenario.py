@@ -1,0 +1,134 @@
+"""Scenario files: the shipped ones load; bad ones are rejected naming file, field, expectation."""
+import math
+import re
+from pathlib import Path
+
+import pytest
+
+from harness.scenario import (SCENARIO_DIR, ScenarioError, initial_course_error_rad,
+                              list_scenarios, load_scenario, parse_override)
+
+GOOD = (SCENARIO_DIR / "straight_108m.toml").read_text()
+
+
+def test_every_shipped_scenario_loads_and_has_a_description():
+    names = [n for n, _ in list_scenarios()]
+    assert {"straight_500m", "straight_108m"} <= set(names)
+    for name, desc in list_scenarios():
+        sc = load_scenario(name)
+        assert sc.name == name and desc
+
+
+def test_straight_scenarios_are_the_thesis_law_6_34():
+    for name, ye in (("straight_500m", 500.0), ("straight_108m", 108.0)):
+        sc = load_scenario(name)
+        p = dict(sc.guidance.params)
+        assert (p["c1"], p["c2"], p["k"], p["eps"], p["feedforward"]) == (0.9, 0.012, 0.24, 0.7, False)
+        assert sc.initial.ye_m == ye
+        assert sc.guidance.phi_ref_limit_rad == pytest.approx(math.radians(35.0))
+        # on the sliding surface: chi_e(0) = -c1 atan(c2 ye(0))  (thesis-map, (6.1))
+        assert initial_course_error_rad(sc) == pytest.approx(-0.9 * math.atan(0.012 * ye))
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    p = tmp_path / "bad.toml"
+    p.write_text(text)
+    return p
+
+
+def _edit(old: str, new: str) -> str:
+    assert old in GOOD
+    return GOOD.replace(old, new, 1)
+
+
+@pytest.mark.parametrize("text, field, expected", [
+    (_edit("[sim]\n", "[sim]\nfoo = 1\n"), "sim.foo", "known key"),
+    (_edit("[sim]\n", "[simulation]\nx = 1\n[sim]\n"), "simulation", "known key"),
+    (_edit("duration_s = 40.0", "duration_s = -1.0"), "sim.duration_s", "> 0"),
+    (_edit("duration_s = 40.0", 'duration_s = "long"'), "sim.duration_s", "a number"),
+    (_edit("seed = 1", "seed = 1.5"), "sim.seed", "an integer"),
+    (_edit("dt_s = 0.005", "dt_s = 0.007"), "rates.lateral_guidance_hz", "divides the base rate"),
+    (_edit("ye_m = 108.0 ", "ye_m = [1, 2]"), "initial.ye_m", "a number"),
+    (_edit("chie_on_sliding_surface = true    #", "chie_on_sliding_surface = false    #"),
+     "initial.chie_deg", "exactly one"),
+    (_edit("chie_on_sliding_surface = true    #", "chie_on_sliding_surface = true\nchie_deg = 3    #"),
+     "initial.chie_deg", "exactly one"),
+    (_edit("chie_on_sliding_surface = true    #", "chie_deg = 300    #"), "initial.chie_deg", "[-180, 180]"),
+    (_edit("tas_m_s = 35.0 ", "tas_m_s = 5.0 "), "initial.tas_m_s", "[10.0, 80.0]"),
+    (_edit('law = "smc_lateral"', 'law = "smc_nonsense"'), "guidance.law", "one of"),
+    (_edit("phi_ref_limit_deg = 35.0", "phi_ref_limit_deg = 75.0"),
+     "guidance.phi_ref_limit_deg", "(0, 60] deg"),
+    (_edit("[[mission.waypoints]]\nnorth_m = 10000.0\neast_m = 0.0\nalt_msl_m = 500.0\n", ""),
+     "mission.waypoints", "at least two waypoints"),
+    (_edit("origin_lat_deg = 33.0", "origin_lat_deg = 95.0"), "mission.origin_lat_deg",
+     "[-89.0, 89.0]"),
+    (_edit('throttle_mode = "airspeed"', 'throttle_mode = "auto"'), "autopilot.throttle_mode",
+     "'fixed', 'airspeed'"),
+    (GOOD + "\n[sensors.gps]\nrate_hz = 3.0\n", "sensors.gps.rate_hz", "divides the base rate"),
+    (GOOD + "\n[sensors.gps]\nbias_ned_m = [1.0, 2.0]\n", "sensors.gps.bias_ned_m", "3 values"),
+    (GOOD + "\n[disturbances.turbulence]\nmodel = \"dryden\"\n",
+     "disturbances.turbulence.model", "'milspec'"),
+    (GOOD + "\n[[faults.actuators]]\nsurface = \"flap\"\nstart_s = 1.0\n",
+     "faults.actuators.0.surface", "'aileron'"),
+], ids=lambda v: v if isinstance(v, str) and len(v) < 40 else None)
+def test_bad_field_is_named_with_file_and_expectation(tmp_path, text, field, expected):
+    p = _write(tmp_path, text)
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(p)
+    msg = str(exc.value)
+    assert str(p) in msg
+    assert f"'{field}'" in msg
+    assert expected in msg
+
+
+def test_missing_required_table(tmp_path):
+    text = GOOD[: GOOD.index("[guidance]")]
+    with pytest.raises(ScenarioError, match=r"field 'guidance': expected a value"):
+        load_scenario(_write(tmp_path, text))
+
+
+def test_law_parameter_out_of_range_names_file_and_parameter(tmp_path):
+    p = _write(tmp_path, _edit("\nk = 0.24\n", "\nk = -1.0\n"))
+    with pytest.raises(ValueError, match=re.escape(str(p)) + r".*guidance\.params.*k"):
+        load_scenario(p)
+
+
+def test_not_toml(tmp_path):
+    p = _write(tmp_path, "this is = = not toml")
+    with pytest.raises(ScenarioError, match="not valid TOML"):
+        load_scenario(p)
+
+
+def test_missing_scenario_name():
+    with pytest.raises(ScenarioError, match="no such scenario"):
+        load_scenario("no_such_scenario_here")
+
+
+def test_overrides_apply_and_are_validated_like_the_file():
+    sc = load_scenario("straight_108m", dict([parse_override("guidance.params.k=0.3"),
+                                              parse_override("sim.seed=7"),
+                                              parse_override("mission.waypoints.1.east_m=50"),
+                                              parse_override("disturbances.turbulence.model=tustin")]))
+    assert sc.guidance.params["k"] == 0.3 and sc.sim.seed == 7
+    assert sc.mission.waypoints[1].east_m == 50.0
+    assert sc.disturbances.turbulence.model == "tustin"
+    with pytest.raises(ScenarioError, match="'sim.sede'.*known key"):
+        load_scenario("straight_108m", {"sim.sede": 3})
+    with pytest.raises(ScenarioError, match="not an index"):
+        load_scenario("straight_108m", {"mission.waypoints.5.east_m": 3})
+    with pytest.raises(ScenarioError, match="key=value"):
+        parse_override("sim.seed")
+
+
+def test_nested_table_changes_only_given_keys():
+    sc = load_scenario("straight_108m", {"autopilot.loops.yaw.yaw_damper_gain_rad_per_rad_s": 0.2})
+    assert sc.autopilot.loops.yaw.yaw_damper_gain_rad_per_rad_s == 0.2
+    base = load_scenario("straight_108m")
+    assert sc.autopilot.loops.roll == base.autopilot.loops.roll
+
+
+def test_degree_keys_become_radians():
+    sc = load_scenario("straight_108m", {"sensors.ahrs.attitude_bias_deg": [1.0, 0.0, 0.0],
+                                         "limits.alpha_max_deg": 12.0})
+    assert sc.sensors.ahrs.attitude_bias_rad[0] == pytest.approx(math.radians(1.0))
+    assert sc.limits.alpha_max_rad == pytest.approx(math.radians(12.0))
