@@ -390,3 +390,84 @@ def all_margins(model: LinearModel, params, inner_dt_s: float = 0.02,
                                  omega_max=nyq_out),
         "airspeed": loop_margins(airspeed_loop(model, params, inner_dt_s), omega_max=nyq_in),
     }
+
+
+# ---------------------------------------------------------------------------------------
+# Closed-loop steps on the nonlinear JSBSim model
+# ---------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class StepRun:
+    """Time history of one closed-loop step on JSBSim (SI; angles rad)."""
+
+    t_s: np.ndarray
+    y: np.ndarray
+    command: np.ndarray
+    y0: float
+    step: float
+
+
+def nonlinear_step(params, channel: str, step: float, duration_s: float = 8.0,
+                   tas_m_s: float = 35.0, alt_msl_m: float = airframe.DEFAULT_ALT_MSL_M,
+                   base_dt_s: float = 0.005, inner_dt_s: float = 0.02,
+                   outer_dt_s: float = 0.1, sensor_delay_s: float = AHRS_LATENCY_S) -> StepRun:
+    """Trim the YAK-54, hand over to the :class:`~harness.inner_loops.Autopilot`, step one
+    reference at t = 0 and fly ``duration_s`` on the nonlinear JSBSim model.
+
+    The autopilot reads the truth delayed by ``sensor_delay_s`` (the AHRS latency; no noise),
+    so the run shows the loops, the servo chain and the airframe. ``channel`` is ``"roll"`` (φ_ref step, rad), ``"pitch"`` (θ_ref step, rad),
+    ``"altitude"`` (altitude reference step, m) or ``"airspeed"`` (airspeed reference step,
+    m/s). Throttle is held at trim except in the airspeed step; the altitude loop holds the
+    trim altitude except in the pitch step.
+    """
+    from harness.inner_loops import Autopilot
+    from harness.jsbsim_io import JSBSimIO
+    from harness.messages import AutopilotReference, NavState
+
+    if channel not in ("roll", "pitch", "altitude", "airspeed"):
+        raise ValueError(f"nonlinear_step: channel must be roll, pitch, altitude or airspeed, "
+                         f"got {channel!r}")
+    fdm = airframe.new_fdm(base_dt_s)
+    trim = airframe.trim_level(fdm, tas_m_s, alt_msl_m)
+    io = JSBSimIO(fdm, airframe.DEFAULT_LAT_DEG, airframe.DEFAULT_LON_DEG, alt_msl_m)
+    ap = Autopilot(params, trim, inner_dt_s=inner_dt_s, outer_dt_s=outer_dt_s)
+    n_in = round(inner_dt_s / base_dt_s)
+    n_out = round(outer_dt_s / base_dt_s)
+    ref = AutopilotReference(
+        phi_ref_rad=step if channel == "roll" else 0.0,
+        theta_ref_rad=trim.theta_rad + step if channel == "pitch" else math.nan,
+        alt_ref_m=trim.alt_msl_m + step if channel == "altitude" else math.nan,
+        tas_ref_m_s=trim.tas_m_s + step if channel == "airspeed" else math.nan,
+        throttle_fixed=math.nan if channel == "airspeed" else trim.throttle_norm)
+    pick = {"roll": lambda tr: tr.phi_rad, "pitch": lambda tr: tr.theta_rad,
+            "altitude": lambda tr: tr.alt_msl_m, "airspeed": lambda tr: tr.tas_m_s}[channel]
+    cmd_pick = {"roll": "aileron_rad", "pitch": "elevator_rad", "altitude": "elevator_rad",
+                "airspeed": "throttle_norm"}[channel]
+    ts, ys, us = [], [], []
+    n_steps = round(duration_s / base_dt_s)
+    n_delay = round(sensor_delay_s / base_dt_s)
+    y0 = pick(io.truth(0.0))
+    history = [io.truth(0.0)] * (n_delay + 1)
+    for k in range(n_steps + 1):
+        t = k * base_dt_s
+        history.append(io.truth(t))
+        history.pop(0)
+        tr = history[0]
+        if k % n_in == 0:
+            nav = NavState(t_s=t, lat_deg=tr.lat_deg, lon_deg=tr.lon_deg,
+                           alt_msl_m=tr.alt_msl_m, phi_rad=tr.phi_rad, theta_rad=tr.theta_rad,
+                           psi_rad=tr.psi_rad, p_rad_s=tr.p_rad_s, q_rad_s=tr.q_rad_s,
+                           r_rad_s=tr.r_rad_s, v_north_m_s=tr.v_north_m_s,
+                           v_east_m_s=tr.v_east_m_s, v_down_m_s=tr.v_down_m_s,
+                           vg_m_s=tr.vg_m_s, chi_rad=tr.chi_rad, gamma_rad=tr.gamma_rad,
+                           climb_rate_m_s=tr.climb_rate_m_s, tas_m_s=tr.tas_m_s)
+            if k % n_out == 0:
+                ap.update_outer(ref, nav)
+            cmd = ap.update_inner(ref, nav)
+            io.write_surfaces(cmd)
+            ts.append(t)
+            ys.append(pick(history[-1]))
+            us.append(getattr(cmd, cmd_pick))
+        if k < n_steps:
+            fdm.run()
+    return StepRun(t_s=np.array(ts), y=np.array(ys), command=np.array(us), y0=y0, step=step)
