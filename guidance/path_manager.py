@@ -205,6 +205,14 @@ def _straight(mission, i, j, end_along_m, end_rule):
                            w2.alt_msl_m, gammap, end_along_m, end_rule)
 
 
+def _surface_basis(r):
+    """ENU basis at the surface point under ECEF point ``r`` (r on or within metres of the
+    ellipsoid): longitude atan2(y, x) and geodetic latitude atan(z / ((1 − e²) p))."""
+    lon = math.degrees(math.atan2(r[1], r[0]))
+    lat = math.degrees(math.atan2(r[2], (1.0 - geo.E2) * math.hypot(r[0], r[1])))
+    return geo.enu_basis(lat, lon)
+
+
 def _enu(basis, origin, p):
     d = (p[0] - origin[0], p[1] - origin[1], p[2] - origin[2])
     return geo.dot(d, basis[0]), geo.dot(d, basis[1])
@@ -313,9 +321,10 @@ class PathManager:
         ang = math.atan2(geo.dot(geo.cross(seg.r1_hat, rph), seg.r_n_hat), geo.dot(seg.r1_hat, rph))
         along = 0.5 * (seg.r1_m + rp_n) * ang
         # desired course: direction of the trajectory plane at P, r̂N × r̂P, in the local
-        # north/east axes (the angle of (2.2), with its sign)
+        # north/east axes at P (the angle of (2.2) between the trajectory and meridian
+        # planes, with its sign)
         t = geo.cross(seg.r_n_hat, rph)
-        east, north, _ = geo.enu_basis(lat, lon)
+        east, north, _ = _surface_basis(rph)
         chip = math.atan2(geo.dot(t, east), geo.dot(t, north))
         h_ref = seg.h1_m + (seg.h2_m - seg.h1_m) * along / seg.length_m
         he = alt - h_ref
@@ -331,8 +340,19 @@ class PathManager:
         d = math.hypot(sx, sy)
         r = seg.radius_m
         ye = seg.sigma * (r - d)                                     # R − |S_M|, right positive
-        bearing = math.atan2(sx, sy)                                 # from C, clockwise from north
-        chip = bearing + seg.sigma * math.pi / 2.0
+        # desired course: the tangent at the nearest point of the circle (Fig. 3.3), taken
+        # from the frame at the origin into the north/east axes at that point, so that
+        # meridian convergence (large near the poles) does not bias it
+        ux, uy = (sx / d, sy / d) if d > 0.0 else (1.0, 0.0)
+        tx, ty = seg.sigma * uy, -seg.sigma * ux                     # radial turned 90° along the path
+        b_e, b_n = seg.basis[0], seg.basis[1]
+        cx, cy = seg.centre_en_m[0] + r * ux, seg.centre_en_m[1] + r * uy
+        o = seg.origin_ecef
+        pc = (o[0] + cx * b_e[0] + cy * b_n[0], o[1] + cx * b_e[1] + cy * b_n[1],
+              o[2] + cx * b_e[2] + cy * b_n[2])
+        t = (tx * b_e[0] + ty * b_n[0], tx * b_e[1] + ty * b_n[1], tx * b_e[2] + ty * b_n[2])
+        east, north, _ = _surface_basis(pc)
+        chip = math.atan2(geo.dot(t, east), geo.dot(t, north))
         chipdot = seg.sigma * m.vg_m_s / r                           # χ̇p = ±Vg / R
         if seg.kind == "loiter":
             theta, dist_to_go, along, gammap, h_ref = NAN, NAN, NAN, 0.0, seg.h_start_m
