@@ -1,0 +1,232 @@
+"""Guidance laws: one shared test for every law, then each law against the thesis's
+printed equations (coefficients typed as the thesis prints them, e.g. 0.0108 = c1 c2)."""
+import dataclasses
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from guidance.laws import LAWS, PRESETS, make_params
+from guidance.laws.lateral import sat, wind_gamma
+from guidance.messages import GuidanceCommand, MeasuredMotion, PathErrors
+
+DEG = math.pi / 180
+G = 9.80665
+#: Equality of two evaluations of the same closed form in floating point.
+EXACT = 1e-12
+
+YE = [-5000.0, -800.0, -120.0, -1.0, 0.0, 0.5, 55.0, 400.0, 2500.0, 1e5]
+CHIE = list(np.linspace(-math.pi, math.pi, 13)) + [1e-4, -1e-4]
+KINDS = [("straight", math.nan, 0.0), ("loiter", 400.0, 35.0 / 400.0), ("turn", 400.0, -35.0 / 400.0)]
+VERT = [(0.0, 0.0, 0.0), (150.0, -0.2, 0.05), (-300.0, 0.3, -0.1), (5.0, 1.2, 0.17)]  # ze, γe, γp
+
+
+def _errors(ye, chie, kind, ze=0.0, ge=0.0, gp=0.0):
+    name, r, chipdot = kind
+    return PathErrors(ye_m=ye, chie_rad=chie, chip_rad=0.3, chipdot_rad_s=chipdot, ze_m=ze,
+                      gammae_rad=ge, gammap_rad=gp, leg_kind=name, radius_m=r)
+
+
+MOTIONS = [MeasuredMotion(vg_m_s=35.0, chi_rad=0.3, gamma_rad=0.05, va_m_s=36.0),
+           MeasuredMotion(vg_m_s=22.0, chi_rad=-2.0, gamma_rad=-0.2, va_m_s=27.0, wind_e_m_s=5.0),
+           MeasuredMotion(vg_m_s=0.0, chi_rad=0.0, va_m_s=math.nan)]
+
+
+def _limits(p):
+    return (getattr(p, "phi_max_rad", math.inf), getattr(p, "n_min", -math.inf),
+            getattr(p, "n_max", math.inf))
+
+
+@pytest.mark.parametrize("name", sorted(LAWS))
+def test_every_law_finite_bounded_symmetric_deterministic(name):
+    spec = LAWS[name]
+    p = make_params(name, {})
+    phi_max, n_min, n_max = _limits(p)
+    lat = "lateral" in spec.axes
+    lon = "longitudinal" in spec.axes
+    for ye, chie, kind, vert, m in itertools.product(YE, CHIE, KINDS, VERT, MOTIONS):
+        e = _errors(ye, chie, kind, *vert)
+        c = spec.fn(e, m, p)
+        assert isinstance(c, GuidanceCommand)
+        assert c == spec.fn(e, m, p)                                   # deterministic
+        if lat:
+            assert math.isfinite(c.phi_ref_rad) and abs(c.phi_ref_rad) <= phi_max + EXACT
+            # mirror image of the lateral problem: (ye, χe, χ̇p) → −(ye, χe, χ̇p) gives −φ
+            name_, r, cd = kind
+            mirror = dataclasses.replace(e, ye_m=-ye, chie_rad=-chie, chipdot_rad_s=-cd)
+            cm = spec.fn(mirror, m, p)
+            assert cm.phi_ref_rad == pytest.approx(-c.phi_ref_rad, abs=1e-9)
+            if not math.isnan(c.s1):
+                assert cm.s1 == pytest.approx(-c.s1, abs=1e-9)
+        else:
+            assert math.isnan(c.phi_ref_rad)
+        if lon:
+            for v in (c.theta_ref_rad, c.lift_req_n, c.load_factor_req, c.s2):
+                assert math.isfinite(v)
+            assert n_min - EXACT <= c.load_factor_req <= n_max + EXACT
+            assert p.theta_min_rad - EXACT <= c.theta_ref_rad <= p.theta_max_rad + EXACT
+        else:
+            assert math.isnan(c.theta_ref_rad) and math.isnan(c.load_factor_req)
+
+
+def test_registry_and_presets():
+    assert set(LAWS) == {"smc_linear", "smc_piecewise", "smc_lateral", "park_l1", "pd_crosstrack",
+                         "smc_longitudinal", "smc_3d"}
+    assert LAWS["smc_3d"].axes == {"lateral", "longitudinal"}
+    for preset, (law, values) in PRESETS.items():
+        make_params(law, values, source=preset)
+    p = make_params("smc_lateral", {})
+    assert p.phi_max_rad == pytest.approx(35 * DEG)   # 35° default (section 6.3.2)
+
+
+def test_make_params_rejects_bad_input_naming_source_and_field():
+    with pytest.raises(ValueError, match=r"scn\.toml.*unknown parameter.*'c3'"):
+        make_params("smc_lateral", {"c3": 1.0}, source="scn.toml")
+    with pytest.raises(ValueError, match=r"scn\.toml.*c1 = 1\.5 is out of range"):
+        make_params("smc_lateral", {"c1": 1.5}, source="scn.toml")
+    with pytest.raises(ValueError, match=r"feedforward must be true or false"):
+        make_params("smc_lateral", {"feedforward": "yes"})
+    with pytest.raises(ValueError, match=r"k must be a number"):
+        make_params("smc_lateral", {"k": "0.2"})
+    with pytest.raises(ValueError, match=r"unknown guidance law"):
+        make_params("smc_banana", {})
+    with pytest.raises(ValueError, match=r"eps"):
+        make_params("smc_3d", {"eps1": 0.0})
+    # ints are accepted for floats
+    assert make_params("park_l1", {"l1_m": 200}).l1_m == 200.0
+
+
+# ----------------------------------------------------------------------------- equations
+def _grid():
+    for ye, chie in itertools.product([-700.0, -55.0, 0.0, 12.0, 300.0], [-1.2, -0.1, 0.0, 0.4, 1.5]):
+        yield ye, chie
+
+
+def test_straight_law_is_6_34_as_printed():
+    p = make_params(*PRESETS["straight_6_34"])
+    v, g = 33.0, 9.79
+    for ye, chie in _grid():
+        s = chie + 0.9 * math.atan(0.012 * ye)
+        u = -0.0108 / (1 + 0.000144 * ye ** 2) * v ** 2 / g * math.sin(chie) - 0.24 * s / (abs(s) + 0.7)
+        e = _errors(ye, chie, ("straight", math.nan, 0.0))
+        c = LAWS["smc_lateral"].fn(e, MeasuredMotion(vg_m_s=v, g_m_s2=g), p)
+        assert c.s1 == pytest.approx(s, abs=EXACT)
+        assert c.phi_ref_rad == pytest.approx(max(-35 * DEG, min(35 * DEG, math.atan(u))), abs=1e-12)
+
+
+def test_circle_law_is_6_35_as_printed():
+    p = make_params(*PRESETS["circle_6_35"])
+    v, g, chipdot = 35.0, 9.8, 35.0 / 800.0
+    for ye, chie in _grid():
+        s = chie + 0.7 * math.atan(0.002 * ye)
+        u = (v / g * chipdot - 0.0014 / (1 + 0.000004 * ye ** 2) * v ** 2 / g * math.sin(chie)
+             - 0.21 * s / (abs(s) + 0.7))
+        e = _errors(ye, chie, ("loiter", 800.0, chipdot))
+        c = LAWS["smc_lateral"].fn(e, MeasuredMotion(vg_m_s=v, g_m_s2=g), p)
+        assert c.phi_ref_rad == pytest.approx(max(-35 * DEG, min(35 * DEG, math.atan(u))), abs=1e-12)
+
+
+def test_wind_term_gamma():
+    assert wind_gamma(MeasuredMotion(vg_m_s=35, chi_rad=0.0, va_m_s=35.0)) == 1.0
+    # 5 m/s wind from the side of a northbound course: Γ = 1/cos(asin(5/35)) (6.6)
+    m = MeasuredMotion(vg_m_s=35, chi_rad=0.0, va_m_s=35.0, wind_e_m_s=5.0)
+    assert wind_gamma(m) == pytest.approx(1 / math.cos(math.asin(5 / 35)), abs=EXACT)
+    p = make_params("smc_lateral", {"use_wind_gamma": True, "k": 0.0})
+    q = make_params("smc_lateral", {"k": 0.0})
+    e = _errors(80.0, -0.3, ("straight", math.nan, 0.0))
+    u_w = math.tan(LAWS["smc_lateral"].fn(e, m, p).phi_ref_rad)
+    u_0 = math.tan(LAWS["smc_lateral"].fn(e, m, q).phi_ref_rad)
+    assert u_w == pytest.approx(wind_gamma(m) * u_0, rel=1e-9)
+    with pytest.raises(ValueError, match="va_m_s"):
+        LAWS["smc_lateral"].fn(e, MeasuredMotion(vg_m_s=35.0), p)
+
+
+def test_linear_and_piecewise_laws_as_printed():
+    v, g = 35.0, 9.80665
+    p = make_params("smc_linear", {"lam_per_m": 0.002, "k": 0.7, "eps": 0.3})
+    for ye, chie in _grid():
+        s = chie + 0.002 * ye
+        u = -0.002 * v ** 2 / g * math.sin(chie) - 0.7 * s / (abs(s) + 0.3)   # (4.4), χ̇p = 0
+        c = LAWS["smc_linear"].fn(_errors(ye, chie, KINDS[0]), MeasuredMotion(vg_m_s=v), p)
+        assert c.phi_ref_rad == pytest.approx(max(-35 * DEG, min(35 * DEG, math.atan(u))), abs=1e-12)
+    p = make_params(*PRESETS["piecewise_4_27"])
+    for ye, chie in _grid():
+        if ye < -400:
+            s = chie - 1.4
+            u = -0.75 * s / (abs(s) + 0.3)                                     # (4.27a)
+        elif ye > 400:
+            s = chie + 1.4
+            u = -0.75 * s / (abs(s) + 0.3)                                     # (4.27c)
+        else:
+            s = chie + 0.0035 * ye
+            u = -0.0035 * v ** 2 / g * math.sin(chie) - 0.6 * s / (abs(s) + 0.3)   # (4.27b)
+        c = LAWS["smc_piecewise"].fn(_errors(ye, chie, KINDS[0]), MeasuredMotion(vg_m_s=v), p)
+        assert c.s1 == pytest.approx(s, abs=EXACT)
+        assert c.phi_ref_rad == pytest.approx(max(-35 * DEG, min(35 * DEG, math.atan(u))), abs=1e-12)
+
+
+def test_park_l1_geometry():
+    p = make_params("park_l1", {"l1_m": 150.0})
+    v = 35.0
+    m = MeasuredMotion(vg_m_s=v)
+    # on a circle, on track and on course: a = 2V²/L1 sin η = V²/R exactly (Park 2004)
+    for r, sgn in ((400.0, 1.0), (800.0, -1.0)):
+        c = LAWS["park_l1"].fn(_errors(0.0, 0.0, ("loiter", r, sgn * v / r)), m, p)
+        assert c.phi_ref_rad == pytest.approx(sgn * math.atan(v * v / (G * r)), abs=1e-12)
+    # straight line, small errors: a ≈ −2V²/L1² ye − 2V/L1 ẏe (PD with ζ = 0.707)
+    ye, chie = 2.0, 0.01
+    c = LAWS["park_l1"].fn(_errors(ye, chie, KINDS[0]), m, p)
+    a_lin = -2 * v * v / 150.0 ** 2 * ye - 2 * v / 150.0 * v * math.sin(chie)
+    assert math.tan(c.phi_ref_rad) * G == pytest.approx(a_lin, rel=1e-3)
+    # far from the path it flies at right angles towards it, i.e. turns towards it
+    assert LAWS["park_l1"].fn(_errors(5000.0, 0.0, KINDS[0]), m, p).phi_ref_rad < 0
+
+
+def test_pd_law_and_its_feedforward():
+    p = make_params("pd_crosstrack", {})
+    m = MeasuredMotion(vg_m_s=35.0)
+    c = LAWS["pd_crosstrack"].fn(_errors(10.0, 0.02, KINDS[0]), m, p)
+    assert c.phi_ref_rad == pytest.approx(-(p.kp_rad_per_m * 10.0 + p.kd_rad_s_per_m * 35 * math.sin(0.02)))
+    c = LAWS["pd_crosstrack"].fn(_errors(0.0, 0.0, ("loiter", 400.0, 35 / 400)), m, p)
+    assert c.phi_ref_rad == pytest.approx(math.atan(35 ** 2 / (G * 400)))
+
+
+def test_vertical_laws_on_path_fly_level_at_trim():
+    """On the path and on course (all errors 0) the 3-D law asks for n = cos γ and φ = 0,
+    and θ_ref is the trim α from the Appendix A lift model: at 35 m/s, 500 m,
+    α = (m g / (q̄ S) − CL0) / CLα ≈ 0.0° (thesis-map: trim α ≈ 0.0°); at 25 m/s ≈ 1.8°."""
+    for law in ("smc_3d", "smc_longitudinal"):
+        p = make_params(law, {})
+        for va, alpha_deg in ((35.0, 0.025), (25.0, 1.83)):
+            m = MeasuredMotion(vg_m_s=va, va_m_s=va, rho_kg_m3=1.1673, g_m_s2=G)
+            c = LAWS[law].fn(_errors(0.0, 0.0, KINDS[0]), m, p)
+            assert c.load_factor_req == pytest.approx(1.0, abs=EXACT)
+            assert c.lift_req_n == pytest.approx(11.0 * G)
+            assert math.degrees(c.theta_ref_rad) == pytest.approx(alpha_deg, abs=0.01)
+            if law == "smc_3d":
+                assert c.phi_ref_rad == 0.0
+
+
+def test_3d_law_is_7_5_when_unsaturated():
+    p = make_params(*PRESETS["mimo_7_5"])
+    v, gam = 34.0, 0.05
+    m = MeasuredMotion(vg_m_s=v, gamma_rad=gam, va_m_s=34.0, g_m_s2=G)
+    ye, chie, ze, ge, chipdot = 40.0, -0.05, 0.3, 0.03, 34.0 / 800
+    e = PathErrors(ye_m=ye, chie_rad=chie, chip_rad=0.0, chipdot_rad_s=chipdot, ze_m=ze,
+                   gammae_rad=ge, leg_kind="loiter", radius_m=800.0)
+    s1 = chie + 0.7 * math.atan(0.002 * ye)
+    s2 = ge - 0.17 * math.atan(0.69 * ze)
+    a_lat = v * math.cos(gam) * (-0.0014 / (1 + (0.002 * ye) ** 2) * v * math.cos(gam) * math.sin(chie)
+                                 + chipdot - 0.05 * s1 / (abs(s1) + 0.7) - 0.02 * s1)
+    a_ver = v * (G * math.cos(gam) / v - 0.1173 / (1 + (0.69 * ze) ** 2) * v * math.sin(ge)
+                 - 1.2 * s2 / (abs(s2) + 0.4) - 0.5 * s2)
+    c = LAWS["smc_3d"].fn(e, m, p)
+    assert c.s1 == pytest.approx(s1) and c.s2 == pytest.approx(s2)
+    assert c.phi_ref_rad == pytest.approx(math.atan2(a_lat, a_ver), abs=1e-12)
+    assert c.lift_req_n == pytest.approx(11.0 * math.hypot(a_lat, a_ver), rel=1e-12)
+
+
+def test_sat_is_the_boundary_layer():
+    assert sat(0.1, 0.3) == pytest.approx(0.25)   # the example of section 6.2.5
+    assert sat(-0.1, 0.7) == pytest.approx(-0.125)  # one eighth, section 6.3.3
