@@ -340,6 +340,12 @@ class Runner:
                     if name in sensor_set:
                         if truth is None:
                             truth = io.truth(t)
+                            if not self._state_finite(truth):   # before a sensor sees it
+                                self._t_last = t
+                                writer.append(self._row(
+                                    truth, nav, err, engaged, cmd_lat, cmd_lon, phi_ref,
+                                    theta_ref, alt_ref, surf, t_lat, t_lon, t_inner, sample_t))
+                                return "terminated", self._check_end(truth, err, engaged, lim), t
                         sensors.sample(name, truth)
                     elif name != "telemetry":
                         need_nav = True

@@ -1,0 +1,174 @@
+"""The loop on the JSBSim YAK-54: rates measured from the log, columns, run.json,
+termination, interruption and determinism."""
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from harness import runner as runner_mod
+from harness.jsbsim_io import JSBSimIO
+from tests.harness.run_helpers import fly
+
+#: Times in the log are tick * dt; intervals agree with the period to rounding only.
+TIME_TOL_S = 1e-9
+
+#: The telemetry columns the issue requires.
+REQUIRED = ("t_s north_m east_m alt_m lat_deg lon_deg phi_rad theta_rad psi_rad p_rad_s "
+            "q_rad_s r_rad_s tas_m_s vg_m_s chi_rad gamma_rad alpha_rad beta_rad wind_n_m_s "
+            "wind_e_m_s wind_d_m_s ye_m chie_rad ze_m gammae_rad s1 s2 leg phi_ref_rad "
+            "theta_ref_rad aileron_cmd_rad elevator_cmd_rad rudder_cmd_rad throttle_cmd "
+            "aileron_rad elevator_rad rudder_rad").split()
+UNITS = ("_s", "_m", "_deg", "_rad", "_rad_s", "_m_s", "_g", "_pa")
+UNITLESS = {"s1", "s2", "leg", "throttle_cmd", "guidance_engaged", "nav_gps_valid"}
+
+
+def _intervals(col: pd.Series) -> np.ndarray:
+    """Distinct successive values of a 'time of last update' column, differenced."""
+    v = col.dropna().to_numpy()
+    u = v[np.concatenate(([True], np.diff(v) != 0))]
+    return np.diff(u)
+
+
+@pytest.fixture(scope="module")
+def fast_log(tmp_path_factory):
+    """5 s with telemetry at the base rate (200 Hz), so every block's steps are visible."""
+    run, res = fly(tmp_path_factory.mktemp("rates"), duration_s=5.0,
+                   rates__telemetry_hz=200.0)
+    assert res.status == "completed"
+    return run
+
+
+@pytest.mark.parametrize("column, period_s", [
+    ("lat_guidance_t_s", 0.25),       # Table 7: LATCONT() every 0.25 s
+    ("lon_guidance_t_s", 0.1),        # Table 7: LONGCONT() every 0.1 s
+    ("inner_loop_t_s", 0.02),         # Table 7: CONTROL() every 20 ms
+    ("ahrs_sample_t_s", 0.01),        # Table 6: AHRS 100 Hz
+    ("gps_fix_t_s", 0.25),            # Table 6: GPS 4 Hz
+    ("altimeter_sample_t_s", 0.1),    # RC-ALTPro3 10 Hz
+    ("airspeed_sample_t_s", 0.02),    # harness.sensors default 50 Hz
+])
+def test_block_rates_measured_from_telemetry(fast_log, column, period_s):
+    iv = _intervals(fast_log.telemetry[column])
+    assert len(iv) >= 3
+    assert np.all(np.abs(iv - period_s) < TIME_TOL_S), np.unique(iv)
+
+
+def test_outputs_change_only_at_their_block_rate(fast_log):
+    df = fast_log.telemetry
+    t = df["t_s"].to_numpy()
+    assert np.all(np.abs(np.diff(t) - 0.005) < TIME_TOL_S)   # one row per base tick here
+    for col, period in (("aileron_cmd_rad", 0.02), ("phi_ref_rad", 0.25),
+                        ("theta_ref_rad", 0.1)):
+        changed = t[1:][np.diff(df[col].to_numpy()) != 0]
+        assert len(changed) > 3, col
+        k = changed / period
+        assert np.all(np.abs(k - np.round(k)) < 1e-6), col   # only on the block's own ticks
+
+
+def test_default_telemetry_is_50_hz_with_required_columns(tmp_path):
+    run, res = fly(tmp_path, duration_s=2.0)
+    df = run.telemetry
+    assert np.all(np.abs(np.diff(df["t_s"]) - 0.02) < TIME_TOL_S)   # Table 7: TELMS() 50 Hz
+    assert len(df) == 2.0 * 50 + 1
+    for c in REQUIRED:
+        assert c in df.columns, c
+    for c in df.columns:
+        assert c in UNITLESS or c.endswith(UNITS), f"column {c} has no unit suffix"
+    meta = run.meta
+    assert meta["status"] == "completed" and meta["seed"] == 1
+    assert meta["scenario"]["sim"]["duration_s"] == 2.0          # as run, after --set
+    assert meta["code_commit"] and meta["versions"]["jsbsim"].startswith("1.")
+    assert meta["wall_time_s"] > 0
+    assert (tmp_path / "metrics.json").is_file()
+
+
+@pytest.mark.parametrize("overrides, reason", [
+    ({"limits__ye_max_m": 50.0}, "divergence"),
+    ({"limits__alt_min_agl_m": 150.0}, "ground impact"),          # 100 m AGL at the start
+    ({"initial__tas_m_s": 22.0, "limits__alpha_max_deg": 3.0}, "stall"),
+    ({"limits__nz_max_g": 1.05}, "load factor"),                   # a 28 deg turn pulls 1.13 g
+])
+def test_termination_reasons(tmp_path, overrides, reason):
+    run, res = fly(tmp_path, duration_s=8.0, **overrides)
+    assert res.status == "terminated" and res.reason.startswith(reason), res.reason
+    assert run.meta["status"] == "terminated" and run.meta["reason"] == res.reason
+    assert len(run.telemetry) >= 1                               # what it had is written
+    assert run.telemetry["t_s"].iloc[-1] < 8.0
+
+
+def test_nan_state_terminates(tmp_path, monkeypatch):
+    real = JSBSimIO.truth
+
+    def poisoned(self, t_s):
+        tr = real(self, t_s)
+        if t_s >= 1.0:
+            from dataclasses import replace
+            tr = replace(tr, phi_rad=math.nan)
+        return tr
+    monkeypatch.setattr(JSBSimIO, "truth", poisoned)
+    run, res = fly(tmp_path, duration_s=4.0)
+    assert res.status == "terminated" and res.reason.startswith("nan"), res.reason
+    assert abs(run.telemetry["t_s"].iloc[-1] - 1.0) < 0.021
+
+
+def test_ctrl_c_interrupts_and_keeps_telemetry(tmp_path):
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "harness.cli", "straight_500m", "--out", str(out),
+           "--no-plots", "--set", "sim.duration_s=3000"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        deadline = time.time() + 60
+        while time.time() < deadline:              # wait until the loop is flying
+            time.sleep(0.5)
+            rj = out / "run.json"
+            if rj.is_file() and "trim" not in json.loads(rj.read_text()):
+                time.sleep(1.5)
+                break
+        proc.send_signal(signal.SIGINT)
+        rc = proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert rc == 130
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["status"] == "interrupted"
+    df = pd.read_parquet(out / "telemetry.parquet")
+    assert len(df) > 10 and len(df) == meta["telemetry_rows"]
+    assert json.loads((out / "metrics.json").read_text())["status"] == "interrupted"
+
+
+def _noisy(tmp, seed):
+    # default (noisy) sensors plus JSBSim turbulence: every random source is in play
+    return fly(tmp, duration_s=5.0, sim__seed=seed,
+               disturbances__turbulence__model="milspec",
+               disturbances__turbulence__severity=4,
+               disturbances__turbulence__wind_at_20ft_m_s=10.0)
+
+
+def test_same_seed_same_bytes_other_seed_other_bytes(tmp_path):
+    _noisy(tmp_path / "a", 11)
+    _noisy(tmp_path / "b", 11)
+    run_c, _ = _noisy(tmp_path / "c", 12)
+    a = (tmp_path / "a" / "telemetry.parquet").read_bytes()
+    b = (tmp_path / "b" / "telemetry.parquet").read_bytes()
+    c = (tmp_path / "c" / "telemetry.parquet").read_bytes()
+    assert a == b
+    assert a != c
+    da = pd.read_parquet(tmp_path / "a" / "telemetry.parquet")
+    # the seed reaches both the sensors and JSBSim's turbulence
+    assert not np.allclose(da["nav_phi_rad"], run_c.telemetry["nav_phi_rad"])
+    assert not np.allclose(da["wind_n_m_s"], run_c.telemetry["wind_n_m_s"])
+
+
+def test_seed_streams_are_fixed():
+    s = runner_mod.seeds_for(5)
+    assert list(s) == list(runner_mod.SEED_STREAMS)
+    assert runner_mod.jsbsim_seed(s["jsbsim"]) == runner_mod.jsbsim_seed(runner_mod.seeds_for(5)["jsbsim"])
+    assert 0 <= runner_mod.jsbsim_seed(s["jsbsim"]) < 2**31
