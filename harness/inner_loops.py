@@ -235,11 +235,21 @@ def thesis_pitch_loop() -> AttitudeLoopParams:
 
 def retuned_roll_loop() -> AttitudeLoopParams:
     """Roll loop retuned for the JSBSim YAK-54 at 50 Hz: the thesis's filter and lead, lag
-    gain 0.6 instead of 1, Klag_φ = 0.6(s+1)/(s+0.1). With the servo delay and AHRS latency
-    the thesis's gain leaves 2.6 dB of gain margin; 0.6 gives 7 dB and 63° (docs/inner_loops.md)."""
+    gain 0.5 instead of 1, Klag_φ = 0.5(s+1)/(s+0.1). With the 25 ms servo delay and the
+    AHRS latency the thesis's gain leaves 1.4-4.0 dB of gain margin over 30-40 m/s; 0.5 gives
+    7.4-10 dB and 63-65° (``python3 -m harness.linear_model``; docs/inner_loops.md)."""
     thesis = thesis_roll_loop()
     return AttitudeLoopParams(filter=thesis.filter, lead=thesis.lead,
-                              lag=ContinuousTF((0.6, 0.6), (1.0, 0.1)), surface_sign=1.0)
+                              lag=ContinuousTF((0.5, 0.5), (1.0, 0.1)), surface_sign=1.0)
+
+
+def retuned_pitch_loop() -> AttitudeLoopParams:
+    """Pitch loop retuned for the JSBSim YAK-54: lag gain 1.2 instead of 1.5,
+    Klag_θ = 1.2(s+1)/(s+0.05). The thesis's gain gives 5.2 dB at 40 m/s; 1.2 gives
+    7.2-9.9 dB and ≥ 60° over 30-40 m/s."""
+    thesis = thesis_pitch_loop()
+    return AttitudeLoopParams(filter=thesis.filter, lead=thesis.lead,
+                              lag=ContinuousTF((1.2, 1.2), (1.0, 0.05)), surface_sign=-1.0)
 
 
 @dataclass(frozen=True, slots=True)
@@ -332,7 +342,8 @@ class InnerLoopParams:
     Attributes
     ----------
     roll, pitch : AttitudeLoopParams
-        Default: :func:`retuned_roll_loop` and :func:`thesis_pitch_loop`.
+        Default: :func:`retuned_roll_loop` and :func:`retuned_pitch_loop` (the thesis's
+        are :func:`thesis_roll_loop` and :func:`thesis_pitch_loop`).
     altitude : AltitudeLoopParams
     yaw : YawLoopParams
     airspeed : AirspeedLoopParams
@@ -345,7 +356,7 @@ class InnerLoopParams:
     """
 
     roll: AttitudeLoopParams = field(default_factory=retuned_roll_loop)
-    pitch: AttitudeLoopParams = field(default_factory=thesis_pitch_loop)
+    pitch: AttitudeLoopParams = field(default_factory=retuned_pitch_loop)
     altitude: AltitudeLoopParams = field(default_factory=AltitudeLoopParams)
     yaw: YawLoopParams = field(default_factory=YawLoopParams)
     airspeed: AirspeedLoopParams = field(default_factory=AirspeedLoopParams)

@@ -5,7 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from harness.inner_loops import InnerLoopParams, thesis_roll_loop
+from harness.inner_loops import InnerLoopParams, thesis_pitch_loop, thesis_roll_loop
 from harness.linear_model import (INPUT_NAMES, STATE_NAMES, all_margins, linearise,
                                   nonlinear_step, step_metrics)
 
@@ -61,17 +61,29 @@ def test_elevator_column_agrees_with_fglinearization(model):
     assert ours == pytest.approx(theirs, rel=0.03)
 
 
-def test_margins_of_the_default_loops(model):
-    for name, m in all_margins(model, InnerLoopParams()).items():
-        assert m.gain_margin_db >= MIN_GAIN_MARGIN_DB, (name, m)
-        assert m.phase_margin_deg >= MIN_PHASE_MARGIN_DEG, (name, m)
+#: The cruise envelope of section 6.3 ("cruising speed is in the range of 30-40 m/s").
+CRUISE_TAS_M_S = (30.0, 35.0, 40.0)
 
 
-def test_thesis_roll_gains_lack_gain_margin_on_this_airframe(model):
+@pytest.fixture(scope="module")
+def cruise_models():
+    return {tas: linearise(tas) for tas in CRUISE_TAS_M_S}
+
+
+def test_margins_of_the_default_loops_over_the_cruise_envelope(cruise_models):
+    for tas, model in cruise_models.items():
+        for name, m in all_margins(model, InnerLoopParams()).items():
+            assert m.gain_margin_db >= MIN_GAIN_MARGIN_DB, (tas, name, m)
+            assert m.phase_margin_deg >= MIN_PHASE_MARGIN_DEG, (tas, name, m)
+
+
+def test_thesis_attitude_gains_lack_gain_margin_on_this_airframe(cruise_models):
     # The reason for the retune (docs/inner_loops.md): with the 25 ms servo delay, the 10 ms
-    # AHRS latency and a 50 Hz loop, Klag_φ = (s+1)/(s+0.1) leaves less than 6 dB.
-    m = all_margins(model, replace(InnerLoopParams(), roll=thesis_roll_loop()))["roll"]
-    assert m.gain_margin_db < MIN_GAIN_MARGIN_DB
+    # AHRS latency and a 50 Hz loop, Klag_φ = (s+1)/(s+0.1) leaves less than 6 dB already at
+    # 35 m/s, and Klag_θ = (1.5s+1.5)/(s+0.05) at 40 m/s.
+    thesis = replace(InnerLoopParams(), roll=thesis_roll_loop(), pitch=thesis_pitch_loop())
+    assert all_margins(cruise_models[35.0], thesis)["roll"].gain_margin_db < MIN_GAIN_MARGIN_DB
+    assert all_margins(cruise_models[40.0], thesis)["pitch"].gain_margin_db < MIN_GAIN_MARGIN_DB
 
 
 # Closed-loop steps on the nonlinear model: requirements, with the reason for each.
