@@ -130,8 +130,8 @@
           <product> <value> 0.0863 </value> <property> aero/alpha-rad </property> </product>   <!-- CDalpha -->
           <product> <value> 0.0011 </value> <property> aero/yak54/u-over-V </property> </product> <!-- CDu -->
           <product> <value> 0.0 </value> <property> fcs/elevator-pos-rad </property> </product> <!-- CDde -->
-          <!-- 1/(pi e AR), AR = 2.4162^2/1.0126 = 5.76543, e = 0.85: 1/(pi*0.85*5.76543) = 0.0649536 -->
-          <product> <value> 0.0649536 </value> <property> aero/yak54/CL </property> <property> aero/yak54/CL </property> </product>
+          <!-- 1/(pi e AR), AR = 2.4162^2/1.0126 = 5.7653787, e = 0.85: 1/(pi e AR) = 0.0649536206647 -->
+          <product> <value> 0.0649536206647 </value> <property> aero/yak54/CL </property> <property> aero/yak54/CL </property> </product>
         </sum>
       </product>
     </function>
