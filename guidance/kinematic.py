@@ -38,7 +38,10 @@ class KinematicConfig:
     guidance_every : int
         Guidance period in ticks (0.02 s × 5 = 10 Hz, the mission computer's rate).
     tau_phi_s, tau_n_s : float
-        First-order lags of the roll and load-factor loops, s.
+        First-order lags of the roll and load-factor loops, s. τφ = 0.3 s stands for a closed
+        roll loop; τn = 0.1 s for the short period (Appendix B Table 9: −11.5 ± 2.1i /s).
+        With τn = 0.3 s the vertical SMC gains of section 7.5.1 (kΔ2/ε2 = 3 /s) limit-cycle
+        at 10 Hz guidance (tests/guidance/test_kinematic.py).
     va_m_s : float
         Constant true airspeed, m/s.
     wind_n_m_s, wind_e_m_s : float
@@ -52,7 +55,7 @@ class KinematicConfig:
     dt_s: float = 0.02
     guidance_every: int = 5
     tau_phi_s: float = 0.3
-    tau_n_s: float = 0.3
+    tau_n_s: float = 0.1
     va_m_s: float = 35.0
     wind_n_m_s: float = 0.0
     wind_e_m_s: float = 0.0
