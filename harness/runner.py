@@ -63,7 +63,8 @@ TELEMETRY_COLUMNS: tuple[tuple[str, str], ...] = (
     ("nav_phi_rad", "f8"), ("nav_theta_rad", "f8"), ("nav_psi_rad", "f8"),
     ("nav_vg_m_s", "f8"), ("nav_chi_rad", "f8"), ("nav_gamma_rad", "f8"),
     ("nav_tas_m_s", "f8"), ("nav_gps_valid", "b1"),
-    # when each block last ran / which sample it last had (for measuring rates from the log)
+    # when each block last ran / which sample it last had (for measuring rates from the log;
+    # gps_fix_t_s is the newest *valid* fix)
     ("lat_guidance_t_s", "f8"), ("lon_guidance_t_s", "f8"), ("inner_loop_t_s", "f8"),
     ("ahrs_sample_t_s", "f8"), ("gps_fix_t_s", "f8"), ("altimeter_sample_t_s", "f8"),
     ("airspeed_sample_t_s", "f8"),
@@ -110,6 +111,10 @@ def build_mission(sc: Scenario) -> Mission:
                         "radius_m": lo.radius_m, "clockwise": lo.clockwise}
     if m.leg_switch_distance_m is not None:
         kw["switch_distance_m"] = m.leg_switch_distance_m
+    if m.turn_radius_m is not None:
+        kw["turn_radius_m"] = m.turn_radius_m
+    if m.closed:
+        kw["closed"] = True
     pts = [(w.north_m, w.east_m, w.alt_msl_m) for w in m.waypoints]
     try:
         return mission_from_local(m.origin_lat_deg, m.origin_lon_deg, 0.0, pts, **kw)
@@ -240,6 +245,15 @@ class Runner:
                                (ap.throttle_fixed if ap.throttle_fixed is not None
                                 else self.trim.throttle_norm))
         self.tas_ref = ap.tas_ref_m_s if ap.tas_ref_m_s is not None else sc.initial.tas_m_s
+        # airspeed-reference changes (section 6.4.1.4) as timed events on the same grid
+        for i, step in enumerate(ap.tas_schedule):
+            def set_tas(v=step.tas_m_s):
+                self.tas_ref = v
+            k = int(math.ceil(step.start_s / sc.sim.dt_s - 1e-9))
+            self.events.append(disturbances.TimedEvent(-(-k // self.sched.stride)
+                                                       * self.sched.stride,
+                                                       f"tas step {i}", set_tas))
+        self.events.sort(key=lambda e: e.tick)
 
     # ------------------------------------------------------------------ loop
     def run(self) -> RunOutcome:
@@ -388,7 +402,8 @@ class Runner:
                         truth = io.truth(t)
                     for n in SENSOR_NAMES:
                         s = sensors.latest(n, t)
-                        sample_t[n] = s.t_s if s is not None else NAN
+                        if s is not None and getattr(s, "valid", True):
+                            sample_t[n] = s.t_s       # GPS: the newest *valid* fix
                     self._t_last = t
                     row = self._row(truth, nav, err, engaged, cmd_lat, cmd_lon, phi_ref,
                                     theta_ref, alt_ref, surf, t_lat, t_lon, t_inner, sample_t)

@@ -1,0 +1,170 @@
+"""Each disturbance and fault of the scenario file has its physical effect on the run.
+
+Runs are a few seconds long with perfect sensors, guidance held off (``guidance_delay_s``)
+where the aircraft should fly trimmed and straight, so each effect stands alone.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from tests.harness.run_helpers import fly
+
+DEG = math.pi / 180.0
+#: Table 6.1: take-off mass 11 kg, wing area 943869 mm².
+MASS_KG = 11.0
+WING_AREA_M2 = 0.943869
+G = 9.80665
+HOLD = {"sim__guidance_delay_s": 1000.0}   # trimmed straight flight, no guidance
+
+
+def _trim(run):
+    return run.meta["trim"]
+
+
+def test_steady_wind_is_the_wind_triangle(tmp_path):
+    # a meteorological east wind of 4 m/s (section 7.5.3) blows towards the west
+    run, _ = fly(tmp_path, duration_s=3.0, ideal=True, disturbances__wind_e_m_s=-4.0, **HOLD)
+    df = run.telemetry
+    assert np.allclose(df["wind_e_m_s"], -4.0, atol=1e-9) and np.allclose(df["wind_n_m_s"], 0.0)
+    # ground velocity − wind = air velocity, whose magnitude is the airspeed
+    vn = df["vg_m_s"] * np.cos(df["chi_rad"]) - df["wind_n_m_s"]
+    ve = df["vg_m_s"] * np.sin(df["chi_rad"]) - df["wind_e_m_s"]
+    assert np.allclose(np.hypot(vn, ve), df["tas_m_s"] * np.cos(df["gamma_rad"]), atol=0.05)
+    # the trim crabs so that the initial course is the commanded one (χp + χe(0))
+    assert df["chi_rad"].iloc[0] == pytest.approx(run.meta["initial_pose"]["course_rad"], abs=1e-3)
+    assert abs(df["psi_rad"].iloc[0] - df["chi_rad"].iloc[0]) > 0.05
+
+
+@pytest.mark.parametrize("model", ["milspec", "tustin"])
+def test_turbulence_makes_the_air_move(tmp_path, model):
+    run, _ = fly(tmp_path / model, duration_s=6.0, ideal=True, **HOLD,
+                 disturbances__turbulence__model=model,
+                 disturbances__turbulence__severity=4,
+                 disturbances__turbulence__wind_at_20ft_m_s=10.0)
+    calm, _ = fly(tmp_path / "calm", duration_s=6.0, ideal=True, **HOLD)
+    std = run.telemetry[["wind_n_m_s", "wind_e_m_s", "wind_d_m_s"]].std()
+    assert (std > 0.2).all(), std                      # a moderate-turbulence level
+    assert calm.telemetry[["wind_n_m_s", "wind_e_m_s", "wind_d_m_s"]].abs().max().max() < 1e-9
+    assert run.telemetry["phi_rad"].abs().max() > calm.telemetry["phi_rad"].abs().max()
+
+
+def test_cosine_gust_ramps_holds_and_dies(tmp_path):
+    gust = {"start_s": 1.0, "rise_s": 0.5, "steady_s": 2.0, "fall_s": 0.5,
+            "magnitude_m_s": 5.0, "east": 1.0}
+    run, _ = fly(tmp_path, duration_s=5.0, ideal=True, **HOLD, disturbances__gusts=[gust])
+    df = run.telemetry.set_index("t_s")
+    w = df["wind_e_m_s"]
+    assert abs(w.loc[:0.98]).max() < 1e-9                         # before the gust
+    assert np.allclose(w.loc[1.6:3.4], 5.0, atol=0.05)            # steady part
+    assert abs(w.loc[4.1:]).max() < 1e-6                          # after it
+    assert 0.0 < w.loc[1.24] < 5.0                                 # on the ramp
+
+
+def test_cy0_side_force_is_trimmed_with_bank(tmp_path):
+    run, _ = fly(tmp_path, duration_s=1.0, ideal=True, faults__cy0=-0.013, **HOLD)
+    qbar = run.telemetry["qbar_pa"].iloc[0]
+    # wings-level-sideslip-free balance: m g sin φ = −q S Cy0 (side force from section 6.5)
+    phi_expected = math.asin(-qbar * WING_AREA_M2 * -0.013 / (MASS_KG * G))
+    assert _trim(run)["phi_rad"] == pytest.approx(phi_expected, abs=0.5 * DEG)
+    nominal, _ = fly(tmp_path / "nom", duration_s=1.0, ideal=True, **HOLD)
+    assert abs(_trim(nominal)["phi_rad"]) < 0.05 * DEG
+
+
+def test_aero_factors_change_the_trim(tmp_path):
+    nom, _ = fly(tmp_path / "nom", duration_s=0.5, ideal=True, **HOLD)
+    cd, _ = fly(tmp_path / "cd", duration_s=0.5, ideal=True, faults__aero_factors__CD=1.5, **HOLD)
+    cl, _ = fly(tmp_path / "cl", duration_s=0.5, ideal=True, faults__aero_factors__CL=0.8, **HOLD)
+    # 50 % more drag needs 50 % more thrust; the model's thrust is linear in throttle at a
+    # fixed airspeed (1 % allows the small change in the trim's alpha)
+    assert _trim(cd)["throttle_norm"] / _trim(nom)["throttle_norm"] == pytest.approx(1.5, rel=0.01)
+    # less lift per alpha: the same lift needs more alpha
+    assert _trim(cl)["alpha_rad"] > _trim(nom)["alpha_rad"] + 0.003
+    # (Cm, Cl, Cn are zero in a trim, so their factors show in the dynamics: see below)
+
+
+# CY is not here: halving it changes the turn's sideslip by under 2 % on this airframe
+# (side force is small beside bank), so no log column shows it above noise; see the report.
+@pytest.mark.parametrize("factor", ["Cl", "Cn", "Cm"])
+def test_lateral_aero_factors_change_the_turn(tmp_path, factor):
+    # the 108 m start turns hard at once: roll rate and sideslip respond to Cl, Cn, CY
+    nom, _ = fly(tmp_path / "nom", duration_s=3.0, ideal=True)
+    run, _ = fly(tmp_path / factor, duration_s=3.0, ideal=True,
+                 **{f"faults__aero_factors__{factor}": 0.5})
+    col = {"Cl": "p_rad_s", "Cn": "beta_rad", "Cm": "alpha_rad"}[factor]
+    a = run.telemetry[col].abs().max()
+    b = nom.telemetry[col].abs().max()
+    # 5 %: well above run-to-run noise (ideal sensors: none) and far below a halved derivative
+    assert abs(a - b) > 0.05 * b, (a, b)
+
+
+def test_mass_fault_needs_a_point_mass(tmp_path):
+    with pytest.raises(ValueError, match="faults.mass_delta_kg.*point mass"):
+        fly(tmp_path, duration_s=0.5, faults__mass_delta_kg=1.0)
+
+
+def test_stuck_aileron_holds_its_position(tmp_path):
+    run, res = fly(tmp_path, duration_s=4.0, ideal=True,
+                   faults__actuators=[{"surface": "aileron", "mode": "stuck", "start_s": 1.0}])
+    df = run.telemetry.set_index("t_s")
+    after = df.loc[1.1:]
+    assert after["aileron_rad"].nunique() == 1                  # frozen
+    assert after["aileron_cmd_rad"].nunique() > 10              # while the autopilot commands
+    nom, _ = fly(tmp_path / "nom", duration_s=4.0, ideal=True)
+    assert nom.telemetry.set_index("t_s").loc[1.1:, "aileron_rad"].nunique() > 10
+
+
+def test_rudder_hardover_goes_to_the_stop_and_yaws(tmp_path):
+    run, _ = fly(tmp_path, duration_s=3.0, ideal=True, **HOLD,
+                 faults__actuators=[{"surface": "rudder", "mode": "hardover", "start_s": 1.0}])
+    df = run.telemetry.set_index("t_s")
+    assert abs(df.loc[:0.98, "rudder_rad"]).max() < 1e-6
+    # servo to its ±50° limit, surface stop at ±25° (aircraft/yak54 servo chain)
+    assert np.allclose(abs(df.loc[1.5:, "rudder_rad"]), 25.0 * DEG, atol=1e-6)
+    assert abs(df.loc[1.5:, "r_rad_s"]).max() > 0.05
+
+
+def test_gps_outage_dead_reckons_drifts_and_snaps_back(tmp_path):
+    run, _ = fly(tmp_path, duration_s=10.0, ideal=True, **HOLD,
+                 disturbances__wind_e_m_s=5.0, sensors__gps__outages_s=[[2.0, 6.0]])
+    df = run.telemetry.set_index("t_s")
+    from guidance.geodesy import geodetic_to_enu
+    err = []
+    for t, r in df.iterrows():
+        e, n, _ = geodetic_to_enu(r.nav_lat_deg, r.nav_lon_deg, 0.0, r.lat_deg, r.lon_deg, 0.0)
+        err.append(math.hypot(e, n))
+    err = np.array(err)
+    t = df.index.to_numpy()
+    assert err[(t > 0.5) & (t < 2.0)].max() < 0.5               # GPS in use
+    assert not df.loc[3.2:5.9, "nav_gps_valid"].any()           # outage seen after 1 s timeout
+    # windless dead reckoning drifts by wind × time: 5 m/s for 4 s ≈ 20 m (navigation docstring)
+    assert err[np.argmin(abs(t - 5.98))] == pytest.approx(5.0 * 4.0, rel=0.15)
+    assert err[t > 6.5].max() < 0.5                              # snapped back to the fix
+    assert df.loc[6.5:, "nav_gps_valid"].all()
+
+
+def test_ground_speed_error_scales_measured_speed(tmp_path):
+    run, _ = fly(tmp_path, duration_s=2.0, ideal=True, **HOLD, sensors__groundspeed_scale=1.1)
+    df = run.telemetry.iloc[10:]
+    assert np.allclose(df["nav_vg_m_s"] / df["vg_m_s"], 1.1, rtol=2e-3)
+
+
+def test_roll_bias_step_tilts_the_aircraft(tmp_path):
+    step = {"t_s": 2.0, "sensor": "ahrs", "field": "phi_rad", "value": 3.0 * DEG}
+    run, _ = fly(tmp_path, duration_s=8.0, ideal=True, **HOLD, sensors__bias_steps=[step])
+    df = run.telemetry.set_index("t_s")
+    assert np.allclose(df.loc[:1.98, "nav_phi_rad"] - df.loc[:1.98, "phi_rad"], 0.0, atol=1e-3)
+    assert np.allclose(df.loc[2.02:, "nav_phi_rad"] - df.loc[2.02:, "phi_rad"], 3.0 * DEG,
+                       atol=1e-3)
+    # the roll loop holds the *measured* φ at 0, so the true bank settles near −3°
+    assert df.loc[6.0:, "phi_rad"].mean() == pytest.approx(-3.0 * DEG, abs=0.6 * DEG)
+
+
+def test_gps_dropouts_lose_fixes(tmp_path):
+    run, _ = fly(tmp_path, duration_s=10.0, ideal=True, **HOLD,
+                 sensors__gps__dropout_probability=0.5)
+    fixes = run.telemetry["gps_fix_t_s"].dropna().unique()
+    # 4 Hz for 10 s gives 41 fix times; about half survive (binomial, 41 draws: 5 sigma ≈ 16)
+    assert 4 < len(fixes) < 37
+    iv = np.diff(fixes)
+    assert iv.max() >= 0.5 - 1e-9                                  # gaps of missed fixes
