@@ -145,11 +145,18 @@ def _rk4(x, phi_ref, n_req, c):
     return [a + h / 6.0 * (b1 + 2 * b2 + 2 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
 
 
-def measured_motion(x, c: KinematicConfig) -> MeasuredMotion:
-    """Ground speed, course and flight-path angle of the state (3.1), (3.26)."""
+def measured_motion(x, c: KinematicConfig, rotation_rad: float = 0.0) -> MeasuredMotion:
+    """Ground speed, course and flight-path angle of the state (3.1), (3.26).
+
+    ``rotation_rad`` is the angle from the origin's north to the local north at the
+    vehicle (meridian convergence); the course is reported against the local north.
+    """
     _, _, _, psi, ga, _, _ = x
     vn = c.va_m_s * math.cos(ga) * math.cos(psi) + c.wind_n_m_s
     ve = c.va_m_s * math.cos(ga) * math.sin(psi) + c.wind_e_m_s
+    if rotation_rad:
+        cr, sr = math.cos(rotation_rad), math.sin(rotation_rad)
+        vn, ve = cr * vn + sr * ve, -sr * vn + cr * ve
     vu = c.va_m_s * math.sin(ga)
     vg = math.hypot(vn, ve)
     return MeasuredMotion(vg_m_s=vg, chi_rad=math.atan2(ve, vn), gamma_rad=math.atan2(vu, vg),
@@ -176,6 +183,7 @@ def simulate(path_manager: PathManager, law: LawSpec, params, state: KinematicSt
         raise ValueError(f"t_end_s must be positive, got {t_end_s!r}")
     c = config
     lat0, lon0, h0 = origin
+    basis0 = geo.enu_basis(lat0, lon0)
     x = [state.north_m, state.east_m, state.alt_m, state.psi_rad, state.gamma_air_rad,
          state.phi_rad, state.n]
     n_ticks = int(round(t_end_s / c.dt_s))
@@ -186,7 +194,10 @@ def simulate(path_manager: PathManager, law: LawSpec, params, state: KinematicSt
     for tick in range(n_ticks + 1):
         if tick % c.guidance_every == 0:
             lat, lon, _ = geo.enu_to_geodetic(x[1], x[0], x[2] - h0, lat0, lon0, h0)
-            motion = measured_motion(x, c)
+            # local north at the vehicle expressed in the origin's frame: its azimuth there
+            e_v, n_v, _ = geo.enu_basis(lat, lon)
+            rot = math.atan2(geo.dot(n_v, basis0[0]), geo.dot(n_v, basis0[1]))
+            motion = measured_motion(x, c, rot)
             err: PathErrors = path_manager.update(lat, lon, x[2], motion)
             cmd = law.fn(err, motion, params)
             phi_ref = 0.0 if math.isnan(cmd.phi_ref_rad) else cmd.phi_ref_rad

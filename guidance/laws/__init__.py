@@ -65,6 +65,9 @@ PRESETS: dict[str, tuple[str, dict]] = {
                                         feedforward=True)),
     "circle_no_ff": ("smc_lateral", dict(c1=0.7, c2=0.002, k=0.21, eps=0.7,
                                          feedforward=False)),
+    # section 6.4.1.4: the roll reference was saturated at 30° for the sharp 135° turn
+    "sharp_turn_6_4_1_4": ("smc_lateral", dict(c1=0.9, c2=0.012, k=0.24, eps=0.7,
+                                               feedforward=False, phi_max_rad=0.5235987755982988)),
     "mimo_7_5": ("smc_3d", dict(c1=0.7, c2=0.002, c3=0.17, c4=0.69, k_delta1=0.05,
                                 k1=0.02, k_delta2=1.2, k2=0.5, eps1=0.7, eps2=0.4)),
     "piecewise_4_27": ("smc_piecewise", dict(lam_per_m=0.0035, ye_lim_m=400.0, chie_lim_rad=1.4,

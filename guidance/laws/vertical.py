@@ -87,7 +87,7 @@ class Smc3dParams(Checked):
 
     Defaults are section 7.5.1: c1 0.7, c2 0.002, c3 0.17, c4 0.69, kΔ1 0.05, k1 0.02,
     kΔ2 1.2, k2 0.5, ε 0.7 (lateral) and 0.4 (vertical); roll within 35°, load factor
-    within [0, 2].
+    within [0, 2]. c2 and c4 are in 1/m, kΔ and k in rad/s (ṡ = −kΔ sat(s) − k s, (7.3)).
     """
 
     c1: float = param(0.7, 0.0, 1.0, lo_open=True)
