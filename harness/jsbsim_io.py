@@ -12,7 +12,7 @@ import math
 
 import jsbsim
 
-from guidance.geodesy import geodetic_to_enu
+from guidance.geodesy import enu_basis, geodetic_to_ecef
 from harness.messages import SurfaceCommand, Truth
 
 FT_M = 0.3048                       #: metres per foot (exact)
@@ -40,6 +40,9 @@ class JSBSimIO:
                  origin_alt_msl_m: float = 0.0):
         self.fdm = fdm
         self.origin = (origin_lat_deg, origin_lon_deg, origin_alt_msl_m)
+        # tangent frame at the origin, computed once (exact WGS-84 ENU, as guidance.geodesy)
+        self._o_ecef = geodetic_to_ecef(*self.origin)
+        self._o_east, self._o_north, _ = enu_basis(origin_lat_deg, origin_lon_deg)
         self._pm = fdm.get_property_manager()
         self._nodes: dict[str, object] = {}
         n = self.node
@@ -105,7 +108,12 @@ class JSBSimIO:
         """The true state now, SI (see :class:`harness.messages.Truth`)."""
         lat, lon, h_ft = self._lat(), self._lon(), self._h()
         alt = h_ft * FT_M
-        e, nrt, _ = geodetic_to_enu(lat, lon, alt, *self.origin)
+        x, y, z = geodetic_to_ecef(lat, lon, alt)
+        x0, y0, z0 = self._o_ecef
+        dx, dy, dz = x - x0, y - y0, z - z0
+        ue, un = self._o_east, self._o_north
+        e = dx * ue[0] + dy * ue[1] + dz * ue[2]
+        nrt = dx * un[0] + dy * un[1] + dz * un[2]
         vn, ve, vd = self._vn() * FT_M, self._ve() * FT_M, self._vd() * FT_M
         vg = math.hypot(vn, ve)
         return Truth(

@@ -456,9 +456,10 @@ class Runner:
 
     @staticmethod
     def _state_finite(tr) -> bool:
-        return all(math.isfinite(v) for v in (
-            tr.lat_deg, tr.lon_deg, tr.alt_msl_m, tr.phi_rad, tr.theta_rad, tr.psi_rad,
-            tr.p_rad_s, tr.q_rad_s, tr.r_rad_s, tr.tas_m_s, tr.alpha_rad, tr.beta_rad))
+        # a sum is finite only if every term is (NaN and inf propagate); one call, not twelve
+        return math.isfinite(tr.lat_deg + tr.lon_deg + tr.alt_msl_m + tr.phi_rad + tr.theta_rad
+                             + tr.psi_rad + tr.p_rad_s + tr.q_rad_s + tr.r_rad_s + tr.tas_m_s
+                             + tr.alpha_rad + tr.beta_rad)
 
     def _check_end(self, tr, err, engaged, lim) -> str | None:
         """Reason to terminate now, or None."""

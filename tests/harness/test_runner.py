@@ -87,6 +87,12 @@ def test_default_telemetry_is_50_hz_with_required_columns(tmp_path):
     assert meta["code_commit"] and meta["versions"]["jsbsim"].startswith("1.")
     assert meta["wall_time_s"] > 0
     assert (tmp_path / "metrics.json").is_file()
+    # the IC is where the scenario put it: 108 m right of the northbound leg, 200 m along it
+    pose = meta["initial_pose"]
+    assert (pose["north_m"], pose["east_m"]) == (200.0, 108.0)
+    assert df["north_m"].iloc[0] == pytest.approx(200.0, abs=0.05)
+    assert df["east_m"].iloc[0] == pytest.approx(108.0, abs=0.05)
+    assert df["ye_m"].dropna().iloc[0] == pytest.approx(108.0, abs=5.0)   # GPS noise, 0.25 s of flight
 
 
 @pytest.mark.parametrize("overrides, reason", [
