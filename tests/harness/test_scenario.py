@@ -132,3 +132,20 @@ def test_degree_keys_become_radians():
                                          "limits.alpha_max_deg": 12.0})
     assert sc.sensors.ahrs.attitude_bias_rad[0] == pytest.approx(math.radians(1.0))
     assert sc.limits.alpha_max_rad == pytest.approx(math.radians(12.0))
+
+
+def test_schema_doc_names_every_key():
+    import dataclasses
+    from harness import scenario as S
+    doc = (SCENARIO_DIR.parent / "docs" / "scenario-schema.md").read_text()
+    own = [S.SimConfig, S.RatesConfig, S.WaypointSpec, S.LoiterSpec, S.MissionConfig,
+           S.InitialConfig, S.GuidanceConfig, S.AutopilotConfig, S.TurbulenceSpec, S.GustSpec,
+           S.DisturbancesConfig, S.AeroFactorsSpec, S.ActuatorFaultSpec, S.FaultsConfig,
+           S.LimitsConfig, S.MetricsConfig, S.Scenario]
+    for cls in own:
+        for f in dataclasses.fields(cls):
+            if f.metadata.get("internal"):
+                continue
+            key = re.escape(f.name.removesuffix("_rad"))   # _rad keys appear as `x_rad` / `x_deg`
+            assert re.search(rf"[`.\[]{key}(_rad|_deg)?[`\]]", doc), \
+                f"{cls.__name__}.{f.name} missing from docs/scenario-schema.md"
