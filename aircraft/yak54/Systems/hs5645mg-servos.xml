@@ -29,7 +29,7 @@
         <sum>
           <property> fcs/aileron-cmd-rad </property>
           <product>
-            <value> 0.436332313 </value>
+            <value> 0.436332312998582 </value>
             <sum>
               <value> 0.0 </value>
               <property> fcs/aileron-cmd-norm </property>
@@ -52,16 +52,16 @@
     </switch>
     <actuator name="fcs/aileron-actuator">
       <input> fcs/aileron-servo-linear-rad </input>
-      <rate_limit> 8.72664626 </rate_limit>          <!-- 500 deg/s -->
-      <deadband_width> 0.00349065850 </deadband_width> <!-- full width 0.2 deg: dead zone +/-0.1 deg -->
+      <rate_limit> 8.72664625997165 </rate_limit>          <!-- 500 deg/s -->
+      <deadband_width> 0.00349065850398866 </deadband_width> <!-- full width 0.2 deg: dead zone +/-0.1 deg -->
       <delay> 0.0301 </delay>                          <!-- seconds; effective int(0.0301/dt) - 1 frames -->
-      <clipto> <min> -0.872664626 </min> <max> 0.872664626 </max> </clipto> <!-- servo +/-50 deg -->
+      <clipto> <min> -0.872664625997165 </min> <max> 0.872664625997165 </max> </clipto> <!-- servo +/-50 deg -->
       <output> fcs/aileron-servo-pos-rad </output>
     </actuator>
     <pure_gain name="fcs/aileron-surface">
       <input> fcs/aileron-servo-pos-rad </input>
       <gain> 1.0 </gain>
-      <clipto> <min> -0.436332313 </min> <max> 0.436332313 </max> </clipto> <!-- surface stop +/-25 deg -->
+      <clipto> <min> -0.436332312998582 </min> <max> 0.436332312998582 </max> </clipto> <!-- surface stop +/-25 deg -->
       <output> fcs/aileron-pos-rad </output>
     </pure_gain>
   </channel>
@@ -73,7 +73,7 @@
         <sum>
           <property> fcs/elevator-cmd-rad </property>
           <product>
-            <value> 0.436332313 </value>
+            <value> 0.436332312998582 </value>
             <sum>
               <value> 0.0 </value>
               <property> fcs/elevator-cmd-norm </property>
@@ -97,16 +97,16 @@
     </switch>
     <actuator name="fcs/elevator-actuator">
       <input> fcs/elevator-servo-linear-rad </input>
-      <rate_limit> 8.72664626 </rate_limit>          <!-- 500 deg/s -->
-      <deadband_width> 0.00349065850 </deadband_width> <!-- full width 0.2 deg: dead zone +/-0.1 deg -->
+      <rate_limit> 8.72664625997165 </rate_limit>          <!-- 500 deg/s -->
+      <deadband_width> 0.00349065850398866 </deadband_width> <!-- full width 0.2 deg: dead zone +/-0.1 deg -->
       <delay> 0.0301 </delay>                          <!-- seconds; effective int(0.0301/dt) - 1 frames -->
-      <clipto> <min> -0.872664626 </min> <max> 0.872664626 </max> </clipto> <!-- servo +/-50 deg -->
+      <clipto> <min> -0.872664625997165 </min> <max> 0.872664625997165 </max> </clipto> <!-- servo +/-50 deg -->
       <output> fcs/elevator-servo-pos-rad </output>
     </actuator>
     <pure_gain name="fcs/elevator-surface">
       <input> fcs/elevator-servo-pos-rad </input>
       <gain> 1.0 </gain>
-      <clipto> <min> -0.436332313 </min> <max> 0.436332313 </max> </clipto> <!-- surface stop +/-25 deg -->
+      <clipto> <min> -0.436332312998582 </min> <max> 0.436332312998582 </max> </clipto> <!-- surface stop +/-25 deg -->
       <output> fcs/elevator-pos-rad </output>
     </pure_gain>
   </channel>
@@ -118,7 +118,7 @@
         <sum>
           <property> fcs/rudder-cmd-rad </property>
           <product>
-            <value> 0.436332313 </value>
+            <value> 0.436332312998582 </value>
             <sum>
               <value> 0.0 </value>
               <property> fcs/rudder-cmd-norm </property>
@@ -141,16 +141,16 @@
     </switch>
     <actuator name="fcs/rudder-actuator">
       <input> fcs/rudder-servo-linear-rad </input>
-      <rate_limit> 8.72664626 </rate_limit>          <!-- 500 deg/s -->
-      <deadband_width> 0.00349065850 </deadband_width> <!-- full width 0.2 deg: dead zone +/-0.1 deg -->
+      <rate_limit> 8.72664625997165 </rate_limit>          <!-- 500 deg/s -->
+      <deadband_width> 0.00349065850398866 </deadband_width> <!-- full width 0.2 deg: dead zone +/-0.1 deg -->
       <delay> 0.0301 </delay>                          <!-- seconds; effective int(0.0301/dt) - 1 frames -->
-      <clipto> <min> -0.872664626 </min> <max> 0.872664626 </max> </clipto> <!-- servo +/-50 deg -->
+      <clipto> <min> -0.872664625997165 </min> <max> 0.872664625997165 </max> </clipto> <!-- servo +/-50 deg -->
       <output> fcs/rudder-servo-pos-rad </output>
     </actuator>
     <pure_gain name="fcs/rudder-surface">
       <input> fcs/rudder-servo-pos-rad </input>
       <gain> 1.0 </gain>
-      <clipto> <min> -0.436332313 </min> <max> 0.436332313 </max> </clipto> <!-- surface stop +/-25 deg -->
+      <clipto> <min> -0.436332312998582 </min> <max> 0.436332312998582 </max> </clipto> <!-- surface stop +/-25 deg -->
       <output> fcs/rudder-pos-rad </output>
     </pure_gain>
   </channel>
