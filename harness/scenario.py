@@ -159,6 +159,11 @@ class MissionConfig:
     leg_switch_distance_m : float or None
         Distance to the next waypoint at which the next leg is taken (section 6.4.1.3 uses
         300 m); None keeps the path manager's default.
+    turn_radius_m : float or None
+        Radius of the arcs the path manager inserts at turning waypoints, m (section
+        2.2.5.2); None flies straight legs with the leg shift (no arcs).
+    closed : bool
+        Closed pattern: after the last waypoint the first leg is flown again, for ever.
     """
 
     origin_lat_deg: float = _frange(-89.0, 89.0)
@@ -169,8 +174,15 @@ class MissionConfig:
     loiter: LoiterSpec | None = None
     leg_switch_distance_m: float | None = field(default=None, metadata=_check(
         _nonneg, "a distance >= 0 m"))
+    turn_radius_m: float | None = field(default=None, metadata=_check(
+        lambda v: math.isfinite(v) and v > 0, "a turn radius > 0 m"))
+    closed: bool = False
 
     def _validate(self, err) -> None:
+        if self.closed and (len(self.waypoints) < 3 or self.loiter is not None):
+            err("closed", "at least three waypoints and no loiter for a closed pattern",
+                f"{len(self.waypoints)} waypoint(s)"
+                + (" and a loiter" if self.loiter is not None else ""))
         if len(self.waypoints) < 2 and self.loiter is None:
             err("waypoints", "at least two waypoints, or a [mission.loiter] table",
                 f"{len(self.waypoints)} waypoint(s) and no loiter")
@@ -242,6 +254,14 @@ class GuidanceConfig:
 
 
 @dataclass(frozen=True, kw_only=True)
+class TasStep:
+    """A change of the throttle loop's airspeed reference at ``start_s`` (s after trim)."""
+
+    start_s: float = _fnonneg()
+    tas_m_s: float = _frange(10.0, 80.0)
+
+
+@dataclass(frozen=True, kw_only=True)
 class AutopilotConfig:
     """Inner-loop settings (Appendix B loops of :mod:`harness.inner_loops`).
 
@@ -253,6 +273,9 @@ class AutopilotConfig:
         Fixed throttle 0..1; None keeps the trim throttle.
     tas_ref_m_s : float or None
         Airspeed reference of the throttle loop; None keeps the initial airspeed.
+    tas_schedule : tuple of TasStep
+        Airspeed-reference changes during the run (``[[autopilot.tas_schedule]]``; the
+        speed changes of section 6.4.1.4); used with ``throttle_mode = "airspeed"``.
     loops : InnerLoopParams
         Gains, compensators and limits; a table in the file changes only the keys it gives
         (e.g. ``[autopilot.loops.yaw]`` ``yaw_damper_gain_rad_per_rad_s = 0.1``). Its roll
@@ -266,6 +289,12 @@ class AutopilotConfig:
     tas_ref_m_s: float | None = field(default=None, metadata=_check(
         lambda v: 10.0 <= v <= 80.0, "an airspeed in [10, 80] m/s"))
     loops: InnerLoopParams = field(default_factory=InnerLoopParams)
+    tas_schedule: tuple[TasStep, ...] = ()
+
+    def _validate(self, err) -> None:
+        if self.tas_schedule and self.throttle_mode != "airspeed":
+            err("tas_schedule", 'throttle_mode = "airspeed" (a fixed throttle has no airspeed '
+                "reference to change)", f"throttle_mode = {self.throttle_mode!r}")
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -178,3 +178,12 @@ def test_seed_streams_are_fixed():
     assert list(s) == list(runner_mod.SEED_STREAMS)
     assert runner_mod.jsbsim_seed(s["jsbsim"]) == runner_mod.jsbsim_seed(runner_mod.seeds_for(5)["jsbsim"])
     assert 0 <= runner_mod.jsbsim_seed(s["jsbsim"]) < 2**31
+
+
+def test_airspeed_schedule_steps_the_reference(tmp_path):
+    run, res = fly(tmp_path, duration_s=12.0, ideal=True, sim__guidance_delay_s=1000.0,
+                   autopilot__tas_schedule=[{"start_s": 2.0, "tas_m_s": 30.0}])
+    df = run.telemetry.set_index("t_s")
+    assert df.loc[:1.9, "tas_m_s"].sub(35.0).abs().max() < 0.3
+    assert df.loc[2.1:4.0, "throttle_cmd"].mean() < df.loc[:1.9, "throttle_cmd"].mean()
+    assert df["tas_m_s"].iloc[-1] < 32.0        # on its way from 35 to 30 m/s
