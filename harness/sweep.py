@@ -116,6 +116,8 @@ class Gate:
     groups, scenarios : tuple of str
         Which runs the gate applies to: group names and scenario names; an empty tuple
         matches all. Both given: a run must match both.
+    except_scenarios : tuple of str
+        Scenarios the gate never applies to (e.g. a run that exists to show an instability).
     use_abs : bool
         Gate |metric| (for signed metrics).
     """
@@ -129,11 +131,13 @@ class Gate:
     groups: tuple[str, ...] = ()
     scenarios: tuple[str, ...] = ()
     use_abs: bool = False
+    except_scenarios: tuple[str, ...] = ()
 
     def applies(self, group: str, scenario: str) -> bool:
         """Whether the gate selects a run of this group and scenario."""
         return ((not self.groups or group in self.groups)
-                and (not self.scenarios or scenario in self.scenarios))
+                and (not self.scenarios or scenario in self.scenarios)
+                and scenario not in self.except_scenarios)
 
     def bound_text(self) -> str:
         """The gate as a readable inequality."""
@@ -375,7 +379,8 @@ def _gate(tab: Any, i: int, ctx: _Ctx, metrics_known: set[str] | None) -> Gate:
     if not isinstance(tab, dict):
         ctx.fail(w, "a table ([[gates]])", _desc(tab))
     _keys(tab, ("name", "metric", "reason", "max", "min", "max_from_target", "allowed",
-                "groups", "scenarios", "use_abs"), ("name", "metric", "reason"), f"{w}.", ctx)
+                "groups", "scenarios", "except_scenarios", "use_abs"), ("name", "metric", "reason"),
+          f"{w}.", ctx)
     name = _str(tab["name"], f"{w}.name", ctx)
     metric = _str(tab["metric"], f"{w}.metric", ctx)
     if metrics_known is not None and metric != "status" and metric not in metrics_known:
@@ -388,6 +393,8 @@ def _gate(tab: Any, i: int, ctx: _Ctx, metrics_known: set[str] | None) -> Gate:
     groups = _str_list(tab.get("groups", []), f"{w}.groups", ctx)
     scen = tuple(Path(s).stem for s in _str_list(tab.get("scenarios", []), f"{w}.scenarios",
                                                  ctx))
+    exc = tuple(Path(s).stem for s in _str_list(tab.get("except_scenarios", []),
+                                                f"{w}.except_scenarios", ctx))
     if metric == "status":
         for k in ("max", "min", "max_from_target", "use_abs"):
             if k in tab:
@@ -399,7 +406,8 @@ def _gate(tab: Any, i: int, ctx: _Ctx, metrics_known: set[str] | None) -> Gate:
         if bad or not allowed:
             ctx.fail(f"{w}.allowed", f"statuses among {', '.join(RUN_STATUSES)}",
                      repr(list(allowed)))
-        return Gate(name, metric, reason, allowed=allowed, groups=groups, scenarios=scen)
+        return Gate(name, metric, reason, allowed=allowed, groups=groups, scenarios=scen,
+                    except_scenarios=exc)
     if "allowed" in tab:
         ctx.fail(f"{w}.allowed", "allowed only with metric = 'status'", "allowed")
     if "max" in tab and "max_from_target" in tab:
@@ -413,7 +421,7 @@ def _gate(tab: Any, i: int, ctx: _Ctx, metrics_known: set[str] | None) -> Gate:
     if hi is not None and lo is not None and lo > hi:
         ctx.fail(f"{w}.min", f"min <= max ({hi:g})", repr(lo))
     return Gate(name, metric, reason, max=hi, min=lo, groups=groups, scenarios=scen,
-                use_abs=use_abs)
+                use_abs=use_abs, except_scenarios=exc)
 
 
 def known_metrics() -> set[str]:
@@ -465,10 +473,11 @@ def sweep_from_dict(raw: Mapping[str, Any], *, file: str = "<dict>",
             if gr not in all_groups:
                 ctx.fail(f"gates.{i}.groups.{j}", f"a group of this sweep "
                          f"({', '.join(sorted(all_groups))})", repr(gr))
-        for j, s in enumerate(g.scenarios):
-            if s not in all_scen:
-                ctx.fail(f"gates.{i}.scenarios.{j}", f"a scenario of this sweep "
-                         f"({', '.join(sorted(all_scen))})", repr(s))
+        for key, names_ in (("scenarios", g.scenarios), ("except_scenarios", g.except_scenarios)):
+            for j, s in enumerate(names_):
+                if s not in all_scen:
+                    ctx.fail(f"gates.{i}.{key}.{j}", f"a scenario of this sweep "
+                             f"({', '.join(sorted(all_scen))})", repr(s))
     defaults = _overrides(raw.get("defaults", {}), "defaults", ctx)
     timeout = raw.get("run_timeout_s")
     if timeout is not None and (_number(timeout, "run_timeout_s", ctx) <= 0):

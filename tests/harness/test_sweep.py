@@ -1,0 +1,294 @@
+"""Sweep files, grid expansion, failure recording and KPI gates (harness/sweep.py).
+
+The machinery tests use stand-in jobs (module-level functions, so ``spawn`` workers can import
+them) that return, raise, kill their process or hang; one small real sweep on JSBSim checks
+that a deliberately worsened law fails a gate and that a terminated run is recorded.
+"""
+from __future__ import annotations
+
+import math
+import os
+import signal
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from harness import sweep as sw
+from harness.thesis_targets import TARGETS
+
+#: Wall-clock limit of the stand-in "hang" job in the timeout test, s: long enough that
+#: spawning a worker (a few seconds of imports on a loaded machine) never trips it falsely.
+HANG_TIMEOUT_S = 3.0
+
+
+def _sweep(**raw) -> sw.Sweep:
+    base = {"name": "t", "scenarios": ["straight_108m"]}
+    base.update(raw)
+    return sw.sweep_from_dict(base, file="t.toml")
+
+
+# ------------------------------------------------------------------------------ format
+def test_grid_is_full_factorial_and_zip_is_paired():
+    s = _sweep(scenarios=[], grids=[
+        {"name": "g", "scenarios": ["straight_108m", "straight_500m"],
+         "params": {"initial.ye_m": [100.0, -100.0, 300.0],
+                    "sensors.groundspeed_scale": [0.9, 1.1]},
+         "set": {"sim.duration_s": 5.0}},
+        {"name": "z", "scenarios": ["straight_500m"], "mode": "zip",
+         "params": {"initial.ye_m": [100.0, -100.0], "sensors.groundspeed_scale": [0.9, 1.1]}},
+    ])
+    runs = s.runs()
+    g = [r for r in runs if r.group == "g"]
+    z = [r for r in runs if r.group == "z"]
+    assert len(g) == 2 * 3 * 2          # scenarios x ye x scale
+    assert len(z) == 2                  # paired, not 2 x 2
+    assert [(r.overrides["initial.ye_m"], r.overrides["sensors.groundspeed_scale"])
+            for r in z] == [(100.0, 0.9), (-100.0, 1.1)]
+    combos = {(r.scenario, r.overrides["initial.ye_m"], r.overrides["sensors.groundspeed_scale"])
+              for r in g}
+    assert len(combos) == 12
+    assert all(r.overrides["sim.duration_s"] == 5.0 for r in g)
+    assert len({r.run_id for r in runs}) == len(runs)
+
+
+def test_listed_scenarios_run_once_with_defaults():
+    s = _sweep(scenarios=["straight_108m", "straight_500m"], defaults={"sim.seed": 7})
+    runs = s.runs()
+    assert [(r.group, r.scenario) for r in runs] == [("scenarios", "straight_108m"),
+                                                     ("scenarios", "straight_500m")]
+    assert all(r.scenario_overrides == {"sim.seed": 7} for r in runs)
+
+
+def test_wind_speed_and_direction_become_ned_components():
+    # meteorological: a wind FROM the east (90 deg) moves the air west: wind_e = -speed
+    ov = sw.expand_derived({"wind.speed_m_s": 4.0, "wind.from_deg": 90.0})
+    assert ov["disturbances.wind_e_m_s"] == pytest.approx(-4.0)
+    assert ov["disturbances.wind_n_m_s"] == pytest.approx(0.0, abs=1e-12)
+    ov = sw.expand_derived({"wind.speed_m_s": 10.0, "wind.from_deg": 225.0})   # from SW
+    assert ov["disturbances.wind_n_m_s"] == pytest.approx(10.0 / math.sqrt(2))
+    assert ov["disturbances.wind_e_m_s"] == pytest.approx(10.0 / math.sqrt(2))
+    assert "wind.speed_m_s" not in ov
+
+
+@pytest.mark.parametrize("raw, match", [
+    ({"bogus": 1}, r"t\.toml: field 'bogus': expected a known key"),
+    ({"grids": [{"name": "g", "scenarios": ["straight_108m"], "sweep": {}}]},
+     r"field 'grids\.0\.sweep': expected a known key"),
+    ({"grids": [{"name": "g", "scenarios": ["straight_108m"], "mode": "latin"}]},
+     r"field 'grids\.0\.mode': expected one of 'grid', 'zip'"),
+    ({"grids": [{"name": "g", "scenarios": ["straight_108m"], "mode": "zip",
+                 "params": {"initial.ye_m": [1.0, 2.0], "sim.seed": [1]}}]},
+     r"field 'grids\.0\.params': expected arrays of one length"),
+    ({"grids": [{"name": "g", "scenarios": ["straight_108m"],
+                 "params": {"initial.ye_m": []}}]},
+     r"field 'grids\.0\.params\.initial\.ye_m': expected a non-empty array"),
+    ({"gates": [{"name": "x", "metric": "settle_time_10m_s", "max": 1.0}]},
+     r"field 'gates\.0\.reason': expected a value"),
+    ({"gates": [{"name": "x", "metric": "settle_time_10s", "max": 1.0, "reason": "r"}]},
+     r"field 'gates\.0\.metric': expected 'status' or a metric"),
+    ({"gates": [{"name": "x", "metric": "overshoot_m", "reason": "r"}]},
+     r"field 'gates\.0\.max': expected a bound"),
+    ({"gates": [{"name": "x", "metric": "status", "allowed": ["fine"], "reason": "r"}]},
+     r"field 'gates\.0\.allowed': expected statuses among"),
+    ({"gates": [{"name": "x", "metric": "overshoot_m", "max": 1.0, "reason": "r",
+                 "groups": ["nope"]}]},
+     r"field 'gates\.0\.groups\.0': expected a group of this sweep"),
+    ({"gates": [{"name": "x", "metric": "overshoot_m", "reason": "r",
+                 "max_from_target": "loiter_nowhere"}]},
+     r"field 'gates\.0\.max_from_target': expected a scenario with a target"),
+    ({"run_timeout_s": -1.0}, r"field 'run_timeout_s': expected a wall-clock limit > 0"),
+])
+def test_bad_sweep_fields_raise_naming_the_field(raw, match):
+    with pytest.raises(ValueError, match=match):
+        _sweep(**raw)
+
+
+def test_bad_override_names_sweep_grid_run_and_scenario_field():
+    with pytest.raises(ValueError) as ei:
+        _sweep(grids=[{"name": "fast", "scenarios": ["straight_108m"],
+                       "params": {"initial.tas_m_s": [35.0, 500.0]}}])
+    msg = str(ei.value)
+    assert "t.toml: field 'grids.0 (fast)'" in msg
+    assert "initial.tas_m_s=500.0" in msg           # which run
+    assert "field 'initial.tas_m_s'" in msg         # the scenario loader's own message
+    with pytest.raises(ValueError, match=r"field 'initial\.ye_typo': expected a known key"):
+        _sweep(grids=[{"name": "g", "scenarios": ["straight_108m"],
+                       "params": {"initial.ye_typo": [1.0]}}])
+    with pytest.raises(ValueError, match=r"'wind\.from_deg': expected it together"):
+        _sweep(grids=[{"name": "g", "scenarios": ["straight_108m"],
+                       "params": {"wind.speed_m_s": [5.0]}}])
+    with pytest.raises(ValueError, match=r"no such scenario file"):
+        _sweep(scenarios=["no_such_scenario"])
+
+
+def test_load_sweep_from_file_and_bad_toml(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text('name = "s"\nscenarios = ["straight_108m"]\n')
+    assert sw.load_sweep(f).runs()[0].scenario == "straight_108m"
+    f.write_text('name = "s"\nscenarios = [\n')
+    with pytest.raises(ValueError, match=r"s\.toml: not valid TOML"):
+        sw.load_sweep(f)
+    with pytest.raises(ValueError, match=r"no such sweep file"):
+        sw.load_sweep(tmp_path / "missing.toml")
+
+
+def test_max_from_target_is_reference_plus_tolerance():
+    s = _sweep(gates=[{"name": "x", "metric": "settle_time_10m_s", "reason": "r",
+                       "max_from_target": "straight_108m"}])
+    t = next(t for t in TARGETS if t.scenario == "straight_108m"
+             and t.metric == "settle_time_10m_s")
+    assert s.gates[0].max == pytest.approx(t.reference() + t.tolerance)
+
+
+# ------------------------------------------------------------------------------ gates
+def _row(run_id, group="g", scenario="a", status="completed", **metrics):
+    return {"run_id": run_id, "group": group, "scenario": scenario, "status": status,
+            **metrics}
+
+
+def test_gate_evaluation_bounds_nan_status_and_selection():
+    gates = [
+        sw.Gate("settle", "settle_time_10m_s", "r", max=10.0, groups=("g",)),
+        sw.Gate("band", "ye_at_max_phi_ref_m", "r", min=40.0, max=70.0, use_abs=True),
+        sw.Gate("done", "status", "r", allowed=("completed",), except_scenarios=("unstable",)),
+    ]
+    rows = [
+        _row("ok", settle_time_10m_s=9.99, ye_at_max_phi_ref_m=-55.0),
+        _row("slow", settle_time_10m_s=10.01, ye_at_max_phi_ref_m=55.0),
+        _row("never", settle_time_10m_s=math.nan, ye_at_max_phi_ref_m=55.0),
+        _row("other", group="h", settle_time_10m_s=99.0, ye_at_max_phi_ref_m=80.0),
+        _row("term", status="terminated", settle_time_10m_s=1.0, ye_at_max_phi_ref_m=50.0),
+        _row("shown", scenario="unstable", status="terminated", settle_time_10m_s=1.0,
+             ye_at_max_phi_ref_m=50.0),
+        _row("nometric", settle_time_10m_s=1.0),
+    ]
+    fails = {(f.gate, f.run_id) for f in sw.evaluate_gates(rows, gates)}
+    assert fails == {("settle", "slow"), ("settle", "never"),     # NaN = never settled: fails
+                     ("band", "other"), ("band", "nometric"),     # missing metric fails
+                     ("done", "term")}                            # "shown" is excepted
+    f = next(f for f in sw.evaluate_gates(rows, gates) if f.run_id == "slow")
+    assert "run slow" in f.text() and "settle_time_10m_s = 10.01" in f.text()
+    assert "settle_time_10m_s <= 10" in f.text()
+
+
+# ------------------------------------------------------------------------------ failure recording
+def job_ok(scenario, overrides, out_dir):
+    return {"status": "completed", "reason": "", "wall_time_s": 0.0,
+            "metrics": {"settle_time_10m_s": float(overrides.get("x", 0.0))}}
+
+
+def job_mixed(scenario, overrides, out_dir):
+    """Stand-in run: behaves as ``overrides['do']`` says."""
+    do = overrides["do"]
+    if do == "raise":
+        raise RuntimeError("boom in the law")
+    if do == "crash":
+        os.kill(os.getpid(), signal.SIGKILL)
+    if do == "exit":
+        os._exit(3)
+    if do == "hang":
+        time.sleep(60.0)
+    return job_ok(scenario, {"x": 1.0}, out_dir)
+
+
+@pytest.mark.parametrize("method", ["spawn", "fork"])
+def test_failed_crashed_and_hung_runs_are_recorded_and_the_sweep_goes_on(method):
+    order = ["ok", "raise", "crash", "ok", "exit", "hang", "ok"]
+    jobs = [("s", {"do": d}, "/nonexistent") for d in order]
+    res = sw.execute(jobs, workers=2, start_method=method, run_timeout_s=HANG_TIMEOUT_S,
+                     run_fn=job_mixed)
+    status = [r["status"] for r in res]
+    assert status == ["completed", "error", "crashed", "completed", "crashed", "timeout",
+                      "completed"]
+    assert "RuntimeError: boom in the law" in res[1]["reason"]
+    assert "SIGKILL" in res[2]["reason"]
+    assert "exit code 3" in res[4]["reason"]
+    assert "run_timeout_s = 3 s" in res[5]["reason"]
+
+
+def test_metrics_table_one_row_per_run_with_override_columns(tmp_path):
+    s = _sweep(scenarios=["straight_108m"], grids=[
+        {"name": "g", "scenarios": ["straight_108m"],
+         "params": {"initial.ye_m": [100.0, -100.0], "initial.chie_on_sliding_surface": [True]}}])
+    runs = s.runs()
+    results = [job_ok("", {"x": 2.0}, ""), {"status": "crashed", "reason": "r",
+                                            "wall_time_s": 1.0, "metrics": {}},
+               job_ok("", {"x": 3.0}, "")]
+    df, keys = sw.metrics_table(runs, results, tmp_path)
+    assert keys == ["initial.ye_m", "initial.chie_on_sliding_surface"]
+    assert len(df) == 3 and list(df.columns[:7]) == list(sw.BASE_COLUMNS)
+    assert df["status"].tolist() == ["completed", "crashed", "completed"]
+    assert math.isnan(df["initial.ye_m"][0]) and df["initial.ye_m"][2] == -100.0
+    assert math.isnan(df["settle_time_10m_s"][1])
+    df.to_parquet(tmp_path / "m.parquet")              # one Parquet type per column
+    back = pd.read_parquet(tmp_path / "m.parquet")
+    assert back["initial.ye_m"].dtype == "float64"
+
+
+# ------------------------------------------------------------------------------ real runs
+#: A c2 four times too small: on its own surface (6.34) then needs 46 s from 500 m and
+#: 17 s from 108 m (integral of dy / (Vg sin(c1 atan(c2 y))) from 10 m, Vg 35 m/s), far
+#: outside the 108 m settle gate of thesis_targets.py (6.5 s + 1 s).
+WORSE_C2 = 0.003
+
+
+def test_real_sweep_worsened_law_fails_gate_and_termination_is_recorded(tmp_path, capsys):
+    f = tmp_path / "small.toml"
+    f.write_text(f'''
+name = "small"
+scenarios = ["straight_108m"]
+[defaults]
+"sim.duration_s" = 14.0
+[[grids]]
+name = "worse"
+scenarios = ["straight_108m"]
+[grids.params]
+"guidance.params.c2" = [{WORSE_C2}]
+[[grids]]
+name = "tight_limit"
+scenarios = ["straight_108m"]
+[grids.params]
+"limits.ye_max_m" = [50.0]        # the run starts at 108 m: terminated at engagement
+[[gates]]
+name = "settle_108"
+metric = "settle_time_10m_s"
+groups = ["scenarios", "worse"]
+max_from_target = "straight_108m"
+reason = "thesis 6.5 s + tolerance"
+[[gates]]
+name = "no_run_terminated"
+metric = "status"
+allowed = ["completed"]
+reason = "no run may terminate"
+''')
+    out = tmp_path / "out"
+    rc = sw.main([str(f), "--workers", "2", "--out", str(out), "--no-progress"])
+    text = capsys.readouterr().out
+    assert rc == 1
+    df = sw.load_sweep_result(out)
+    assert len(df) == 3
+    assert df["status"].tolist() == ["completed", "completed", "terminated"]
+    assert "divergence" in df["reason"][2]
+    nominal, worse = df["settle_time_10m_s"][0], df["settle_time_10m_s"][1]
+    gate_max = sw.load_sweep(f).gates[0].max
+    assert nominal <= gate_max
+    assert math.isnan(worse) or worse > gate_max
+    assert "GATE FAILED settle_108: run 0001-worse-straight_108m" in text
+    assert "guidance.params.c2=0.003" in text
+    assert "GATE FAILED no_run_terminated: run 0002-tight_limit-straight_108m" in text
+    assert "run 0000" not in text.split("files")[1]        # the nominal run passes
+    for d in df["run_dir"]:
+        assert (Path(d) / "telemetry.parquet").is_file() and (Path(d) / "run.json").is_file()
+    assert (out / "gates.json").is_file() and (out / "sweep.json").is_file()
+    with pytest.raises(ValueError, match="already holds a sweep"):
+        sw.run_sweep(sw.load_sweep(f), out_dir=out, progress=False)
+
+
+def test_real_runs_under_fork(tmp_path):
+    s = _sweep(scenarios=["straight_108m"], defaults={"sim.duration_s": 3.0})
+    res = sw.run_sweep(s, out_dir=tmp_path / "o", workers=1, start_method="fork",
+                       progress=False)
+    assert res.table["status"].tolist() == ["completed"]
+    assert res.passed
