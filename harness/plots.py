@@ -24,7 +24,7 @@ DEG = 180.0 / math.pi
 
 
 def _surface(meta: dict) -> tuple[float, float] | None:
-    params = meta.get("scenario", {}).get("guidance", {}).get("params", {})
+    params = meta.get("law_params") or meta.get("scenario", {}).get("guidance", {}).get("params", {})
     c1, c2 = params.get("c1"), params.get("c2", params.get("c2_per_m"))
     return (float(c1), float(c2)) if c1 is not None and c2 is not None else None
 

@@ -274,6 +274,7 @@ class Runner:
             "code_commit": logs.git_commit(), "versions": logs.versions(),
             "base_dt_s": sc.sim.dt_s, "block_periods_ticks": dict(self.sched.periods),
             "telemetry_columns": list(COLUMN_NAMES),
+            "law_params": to_plain(self.law_params),
         }
         logs.write_json(self.out_dir / logs.RUN_FILE, info)
         writer = logs.TelemetryWriter(self.out_dir / logs.TELEMETRY_FILE, TELEMETRY_COLUMNS)

@@ -1,0 +1,45 @@
+"""run-scenario: summary, files, plots, --list, exit codes; the notebook API."""
+import json
+
+from harness.api import load_run
+from harness.cli import run_scenario_main
+
+
+def test_run_writes_files_plots_and_summary(tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = run_scenario_main(["straight_108m", "--out", str(out), "--seed", "4",
+                            "--set", "sim.duration_s=12"])
+    text = capsys.readouterr().out
+    assert rc == 0
+    assert "status    completed" in text and "settle to 10 m" in text and str(out) in text
+    for f in ("telemetry.parquet", "run.json", "metrics.json", "ground_track.png",
+              "errors.png", "phase_portrait.png", "roll.png"):
+        assert (out / f).is_file() and (out / f).stat().st_size > 0, f
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["seed"] == 4 and meta["scenario"]["sim"]["seed"] == 4
+    run = load_run(out)
+    assert run.metrics["status"] == "completed" and len(run.telemetry) == 12 * 50 + 1
+
+
+def test_default_run_dirs_do_not_overwrite(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    for _ in range(2):
+        assert run_scenario_main(["straight_108m", "--no-plots", "--set",
+                                  "sim.duration_s=0.5"]) == 0
+    dirs = sorted(p.name for p in (tmp_path / "runs").iterdir())
+    assert len(dirs) == 2 and all(d.startswith("straight_108m-") for d in dirs)
+
+
+def test_list_and_bad_input(capsys):
+    assert run_scenario_main(["--list"]) == 0
+    listed = capsys.readouterr().out
+    assert "straight_500m" in listed and "6.4.1.2" in listed
+    assert run_scenario_main(["straight_108m", "--set", "sim.nope=1"]) == 2
+    assert "'sim.nope'" in capsys.readouterr().err
+    assert run_scenario_main(["no_such_scenario"]) == 2
+
+
+def test_terminated_exit_code(tmp_path, capsys):
+    rc = run_scenario_main(["straight_108m", "--out", str(tmp_path / "r"), "--no-plots",
+                            "--set", "limits.ye_max_m=50"])
+    assert rc == 1 and "terminated: divergence" in capsys.readouterr().out
