@@ -1,0 +1,30 @@
+"""``yak54-validate``: run the four validation checks of the YAK-54 model, print the tables,
+write ``docs/validation/report.md`` and its figures."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from harness.airframe import ROOT
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="yak54-validate", description=__doc__)
+    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "validation",
+                        help="folder for report.md and the figures (default docs/validation)")
+    parser.add_argument("--no-figures", action="store_true",
+                        help="print the tables only; write nothing")
+    args = parser.parse_args(argv)
+    from harness.validation.report import build_report
+    fig_dir = None if args.no_figures else args.out
+    text = build_report(fig_dir)
+    print(text)
+    if not args.no_figures:
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "report.md").write_text(text)
+        print(f"wrote {args.out / 'report.md'} and figures")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
