@@ -1,0 +1,70 @@
+"""notebooks/analysis.ipynb executes headless (nbclient, a real ipykernel) against runs made here.
+
+The committed notebook must have its outputs cleared, so a stale figure cannot pass for a
+fresh one.
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+from pathlib import Path
+
+import nbformat
+import pytest
+from nbclient import NotebookClient
+
+from harness.api import run_scenario
+from harness.sweep import run_sweep, sweep_from_dict
+
+NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "analysis.ipynb"
+#: Per-cell limit, s: the notebook only loads and plots here (runs are made by the test).
+CELL_TIMEOUT_S = 120
+#: Short runs: enough simulated time for the 108 m case to reach and hold the 10 m band.
+DURATION_S = 15.0
+
+
+def test_committed_notebook_has_no_outputs():
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    for i, c in enumerate(nb.cells):
+        if c.cell_type == "code":
+            assert not c.get("outputs") and c.get("execution_count") is None, f"cell {i}"
+
+
+def test_notebook_executes_against_runs_made_here(tmp_path, monkeypatch):
+    t0 = time.perf_counter()
+    ov = {"sim.duration_s": DURATION_S}
+    smc = run_scenario("straight_108m", out_dir=tmp_path / "smc", plots=False, overrides=ov)
+    park = run_scenario("straight_108m", out_dir=tmp_path / "park", plots=False, overrides={
+        **ov, "guidance.law": "park_l1", "guidance.params": {},
+        "initial.chie_on_sliding_surface": False,
+        "initial.chie_deg": -math.degrees(0.9 * math.atan(0.012 * 108.0))})
+    assert smc.status == park.status == "completed"
+    small = sweep_from_dict({
+        "name": "nbtest", "defaults": {"sim.duration_s": DURATION_S},
+        "grids": [{"name": "ye", "scenarios": ["straight_108m"],
+                   "params": {"initial.ye_m": [108.0, -108.0]}}],
+        "gates": [{"name": "band", "metric": "steady_ye_max_m", "max": 10.0,
+                   "reason": "thesis 10 m band"}]}, file="nbtest")
+    sw = run_sweep(small, out_dir=tmp_path / "sweep", workers=1, progress=False)
+    monkeypatch.setenv("NB_RUN_DIR", str(smc.out_dir))
+    monkeypatch.setenv("NB_SWEEP_DIR", str(sw.out_dir))
+    monkeypatch.setenv("NB_COMPARE_DIRS", os.pathsep.join([str(smc.out_dir),
+                                                           str(park.out_dir)]))
+    monkeypatch.setenv("NB_WORK_DIR", str(tmp_path / "nb"))
+    monkeypatch.delenv("MPLBACKEND", raising=False)   # the kernel's inline backend shows figures
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    NotebookClient(nb, timeout=CELL_TIMEOUT_S, kernel_name="python3",
+                   resources={"metadata": {"path": str(tmp_path)}}).execute()
+    outs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    assert not [o for o in outs if o.output_type == "error"]
+    text = "".join(o.get("text", "") for o in outs if o.output_type == "stream")
+    assert f"run: {smc.out_dir}" in text                    # it used our runs, made none
+    assert not (tmp_path / "nb").exists()
+    assert "2 runs;" in text
+    images = [o for o in outs if o.output_type == "display_data" and "image/png" in o.data]
+    assert len(images) >= 6                                  # errors, phase, roll, KPIs, scatter, compare
+    html = "".join(o.data.get("text/html", "") for o in outs
+                   if o.output_type == "execute_result")
+    assert "park_l1" in html and "smc_lateral" in html      # the two laws side by side
+    print(f"notebook test: {time.perf_counter() - t0:.1f} s")
