@@ -37,6 +37,12 @@
     <ixz unit="KG*M2"> 0.0 </ixz>
     <emptywt unit="KG"> 11.0 </emptywt>
     <location name="CG" unit="M"> <x> 0.0 </x> <y> 0.0 </y> <z> 0.0 </z> </location>
+    <!-- Empty payload station at the CG: the harness's mass/CG faults set its weight and
+         x location (inertia/pointmass-weight-lbs, inertia/pointmass-location-X-inches). -->
+    <pointmass name="payload">
+      <weight unit="KG"> 0.0 </weight>
+      <location unit="M"> <x> 0.0 </x> <y> 0.0 </y> <z> 0.0 </z> </location>
+    </pointmass>
   </mass_balance>
 
   <!-- Airborne use only: no landing gear. -->

@@ -98,9 +98,46 @@ def test_lateral_aero_factors_change_the_turn(tmp_path, factor):
     assert abs(a - b) > 0.05 * b, (a, b)
 
 
-def test_mass_fault_needs_a_point_mass(tmp_path):
-    with pytest.raises(ValueError, match="faults.mass_delta_kg.*point mass"):
-        fly(tmp_path, duration_s=0.5, faults__mass_delta_kg=1.0)
+# Appendix A Table 1 derivatives (per rad) and geometry, for the trim balance below.
+CL_ALPHA, CL_DE = 4.5465, 0.3792
+CM_ALPHA, CM_T_ALPHA, CM_DE = -0.3937, 0.0275, -0.8778
+CL0 = 0.1470
+CBAR_M = 0.4408
+
+
+def _trim_cl(trim):
+    # CL in steady level trim: q = α̇ = 0, so CL = CL0 + CLα α + CLδe δe (+ CLu u/V, 0.0017)
+    return CL0 + CL_ALPHA * trim["alpha_rad"] + CL_DE * trim["elevator_pos_rad"] + 0.0017
+
+
+def test_payload_mass_raises_the_trim_lift_in_proportion(tmp_path):
+    # Level trim at the same airspeed and air density: CL q S = m g, so CL scales with mass.
+    nom, _ = fly(tmp_path / "nom", duration_s=0.2, ideal=True, **HOLD)
+    heavy, _ = fly(tmp_path / "heavy", duration_s=0.2, ideal=True,
+                   faults__mass_delta_kg=2.0, **HOLD)
+    ratio = _trim_cl(_trim(heavy)) / _trim_cl(_trim(nom))
+    # 0.5 %: thrust's share of lift (T sin α, under 0.2 % of weight at |α| < 0.5°) and the
+    # 4.8e-6 m/s² trim residuals are far below it; a wrong mass would be off by ~18 %.
+    assert ratio == pytest.approx((MASS_KG + 2.0) / MASS_KG, rel=5e-3)
+
+
+def test_aft_cg_shift_moves_the_trim_elevator_as_the_moment_balance_says(tmp_path):
+    # 2 kg at the CG vs the same 2 kg 0.1 m aft: the CG moves d = 2 * 0.1 / 13 m aft and the
+    # lift, acting at the aerodynamic reference point, adds CL d / cbar nose-up about the CG.
+    # Same CL (same weight): CLα Δα + CLδe Δδe = 0 and (Cmα + CmTα) Δα + Cmδe Δδe = −CL d / cbar.
+    at_cg, _ = fly(tmp_path / "cg", duration_s=0.2, ideal=True,
+                   faults__mass_delta_kg=2.0, **HOLD)
+    aft, _ = fly(tmp_path / "aft", duration_s=0.2, ideal=True,
+                 faults__mass_delta_kg=2.0, faults__cg_shift_x_m=0.1, **HOLD)
+    d_m = 2.0 * 0.1 / (MASS_KG + 2.0)
+    cl = _trim_cl(_trim(at_cg))
+    a = np.array([[CL_ALPHA, CL_DE], [CM_ALPHA + CM_T_ALPHA, CM_DE]])
+    d_alpha, d_de = np.linalg.solve(a, [0.0, -cl * d_m / CBAR_M])
+    got = _trim(aft)["elevator_pos_rad"] - _trim(at_cg)["elevator_pos_rad"]
+    # 3 %: the balance is linear in α and δe while JSBSim trims the full nonlinear model
+    # (induced drag, thrust line); the shift itself is ~0.007 rad (0.4°), so a sign or lever-arm
+    # error would miss by 100 %.
+    assert got == pytest.approx(d_de, rel=0.03), (got, d_de, d_alpha)
 
 
 def test_stuck_aileron_holds_its_position(tmp_path):
