@@ -94,15 +94,46 @@ class Target:
     reference_value: float | None = None
     difference: str = ""
     use_abs: bool = False
+    #: ``"abs"``: |ours − reference| <= tolerance; ``"le"`` / ``"ge"``: a bound the thesis
+    #: states ("less than", "stays below"), ours <= reference + tolerance (>= − tolerance).
+    comparison: str = "abs"
+    #: ``"compare"`` (pass/fail) or ``"report"``: a number the thesis gives for something our
+    #: scenario cannot share (e.g. a path it does not describe); shown beside ours, no verdict.
+    kind: str = "compare"
+    unit: str = ""
 
     def reference(self) -> float:
-        """The value our run is checked against."""
-        return self.thesis_value if self.reproduced else float(self.reference_value)
+        """The value our run is checked against (NaN: a known difference with no
+        independent value; then :meth:`check` compares with the thesis's number)."""
+        if self.reproduced or self.reference_value is None:
+            return self.thesis_value
+        return float(self.reference_value)
 
     def check(self, ours: float) -> bool:
         """Whether our value is within tolerance of the reference."""
         v = abs(ours) if self.use_abs else ours
-        return math.isfinite(v) and abs(v - self.reference()) <= self.tolerance
+        if not math.isfinite(v):
+            return False
+        ref = self.reference()
+        if self.comparison == "le":
+            return v <= ref + self.tolerance
+        if self.comparison == "ge":
+            return v >= ref - self.tolerance
+        return abs(v - ref) <= self.tolerance
+
+    def verdict(self, ours: float) -> str:
+        """``pass``, ``FAIL``, ``differs: <cause>`` or ``reported: <why>`` for the report."""
+        if self.kind == "report":
+            return f"reported: {self.difference}" if self.difference else "reported"
+        if self.reproduced:
+            return "pass" if self.check(ours) else "FAIL"
+        if self.reference_value is None:
+            # a known difference: a value inside the thesis's tolerance means the targets
+            # file is stale, and the report says so rather than hiding it
+            return ("FAIL (listed as a difference but within tolerance of the thesis)"
+                    if self.check(ours) else f"differs: {self.difference}")
+        return (f"differs: {self.difference}" if self.check(ours)
+                else "FAIL (differs from the thesis and from the independent value)")
 
 
 _PEAK_35, _, _, _ = on_surface_roll_peak(0.9, 0.012, 0.24, 0.7, 35.0)
@@ -147,6 +178,314 @@ TARGETS: tuple[Target, ...] = (
 )
 
 
+
+# ============================================================================================
+# The whole flight-test programme (chapters 4, 6 and 7): numbers, tolerances, reasons.
+# Metrics that metrics.json does not carry (reach points, recovery times, ...) are computed by
+# harness.report.programme_metrics from the telemetry; their names are defined there.
+# ============================================================================================
+
+#: Reading precision of a time the thesis gives as "~X s" off a figure, s.
+READ_S = 0.5
+#: Chapter 4 gives no speed. The YAK-54 cruises at 30-40 m/s (section 6.3); a time spent
+#: sliding scales with 1/V, so a time at the thesis's unknown speed lies within
+#: 35/30 - 1 = +16.7 % (and 1 - 35/40 = -12.5 %) of ours at 35 m/s; the larger side is used.
+SPEED_REL = 35.0 / 30.0 - 1.0
+#: A run "reaches" the surface when |s1| <= 0.1, the thesis's sliding accuracy (section 6.3.3).
+REACH_S1 = S1_ACCURACY
+#: Half the rounding of a distance the text gives to tens of metres ("~450 m"), m.
+ROUND_M = 25.0
+#: Half the rounding of an angle the text gives to whole degrees, deg.
+ROUND_DEG = 0.5
+#: A recovery "to zero" read off a plot scaled by the initial error: within 10 % of it.
+RECOVERY_FRACTION = 0.10
+#: Where a run settles after each manoeuvre start in the 3-D runs, s: errors are "steady"
+#: this long after the latest leg change (the 3-D path changes "every few seconds").
+STEADY_AFTER_LEG_S = 20.0
+#: 3d_disturbance: time of the GPS return, s (section 7.5.3).
+GPS_RETURN_S = 200.0
+#: Windless dead-reckoning drift in 3d_disturbance's 5 s outage: 4 m/s x 5 s, m.
+OUTAGE_DRIFT_M = 20.0
+
+
+def on_surface_time_s(y_from_m: float, y_to_m: float, c1: float, c2_per_m: float,
+                      vg_m_s: float) -> float:
+    """Time to slide on s1 = χe + c1 atan(c2 ye) = 0 from |ye| = y_from to y_to, s.
+
+    On the surface ẏe = −Vg sin(c1 atan(c2 ye)) (3.16 with (5.1)), so
+    T = ∫ dy / (Vg sin(c1 atan(c2 y))) from y_to to y_from.
+    """
+    from scipy.integrate import quad
+    return float(quad(lambda y: 1.0 / (vg_m_s * math.sin(c1 * math.atan(c2_per_m * y))),
+                      y_to_m, y_from_m)[0])
+
+
+def circle_offset_no_ff_m(radius_m: float, vg_m_s: float, c1: float, c2_per_m: float,
+                          k: float, eps: float) -> float:
+    """Standing offset outside a circle of law (6.6) without its feed-forward term, m.
+
+    Flying a concentric circle at |ye| outside (χe = 0, still air) needs
+    u = Vg² / (g (R + |ye|)); the law gives u = k sat(c1 atan(c2 |ye|)). Returns the |ye|
+    where they balance, or NaN if the law's largest u, k·(c1 π/2)/(c1 π/2 + ε), is short of
+    even the outermost need (no equilibrium: the law cannot hold the circle).
+    """
+    from scipy.optimize import brentq
+
+    def gap(y):
+        s = c1 * math.atan(c2_per_m * y)
+        return k * s / (s + eps) - vg_m_s ** 2 / (G_M_S2 * (radius_m + y))
+    hi = 20.0 * radius_m
+    if gap(hi) < 0.0:
+        return math.nan
+    return float(brentq(gap, 1e-6, hi))
+
+
+_L4_SETTLE = (f"time read off Fig. 4.4 (+/-{READ_S} s) at a speed chapter 4 does not give: "
+              f"the YAK-54's 30-40 m/s cruise moves a sliding time by up to "
+              f"{100 * SPEED_REL:.1f} % of ours at 35 m/s")
+_L4_REACH_YE = (f"the reach instant is |s1| <= {REACH_S1} (section 6.3.3's accuracy), which "
+                f"moves ye by {REACH_S1}/lambda = {REACH_S1 / 0.0035:.0f} m along the surface, "
+                f"plus {ROUND_M:.0f} m for the text's rounding")
+_L4_REACH_CHI = (f"the reach instant |s1| <= {REACH_S1} rad moves chi_e by "
+                 f"{math.degrees(REACH_S1):.1f} deg, plus {ROUND_DEG} deg of rounding")
+_L4_START = ("the text gives neither the initial heading nor the speed of the chapter-4 runs; "
+             "they start flying straight at the line (chi_e(0) = 90 deg) at 35 m/s, the start "
+             "whose -800 m reach point matches the thesis's")
+_WRAP = ("our law sees chi_e wrapped to (-180, 180] deg (PathErrors.chie_rad): once chi_e "
+         "passes 180 deg, s1 = chi_e + lambda ye jumps by -2 pi, the aircraft keeps turning "
+         "right through a full circle and then converges; the thesis's simulation carried a "
+         "continuous chi_e (209 deg), on which the surface chi_e = -lambda ye with "
+         "lambda |ye| > pi drives ye away (4.5)")
+_CIRCLE_FF = ("a standing offset, not a wind oscillation: the run sits outside the circle by "
+              "about 10 m with +/-3 m at the circle's period. Near the path (6.35) corrects "
+              "with k c1 c2 / eps = 4.2e-4 per m of ye (0.024 deg of bank per m), so a steady "
+              "bank shortfall of ~0.25 deg against the feed-forward costs ~10 m; the JSBSim "
+              "airframe turns with ~0.24 deg of sideslip, whose side force (CYbeta beta) is of "
+              "that size. The point-mass model (no sideslip) holds < 6 m "
+              "(tests/guidance/test_kinematic.py)")
+_PARK_L1 = ("the thesis does not give the L1 it flew; with L1 = 150 m "
+            "(guidance.laws.ParkL1Params) Park's law is far stiffer near the path "
+            "(2 V^2 / (g L1^2) = 0.011 per m) than (6.35) and holds a few metres")
+_VERT_CYCLE = ("the vertical gains of section 7.5.1 (kDelta2/eps2 + k2 = 3.5 /s) need a "
+               "load-factor response faster than ~0.1 s (tests/guidance/test_kinematic.py::"
+               "test_vertical_gains_need_a_fast_load_factor_loop); the JSBSim YAK-54's pitch "
+               "loop is slower, so the vertical channel limit-cycles (|s2| up to ~0.4) and, "
+               "through phi_req = atan2(a_lat, a_vert), shakes the roll reference in the turns; "
+               "the turn entries then cost tens of metres, which the weak lateral gain "
+               "(kDelta1 = 0.05) takes tens of seconds to remove")
+#: Standing offsets of (6.34) without feed-forward on the 800 m and 400 m circles, m, by Vg.
+_EQ800 = {v: circle_offset_no_ff_m(800.0, v, 0.9, 0.012, 0.24, 0.7) for v in (30, 35, 40)}
+_EQ400 = {v: circle_offset_no_ff_m(400.0, v, 0.9, 0.012, 0.24, 0.7) for v in (30, 35, 40)}
+_T_SURF_500 = on_surface_time_s(500.0, RECOVERY_FRACTION * 500.0, 0.7, 0.002, 35.0)
+_LAT_RECOVERY = (f"on its own surface (c1 0.7, c2 0.002) at 35 m/s the law needs "
+                 f"{_T_SURF_500:.0f} s just to slide from 500 m to "
+                 f"{RECOVERY_FRACTION * 500:.0f} m (an independent integral); the thesis's "
+                 f"~40 s is shorter than its surface allows at the YAK-54's speed")
+_3D_PATH = ("the thesis's 3-D path is not given; ours (3d_nominal.toml) climbs at 5.7 deg "
+            "and turns on 400 m arcs, so its pitch and roll references are its own")
+
+PROGRAMME_TARGETS: tuple[Target, ...] = (
+    # ---- section 4.2.1: linear surface, 1000 m
+    Target("linear_l0003_1000m", "settle_time_10m_s", 65.0, "section 4.2.1, Fig. 4.4",
+           SPEED_REL * 65.0 + READ_S, _L4_SETTLE, unit="s"),
+    Target("linear_l0002_1000m", "settle_time_10m_s", 85.0, "section 4.2.1, Fig. 4.4",
+           SPEED_REL * 85.0 + READ_S, _L4_SETTLE, unit="s"),
+    # ---- section 4.2.2: linear surface, lambda 0.0035
+    Target("linear_l00035_m800m", "reach_ye_m", -450.0, "section 4.2.2, Fig. 4.8",
+           REACH_S1 / 0.0035 + ROUND_M, _L4_REACH_YE, unit="m"),
+    Target("linear_l00035_m800m", "reach_chie_deg", 89.0, "section 4.2.2, Fig. 4.8",
+           math.degrees(REACH_S1) + ROUND_DEG, _L4_REACH_CHI, unit="deg"),
+    Target("linear_l00035_m800m", "reach_time_s", 15.0, "section 4.2.2",
+           SPEED_REL * 15.0 + READ_S, _L4_SETTLE, reproduced=False,
+           difference=_L4_START + "; closing 350 m in 15 s is a mean 23 m/s towards the "
+           "line, so the thesis's run started less directly or slower", unit="s"),
+    Target("linear_l00035_m800m", "converged", 1.0, "section 4.2.2 ('converges to zero')",
+           0.0, "a yes/no outcome: |ye| < 10 m at the end of the run", unit=""),
+    Target("linear_l00035_m1250m", "reach_time_s", 21.0, "section 4.2.2",
+           SPEED_REL * 21.0 + READ_S, _L4_SETTLE, unit="s"),
+    Target("linear_l00035_m1250m", "reach_ye_m", -750.0, "section 4.2.2, Fig. 4.8",
+           REACH_S1 / 0.0035 + ROUND_M, _L4_REACH_YE, reproduced=False,
+           difference=_L4_START + "; where the turn from the start meets the surface moves "
+           "with both", unit="m"),
+    Target("linear_l00035_m1250m", "reach_chie_deg", 146.0, "section 4.2.2, Fig. 4.8",
+           math.degrees(REACH_S1) + ROUND_DEG, _L4_REACH_CHI, reproduced=False,
+           difference=_L4_START + "; on the surface chi_e = lambda |ye|, so this follows "
+           "the reach ye", unit="deg"),
+    Target("linear_l00035_m1250m", "max_chie_deg", 90.0, "section 4.2.2 ('opposite to the "
+           "desired direction until chi_e reaches 90 deg')", 0.0,
+           "a bound: the run must fly away from WP[i+1] (chi_e > 90 deg) at some point",
+           comparison="ge", unit="deg"),
+    Target("linear_l00035_m1250m", "converged", 1.0, "section 4.2.2 ('reduces to zero "
+           "ultimately')", 0.0, "a yes/no outcome: |ye| < 10 m at the end of the run"),
+    Target("linear_l00035_m1500m", "reach_ye_m", -1065.0, "section 4.2.2, Fig. 4.8",
+           REACH_S1 / 0.0035 + ROUND_M, _L4_REACH_YE, reproduced=False,
+           difference=_L4_START, unit="m"),
+    Target("linear_l00035_m1500m", "reach_chie_deg", 209.0, "section 4.2.2, Fig. 4.8",
+           math.degrees(REACH_S1) + ROUND_DEG, _L4_REACH_CHI, reproduced=False,
+           difference=_L4_START, unit="deg"),
+    Target("linear_l00035_m1500m", "converged", 0.0, "section 4.2.2 ('unstable sliding')",
+           0.0, "a yes/no outcome: |ye| < 10 m at the end of the run", reproduced=False,
+           difference=_WRAP),
+    # ---- section 4.3.4: piece-wise linear surface
+    Target("piecewise_m500m", "max_chie_deg", math.degrees(1.4), "section 4.3.4 ('attracted "
+           "towards the central linear part')", math.degrees(REACH_S1),
+           "a bound: chi_e never climbs to the horizontal part chi_e = 1.4 rad (within the "
+           "sliding accuracy)", comparison="le", unit="deg"),
+    Target("piecewise_m1000m", "chie_at_ye_m400_deg", 80.2, "section 4.3.4, Fig. 4.13",
+           math.degrees(REACH_S1) + ROUND_DEG, "sliding on chi_e = 1.4 rad within the "
+           f"sliding accuracy |s1| <= {REACH_S1} (section 6.3.3)", unit="deg"),
+    Target("piecewise_m1500m", "chie_at_ye_m400_deg", 80.2, "section 4.3.4, Fig. 4.13",
+           math.degrees(REACH_S1) + ROUND_DEG, "sliding on chi_e = 1.4 rad within the "
+           f"sliding accuracy |s1| <= {REACH_S1} (section 6.3.3)", unit="deg"),
+    *(Target(f"piecewise_m{y}m", "max_chie_deg", 90.0, "section 4.3.4 ('chi_e remains less "
+             "than pi/2')", 0.0, "a bound the thesis states", comparison="le", unit="deg")
+      for y in (500, 1000, 1500)),
+    # ---- section 6.4.1.3-4
+    Target("loiter_pattern", "max_abs_phi_ref_deg", 35.0, "section 6.4.1.3, Fig. 6.20",
+           1.0, "the 35 deg roll limit is what the thesis read ('approximately'); 1 deg of "
+           "reading", unit="deg"),
+    Target("sharp_turn_135", "max_abs_phi_ref_deg", 30.0, "section 6.4.1.4 ('saturated at "
+           "30 deg')", 0.01, "a bound: the limit must hold (0.01 deg of rounding)",
+           comparison="le", unit="deg"),
+    Target("sharp_turn_135", "last_leg_ye_max_m", 10.0, "section 6.4.1.4 ('the following "
+           "remains very good' on WP2-WP3)", 0.0, "the thesis gives no number; 'very good' "
+           "is read as inside the 10 m band its straight-path flights settle to "
+           "(section 6.4.1), from 20 s after the last leg change", comparison="le", unit="m"),
+    # ---- section 6.4.2: circles (steady band = max |ye| over the scenario's steady window)
+    Target("circle_800m_6_34", "steady_ye_mean_abs_m", 55.0, "section 6.4.2, Fig. 6.26",
+           max(_EQ800[35] - _EQ800[30], _EQ800[40] - _EQ800[35]),
+           "the equilibrium moves with Vg; the 5 m/s wind sweeps Vg over 30-40 m/s, so the "
+           f"band is that of the equilibrium over 30-40 m/s ({_EQ800[30]:.0f}-"
+           f"{_EQ800[40]:.0f} m)", reproduced=False, reference_value=_EQ800[35],
+           difference="(6.34) on a circle balances the missing feed-forward with k sat(s1) "
+           "only at a standing offset (thesis-map); the independent value is that "
+           f"equilibrium in still air at 35 m/s ({_EQ800[35]:.0f} m); the thesis's 55 m is "
+           f"the equilibrium at about 30 m/s ({_EQ800[30]:.0f} m)", unit="m"),
+    Target("circle_800m_6_35", "steady_ye_max_m", 2.0, "section 6.4.2, Fig. 6.26",
+           3.0, "GPS noise (1.7 m 1-sigma) plus 1 m of reading", reproduced=False,
+           difference=_CIRCLE_FF, unit="m"),
+    Target("circle_800m_park", "steady_ye_max_m", 3.0, "section 6.4.2 ('within a 3 m band')",
+           0.0, "a bound the thesis states", comparison="le", unit="m"),
+    Target("circle_400m_6_34", "steady_ye_mean_abs_m", 80.0, "section 6.4.2, Fig. 6.29",
+           max(_EQ400[35] - _EQ400[30], _EQ400[40] - _EQ400[35])
+           if math.isfinite(_EQ400[40]) else _EQ400[35],
+           "as for 800 m: the equilibrium over 30-40 m/s", reproduced=False,
+           reference_value=_EQ400[35],
+           difference="on a 400 m circle (6.34) balances only far outside: "
+           f"{_EQ400[35]:.0f} m in still air at 35 m/s ({_EQ400[30]:.0f} m at 30 m/s); the "
+           "flight's 80 m is not what its equations give", unit="m"),
+    Target("circle_400m_6_35", "steady_ye_max_m", 5.0, "section 6.4.2, Fig. 6.29",
+           3.0, "GPS noise (1.7 m 1-sigma) plus 1 m of reading", reproduced=False,
+           difference=_CIRCLE_FF, unit="m"),
+    Target("circle_400m_park", "steady_ye_max_m", 20.0, "section 6.4.2, Fig. 6.29",
+           5.0, "a quarter of the value: read off a plot ('~20 m')", reproduced=False,
+           difference=_PARK_L1, unit="m"),
+    # ---- section 6.5: simulation against flight with Cy0 = -0.013
+    Target("sim_vs_flight_straight", "vg_min_m_s", 31.0, "section 6.5, Fig. 6.32", 0.0, "",
+           kind="report", difference="the flight's wind and throttle are not given; ours "
+           "flies still air at 35 m/s airspeed", unit="m/s"),
+    Target("sim_vs_flight_straight", "vg_max_m_s", 35.0, "section 6.5, Fig. 6.32", 0.0, "",
+           kind="report", difference="as vg_min", unit="m/s"),
+    # ---- section 7.5.2: 3-D nominal
+    Target("3d_nominal", "manoeuvre_peak_err_m", 5.0, "section 7.5.2, Fig. 7.10",
+           2.5, "half the value: '~5 m' read off a plot", reproduced=False,
+           difference=_VERT_CYCLE, unit="m"),
+    Target("3d_nominal", "steady_pos_err_m", 1.0, "section 7.5.2 ('generally less than 1 m')",
+           0.0, "a bound the thesis states", comparison="le", reproduced=False,
+           difference=_VERT_CYCLE, unit="m"),
+    Target("3d_nominal", "steady_angle_err_deg", 0.5, "section 7.5.2 ('less than 0.5 "
+           "degree')", 0.0, "a bound the thesis states", comparison="le", reproduced=False,
+           difference=_VERT_CYCLE, unit="deg"),
+    Target("3d_nominal", "steady_s_max", 0.01, "section 7.5.2, Fig. 7.11", 0.0,
+           "a bound the thesis states", comparison="le", reproduced=False,
+           difference=_VERT_CYCLE),
+    Target("3d_nominal", "max_theta_ref_deg", 12.0, "section 7.5.2, Fig. 7.12", 0.0, "",
+           kind="report", difference=_3D_PATH, unit="deg"),
+    Target("3d_nominal", "min_theta_ref_deg", -4.0, "section 7.5.2, Fig. 7.12", 0.0, "",
+           kind="report", difference=_3D_PATH, unit="deg"),
+    Target("3d_nominal", "min_phi_ref_deg", -20.0, "section 7.5.2, Fig. 7.12", 0.0, "",
+           kind="report", difference=_3D_PATH, unit="deg"),
+    Target("3d_nominal", "max_phi_ref_deg", 25.0, "section 7.5.2, Fig. 7.12", 0.0, "",
+           kind="report", difference=_3D_PATH, unit="deg"),
+    # ---- section 7.5.3: 3-D with wind and GPS outage
+    Target("3d_disturbance", "gps_return_ye_m", 500.0, "section 7.5.3, Fig. 7.14",
+           OUTAGE_DRIFT_M + ROUND_M, "the scenario's fed-in error (500 m) less the windless "
+           f"dead-reckoning drift of its 5 s outage ({OUTAGE_DRIFT_M:.0f} m), plus rounding",
+           use_abs=True, unit="m"),
+    Target("3d_disturbance", "gps_return_ze_m", 80.0, "section 7.5.3, Fig. 7.14",
+           5.0, "the fed-in 80 m; the vertical dead reckoning of the 5 s outage and the GPS "
+           "noise move it by a few metres", use_abs=True, unit="m"),
+    Target("3d_disturbance", "ze_recovery_s", 12.0, "section 7.5.3 ('approximately 12 s')",
+           0.1 * 12.0 + READ_S, f"read off Fig. 7.14 (+/-{READ_S} s); recovery is the first "
+           f"time |ze| <= {RECOVERY_FRACTION:.0%} of its value at the GPS return; the "
+           "+/-10 % of ground speed that (7.11) allows", unit="s"),
+    Target("3d_disturbance", "ye_recovery_s", 40.0, "section 7.5.3 ('approximately 40 s')",
+           SPEED_REL * _T_SURF_500, "the reference is the on-surface time (independent "
+           "integral at 35 m/s); the reaching phase adds to it, the 30-40 m/s speed range "
+           "moves it", reproduced=False, reference_value=_T_SURF_500,
+           difference=_LAT_RECOVERY, comparison="ge", unit="s"),
+    Target("3d_disturbance", "steady_pos_err_m", 3.0, "section 7.5.3 ('less than 3 m')",
+           0.0, "a bound the thesis states", comparison="le", reproduced=False,
+           difference=_VERT_CYCLE, unit="m"),
+    Target("3d_disturbance", "steady_s_max", 0.03, "section 7.5.3, Fig. 7.15", 0.0,
+           "a bound the thesis states", comparison="le", reproduced=False,
+           difference=_VERT_CYCLE),
+    Target("3d_disturbance", "max_theta_ref_deg", 14.0, "section 7.5.3, Fig. 7.16", 0.0, "",
+           kind="report", difference=_3D_PATH, unit="deg"),
+    Target("3d_disturbance", "max_abs_phi_ref_deg", 35.0, "section 7.5.3, Fig. 7.16",
+           1.0, "the 35 deg roll limit; 1 deg of reading", unit="deg"),
+)
+
+
+@dataclass(frozen=True)
+class OrderingClaim:
+    """A claim that one scenario's metric is smaller than another's (e.g. the circle laws).
+
+    Attributes
+    ----------
+    name : str
+        Short label for the report.
+    smaller, larger : str
+        Scenario names; the claim is ``metric(smaller) < metric(larger)``.
+    metric : str
+    source : str
+    reproduced : bool
+    difference : str
+        Why ours does not keep the order, when it does not.
+    """
+
+    name: str
+    smaller: str
+    larger: str
+    metric: str
+    source: str
+    reproduced: bool = True
+    difference: str = ""
+
+    def holds(self, a: float, b: float) -> bool:
+        """Whether ``a`` (of ``smaller``) < ``b`` (of ``larger``), both finite."""
+        return math.isfinite(a) and math.isfinite(b) and a < b
+
+
+_ORDER_SRC = "section 6.4.2 ((6.35) < Park < (6.34), the key claim)"
+ORDERING_CLAIMS: tuple[OrderingClaim, ...] = tuple(
+    c for r in (800, 400) for c in (
+        OrderingClaim(f"{r} m: (6.35) < (6.34)", f"circle_{r}m_6_35", f"circle_{r}m_6_34",
+                      "steady_ye_max_m", _ORDER_SRC),
+        OrderingClaim(f"{r} m: Park < (6.34)", f"circle_{r}m_park", f"circle_{r}m_6_34",
+                      "steady_ye_max_m", _ORDER_SRC),
+        OrderingClaim(f"{r} m: (6.35) < Park", f"circle_{r}m_6_35", f"circle_{r}m_park",
+                      "steady_ye_max_m", _ORDER_SRC, reproduced=False,
+                      difference=_CIRCLE_FF + "; " + _PARK_L1),
+    )) + (
+    OrderingClaim("lambda 0.003 settles faster than 0.002", "linear_l0003_1000m",
+                  "linear_l0002_1000m", "settle_time_10m_s", "section 4.2.1"),
+)
+
+#: Every target of the programme (the straight-path ones above and the rest).
+ALL_TARGETS: tuple[Target, ...] = TARGETS + PROGRAMME_TARGETS
+
+
 def targets_for(scenario: str) -> tuple[Target, ...]:
     """The targets of one scenario."""
-    return tuple(t for t in TARGETS if t.scenario == scenario)
+    return tuple(t for t in ALL_TARGETS if t.scenario == scenario)
