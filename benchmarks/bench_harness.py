@@ -1,24 +1,34 @@
 """Harness cost against raw JSBSim stepping (the floor), same model, dt, simulated time, process.
 
     python benchmarks/bench_harness.py [--duration 300] [--repeat 3] [--scenario straight_500m]
+                                       [--no-breakdown]
 
 The floor is ``new_fdm(dt)`` + ``trim_level`` + ``fdm.run()`` for the same number of base
 ticks, with the trimmed commands held. The harness figure is a whole ``run-scenario`` of the
 same simulated time without plots (set-up, trim, sensors, navigation, guidance, inner loops,
 telemetry and metrics). Each is timed ``--repeat`` times; the best is reported, and the ratio
 is best harness / best floor. Not a test: timings depend on the machine.
+
+The per-block breakdown comes from one more run in which each block's entry point is wrapped
+in a timer (sensors per sensor, truth read, navigation, path manager, law, inner loops,
+surface writes, telemetry rows and writes, end checks, JSBSim ``run()``). The wrapper's own
+cost per call is measured on a no-op and subtracted; what is left of the loop is the loop's
+own bookkeeping (scheduler look-up, events, branches). The instrumented run is slower than the
+plain one, so the breakdown's total is not the timed figure above.
 """
 from __future__ import annotations
 
 import argparse
 import tempfile
 import time
+import types
+from collections import defaultdict
 from pathlib import Path
 
 from harness.airframe import new_fdm, trim_level
 from harness.api import run_scenario
 from harness.scenario import load_scenario
-from harness.runner import initial_pose
+from harness.runner import Runner, initial_pose
 
 
 def floor_s(scenario: str, duration_s: float) -> float:
@@ -44,11 +54,122 @@ def harness_s(scenario: str, duration_s: float) -> tuple[float, str]:
         return time.perf_counter() - t0, res.status
 
 
+class _Acc:
+    """Wall time (s) and number of calls of one block."""
+
+    __slots__ = ("s", "n")
+
+    def __init__(self) -> None:
+        self.s = 0.0
+        self.n = 0
+
+
+def _timed(fn, acc: _Acc):
+    """``fn`` wrapped so that every call adds its wall time to ``acc``."""
+    pc = time.perf_counter
+
+    def wrapped(*args, **kw):
+        t0 = pc()
+        out = fn(*args, **kw)
+        acc.s += pc() - t0
+        acc.n += 1
+        return out
+    return wrapped
+
+
+def _wrapper_cost_s(n: int = 200_000) -> float:
+    """Cost of one :func:`_timed` call around a no-op, s (subtracted from each block)."""
+    def noop(*args):
+        return None
+    acc = _Acc()
+    f = _timed(noop, acc)
+    t0 = time.perf_counter()
+    for _ in range(n):
+        f(1)
+    wrapped = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for _ in range(n):
+        noop(1)
+    bare = time.perf_counter() - t0
+    return max(0.0, (wrapped - bare) / n)
+
+
+class _TimedRunner(Runner):
+    """A Runner whose blocks are wrapped in timers (benchmark only; relies on its internals)."""
+
+    def __init__(self, *args, **kw) -> None:
+        super().__init__(*args, **kw)
+        self.acc: dict[str, _Acc] = defaultdict(_Acc)
+        law = self.law
+        self.law = types.SimpleNamespace(fn=_timed(law.fn, self.acc["guidance law"]),
+                                          axes=law.axes)
+
+    def _setup(self) -> None:
+        t0 = time.perf_counter()
+        super()._setup()
+        self.acc["set-up (load, trim, blocks)"].s += time.perf_counter() - t0
+        a = self.acc
+        sample = self.sensors.sample
+        per = {n: _timed(lambda tr, n=n: sample(n, tr), a[f"sensor {n}"])
+               for n in self.sensors.rates_hz}
+        self.sensors.sample = lambda name, truth: per[name](truth)
+        self.io.truth = _timed(self.io.truth, a["truth read"])
+        self.io.write_surfaces = _timed(self.io.write_surfaces, a["surface write"])
+        self.nav.update = _timed(self.nav.update, a["navigation"])
+        self.pm.update = _timed(self.pm.update, a["path manager"])
+        self.inner.update_outer = _timed(self.inner.update_outer, a["altitude loop (outer)"])
+        self.inner.update_inner = _timed(self.inner.update_inner, a["inner loops"])
+        self._row = _timed(self._row, a["telemetry row"])
+        self._check_end = _timed(self._check_end, a["end checks"])
+        self.fdm = types.SimpleNamespace(run=_timed(self.fdm.run, a["JSBSim run()"]))
+
+    def _loop(self, writer):
+        writer.append = _timed(writer.append, self.acc["telemetry write"])
+        t0 = time.perf_counter()
+        try:
+            return super()._loop(writer)
+        finally:
+            self.acc["loop"].s += time.perf_counter() - t0
+
+
+def breakdown(scenario: str, duration_s: float) -> None:
+    """Print the per-block wall time of one instrumented run."""
+    from harness.api import prepare_scenario
+    sc = prepare_scenario(scenario, overrides={"sim.duration_s": duration_s})
+    w = _wrapper_cost_s()
+    with tempfile.TemporaryDirectory() as d:
+        out = Path(d) / "run"
+        out.mkdir()
+        t0 = time.perf_counter()
+        r = _TimedRunner(sc, out)
+        r.run()
+        total = time.perf_counter() - t0
+    acc = dict(r.acc)
+    loop = acc.pop("loop").s
+    setup = acc.pop("set-up (load, trim, blocks)").s
+    net = {k: max(0.0, v.s - v.n * w) for k, v in acc.items()}
+    # telemetry rows and end checks are called inside the loop, the rest too
+    in_loop = sum(net.values())
+    wrappers = sum(v.n for v in acc.values()) * w
+    print(f"per-block breakdown (one instrumented run; wrapper cost {w * 1e6:.2f} us/call "
+          f"subtracted), per simulated second and per call:")
+    rows = sorted(net.items(), key=lambda kv: -kv[1])
+    rows.append(("loop bookkeeping (rest of the loop)", max(0.0, loop - in_loop - wrappers)))
+    rows.append(("set-up (load, trim, blocks)", setup))
+    rows.append(("before/after the loop (files, metrics)", max(0.0, total - loop - setup)))
+    for name, s in rows:
+        n = acc[name].n if name in acc else 0
+        per_call = f"{s / n * 1e6:8.2f} us x {n:6d}" if n else " " * 19
+        print(f"  {name:40s} {s:7.3f} s  {s / duration_s * 1e3:7.3f} ms/s  {per_call}")
+    print(f"  {'total (instrumented)':40s} {total:7.3f} s")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="straight_500m")
     ap.add_argument("--duration", type=float, default=300.0)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--no-breakdown", action="store_true", help="skip the per-block breakdown")
     a = ap.parse_args()
     floors, runs = [], []
     for _ in range(a.repeat):
@@ -61,6 +182,8 @@ def main() -> None:
     print(f"harness run-scenario:        {h:.3f} s   ({[round(x, 3) for x in runs]}, "
           f"status {status})")
     print(f"ratio harness / floor:       {h / f:.2f}x")
+    if not a.no_breakdown:
+        breakdown(a.scenario, a.duration)
 
 
 if __name__ == "__main__":
