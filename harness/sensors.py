@@ -391,13 +391,56 @@ def latlon_to_ned_offset(lat0_deg: float, lon0_deg: float, alt_m: float,
 
 
 def _quantise(x: float, q: float) -> float:
-    return q * round(x / q) if q > 0.0 else x
+    """``x`` rounded to a multiple of ``q`` (half to even); ``q = 0`` or non-finite ``x``: ``x``."""
+    if q > 0.0:
+        try:
+            return q * round(x / q)
+        except (ValueError, OverflowError):   # NaN or inf: nothing to round
+            return x
+    return x
 
 
 def _wrap_pi(a: float) -> float:
     """Wrap an angle to (−π, π]."""
     w = math.remainder(a, 2.0 * math.pi)
     return math.pi if w == -math.pi else w
+
+
+#: Rows of standard-normal noise drawn per refill of a sensor's block (about 10 s of AHRS
+#: samples at 100 Hz). A block of rows is the same sequence of numbers as drawing the rows one
+#: by one from the same generator (numpy fills arrays in order), so the block size changes
+#: only the speed, never the samples.
+NOISE_BLOCK_ROWS = 1024
+
+
+class _NoiseBlocks:
+    """Rows of ``width`` standard-normal draws from one generator, drawn a block at a time.
+
+    ``rows`` is False when the sensor has no noise at all: then nothing is drawn and every
+    row is zeros (a zero standard deviation times any draw adds nothing).
+    """
+
+    __slots__ = ("_rng", "_width", "_rows", "_i", "_zero")
+
+    def __init__(self, rng: np.random.Generator, width: int, draws: bool) -> None:
+        self._rng = rng
+        self._width = width
+        self._rows: list = []
+        self._i = 0
+        self._zero = None if draws else [0.0] * width
+
+    def next_row(self) -> list[float]:
+        """The next row of draws (Python floats)."""
+        if self._zero is not None:
+            return self._zero
+        i = self._i
+        rows = self._rows
+        if i == len(rows):
+            rows = self._rows = self._rng.standard_normal(
+                (NOISE_BLOCK_ROWS, self._width)).tolist()
+            i = 0
+        self._i = i + 1
+        return rows[i]
 
 
 class SensorSuite:
@@ -415,6 +458,14 @@ class SensorSuite:
     ----------
     rates_hz : dict of str to float
         Update rate of each sensor, Hz; the scheduler calls :meth:`sample` at these rates.
+
+    Notes
+    -----
+    Noise is drawn in blocks (:data:`NOISE_BLOCK_ROWS`); a sensor whose noise is all zero
+    draws nothing. An AHRS sample is stored as its truth and noise and turned into an
+    :class:`AhrsSample` only when :meth:`latest` delivers it (at 100 Hz sampling and 50 Hz
+    reading, half the packets are never read); the result is the same either way, because
+    the sample depends only on its own truth, noise and time.
     """
 
     def __init__(self, params: SensorParams, seed: np.random.SeedSequence) -> None:
@@ -428,14 +479,35 @@ class SensorSuite:
                      "altimeter": params.altimeter, "airspeed": params.airspeed}
         self.rates_hz: dict[str, float] = {n: self._per[n].rate_hz for n in SENSOR_NAMES}
         self._rng = dict(zip(SENSOR_NAMES, (np.random.default_rng(s) for s in seed.spawn(4))))
-        # Samples waiting for delivery: (delivery time, sample), oldest first.
+        # Samples waiting for delivery: (delivery time, sample), oldest first. The AHRS queue
+        # holds (delivery time, raw) with raw = (t, φ, θ, ψ, p, q, r, vN, vE, vD, noise row).
         self._queues: dict[str, deque] = {n: deque() for n in SENSOR_NAMES}
         self._delivered: dict[str, object] = {n: None for n in SENSOR_NAMES}
         # Bias steps per (sensor, field), sorted by time.
         self._steps: dict[tuple[str, str], list[BiasStep]] = {}
         for step in sorted(params.bias_steps, key=lambda b: b.t_s):
             self._steps.setdefault((step.sensor, step.field), []).append(step)
-        self._gps_error_ned_m: np.ndarray | None = None  # Gauss-Markov state
+        self._stepped = {n: any(k[0] == n for k in self._steps) for n in SENSOR_NAMES}
+        self._gps_error_ned_m: list[float] | None = None  # Gauss-Markov state, m
+        a, g, h, v = params.ahrs, params.gps, params.altimeter, params.airspeed
+        self._noise = {
+            "ahrs": _NoiseBlocks(self._rng["ahrs"], 9, any(
+                x > 0.0 for x in (a.attitude_noise_std_rad, a.heading_noise_std_rad,
+                                  a.rate_noise_std_rad_s, a.velocity_noise_std_m_s))),
+            "altimeter": _NoiseBlocks(self._rng["altimeter"], 2, any(
+                x > 0.0 for x in (h.noise_std_m, h.climb_rate_noise_std_m_s))),
+            "airspeed": _NoiseBlocks(self._rng["airspeed"], 1, v.noise_std_m_s > 0.0),
+        }
+        # GPS draws three normals and one uniform per fix, interleaved (4 Hz: not blocked);
+        # with no noise and no dropouts it draws nothing.
+        self._gps_draws = (g.horizontal_noise_std_m > 0.0 or g.vertical_noise_std_m > 0.0
+                           or g.dropout_probability > 0.0)
+        self._gps_std = (g.horizontal_noise_std_m, g.horizontal_noise_std_m,
+                         g.vertical_noise_std_m)
+        self._gps_a = (math.exp(-1.0 / (g.rate_hz * g.correlation_time_s))
+                       if g.correlation_time_s > 0 else 0.0)
+        self._ahrs_latency_s = a.latency_s
+        self._outages = g.outages_s
 
     # -- bias ---------------------------------------------------------------------------
     def _bias(self, sensor: str, name: str, base: float, t_s: float) -> float:
@@ -450,6 +522,12 @@ class SensorSuite:
                 break
         return value
 
+    def _in_outage(self, t_s: float) -> bool:
+        for start, end in self._outages:
+            if start <= t_s < end:
+                return True
+        return False
+
     # -- sampling -----------------------------------------------------------------------
     def sample(self, name: str, truth: Truth) -> None:
         """Measure ``truth`` with sensor ``name``; the sample is delivered after its latency.
@@ -462,8 +540,11 @@ class SensorSuite:
             True state at the sampling instant (``truth.t_s``).
         """
         if name == "ahrs":
-            sample = self._sample_ahrs(truth)
-        elif name == "gps":
+            self.sample_ahrs(truth.t_s, truth.phi_rad, truth.theta_rad, truth.psi_rad,
+                             truth.p_rad_s, truth.q_rad_s, truth.r_rad_s,
+                             truth.v_north_m_s, truth.v_east_m_s, truth.v_down_m_s)
+            return
+        if name == "gps":
             sample = self._sample_gps(truth)
         elif name == "altimeter":
             sample = self._sample_altimeter(truth)
@@ -473,6 +554,26 @@ class SensorSuite:
             raise ValueError(f"unknown sensor {name!r}; expected one of {list(SENSOR_NAMES)}")
         self._queues[name].append((truth.t_s + self._per[name].latency_s, sample))
 
+    def sample_ahrs(self, t_s: float, phi_rad: float, theta_rad: float, psi_rad: float,
+                    p_rad_s: float, q_rad_s: float, r_rad_s: float, v_north_m_s: float,
+                    v_east_m_s: float, v_down_m_s: float) -> None:
+        """``sample("ahrs", truth)`` from just the truth the AHRS measures (the hot path).
+
+        Parameters
+        ----------
+        t_s : float
+            Sampling instant, s.
+        phi_rad, theta_rad, psi_rad : float
+            True Euler angles, rad.
+        p_rad_s, q_rad_s, r_rad_s : float
+            True body rates, rad/s.
+        v_north_m_s, v_east_m_s, v_down_m_s : float
+            True inertial velocity, NED, m/s.
+        """
+        self._queues["ahrs"].append((t_s + self._ahrs_latency_s, (
+            t_s, phi_rad, theta_rad, psi_rad, p_rad_s, q_rad_s, r_rad_s,
+            v_north_m_s, v_east_m_s, v_down_m_s, self._noise["ahrs"].next_row())))
+
     def latest(self, name: str, t_s: float):
         """Newest sample of sensor ``name`` delivered by ``t_s`` (after latency), or None.
 
@@ -481,94 +582,107 @@ class SensorSuite:
         AhrsSample, GpsFix, AltimeterSample, AirspeedSample or None
             ``sample.t_s`` is the instant the sample describes, not its delivery time.
         """
-        if name not in self._queues:
+        queue = self._queues.get(name)
+        if queue is None:
             raise ValueError(f"unknown sensor {name!r}; expected one of {list(SENSOR_NAMES)}")
-        queue = self._queues[name]
-        while queue and queue[0][0] <= t_s + TIME_EPS_S:
-            self._delivered[name] = queue.popleft()[1]
+        limit = t_s + TIME_EPS_S
+        if queue and queue[0][0] <= limit:
+            item = queue.popleft()[1]
+            while queue and queue[0][0] <= limit:
+                item = queue.popleft()[1]
+            self._delivered[name] = self._ahrs_sample(*item) if name == "ahrs" else item
         return self._delivered[name]
 
-    def _sample_ahrs(self, truth: Truth) -> AhrsSample:
+    def _ahrs_sample(self, t: float, phi_t: float, theta_t: float, psi_t: float,
+                     p_t: float, q_t: float, r_t: float, vn_t: float, ve_t: float,
+                     vd_t: float, n: list[float]) -> AhrsSample:
+        """The AHRS packet for truth sampled at ``t`` with noise row ``n``."""
         p = self.params.ahrs
-        t = truth.t_s
-        n = self._rng["ahrs"].standard_normal(9)
-        b = BIAS_FIELDS["ahrs"]
         att_b = p.attitude_bias_rad
         rate_b = p.rate_bias_rad_s
         vel_b = p.velocity_bias_m_s
+        if self._stepped["ahrs"]:
+            b = BIAS_FIELDS["ahrs"]
+            att_b = tuple(self._bias("ahrs", b[i], att_b[i], t) for i in range(3))
+            rate_b = tuple(self._bias("ahrs", b[3 + i], rate_b[i], t) for i in range(3))
+            vel_b = tuple(self._bias("ahrs", b[6 + i], vel_b[i], t) for i in range(3))
         qa, qr, qv = p.attitude_quantum_rad, p.rate_quantum_rad_s, p.velocity_quantum_m_s
-        phi = truth.phi_rad + self._bias("ahrs", b[0], att_b[0], t) + p.attitude_noise_std_rad * n[0]
-        theta = truth.theta_rad + self._bias("ahrs", b[1], att_b[1], t) + p.attitude_noise_std_rad * n[1]
-        psi = truth.psi_rad + self._bias("ahrs", b[2], att_b[2], t) + p.heading_noise_std_rad * n[2]
-        rates = [getattr(truth, b[3 + i]) + self._bias("ahrs", b[3 + i], rate_b[i], t)
-                 + p.rate_noise_std_rad_s * n[3 + i] for i in range(3)]
-        gs = self.params.groundspeed_scale
-        vel_true = (truth.v_north_m_s * gs, truth.v_east_m_s * gs, truth.v_down_m_s)
-        velocity_valid = not self.params.gps.in_outage(t)
+        sa, sr, sv = p.attitude_noise_std_rad, p.rate_noise_std_rad_s, p.velocity_noise_std_m_s
+        phi = phi_t + att_b[0] + sa * n[0]
+        theta = theta_t + att_b[1] + sa * n[1]
+        psi = psi_t + att_b[2] + p.heading_noise_std_rad * n[2]
+        velocity_valid = not (self._outages and self._in_outage(t))
         if velocity_valid:
-            vel = [_quantise(vel_true[i] + self._bias("ahrs", b[6 + i], vel_b[i], t)
-                             + p.velocity_noise_std_m_s * n[6 + i], qv) for i in range(3)]
+            gs = self.params.groundspeed_scale
+            vn = _quantise(vn_t * gs + vel_b[0] + sv * n[6], qv)
+            ve = _quantise(ve_t * gs + vel_b[1] + sv * n[7], qv)
+            vd = _quantise(vd_t + vel_b[2] + sv * n[8], qv)
         else:
-            vel = [math.nan] * 3
+            vn = ve = vd = math.nan
         return AhrsSample(
-            t_s=t,
-            phi_rad=_quantise(_wrap_pi(phi), qa),
-            theta_rad=_quantise(theta, qa),
-            psi_rad=_wrap_pi(_quantise(_wrap_pi(psi), qa)),
-            p_rad_s=_quantise(rates[0], qr),
-            q_rad_s=_quantise(rates[1], qr),
-            r_rad_s=_quantise(rates[2], qr),
-            v_north_m_s=vel[0], v_east_m_s=vel[1], v_down_m_s=vel[2],
-            velocity_valid=velocity_valid,
-        )
+            t,
+            _quantise(_wrap_pi(phi), qa),
+            _quantise(theta, qa),
+            _wrap_pi(_quantise(_wrap_pi(psi), qa)),
+            _quantise(p_t + rate_b[0] + sr * n[3], qr),
+            _quantise(q_t + rate_b[1] + sr * n[4], qr),
+            _quantise(r_t + rate_b[2] + sr * n[5], qr),
+            vn, ve, vd, velocity_valid)
 
     def _sample_gps(self, truth: Truth) -> GpsFix:
         p = self.params.gps
         t = truth.t_s
-        rng = self._rng["gps"]
-        w = rng.standard_normal(3)
-        u = rng.random()
-        std = np.array([p.horizontal_noise_std_m, p.horizontal_noise_std_m,
-                        p.vertical_noise_std_m])
-        # First-order Gauss-Markov error, stationary std `std` (exact discretisation).
-        if self._gps_error_ned_m is None:
-            self._gps_error_ned_m = std * w
+        if self._gps_draws:
+            rng = self._rng["gps"]
+            w = rng.standard_normal(3).tolist()
+            u = rng.random()
         else:
-            a = math.exp(-1.0 / (p.rate_hz * p.correlation_time_s)) if p.correlation_time_s > 0 else 0.0
-            self._gps_error_ned_m = a * self._gps_error_ned_m + math.sqrt(1.0 - a * a) * std * w
-        if p.in_outage(t) or u < p.dropout_probability:
-            return GpsFix(t_s=t, lat_deg=math.nan, lon_deg=math.nan, alt_msl_m=math.nan,
-                          valid=False)
-        b = BIAS_FIELDS["gps"]
-        err = [self._gps_error_ned_m[i] + self._bias("gps", b[i], p.bias_ned_m[i], t)
-               for i in range(3)]
+            w, u = [0.0, 0.0, 0.0], 1.0
+        std = self._gps_std
+        # First-order Gauss-Markov error, stationary std `std` (exact discretisation).
+        gm = self._gps_error_ned_m
+        if gm is None:
+            gm = [std[i] * w[i] for i in range(3)]
+        else:
+            a = self._gps_a
+            c = math.sqrt(1.0 - a * a)
+            gm = [a * gm[i] + c * std[i] * w[i] for i in range(3)]
+        self._gps_error_ned_m = gm
+        if (self._outages and self._in_outage(t)) or u < p.dropout_probability:
+            return GpsFix(t, math.nan, math.nan, math.nan, False)
+        bias = p.bias_ned_m
+        if self._stepped["gps"]:
+            b = BIAS_FIELDS["gps"]
+            bias = tuple(self._bias("gps", b[i], bias[i], t) for i in range(3))
+        err = [gm[i] + bias[i] for i in range(3)]
         lat, lon = ned_offset_to_latlon(truth.lat_deg, truth.lon_deg, truth.alt_msl_m,
                                         err[0], err[1])
-        return GpsFix(
-            t_s=t,
-            lat_deg=_quantise(lat, p.latlon_quantum_deg),
-            lon_deg=_quantise(lon, p.latlon_quantum_deg),
-            alt_msl_m=_quantise(truth.alt_msl_m - err[2], p.alt_quantum_m),
-            valid=True,
-        )
+        return GpsFix(t, _quantise(lat, p.latlon_quantum_deg),
+                      _quantise(lon, p.latlon_quantum_deg),
+                      _quantise(truth.alt_msl_m - err[2], p.alt_quantum_m), True)
 
     def _sample_altimeter(self, truth: Truth) -> AltimeterSample:
         p = self.params.altimeter
         t = truth.t_s
-        n = self._rng["altimeter"].standard_normal(2)
-        alt = truth.alt_msl_m + self._bias("altimeter", "alt_msl_m", p.bias_m, t) + p.noise_std_m * n[0]
-        roc = (truth.climb_rate_m_s + self._bias("altimeter", "climb_rate_m_s",
-                                                 p.climb_rate_bias_m_s, t)
-               + p.climb_rate_noise_std_m_s * n[1])
-        return AltimeterSample(t_s=t, alt_msl_m=_quantise(alt, p.quantum_m),
-                               climb_rate_m_s=_quantise(roc, p.climb_rate_quantum_m_s))
+        n = self._noise["altimeter"].next_row()
+        bias, roc_bias = p.bias_m, p.climb_rate_bias_m_s
+        if self._stepped["altimeter"]:
+            bias = self._bias("altimeter", "alt_msl_m", bias, t)
+            roc_bias = self._bias("altimeter", "climb_rate_m_s", roc_bias, t)
+        alt = truth.alt_msl_m + bias + p.noise_std_m * n[0]
+        roc = truth.climb_rate_m_s + roc_bias + p.climb_rate_noise_std_m_s * n[1]
+        return AltimeterSample(t, _quantise(alt, p.quantum_m),
+                               _quantise(roc, p.climb_rate_quantum_m_s))
 
     def _sample_airspeed(self, truth: Truth) -> AirspeedSample:
         p = self.params.airspeed
         t = truth.t_s
-        n = self._rng["airspeed"].standard_normal()
-        tas = truth.tas_m_s + self._bias("airspeed", "tas_m_s", p.bias_m_s, t) + p.noise_std_m_s * n
-        return AirspeedSample(t_s=t, tas_m_s=_quantise(tas, p.quantum_m_s))
+        n = self._noise["airspeed"].next_row()[0]
+        bias = p.bias_m_s
+        if self._stepped["airspeed"]:
+            bias = self._bias("airspeed", "tas_m_s", bias, t)
+        tas = truth.tas_m_s + bias + p.noise_std_m_s * n
+        return AirspeedSample(t, _quantise(tas, p.quantum_m_s))
 
 
 def with_rates(params: SensorParams, **rates_hz: float) -> SensorParams:
