@@ -558,6 +558,7 @@ def _worker(conn, run_fn) -> None:
         if job is None:
             return
         idx, scenario, overrides, out_dir = job
+        conn.send(("start", idx, None))     # the run's wall-clock limit counts from here
         t0 = time.perf_counter()
         stop = False
         try:
@@ -568,7 +569,7 @@ def _worker(conn, run_fn) -> None:
             out = {"status": "error", "reason": f"{type(exc).__name__}: {exc}{at}",
                    "wall_time_s": time.perf_counter() - t0, "metrics": {}}
             stop = isinstance(exc, (KeyboardInterrupt, SystemExit))
-        conn.send((idx, out))
+        conn.send(("done", idx, out))
         if stop:
             return
 
@@ -578,7 +579,7 @@ class _Slot:
     proc: Any
     conn: Any
     job: int | None = None
-    started: float = 0.0
+    started: float | None = None     # monotonic time the worker reported starting the job
 
 
 def _exit_text(code: int | None) -> str:
@@ -602,7 +603,8 @@ def execute(jobs: Sequence[tuple[str, Mapping[str, Any], str]], *, workers: int 
     The parent hands each worker one job at a time over its own pipe, so it always knows
     which job a worker holds. Each job's result is ``run_fn``'s dict, or a recorded failure:
     ``error`` (it raised), ``crashed`` (its worker died; the exit code or signal is the
-    reason) or ``timeout`` (over ``run_timeout_s`` of wall time; its worker is killed). A
+    reason) or ``timeout`` (over ``run_timeout_s`` of wall time counted from when the worker
+    starts the run, so a fresh worker's imports do not count; its worker is killed). A
     dead or killed worker is replaced, so the remaining jobs still run. ``run_fn`` must be
     importable by name (a module-level function) under ``spawn``.
     """
@@ -643,7 +645,7 @@ def execute(jobs: Sequence[tuple[str, Mapping[str, Any], str]], *, workers: int 
                 if s is not None and s.job is None and pending:
                     idx = pending.pop()
                     sc, ov, out = jobs[idx]
-                    s.job, s.started = idx, time.monotonic()
+                    s.job, s.started = idx, None
                     try:
                         s.conn.send((idx, sc, dict(ov), str(out)))
                     except OSError:       # worker already gone: the loop below records it
@@ -657,23 +659,31 @@ def execute(jobs: Sequence[tuple[str, Mapping[str, Any], str]], *, workers: int 
                 if s is None or s.job is None:
                     continue
                 try:
-                    if s.conn.poll():
-                        idx, out = s.conn.recv()
+                    got_result = False
+                    while s.conn.poll():
+                        kind, idx, out = s.conn.recv()
+                        if kind == "start":
+                            s.started = time.monotonic()
+                            continue
                         s.job = None
                         finish(idx, out)
-                        if not s.proc.is_alive() or out.get("status") == "error" and \
-                                "KeyboardInterrupt" in out.get("reason", ""):
+                        got_result = True
+                        break
+                    if got_result:
+                        if not s.proc.is_alive() or "KeyboardInterrupt" in out.get("reason", ""):
                             retire(k)
                         continue
                 except (EOFError, OSError):
                     pass
+                ran_s = 0.0 if s.started is None else now - s.started
                 if not s.proc.is_alive():
                     s.proc.join()
                     finish(s.job, {"status": "crashed", "reason": (
                         f"worker process {_exit_text(s.proc.exitcode)} during the run"),
-                        "wall_time_s": now - s.started, "metrics": {}})
+                        "wall_time_s": ran_s, "metrics": {}})
                     retire(k)
-                elif run_timeout_s is not None and now - s.started > run_timeout_s:
+                elif (run_timeout_s is not None and s.started is not None
+                      and now - s.started > run_timeout_s):
                     finish(s.job, {"status": "timeout", "reason": (
                         f"over the run_timeout_s = {run_timeout_s:g} s wall-clock limit; "
                         "worker killed"), "wall_time_s": now - s.started, "metrics": {}})
