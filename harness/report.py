@@ -341,11 +341,21 @@ def _fmt(v: Any, unit: str = "") -> str:
     return f"{s} {unit}".strip()
 
 
+def _unit(t: tt.Target) -> str:
+    """The target's unit, or the one its metric name ends with."""
+    if t.unit:
+        return t.unit
+    for suffix, unit in (("_m_s", "m/s"), ("_deg", "deg"), ("_s", "s"), ("_m", "m")):
+        if t.metric.endswith(suffix):
+            return unit
+    return ""
+
+
 def _tol_text(t: tt.Target) -> str:
     if t.kind == "report":
         return "-"
     sym = {"abs": "±", "le": "≤ ref +", "ge": "≥ ref −"}[t.comparison]
-    return f"{sym}{_fmt(float(t.tolerance), t.unit)}"
+    return f"{sym}{_fmt(float(t.tolerance), _unit(t))}"
 
 
 def compare(records: Sequence[Mapping[str, Any]]) -> dict[str, list[Row]]:
@@ -360,13 +370,12 @@ def compare(records: Sequence[Mapping[str, Any]]) -> dict[str, list[Row]]:
         for t in targets:
             ours = rec.get("metrics", {}).get(t.metric, math.nan)
             ours = math.nan if ours is None else float(ours)
+            u = _unit(t)
             ref = ("-" if t.reproduced or t.reference_value is None
-                   else _fmt(float(t.reference_value), t.unit))
-            verdict = t.verdict(ours)
-            reason = t.reason if not verdict.startswith("differs") else t.reason
+                   else _fmt(float(t.reference_value), u))
             rr.append(Row(t.metric + (" (|.|)" if t.use_abs else ""), t.source,
-                          _fmt(t.thesis_value, t.unit), _fmt(ours, t.unit), _tol_text(t), ref,
-                          verdict, reason))
+                          _fmt(t.thesis_value, u), _fmt(ours, u), _tol_text(t), ref,
+                          t.verdict(ours), t.reason))
         rows[rec["label"]] = rr
     return rows
 

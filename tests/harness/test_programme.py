@@ -1,0 +1,296 @@
+"""The thesis's flight-test programme (chapters 4, 6, 7) against the thesis's numbers.
+
+Every number, tolerance and known difference is in :mod:`harness.thesis_targets`. The fast
+tests check the programme's bookkeeping and the independent computations the targets use;
+the tests marked ``sweep`` fly the whole programme once (in parallel, as ``thesis-report``
+does) and compare every target, every ordering claim, and the checkable causes of the known
+differences.
+"""
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from harness import report as rp
+from harness import thesis_targets as tt
+from harness.api import prepare_scenario
+from harness.scenario import SCENARIO_DIR, list_scenarios
+
+G = 9.80665
+#: Metrics programme_metrics adds to metrics.json (the names targets may use).
+PROGRAMME_KEYS = {
+    "vg_min_m_s", "vg_max_m_s", "max_chie_deg", "converged", "steady_ye_mean_abs_m",
+    "last_leg_ye_max_m", "reach_time_s", "reach_ye_m", "reach_chie_deg",
+    "chie_at_ye_m400_deg", "manoeuvre_peak_err_m", "steady_pos_err_m", "steady_angle_err_deg",
+    "steady_s_max", "max_theta_ref_deg", "min_theta_ref_deg", "max_phi_ref_deg",
+    "min_phi_ref_deg", "gps_return_ye_m", "gps_return_ze_m", "ze_recovery_s", "ye_recovery_s"}
+METRICS_JSON_KEYS = {
+    "settle_time_10m_s", "max_abs_phi_ref_deg", "ye_at_max_phi_ref_m", "overshoot_m",
+    "steady_ye_rms_m", "steady_ye_max_m", "max_abs_s1", "settle_time_ze_s", "max_abs_ze_m",
+    "steady_ze_rms_m", "max_abs_s2", "max_abs_theta_ref_deg"}
+
+
+# ------------------------------------------------------------------------------- fast tests
+
+def test_programme_flies_every_scenario_once_plus_variants():
+    runs = rp.programme()
+    labels = [r.label for r in runs]
+    assert len(labels) == len(set(labels))
+    files = {p.stem for p in SCENARIO_DIR.glob("*.toml")}
+    assert {r.scenario for r in runs} == files
+    assert {r.label for r in runs if r.label == r.scenario} == files
+    for r in runs:       # every run, variants included, loads and validates
+        prepare_scenario(r.scenario, overrides=dict(r.overrides))
+
+
+def test_issue_scenarios_exist_with_a_thesis_section_and_description():
+    have = dict(list_scenarios())
+    for name in ("straight_108m", "straight_500m", "loiter_pattern", "sharp_turn_135",
+                 "circle_800m_6_34", "circle_800m_park", "circle_800m_6_35",
+                 "circle_400m_6_34", "circle_400m_park", "circle_400m_6_35",
+                 "sim_vs_flight_straight", "sim_vs_flight_circle", "3d_nominal",
+                 "3d_disturbance", "linear_l0003_1000m", "linear_l0002_1000m",
+                 "linear_l00035_m800m", "linear_l00035_m1250m", "linear_l00035_m1500m",
+                 "piecewise_m500m", "piecewise_m1000m", "piecewise_m1500m"):
+        assert name in have, name
+        assert "thesis" in have[name] and prepare_scenario(name).thesis_section
+
+
+def test_every_target_names_a_scenario_and_a_metric_that_exist():
+    files = {p.stem for p in SCENARIO_DIR.glob("*.toml")}
+    for t in tt.ALL_TARGETS:
+        assert t.scenario in files, t
+        assert t.metric in PROGRAMME_KEYS | METRICS_JSON_KEYS, t
+        assert t.comparison in ("abs", "le", "ge") and t.kind in ("compare", "report")
+        assert t.tolerance >= 0.0 and (t.reason or t.kind == "report"), t
+        if not t.reproduced or t.kind == "report":
+            assert t.difference, f"{t.scenario}:{t.metric} differs without a cause"
+    for c in tt.ORDERING_CLAIMS:
+        assert c.smaller in files and c.larger in files
+        assert c.reproduced or c.difference
+
+
+def test_chapter_6_and_7_scenarios_use_the_thesis_gains():
+    # section 6.3.3 (6.34)/(6.35) and section 7.5.1
+    p = prepare_scenario("circle_800m_6_35").guidance.params
+    assert (p["c1"], p["c2"], p["k"], p["eps"], p["feedforward"]) == (0.7, 0.002, 0.21, 0.7, True)
+    p = prepare_scenario("circle_400m_6_34").guidance.params
+    assert (p["c1"], p["c2"], p["k"], p["eps"], p["feedforward"]) == (0.9, 0.012, 0.24, 0.7, False)
+    for name in ("3d_nominal", "3d_disturbance"):
+        p = prepare_scenario(name).guidance.params
+        assert p == dict(c1=0.7, c2=0.002, c3=0.17, c4=0.69, k_delta1=0.05, k1=0.02,
+                         k_delta2=1.2, k2=0.5, eps1=0.7, eps2=0.4)
+    d = prepare_scenario("3d_disturbance")
+    assert d.disturbances.wind_e_m_s == -4.0          # an east wind blows from the east
+    assert d.sensors.gps.outages_s[-1][1] == tt.GPS_RETURN_S
+    assert prepare_scenario("sharp_turn_135").guidance.phi_ref_limit_rad == pytest.approx(
+        math.radians(30.0))
+    assert prepare_scenario("sim_vs_flight_circle").faults.cy0 == -0.013
+
+
+def test_sharp_turn_heading_change_is_135_deg():
+    wps = prepare_scenario("sharp_turn_135").mission.waypoints
+    c1 = math.atan2(wps[1].east_m - wps[0].east_m, wps[1].north_m - wps[0].north_m)
+    c2 = math.atan2(wps[-1].east_m - wps[1].east_m, wps[-1].north_m - wps[1].north_m)
+    assert math.degrees(c2 - c1) == pytest.approx(135.0, abs=0.01)
+
+
+def test_on_surface_time_matches_the_small_angle_solution():
+    # for c2 |y| << 1, sin(c1 atan(c2 y)) ~ c1 c2 y, so T = ln(y1/y0) / (V c1 c2) (4.2)
+    c1, c2, v = 0.7, 1e-6, 35.0
+    assert tt.on_surface_time_s(500.0, 50.0, c1, c2, v) == pytest.approx(
+        math.log(10.0) / (v * c1 * c2), rel=1e-6)
+
+
+def test_circle_offset_balances_the_law():
+    y = tt.circle_offset_no_ff_m(800.0, 35.0, 0.9, 0.012, 0.24, 0.7)
+    s = 0.9 * math.atan(0.012 * y)
+    assert 0.24 * s / (s + 0.7) == pytest.approx(35.0 ** 2 / (G * (800.0 + y)), rel=1e-9)
+    # more speed, more offset; a law too weak for the circle has no equilibrium
+    assert tt.circle_offset_no_ff_m(800.0, 30.0, 0.9, 0.012, 0.24, 0.7) < y
+    assert math.isnan(tt.circle_offset_no_ff_m(100.0, 40.0, 0.9, 0.012, 0.05, 0.7))
+
+
+def test_reach_point_unwraps_the_course_error():
+    # a course error that passes 180 deg: wrapped it jumps, unwrapped it reaches 200 deg
+    chi = np.radians(np.linspace(150.0, 250.0, 101))
+    wrapped = np.angle(np.exp(1j * chi))
+    lam = 0.0035
+    ye = -np.radians(200.0) / lam * np.ones_like(chi)      # on the surface at 200 deg
+    t, y, c = rp.reach_point(np.arange(101.0), ye, wrapped, lam, s1_max=0.01)
+    assert c == pytest.approx(200.0, abs=1.0) and y == pytest.approx(ye[0])
+
+
+def test_target_verdicts():
+    ok = tt.Target("x", "m", 10.0, "src", 1.0, "r")
+    assert ok.verdict(10.5) == "pass" and ok.verdict(12.0) == "FAIL"
+    assert ok.verdict(math.nan) == "FAIL"
+    le = tt.Target("x", "m", 1.0, "src", 0.0, "r", comparison="le")
+    assert le.check(0.5) and not le.check(1.5)
+    known = tt.Target("x", "m", 10.0, "src", 1.0, "r", reproduced=False, difference="why")
+    assert known.verdict(20.0) == "differs: why"
+    assert known.verdict(10.2).startswith("FAIL")      # a stale difference is not hidden
+    ind = tt.Target("x", "m", 10.0, "src", 1.0, "r", reproduced=False, reference_value=20.0,
+                    difference="why")
+    assert ind.verdict(20.5) == "differs: why" and ind.verdict(15.0).startswith("FAIL")
+    rep = tt.Target("x", "m", 10.0, "src", 0.0, "", kind="report", difference="path")
+    assert rep.verdict(99.0) == "reported: path"
+
+
+def _frame(t, **cols):
+    n = len(t)
+    base = dict(t_s=t, guidance_engaged=np.ones(n, bool), ye_m=np.zeros(n),
+                chie_rad=np.zeros(n), ze_m=np.zeros(n), gammae_rad=np.zeros(n),
+                s1=np.zeros(n), s2=np.zeros(n), leg=np.zeros(n, int), vg_m_s=np.full(n, 35.0),
+                phi_ref_rad=np.zeros(n), theta_ref_rad=np.zeros(n), lat_guidance_t_s=t)
+    base.update(cols)
+    return pd.DataFrame(base)
+
+
+def test_3d_gps_return_metrics_on_a_hand_made_log():
+    # errors 0 until the GPS returns at 200 s, then 500 m / -80 m decaying with time
+    # constants 20 s and 5 s: first within 10 % at 20 ln 10 and 5 ln 10 s after the return
+    t = np.arange(0.0, 400.0, 0.1)
+    after = np.clip(t - 200.0, 0.0, None)
+    on = t >= 200.0
+    ye = np.where(on, 500.0 * np.exp(-after / 20.0), 0.0)
+    ze = np.where(on, -80.0 * np.exp(-after / 5.0), 0.0)
+    df = _frame(t, ye_m=ye, ze_m=ze)
+    meta = {"scenario": {"guidance": {"law": "smc_3d", "params": {}},
+                         "sensors": {"gps": {"outages_s": [[195.0, 200.0]]}}, "metrics": {}}}
+    m = rp.programme_metrics(df, meta)
+    assert m["gps_return_ye_m"] == pytest.approx(500.0)
+    assert m["gps_return_ze_m"] == pytest.approx(-80.0)
+    assert m["ye_recovery_s"] == pytest.approx(20.0 * math.log(10.0), abs=0.11)
+    assert m["ze_recovery_s"] == pytest.approx(5.0 * math.log(10.0), abs=0.11)
+    # steady: after both recoveries (and 20 s after the last leg change: none here)
+    assert m["steady_pos_err_m"] == pytest.approx(500.0 * math.exp(-math.log(10.0)), rel=0.01)
+
+
+def test_piecewise_crossing_metric_on_a_hand_made_log():
+    t = np.arange(0.0, 100.0, 0.5)
+    ye = -1000.0 + 10.0 * t                       # crosses -400 m at t = 60 s
+    chi = np.where(t < 60.0, 1.4, 1.4 - 0.01 * (t - 60.0))
+    meta = {"scenario": {"guidance": {"law": "smc_piecewise", "params": {"ye_lim_m": 400.0}},
+                         "metrics": {}}}
+    m = rp.programme_metrics(_frame(t, ye_m=ye, chie_rad=chi), meta)
+    assert m["chie_at_ye_m400_deg"] == pytest.approx(math.degrees(1.4))
+    assert m["max_chie_deg"] == pytest.approx(math.degrees(1.4))
+    assert m["converged"] == 1.0                  # ends at -5 m, inside the 10 m band
+
+
+# ------------------------------------------------------------------------------- the flights
+
+@pytest.fixture(scope="module")
+def flown(tmp_path_factory):
+    """The whole programme, flown once on the machine's cores (as thesis-report does)."""
+    out = tmp_path_factory.mktemp("programme")
+    records = rp.run_programme(rp.programme(), out, workers=os.cpu_count(), plots=False)
+    return {r["label"]: r for r in records}
+
+
+def _ours(flown, t):
+    v = flown[t.scenario]["metrics"].get(t.metric)
+    return math.nan if v is None else float(v)
+
+
+@pytest.mark.sweep
+def test_every_run_completes(flown):
+    bad = {k: (r["status"], r["reason"]) for k, r in flown.items() if r["status"] != "completed"}
+    assert not bad
+
+
+@pytest.mark.sweep
+@pytest.mark.parametrize("target", [t for t in tt.ALL_TARGETS if t.kind == "compare"
+                                    and not t.scenario.startswith("straight_")],
+                         ids=lambda t: f"{t.scenario}:{t.metric}")
+def test_programme_against_thesis(flown, target):
+    """straight_108m/500m are compared in test_thesis_straight.py (same targets)."""
+    ours = _ours(flown, target)
+    why = (f"{target.scenario} {target.metric}: ours {ours:.4g}, thesis {target.thesis_value:g} "
+           f"({target.source}), tolerance {target.tolerance:.3g}: {target.reason}")
+    if target.reproduced:
+        assert target.check(ours), why
+        return
+    # a known difference must be real: outside the thesis's tolerance ...
+    thesis_only = tt.Target(target.scenario, target.metric, target.thesis_value, target.source,
+                            target.tolerance, target.reason, comparison=target.comparison,
+                            use_abs=target.use_abs)
+    assert not thesis_only.check(ours), "listed as a difference but matches: " + why
+    # ... and, when there is an independent value, ours must agree with that
+    if target.reference_value is not None:
+        assert target.check(ours), why + f"; independent value {target.reference_value:.4g}"
+
+
+@pytest.mark.sweep
+@pytest.mark.parametrize("claim", tt.ORDERING_CLAIMS, ids=lambda c: c.name)
+def test_ordering_claims(flown, claim):
+    a = flown[claim.smaller]["metrics"][claim.metric]
+    b = flown[claim.larger]["metrics"][claim.metric]
+    assert claim.holds(a, b) == claim.reproduced, (claim.name, a, b, claim.difference)
+
+
+# --------------------------------------------------------- the causes of known differences
+
+def _continuous_linear_run(y0_m, chie0_rad, wrap, lam=0.0035, v=35.0, k=0.7, eps=0.3,
+                           tau_s=0.5, t_end_s=300.0, dt_s=0.01):
+    """(3.16)/(3.17) with law (4.4) and a first-order roll lag, χe continuous or wrapped.
+
+    An independent integration (not the guidance library) of what section 4.2.2 describes.
+    Returns the final (ye, χe).
+    """
+    y, chi, phi = y0_m, chie0_rad, 0.0
+    lim = math.radians(35.0)
+    for _ in range(int(round(t_end_s / dt_s))):
+        ce = math.remainder(chi, 2 * math.pi) if wrap else chi
+        s = ce + lam * y
+        u = -lam * v * v / G * math.sin(ce) - k * s / (abs(s) + eps)
+        phi += dt_s * (max(-lim, min(lim, math.atan(u))) - phi) / tau_s
+        y += dt_s * v * math.sin(chi)
+        chi += dt_s * G * math.tan(phi) / v
+    return y, chi
+
+
+@pytest.mark.sweep
+def test_cause_linear_1500m_converges_because_chie_is_wrapped(flown):
+    """Section 4.2.2's -1500 m run never converges; ours does because the law sees a
+    wrapped χe. Checked: ours passes 180 deg and loops (unwrapped |χe| > 360 deg), and the
+    same law with a continuous χe stays far from the line, while the wrapped one converges."""
+    assert flown["linear_l00035_m1500m"]["metrics"]["max_chie_deg"] > 360.0
+    y_cont, _ = _continuous_linear_run(-1500.0, math.pi / 2, wrap=False)
+    y_wrap, _ = _continuous_linear_run(-1500.0, math.pi / 2, wrap=True)
+    assert abs(y_cont) > 1000.0 and abs(y_wrap) < 1.0
+    # and for -800 / -1250 m, where chi_e never passes 180 deg, both agree (converge)
+    for y0 in (-800.0, -1250.0):
+        assert abs(_continuous_linear_run(y0, math.pi / 2, wrap=False)[0]) < 1.0
+
+
+@pytest.mark.sweep
+def test_cause_circle_6_35_offset_is_standing_not_periodic(flown, tmp_path):
+    """The (6.35) circles' error is a standing offset outside the circle (|mean| larger than
+    half the peak-to-peak), which is what a steady bank shortfall against a weak correction
+    gives, not the periodic error a wind would."""
+    from harness.api import load_run
+    from harness.metrics import steady_window
+    for name in ("circle_800m_6_35", "circle_400m_6_35"):
+        run = load_run(flown[name]["out_dir"])
+        st = steady_window(run.telemetry, run.meta["scenario"]["metrics"]["steady_window_s"])
+        ye = st["ye_m"].to_numpy()
+        assert ye.mean() < 0.0                             # outside a clockwise circle
+        assert abs(ye.mean()) > 0.5 * (ye.max() - ye.min()), name
+
+
+@pytest.mark.sweep
+def test_cause_3d_vertical_channel_limit_cycles(flown):
+    """The 3-D differences come from the vertical channel's limit cycle: |s2| stays far above
+    the thesis's 0.01 on the long straight legs of the nominal run."""
+    from harness.api import load_run
+    run = load_run(flown["3d_nominal"]["out_dir"])
+    df = run.telemetry[run.telemetry["guidance_engaged"]]
+    straight = df[(df["t_s"] > 190.0) & (df["t_s"] < 260.0)]     # the 4 km northbound leg
+    assert straight["leg"].nunique() == 1
+    assert np.abs(straight["s2"]).max() > 10 * 0.01
