@@ -281,6 +281,13 @@ _LAT_RECOVERY = (f"on its own surface (c1 0.7, c2 0.002) at 35 m/s the law needs
                  f"{_T_SURF_500:.0f} s just to slide from 500 m to "
                  f"{RECOVERY_FRACTION * 500:.0f} m (an independent integral); the thesis's "
                  f"~40 s is shorter than its surface allows at the YAK-54's speed")
+#: On-surface time of the vertical surface s2 = γe − c3 atan(c4 ze) (5.5), same integral.
+_T_SURF_80 = on_surface_time_s(80.0, RECOVERY_FRACTION * 80.0, 0.17, 0.69, 35.0)
+_VERT_RECOVERY = (f"on its own surface (c3 0.17, c4 0.69) at 35 m/s the vertical law closes "
+                  f"80 m to {RECOVERY_FRACTION * 80:.0f} m in {_T_SURF_80:.1f} s (an "
+                  "independent integral, as for ye), and ours does; the thesis's ~12 s is "
+                  "slower than its surface at the YAK-54's speed, so its run reached the "
+                  "surface later or flew slower, which the text does not say")
 _3D_PATH = ("the thesis's 3-D path is not given; ours (3d_nominal.toml) climbs at 5.7 deg "
             "and turns on 400 m arcs, so its pitch and roll references are its own")
 
@@ -416,9 +423,11 @@ PROGRAMME_TARGETS: tuple[Target, ...] = (
            5.0, "the fed-in 80 m; the vertical dead reckoning of the 5 s outage and the GPS "
            "noise move it by a few metres", use_abs=True, unit="m"),
     Target("3d_disturbance", "ze_recovery_s", 12.0, "section 7.5.3 ('approximately 12 s')",
-           0.1 * 12.0 + READ_S, f"read off Fig. 7.14 (+/-{READ_S} s); recovery is the first "
-           f"time |ze| <= {RECOVERY_FRACTION:.0%} of its value at the GPS return; the "
-           "+/-10 % of ground speed that (7.11) allows", unit="s"),
+           SPEED_REL * _T_SURF_80 + READ_S, f"recovery is the first time |ze| <= "
+           f"{RECOVERY_FRACTION:.0%} of its value at the GPS return; the reference is the "
+           "on-surface time (independent integral at 35 m/s), moved by the 30-40 m/s speed "
+           f"range, +/-{READ_S} s of reading", reproduced=False, reference_value=_T_SURF_80,
+           difference=_VERT_RECOVERY, unit="s"),
     Target("3d_disturbance", "ye_recovery_s", 40.0, "section 7.5.3 ('approximately 40 s')",
            SPEED_REL * _T_SURF_500, "the reference is the on-surface time (independent "
            "integral at 35 m/s); the reaching phase adds to it, the 30-40 m/s speed range "
