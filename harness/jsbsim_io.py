@@ -116,17 +116,39 @@ class JSBSimIO:
         nrt = dx * un[0] + dy * un[1] + dz * un[2]
         vn, ve, vd = self._vn() * FT_M, self._ve() * FT_M, self._vd() * FT_M
         vg = math.hypot(vn, ve)
+        # positional, in Truth's field order (cheaper than keywords at 50-100 Hz)
         return Truth(
-            t_s=t_s, lat_deg=lat, lon_deg=lon, alt_msl_m=alt, north_m=nrt, east_m=e,
-            phi_rad=self._phi(), theta_rad=self._theta(), psi_rad=self._psi(),
-            p_rad_s=self._p(), q_rad_s=self._q(), r_rad_s=self._r(),
-            v_north_m_s=vn, v_east_m_s=ve, v_down_m_s=vd, tas_m_s=self._vt() * FT_M,
-            alpha_rad=self._alpha(), beta_rad=self._beta(),
-            wind_n_m_s=self._wn() * FT_M, wind_e_m_s=self._we() * FT_M,
-            wind_d_m_s=self._wd() * FT_M,
-            vg_m_s=vg, chi_rad=math.atan2(ve, vn), gamma_rad=math.atan2(-vd, vg),
-            climb_rate_m_s=-vd, rho_kg_m3=self._rho() * SLUG_FT3_KG_M3,
-            qbar_pa=self._qbar() * PSF_PA, nz_g=self._nz())
+            t_s, lat, lon, alt, nrt, e,
+            self._phi(), self._theta(), self._psi(),
+            self._p(), self._q(), self._r(),
+            vn, ve, vd, self._vt() * FT_M,
+            self._alpha(), self._beta(),
+            self._wn() * FT_M, self._we() * FT_M, self._wd() * FT_M,
+            vg, math.atan2(ve, vn), math.atan2(-vd, vg),
+            -vd, self._rho() * SLUG_FT3_KG_M3,
+            self._qbar() * PSF_PA, self._nz())
+
+    def ahrs_truth(self) -> tuple[float, float, float, float, float, float, float, float, float]:
+        """What the AHRS measures, now: the fields of :meth:`truth` it reads, nothing else.
+
+        Returns
+        -------
+        tuple of 9 float
+            φ, θ, ψ (rad), p, q, r (rad/s, body) and v_N, v_E, v_D (m/s, NED), each equal
+            to the same field of :meth:`truth` at this instant.
+        """
+        return (self._phi(), self._theta(), self._psi(), self._p(), self._q(), self._r(),
+                self._vn() * FT_M, self._ve() * FT_M, self._vd() * FT_M)
+
+    def state_finite(self) -> bool:
+        """Whether position, attitude, rates, airspeed, α and β are all finite now.
+
+        The same sum, term for term, as ``Runner._state_finite`` on :meth:`truth` (a sum is
+        finite only if every term is), without building a :class:`Truth`.
+        """
+        return math.isfinite(self._lat() + self._lon() + self._h() * FT_M + self._phi()
+                             + self._theta() + self._psi() + self._p() + self._q()
+                             + self._r() + self._vt() * FT_M + self._alpha() + self._beta())
 
     def alt_agl_m(self) -> float:
         """Height above the terrain, m."""

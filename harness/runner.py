@@ -319,20 +319,50 @@ class Runner:
             logs.write_json(self.out_dir / logs.RUN_FILE, info)
         return RunOutcome(self.out_dir, status, reason, metrics, writer.rows, wall, t_end, info)
 
+    @staticmethod
+    def _plan(cycle: tuple[tuple[str, ...], ...]) -> tuple:
+        """What each slot of the scheduler's cycle runs, worked out once (None: nothing).
+
+        A slot is ``(sensors, ahrs_only, nav, lateral, longitudinal, inner, telemetry)``;
+        ``ahrs_only`` marks the slots where the AHRS is the only block that reads the truth,
+        which then reads just the AHRS's properties instead of a whole :class:`Truth`.
+        """
+        plan = []
+        for due in cycle:
+            if not due:
+                plan.append(None)
+                continue
+            sens = tuple(n for n in due if n in SENSOR_NAMES)
+            tel = "telemetry" in due
+            plan.append((sens, sens == ("ahrs",) and not tel,
+                         any(n not in SENSOR_NAMES and n != "telemetry" for n in due),
+                         "lateral" in due, "longitudinal" in due, "inner" in due, tel))
+        return tuple(plan)
+
     def _loop(self, writer: logs.TelemetryWriter) -> tuple[str, str, float]:
         sc, sched, io = self.sc, self.sched, self.io
         fdm_run = self.fdm.run
-        sensors, nav_, pm, inner = self.sensors, self.nav, self.pm, self.inner
+        # bound methods hoisted out of the loop (it runs at the 100 Hz sensor rate)
+        sensors = self.sensors
+        sample, sample_ahrs, latest = sensors.sample, sensors.sample_ahrs, sensors.latest
+        nav_update, pm_update = self.nav.update, self.pm.update
+        update_outer, update_inner = self.inner.update_outer, self.inner.update_inner
+        read_truth, ahrs_truth, state_finite = io.truth, io.ahrs_truth, io.state_finite
+        write_surfaces, append = io.write_surfaces, writer.append
+        make_row, check_end, truth_finite = self._row, self._check_end, self._state_finite
+        isfinite = math.isfinite
         lim = sc.limits
+        dt_s = sched.dt_s
         n_ticks = sched.ticks(sc.sim.duration_s)
         stride = sched.stride
-        cycle = sched.cycle()
+        steps = range(stride)
+        plan = self._plan(sched.cycle())
         hyper = sched.hyperperiod
         engage_tick = sched.ticks(sc.sim.guidance_delay_s)
         phi_limit = sc.guidance.phi_ref_limit_rad
         events = list(self.events)
         law_fn, law_p = self.law.fn, self.law_params
-        sensor_set = set(SENSOR_NAMES)
+        lat_law, lon_law = self.lat_law, self.lon_law
         progress_every = max(1, sched.ticks(1.0) // stride) * stride
 
         engaged = False
@@ -344,6 +374,7 @@ class Runner:
         phi_ref = 0.0
         alt_ref = self.pose.alt_msl_m
         theta_ref = self.trim.theta_rad
+        ref: AutopilotReference | None = None     # inner-loop reference; None: rebuild
         surf = SurfaceCommand(self.trim.aileron_rad, self.trim.elevator_rad,
                               self.trim.rudder_rad, self.trim.throttle_norm)
         t_lat = t_lon = t_inner = NAN
@@ -351,79 +382,78 @@ class Runner:
         tick = 0
         self._t_last = 0.0
         while tick <= n_ticks:
-            t = tick * sched.dt_s
-            while events and events[0].tick <= tick:
-                events.pop(0).action()
-            due = cycle[(tick % hyper) // stride]
-            if due:
+            t = tick * dt_s
+            if events and events[0].tick <= tick:
+                while events and events[0].tick <= tick:
+                    events.pop(0).action()
+                ref = None                       # an event may change the airspeed reference
+            slot = plan[(tick % hyper) // stride]
+            if slot is not None:
+                sens, ahrs_only, need_nav, lat_due, lon_due, inner_due, tel_due = slot
                 truth = None
-                need_nav = False
-                for name in due:
-                    if name in sensor_set:
-                        if truth is None:
-                            truth = io.truth(t)
-                            if not self._state_finite(truth):   # before a sensor sees it
-                                self._t_last = t
-                                writer.append(self._row(
-                                    truth, nav, err, engaged, cmd_lat, cmd_lon, phi_ref,
-                                    theta_ref, alt_ref, surf, t_lat, t_lon, t_inner, sample_t))
-                                return "terminated", self._check_end(truth, err, engaged, lim), t
-                        sensors.sample(name, truth)
-                    elif name != "telemetry":
-                        need_nav = True
+                if sens:
+                    if ahrs_only and state_finite():
+                        sample_ahrs(t, *ahrs_truth())
+                    else:
+                        truth = read_truth(t)
+                        if not truth_finite(truth):   # before a sensor sees it
+                            self._t_last = t
+                            append(make_row(truth, nav, err, engaged, cmd_lat, cmd_lon, phi_ref,
+                                            theta_ref, alt_ref, surf, t_lat, t_lon, t_inner,
+                                            sample_t))
+                            return "terminated", check_end(truth, err, engaged, lim), t
+                        for name in sens:
+                            sample(name, truth)
                 if need_nav:
-                    nav = nav_.update(t)
-                    ok = _nav_complete(nav)
-                    lat_due = "lateral" in due
-                    lon_due = "longitudinal" in due
-                    if (lat_due or lon_due) and ok:
+                    nav = nav_update(t)
+                    if (lat_due or lon_due) and _nav_complete(nav):
+                        ref = None
                         motion = _motion(nav)
-                        err = pm.update(nav.lat_deg, nav.lon_deg, nav.alt_msl_m, motion)
+                        err = pm_update(nav.lat_deg, nav.lon_deg, nav.alt_msl_m, motion)
                         if lat_due and not engaged and tick >= engage_tick:
                             engaged = True
                         if err.he_m == err.he_m:
                             alt_ref = nav.alt_msl_m - err.he_m
                         if lat_due:
                             t_lat = t
-                            if engaged and self.lat_law:
+                            if engaged and lat_law:
                                 cmd_lat = law_fn(err, motion, law_p)
                                 phi_ref = max(-phi_limit, min(phi_limit, cmd_lat.phi_ref_rad))
                         if lon_due:
                             t_lon = t
                             th = NAN
-                            if engaged and self.lon_law:
+                            if engaged and lon_law:
                                 cmd_lon = law_fn(err, motion, law_p)
                                 th = cmd_lon.theta_ref_rad
                             # θ_ref: the law's (limited) or, if NaN, the altitude loop's
-                            theta_ref = inner.update_outer(AutopilotReference(
+                            theta_ref = update_outer(AutopilotReference(
                                 phi_ref_rad=phi_ref, theta_ref_rad=th, alt_ref_m=alt_ref),
                                 nav)
-                    if "inner" in due and math.isfinite(nav.phi_rad):
+                    if inner_due and isfinite(nav.phi_rad):
                         t_inner = t
-                        ref = AutopilotReference(phi_ref_rad=phi_ref, theta_ref_rad=theta_ref,
-                                                 alt_ref_m=alt_ref, tas_ref_m_s=self.tas_ref,
-                                                 throttle_fixed=self.throttle_fixed)
-                        surf = inner.update_inner(ref, nav)
-                        io.write_surfaces(surf)
-                if "telemetry" in due:
+                        if ref is None:   # the references change only at guidance ticks
+                            ref = AutopilotReference(phi_ref, theta_ref, alt_ref, self.tas_ref,
+                                                     self.throttle_fixed)
+                        surf = update_inner(ref, nav)
+                        write_surfaces(surf)
+                if tel_due:
                     if truth is None:
-                        truth = io.truth(t)
+                        truth = read_truth(t)
                     for n in SENSOR_NAMES:
-                        s = sensors.latest(n, t)
+                        s = latest(n, t)
                         if s is not None and getattr(s, "valid", True):
                             sample_t[n] = s.t_s       # GPS: the newest *valid* fix
                     self._t_last = t
-                    row = self._row(truth, nav, err, engaged, cmd_lat, cmd_lon, phi_ref,
-                                    theta_ref, alt_ref, surf, t_lat, t_lon, t_inner, sample_t)
-                    writer.append(row)
-                    end = self._check_end(truth, err, engaged, lim)
+                    append(make_row(truth, nav, err, engaged, cmd_lat, cmd_lon, phi_ref,
+                                    theta_ref, alt_ref, surf, t_lat, t_lon, t_inner, sample_t))
+                    end = check_end(truth, err, engaged, lim)
                     if end is not None:
                         return "terminated", end, t
                     if tick % progress_every == 0 and self.on_progress is not None:
                         self.on_progress(t, sc.sim.duration_s)
             if tick == n_ticks:
                 break
-            for _ in range(stride):
+            for _ in steps:
                 fdm_run()
             tick += stride
         return "completed", "", self._t_last
