@@ -6,8 +6,10 @@
 The floor is ``new_fdm(dt)`` + ``trim_level`` + ``fdm.run()`` for the same number of base
 ticks, with the trimmed commands held. The harness figure is a whole ``run-scenario`` of the
 same simulated time without plots (set-up, trim, sensors, navigation, guidance, inner loops,
-telemetry and metrics). Each is timed ``--repeat`` times; the best is reported, and the ratio
-is best harness / best floor. Not a test: timings depend on the machine.
+telemetry and metrics). Each is timed ``--repeat`` times, alternately; the best is reported,
+and the ratio is best harness / best floor, in wall time and in this process's CPU time
+(``time.process_time``: on a shared machine other processes stretch the wall time but not the
+CPU time). Not a test: timings depend on the machine.
 
 The per-block breakdown comes from one more run in which each block's entry point is wrapped
 in a timer (sensors per sensor, truth read, navigation, path manager, law, inner loops,
@@ -31,27 +33,27 @@ from harness.scenario import load_scenario
 from harness.runner import Runner, initial_pose
 
 
-def floor_s(scenario: str, duration_s: float) -> float:
-    """Wall time of raw JSBSim stepping of the same model for ``duration_s``, s."""
+def floor_s(scenario: str, duration_s: float) -> tuple[float, float]:
+    """Wall and CPU time of raw JSBSim stepping of the same model for ``duration_s``, s."""
     sc = load_scenario(scenario)
     pose = initial_pose(sc)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     fdm = new_fdm(sc.sim.dt_s)
     trim_level(fdm, tas_m_s=sc.initial.tas_m_s, alt_msl_m=pose.alt_msl_m,
                psi_rad=pose.course_rad, lat_deg=pose.lat_deg, lon_deg=pose.lon_deg)
     run = fdm.run
     for _ in range(int(round(duration_s / sc.sim.dt_s))):
         run()
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
-def harness_s(scenario: str, duration_s: float) -> tuple[float, str]:
-    """Wall time of a full run without plots, s, and its status."""
+def harness_s(scenario: str, duration_s: float) -> tuple[float, float, str]:
+    """Wall and CPU time of a full run without plots, s, and its status."""
     with tempfile.TemporaryDirectory() as d:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = run_scenario(scenario, out_dir=Path(d) / "run", plots=False,
                            overrides={"sim.duration_s": duration_s})
-        return time.perf_counter() - t0, res.status
+        return time.perf_counter() - t0, time.process_time() - c0, res.status
 
 
 class _Acc:
@@ -110,10 +112,14 @@ class _TimedRunner(Runner):
         self.acc["set-up (load, trim, blocks)"].s += time.perf_counter() - t0
         a = self.acc
         sample = self.sensors.sample
-        per = {n: _timed(lambda tr, n=n: sample(n, tr), a[f"sensor {n}"])
-               for n in self.sensors.rates_hz}
+        # the AHRS is timed at sample_ahrs, which sample("ahrs", truth) calls
+        per = {n: (_timed(lambda tr, n=n: sample(n, tr), a[f"sensor {n}"]) if n != "ahrs"
+                   else lambda tr: sample("ahrs", tr)) for n in self.sensors.rates_hz}
         self.sensors.sample = lambda name, truth: per[name](truth)
-        self.io.truth = _timed(self.io.truth, a["truth read"])
+        self.sensors.sample_ahrs = _timed(self.sensors.sample_ahrs, a["sensor ahrs"])
+        self.io.truth = _timed(self.io.truth, a["truth read (Truth)"])
+        self.io.ahrs_truth = _timed(self.io.ahrs_truth, a["truth read (AHRS only)"])
+        self.io.state_finite = _timed(self.io.state_finite, a["state finite check"])
         self.io.write_surfaces = _timed(self.io.write_surfaces, a["surface write"])
         self.nav.update = _timed(self.nav.update, a["navigation"])
         self.pm.update = _timed(self.pm.update, a["path manager"])
@@ -171,17 +177,22 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-breakdown", action="store_true", help="skip the per-block breakdown")
     a = ap.parse_args()
-    floors, runs = [], []
+    floors, runs, floors_cpu, runs_cpu = [], [], [], []
     for _ in range(a.repeat):
-        floors.append(floor_s(a.scenario, a.duration))
-        t, status = harness_s(a.scenario, a.duration)
-        runs.append(t)
+        fw, fc = floor_s(a.scenario, a.duration)
+        hw, hc, status = harness_s(a.scenario, a.duration)
+        floors.append(fw)
+        floors_cpu.append(fc)
+        runs.append(hw)
+        runs_cpu.append(hc)
     f, h = min(floors), min(runs)
     print(f"scenario {a.scenario}, {a.duration:g} s simulated, best of {a.repeat}")
     print(f"raw JSBSim stepping (floor): {f:.3f} s   ({[round(x, 3) for x in floors]})")
     print(f"harness run-scenario:        {h:.3f} s   ({[round(x, 3) for x in runs]}, "
           f"status {status})")
-    print(f"ratio harness / floor:       {h / f:.2f}x")
+    print(f"ratio harness / floor:       {h / f:.2f}x wall, "
+          f"{min(runs_cpu) / min(floors_cpu):.2f}x CPU "
+          f"({min(runs_cpu):.3f} s / {min(floors_cpu):.3f} s)")
     if not a.no_breakdown:
         breakdown(a.scenario, a.duration)
 

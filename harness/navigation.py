@@ -37,7 +37,7 @@ from collections import deque
 from dataclasses import dataclass
 
 from harness.messages import NavState
-from harness.sensors import TIME_EPS_S, SensorSuite, ned_offset_to_latlon
+from harness.sensors import DEG, TIME_EPS_S, SensorSuite, latlon_scale_m
 
 ALTITUDE_SOURCES = ("altimeter", "gps")
 
@@ -106,6 +106,8 @@ class Navigator:
         self._disp = [0.0, 0.0, 0.0]                   # integrated NED displacement, m
         self._history: deque = deque()                  # (t_s, n, e, d) after each update
         self._anchor = None                             # (lat, lon, alt, n, e, d) at the fix
+        self._anchor_scale = (math.nan, math.nan)       # latlon_scale_m at the anchor, m/rad
+        self._gps_alt = params.altitude_source == "gps"
         self._fix_t: float | None = None                # t_s of the fix in the anchor
         self._last_valid_fix_t = -math.inf
 
@@ -146,64 +148,73 @@ class Navigator:
             climbing); ``gps_valid`` False once the newest valid fix is older than
             ``params.gps_timeout_s``.
         """
-        s = self.sensors
-        ahrs = s.latest("ahrs", t_s)
-        air = s.latest("airspeed", t_s)
-        tas = air.tas_m_s if air is not None else math.nan
+        latest = self.sensors.latest
+        nan = math.nan
+        isfinite = math.isfinite
+        ahrs = latest("ahrs", t_s)
+        air = latest("airspeed", t_s)
+        tas = air.tas_m_s if air is not None else nan
 
         if ahrs is not None and ahrs.velocity_valid:
-            v = (ahrs.v_north_m_s, ahrs.v_east_m_s, ahrs.v_down_m_s)
+            vn, ve, vd = ahrs.v_north_m_s, ahrs.v_east_m_s, ahrs.v_down_m_s
         elif ahrs is not None and air is not None:
-            v = air_relative_velocity_ned(tas, ahrs.theta_rad, ahrs.psi_rad)
+            vn, ve, vd = air_relative_velocity_ned(tas, ahrs.theta_rad, ahrs.psi_rad)
         else:
-            v = (math.nan, math.nan, math.nan)
+            vn = ve = vd = nan
 
-        if self._t_prev is not None and t_s < self._t_prev - TIME_EPS_S:
-            raise ValueError(f"Navigator.update: time went backwards ({t_s} s after "
-                             f"{self._t_prev} s)")
-        if self._t_prev is not None and all(math.isfinite(x) for x in v):
-            dt = t_s - self._t_prev
-            for i in range(3):
-                self._disp[i] += v[i] * dt
+        t_prev = self._t_prev
+        disp = self._disp
+        if t_prev is not None:
+            if t_s < t_prev - TIME_EPS_S:
+                raise ValueError(f"Navigator.update: time went backwards ({t_s} s after "
+                                 f"{t_prev} s)")
+            if isfinite(vn) and isfinite(ve) and isfinite(vd):
+                dt = t_s - t_prev
+                disp[0] += vn * dt
+                disp[1] += ve * dt
+                disp[2] += vd * dt
         self._t_prev = t_s
-        self._history.append((t_s, *self._disp))
-        while self._history and self._history[0][0] < t_s - self.params.history_s:
-            self._history.popleft()
+        hist = self._history
+        hist.append((t_s, disp[0], disp[1], disp[2]))
+        t_old = t_s - self.params.history_s
+        while hist and hist[0][0] < t_old:
+            hist.popleft()
 
-        fix = s.latest("gps", t_s)
+        fix = latest("gps", t_s)
         if fix is not None and fix.valid and fix.t_s != self._fix_t:
             self._fix_t = fix.t_s
             self._last_valid_fix_t = fix.t_s
             self._anchor = (fix.lat_deg, fix.lon_deg, fix.alt_msl_m,
                             *self._displacement_at(fix.t_s))
+            # the tangent-plane scale of ned_offset_to_latlon, once per fix
+            self._anchor_scale = latlon_scale_m(fix.lat_deg, fix.alt_msl_m)
 
         if self._anchor is not None:
             lat0, lon0, alt0, n0, e0, d0 = self._anchor
-            lat, lon = ned_offset_to_latlon(lat0, lon0, alt0, self._disp[0] - n0,
-                                            self._disp[1] - e0)
-            gps_alt = alt0 - (self._disp[2] - d0)
+            r_lat, r_lon = self._anchor_scale
+            lat = lat0 + (disp[0] - n0) / r_lat / DEG
+            lon = lon0 + (disp[1] - e0) / r_lon / DEG
+            gps_alt = alt0 - (disp[2] - d0)
         else:
-            lat = lon = gps_alt = math.nan
+            lat = lon = gps_alt = nan
 
-        if self.params.altitude_source == "gps":
-            alt, climb = gps_alt, -v[2]
+        if self._gps_alt:
+            alt, climb = gps_alt, -vd
         else:
-            alti = s.latest("altimeter", t_s)
-            alt, climb = ((alti.alt_msl_m, alti.climb_rate_m_s) if alti is not None
-                          else (math.nan, math.nan))
+            alti = latest("altimeter", t_s)
+            if alti is not None:
+                alt, climb = alti.alt_msl_m, alti.climb_rate_m_s
+            else:
+                alt = climb = nan
 
-        vg = math.hypot(v[0], v[1])
+        vg = math.hypot(vn, ve)
         if ahrs is not None:
-            att = (ahrs.phi_rad, ahrs.theta_rad, ahrs.psi_rad,
-                   ahrs.p_rad_s, ahrs.q_rad_s, ahrs.r_rad_s)
+            phi, theta, psi = ahrs.phi_rad, ahrs.theta_rad, ahrs.psi_rad
+            p, q, r = ahrs.p_rad_s, ahrs.q_rad_s, ahrs.r_rad_s
         else:
-            att = (math.nan,) * 6
+            phi = theta = psi = p = q = r = nan
+        # positional, in NavState's field order (cheaper than keywords at 50 Hz)
         return NavState(
-            t_s=t_s, lat_deg=lat, lon_deg=lon, alt_msl_m=alt,
-            phi_rad=att[0], theta_rad=att[1], psi_rad=att[2],
-            p_rad_s=att[3], q_rad_s=att[4], r_rad_s=att[5],
-            v_north_m_s=v[0], v_east_m_s=v[1], v_down_m_s=v[2],
-            vg_m_s=vg, chi_rad=math.atan2(v[1], v[0]), gamma_rad=math.atan2(-v[2], vg),
-            climb_rate_m_s=climb, tas_m_s=tas,
-            gps_valid=(t_s - self._last_valid_fix_t) <= self.params.gps_timeout_s + TIME_EPS_S,
-        )
+            t_s, lat, lon, alt, phi, theta, psi, p, q, r, vn, ve, vd,
+            vg, math.atan2(ve, vn), math.atan2(-vd, vg), climb, tas,
+            (t_s - self._last_valid_fix_t) <= self.params.gps_timeout_s + TIME_EPS_S)

@@ -373,13 +373,24 @@ def _radii_m(lat_deg: float, alt_m: float) -> tuple[float, float]:
     return r_m + alt_m, r_n + alt_m
 
 
+def latlon_scale_m(lat_deg: float, alt_m: float) -> tuple[float, float]:
+    """Metres per radian of latitude and of longitude at ``lat_deg``, ``alt_m`` (tangent plane).
+
+    Returns
+    -------
+    (float, float)
+        Meridian radius plus altitude, m/rad, and (prime-vertical radius plus altitude) times
+        cos(latitude), m/rad: the divisors of :func:`ned_offset_to_latlon`.
+    """
+    r_m, r_n = _radii_m(lat_deg, alt_m)
+    return r_m, r_n * math.cos(lat_deg * DEG)
+
+
 def ned_offset_to_latlon(lat_deg: float, lon_deg: float, alt_m: float,
                          d_north_m: float, d_east_m: float) -> tuple[float, float]:
     """Latitude/longitude, deg, of a small north/east offset (m) from a point (tangent plane)."""
-    r_m, r_n = _radii_m(lat_deg, alt_m)
-    lat = lat_deg + d_north_m / r_m / DEG
-    lon = lon_deg + d_east_m / (r_n * math.cos(lat_deg * DEG)) / DEG
-    return lat, lon
+    r_lat, r_lon = latlon_scale_m(lat_deg, alt_m)
+    return lat_deg + d_north_m / r_lat / DEG, lon_deg + d_east_m / r_lon / DEG
 
 
 def latlon_to_ned_offset(lat0_deg: float, lon0_deg: float, alt_m: float,
