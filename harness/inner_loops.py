@@ -164,8 +164,19 @@ class DiscreteFilter:
     def step(self, u: float) -> float:
         """Advance one sample with input ``u``; return the output."""
         b, a, z = self.b, self.a, self.z
-        y = b[0] * u + (z[0] if self.n else 0.0)
         n = self.n
+        # first and second order (every compensator here) unrolled: the same arithmetic as
+        # the general loop below, without its loop overhead at 50 Hz
+        if n == 1:
+            y = b[0] * u + z[0]
+            z[0] = b[1] * u - a[1] * y
+            return y
+        if n == 2:
+            y = b[0] * u + z[0]
+            z[0] = b[1] * u - a[1] * y + z[1]
+            z[1] = b[2] * u - a[2] * y
+            return y
+        y = b[0] * u + (z[0] if n else 0.0)
         for i in range(n - 1):
             z[i] = b[i + 1] * u - a[i + 1] * y + z[i + 1]
         if n:
@@ -443,6 +454,9 @@ class Autopilot:
         self._washout = d(ContinuousTF((tau, 0.0), (tau, 1.0)), inner_dt_s)
         self._airspeed_integral = 0.0
         self._alt_loop_active = False
+        self._consts = (p.phi_ref_max_rad, p.aileron_limit_rad, p.elevator_limit_rad,
+                        p.rudder_limit_rad, p.roll.surface_sign, p.pitch.surface_sign,
+                        p.yaw.yaw_damper_gain_rad_per_rad_s, p.yaw.aileron_to_rudder)
         self.theta_ref_rad = self.trim_theta_rad
         self.last_command = SurfaceCommand(self.trim_aileron_rad, self.trim_elevator_rad,
                                            self.trim_rudder_rad, self.trim_throttle)
@@ -495,35 +509,36 @@ class Autopilot:
         θ_ref is the latest :meth:`update_outer` output. If the attitude, rates or (with the
         airspeed loop) airspeed are NaN, the previous command is held and no state advances.
         """
-        p = self.params
         phi, theta, r = nav.phi_rad, nav.theta_rad, nav.r_rad_s
         if not (math.isfinite(phi) and math.isfinite(theta) and math.isfinite(r)):
             return self.last_command
-        phi_ref = _clip(ref.phi_ref_rad, -p.phi_ref_max_rad, p.phi_ref_max_rad)
+        # limits, signs and gains unpacked once in __init__ (same values as self.params)
+        phi_max, ail_max, elev_max, rud_max, roll_sign, pitch_sign, k_r, k_ari = self._consts
+        x = ref.phi_ref_rad
+        phi_ref = -phi_max if x < -phi_max else phi_max if x > phi_max else x
 
         # Roll: e = K_m(0) φ_ref − Klead(Filter(φ)); δa = δa_trim + sign·Klag(e).
         phi_m = self._phi_lead.step(self._phi_filter.step(phi))
-        da = self.trim_aileron_rad + p.roll.surface_sign * self._phi_lag.step(
+        da = self.trim_aileron_rad + roll_sign * self._phi_lag.step(
             self._phi_ref_gain * phi_ref - phi_m)
-        da = _clip(da, -p.aileron_limit_rad, p.aileron_limit_rad)
+        da = -ail_max if da < -ail_max else ail_max if da > ail_max else da
 
         # Pitch: e = K_m(0) (θ_ref) − Klead(Filter(θ)); δe = δe_trim + sign·Klag(e).
         theta_m = self._theta_lead.step(self._theta_filter.step(theta))
-        de = self.trim_elevator_rad + p.pitch.surface_sign * self._theta_lag.step(
+        de = self.trim_elevator_rad + pitch_sign * self._theta_lag.step(
             self._theta_ref_gain * self.theta_ref_rad - theta_m)
-        de = _clip(de, -p.elevator_limit_rad, p.elevator_limit_rad)
+        de = -elev_max if de < -elev_max else elev_max if de > elev_max else de
 
         # Yaw: positive rudder yaws nose left here, so +k·r opposes the yaw rate.
-        y = p.yaw
-        dr = (self.trim_rudder_rad + y.yaw_damper_gain_rad_per_rad_s * self._washout.step(r)
-              + y.aileron_to_rudder * (da - self.trim_aileron_rad))
-        dr = _clip(dr, -p.rudder_limit_rad, p.rudder_limit_rad)
+        dr = (self.trim_rudder_rad + k_r * self._washout.step(r)
+              + k_ari * (da - self.trim_aileron_rad))
+        dr = -rud_max if dr < -rud_max else rud_max if dr > rud_max else dr
 
         # Throttle: fixed, or PI on airspeed with a clamped (conditional) integrator.
         if not math.isnan(ref.throttle_fixed):
             thr = _clip(ref.throttle_fixed, 0.0, 1.0)
         elif not math.isnan(ref.tas_ref_m_s) and math.isfinite(nav.tas_m_s):
-            a = p.airspeed
+            a = self.params.airspeed
             err = ref.tas_ref_m_s - nav.tas_m_s
             trial = self._airspeed_integral + err * self.inner_dt_s
             raw = self.trim_throttle + a.kp_per_m_s * err + a.ki_per_m * trial
@@ -534,6 +549,5 @@ class Autopilot:
                         + a.ki_per_m * self._airspeed_integral, a.throttle_min, a.throttle_max)
         else:
             thr = self.last_command.throttle_norm
-        self.last_command = SurfaceCommand(aileron_rad=da, elevator_rad=de, rudder_rad=dr,
-                                           throttle_norm=thr)
+        self.last_command = SurfaceCommand(da, de, dr, thr)
         return self.last_command
