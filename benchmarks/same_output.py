@@ -1,0 +1,146 @@
+"""Check that a speed-up changed no number: fly the same cases with the ``harness/`` package of
+an earlier commit and with the working tree's, and compare telemetry and metrics.
+
+    python benchmarks/same_output.py [--against d1070bb] [--cases straight,dist3d,...]
+
+The earlier ``harness/`` is taken with ``git archive`` into a temporary folder, next to links
+to this checkout's ``guidance/``, ``aircraft/`` and ``scenarios/``, so that only the harness
+differs between the two sides. Each side runs in its own process. Telemetry must be equal
+column by column (same columns, dtypes and values; NaN where the other has NaN) and
+``metrics.json`` equal key by key. File bytes are reported too, but Parquet settings may
+change bytes without changing a value. Exit status 1 if any case differs.
+
+The cases cover every sensor and navigation path: noise on and off, GPS outage and dropouts,
+bias steps on every sensor, GPS altitude source, turbulence, latency, ground-speed scale and
+an airspeed schedule.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tarfile
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+
+_ZERO_NOISE = {f"sensors.{k}": 0.0 for k in (
+    "ahrs.attitude_noise_std_deg", "ahrs.heading_noise_std_deg", "ahrs.rate_noise_std_deg_s",
+    "ahrs.velocity_noise_std_m_s", "gps.horizontal_noise_std_m", "gps.vertical_noise_std_m",
+    "altimeter.noise_std_m", "altimeter.climb_rate_noise_std_m_s", "airspeed.noise_std_m_s")}
+
+#: name -> (scenario, overrides)
+CASES: dict[str, tuple[str, dict]] = {
+    "straight": ("straight_500m", {}),
+    "dist3d": ("3d_disturbance", {"sim.duration_s": 215.0}),   # outage 195-200 s, GPS alt
+    "circle_mix": ("circle_400m_6_35", {
+        "sim.duration_s": 60.0, "sim.seed": 7,
+        "disturbances.turbulence.model": "milspec", "disturbances.turbulence.severity": 3,
+        "disturbances.turbulence.wind_at_20ft_m_s": 8.0,
+        "sensors.gps.dropout_probability": 0.2,
+        "sensors.gps.outages_s": [[20.0, 26.0]],
+        "sensors.groundspeed_scale": 1.1,
+        "sensors.ahrs.latency_s": 0.03,
+        "sensors.bias_steps": [
+            {"t_s": 10.0, "sensor": "ahrs", "field": "phi_rad", "value": 0.02},
+            {"t_s": 15.0, "sensor": "ahrs", "field": "q_rad_s", "value": 0.01},
+            {"t_s": 12.0, "sensor": "ahrs", "field": "v_east_m_s", "value": 0.5},
+            {"t_s": 18.0, "sensor": "altimeter", "field": "alt_msl_m", "value": 3.0},
+            {"t_s": 19.0, "sensor": "airspeed", "field": "tas_m_s", "value": -1.0},
+            {"t_s": 30.0, "sensor": "gps", "field": "north_m", "value": 5.0}]}),
+    "ideal": ("straight_108m", {"sim.duration_s": 40.0, **_ZERO_NOISE}),
+    "sharp": ("sharp_turn_135", {"sim.duration_s": 80.0}),
+}
+
+_RUNNER = """
+import json, sys
+from pathlib import Path
+from harness.api import run_scenario
+cases = json.loads(sys.argv[1])
+for name, (scenario, overrides) in cases.items():
+    r = run_scenario(scenario, out_dir=Path(sys.argv[2]) / name, plots=False,
+                     overrides=overrides)
+    print(name, r.status, f"{r.wall_time_s:.2f} s", flush=True)
+"""
+
+
+def _baseline_tree(commit: str, dest: Path) -> Path:
+    """``harness/`` of ``commit`` under ``dest``, with links to this checkout's other parts."""
+    archive = dest / "harness.tar"
+    with open(archive, "wb") as fh:
+        subprocess.run(["git", "archive", "--format=tar", commit, "harness"], cwd=ROOT,
+                       stdout=fh, check=True)
+    with tarfile.open(archive) as tar:
+        tar.extractall(dest, filter="data")
+    for part in ("guidance", "aircraft", "scenarios"):
+        os.symlink(ROOT / part, dest / part)
+    return dest
+
+
+def _fly(tree: Path, cases: dict, out: Path) -> None:
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    subprocess.run([sys.executable, "-c", _RUNNER, json.dumps(cases), str(out)], cwd=tree,
+                   env=env, check=True)
+
+
+def _compare(a: Path, b: Path) -> tuple[bool, str]:
+    ta = pd.read_parquet(a / "telemetry.parquet")
+    tb = pd.read_parquet(b / "telemetry.parquet")
+    ma = json.loads((a / "metrics.json").read_text())
+    mb = json.loads((b / "metrics.json").read_text())
+    same_bytes = (a / "telemetry.parquet").read_bytes() == (b / "telemetry.parquet").read_bytes()
+    notes = []
+    if list(ta.columns) != list(tb.columns) or len(ta) != len(tb):
+        notes.append(f"shape/columns differ: {ta.shape} vs {tb.shape}")
+    else:
+        for c in ta.columns:
+            if not ta[c].equals(tb[c]):
+                x, y = ta[c].to_numpy(float), tb[c].to_numpy(float)
+                bad = np.flatnonzero(~((x == y) | (np.isnan(x) & np.isnan(y))))
+                notes.append(f"{c}: {len(bad)} rows differ from row {bad[:1].tolist()}")
+    if ma != mb:
+        notes.append("metrics differ: " + ", ".join(
+            k for k in sorted(set(ma) | set(mb)) if ma.get(k) != mb.get(k)))
+    ok = not notes
+    head = (f"rows {len(ta):6d}  values {'equal' if ok else 'DIFFER'}  "
+            f"bytes {'equal' if same_bytes else 'differ'}")
+    return ok, "; ".join([head] + notes)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--against", default="d1070bb",
+                    help="commit whose harness/ is the reference (default: before the "
+                         "speed-up of issue 4)")
+    ap.add_argument("--cases", default=",".join(CASES), help="comma-separated case names")
+    a = ap.parse_args()
+    names = [c for c in a.cases.split(",") if c]
+    unknown = [c for c in names if c not in CASES]
+    if unknown:
+        raise ValueError(f"--cases: unknown case(s) {unknown}; expected some of {list(CASES)}")
+    cases = {n: CASES[n] for n in names}
+    with tempfile.TemporaryDirectory() as d:
+        d = Path(d)
+        (d / "base").mkdir()
+        base = _baseline_tree(a.against, d / "base")
+        print(f"reference: harness/ of {a.against}")
+        _fly(base, cases, d / "ref")
+        print("working tree:")
+        _fly(ROOT, cases, d / "new")
+        all_ok = True
+        for n in names:
+            ok, text = _compare(d / "ref" / n, d / "new" / n)
+            all_ok &= ok
+            print(f"  {n:11s} {text}")
+    print("SAME VALUES" if all_ok else "DIFFERENT VALUES")
+    sys.exit(0 if all_ok else 1)
+
+
+if __name__ == "__main__":
+    main()
