@@ -101,6 +101,20 @@ class Target:
     #: scenario cannot share (e.g. a path it does not describe); shown beside ours, no verdict.
     kind: str = "compare"
     unit: str = ""
+    #: For a known difference checked against an independent value: the precision of the
+    #: thesis's own number (|ours − thesis| above it shows the difference is real); None
+    #: uses ``tolerance``.
+    thesis_tolerance: float | None = None
+
+    def differs_from_thesis(self, ours: float) -> bool:
+        """Whether ours is outside the thesis's number by more than its precision."""
+        v = abs(ours) if self.use_abs else ours
+        if not math.isfinite(v):
+            return True
+        if self.reference_value is None:
+            return not self.check(ours)
+        tol = self.tolerance if self.thesis_tolerance is None else self.thesis_tolerance
+        return abs(v - self.thesis_value) > tol
 
     def reference(self) -> float:
         """The value our run is checked against (NaN: a known difference with no
@@ -132,6 +146,8 @@ class Target:
             # file is stale, and the report says so rather than hiding it
             return ("FAIL (listed as a difference but within tolerance of the thesis)"
                     if self.check(ours) else f"differs: {self.difference}")
+        if not self.differs_from_thesis(ours):
+            return "FAIL (listed as a difference but within the thesis's precision)"
         return (f"differs: {self.difference}" if self.check(ours)
                 else "FAIL (differs from the thesis and from the independent value)")
 
@@ -367,7 +383,8 @@ PROGRAMME_TARGETS: tuple[Target, ...] = (
            difference="(6.34) on a circle balances the missing feed-forward with k sat(s1) "
            "only at a standing offset (thesis-map); the independent value is that "
            f"equilibrium in still air at 35 m/s ({_EQ800[35]:.0f} m); the thesis's 55 m is "
-           f"the equilibrium at about 30 m/s ({_EQ800[30]:.0f} m)", unit="m"),
+           f"the equilibrium at about 30 m/s ({_EQ800[30]:.0f} m)", unit="m",
+           thesis_tolerance=0.25 * 55.0),
     Target("circle_800m_6_35", "steady_ye_max_m", 2.0, "section 6.4.2, Fig. 6.26",
            3.0, "GPS noise (1.7 m 1-sigma) plus 1 m of reading", reproduced=False,
            difference=_CIRCLE_FF, unit="m"),
@@ -380,7 +397,8 @@ PROGRAMME_TARGETS: tuple[Target, ...] = (
            reference_value=_EQ400[35],
            difference="on a 400 m circle (6.34) balances only far outside: "
            f"{_EQ400[35]:.0f} m in still air at 35 m/s ({_EQ400[30]:.0f} m at 30 m/s); the "
-           "flight's 80 m is not what its equations give", unit="m"),
+           "flight's 80 m is not what its equations give", unit="m",
+           thesis_tolerance=0.25 * 80.0),
     Target("circle_400m_6_35", "steady_ye_max_m", 5.0, "section 6.4.2, Fig. 6.29",
            3.0, "GPS noise (1.7 m 1-sigma) plus 1 m of reading", reproduced=False,
            difference=_CIRCLE_FF, unit="m"),
@@ -427,12 +445,13 @@ PROGRAMME_TARGETS: tuple[Target, ...] = (
            f"{RECOVERY_FRACTION:.0%} of its value at the GPS return; the reference is the "
            "on-surface time (independent integral at 35 m/s), moved by the 30-40 m/s speed "
            f"range, +/-{READ_S} s of reading", reproduced=False, reference_value=_T_SURF_80,
-           difference=_VERT_RECOVERY, unit="s"),
+           difference=_VERT_RECOVERY, unit="s", thesis_tolerance=0.1 * 12.0 + READ_S),
     Target("3d_disturbance", "ye_recovery_s", 40.0, "section 7.5.3 ('approximately 40 s')",
            SPEED_REL * _T_SURF_500, "the reference is the on-surface time (independent "
            "integral at 35 m/s); the reaching phase adds to it, the 30-40 m/s speed range "
            "moves it", reproduced=False, reference_value=_T_SURF_500,
-           difference=_LAT_RECOVERY, comparison="ge", unit="s"),
+           difference=_LAT_RECOVERY, comparison="ge", unit="s",
+           thesis_tolerance=0.1 * 40.0 + READ_S),
     Target("3d_disturbance", "steady_pos_err_m", 3.0, "section 7.5.3 ('less than 3 m')",
            0.0, "a bound the thesis states", comparison="le", reproduced=False,
            difference=_VERT_CYCLE, unit="m"),

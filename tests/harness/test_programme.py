@@ -137,6 +137,10 @@ def test_target_verdicts():
     ind = tt.Target("x", "m", 10.0, "src", 1.0, "r", reproduced=False, reference_value=20.0,
                     difference="why")
     assert ind.verdict(20.5) == "differs: why" and ind.verdict(15.0).startswith("FAIL")
+    assert ind.verdict(10.5).startswith("FAIL")         # back at the thesis: stale
+    wide = tt.Target("x", "m", 10.0, "src", 15.0, "r", reproduced=False, reference_value=20.0,
+                     difference="why", thesis_tolerance=2.0)
+    assert wide.differs_from_thesis(20.0) and not wide.differs_from_thesis(11.0)
     rep = tt.Target("x", "m", 10.0, "src", 0.0, "", kind="report", difference="path")
     assert rep.verdict(99.0) == "reported: path"
 
@@ -216,11 +220,8 @@ def test_programme_against_thesis(flown, target):
     if target.reproduced:
         assert target.check(ours), why
         return
-    # a known difference must be real: outside the thesis's tolerance ...
-    thesis_only = tt.Target(target.scenario, target.metric, target.thesis_value, target.source,
-                            target.tolerance, target.reason, comparison=target.comparison,
-                            use_abs=target.use_abs)
-    assert not thesis_only.check(ours), "listed as a difference but matches: " + why
+    # a known difference must be real: outside the thesis's own precision ...
+    assert target.differs_from_thesis(ours), "listed as a difference but matches: " + why
     # ... and, when there is an independent value, ours must agree with that
     if target.reference_value is not None:
         assert target.check(ours), why + f"; independent value {target.reference_value:.4g}"
