@@ -138,8 +138,8 @@ class _TimedRunner(Runner):
             self.acc["loop"].s += time.perf_counter() - t0
 
 
-def breakdown(scenario: str, duration_s: float) -> None:
-    """Print the per-block wall time of one instrumented run."""
+def breakdown(scenario: str, duration_s: float, plain_s: float | None = None) -> None:
+    """Print the per-block wall time of one instrumented run (``plain_s``: the plain run's)."""
     from harness.api import prepare_scenario
     sc = prepare_scenario(scenario, overrides={"sim.duration_s": duration_s})
     w = _wrapper_cost_s()
@@ -168,6 +168,11 @@ def breakdown(scenario: str, duration_s: float) -> None:
         per_call = f"{s / n * 1e6:8.2f} us x {n:6d}" if n else " " * 19
         print(f"  {name:40s} {s:7.3f} s  {s / duration_s * 1e3:7.3f} ms/s  {per_call}")
     print(f"  {'total (instrumented)':40s} {total:7.3f} s")
+    if plain_s is not None:
+        # what the calibration did not catch of the timers' cost lands in the bookkeeping row
+        print(f"  instrumented - plain run = {total - plain_s:.3f} s, of which "
+              f"{wrappers:.3f} s subtracted as timer cost; the rest inflates the rows above "
+              f"(mostly the bookkeeping row)")
 
 
 def main() -> None:
@@ -194,7 +199,7 @@ def main() -> None:
           f"{min(runs_cpu) / min(floors_cpu):.2f}x CPU "
           f"({min(runs_cpu):.3f} s / {min(floors_cpu):.3f} s)")
     if not a.no_breakdown:
-        breakdown(a.scenario, a.duration)
+        breakdown(a.scenario, a.duration, h)
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ made the file larger (a 215 s run: 3.57 MB with dictionaries, 2.87 MB without).
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import json
 import math
 import os
@@ -167,11 +168,18 @@ def git_commit(repo: Path | None = None) -> str:
 
 
 def versions() -> dict[str, str]:
-    """Versions of this package, JSBSim and the numerical stack."""
-    out = {"python": platform.python_version()}
+    """Versions of this package, JSBSim and the numerical stack (a new dict each call)."""
+    return dict(_versions())
+
+
+@functools.lru_cache(maxsize=1)
+def _versions() -> tuple[tuple[str, str], ...]:
+    # looked up once per process: the metadata scan took 17-30 ms, paid on every run of a
+    # sweep worker, and installed versions do not change while a process runs
+    out = [("python", platform.python_version())]
     for dist in ("yak54-smc-harness", "jsbsim", "numpy", "pandas", "pyarrow", "scipy"):
         try:
-            out[dist] = metadata.version(dist)
+            out.append((dist, metadata.version(dist)))
         except metadata.PackageNotFoundError:
-            out[dist] = "unknown"
-    return out
+            out.append((dist, "unknown"))
+    return tuple(out)
