@@ -138,6 +138,35 @@ class _TimedRunner(Runner):
             self.acc["loop"].s += time.perf_counter() - t0
 
 
+def _message_cost(acc: dict[str, _Acc], duration_s: float) -> None:
+    """Print what building the typed messages alone costs per simulated second.
+
+    Each message type is timed on its own (positional construction, as the loop does) and
+    multiplied by how often the instrumented run built it: one ``Truth`` per full truth read,
+    one ``NavState`` and at most one ``AhrsSample`` per navigation update, one
+    ``SurfaceCommand`` per inner-loop step, one ``AirspeedSample`` per airspeed sample.
+    """
+    import timeit
+
+    from harness.messages import AhrsSample, AirspeedSample, NavState, SurfaceCommand, Truth
+    f = 1.0
+    cases = (("Truth", lambda: Truth(*(f,) * 28), "truth read (Truth)"),
+             ("NavState", lambda: NavState(*(f,) * 18, True), "navigation"),
+             ("AhrsSample", lambda: AhrsSample(*(f,) * 10, True), "navigation"),
+             ("SurfaceCommand", lambda: SurfaceCommand(f, f, f, f), "inner loops"),
+             ("AirspeedSample", lambda: AirspeedSample(f, f), "sensor airspeed"))
+    total = 0.0
+    parts = []
+    for name, make, block in cases:
+        n = 20000
+        per = min(timeit.repeat(make, number=n, repeat=3)) / n
+        s = per * acc[block].n if block in acc else 0.0
+        total += s
+        parts.append(f"{name} {per * 1e6:.1f} us x {acc[block].n}")
+    print(f"  building the typed messages alone: {total:.3f} s, {total / duration_s * 1e3:.3f} "
+          f"ms/s ({'; '.join(parts)})")
+
+
 def breakdown(scenario: str, duration_s: float, plain_s: float | None = None) -> None:
     """Print the per-block wall time of one instrumented run (``plain_s``: the plain run's)."""
     from harness.api import prepare_scenario
@@ -168,6 +197,7 @@ def breakdown(scenario: str, duration_s: float, plain_s: float | None = None) ->
         per_call = f"{s / n * 1e6:8.2f} us x {n:6d}" if n else " " * 19
         print(f"  {name:40s} {s:7.3f} s  {s / duration_s * 1e3:7.3f} ms/s  {per_call}")
     print(f"  {'total (instrumented)':40s} {total:7.3f} s")
+    _message_cost(acc, duration_s)
     if plain_s is not None:
         # what the calibration did not catch of the timers' cost lands in the bookkeeping row
         print(f"  instrumented - plain run = {total - plain_s:.3f} s, of which "
