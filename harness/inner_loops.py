@@ -42,6 +42,7 @@ error the outputs equal the trim surfaces and throttle (a bumpless start).
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -127,8 +128,8 @@ class DiscreteFilter:
         """Tustin (bilinear, no pre-warp) discretisation of ``tf`` at step ``dt_s``."""
         if not (math.isfinite(dt_s) and dt_s > 0.0):
             raise ValueError(f"dt_s must be > 0 s, got {dt_s!r}")
-        num, den, _ = signal.cont2discrete((tf.num, tf.den), dt_s, method="bilinear")
-        return cls(np.ravel(num), den)
+        b, a = _tustin(tf.num, tf.den, float(dt_s))
+        return cls(b, a)
 
     @property
     def dc_gain(self) -> float:
@@ -182,6 +183,15 @@ class DiscreteFilter:
         if n:
             z[n - 1] = b[n] * u - a[n] * y
         return y
+
+
+@functools.lru_cache(maxsize=256)
+def _tustin(num: tuple[float, ...], den: tuple[float, ...],
+            dt_s: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Coefficients (b, a) of the Tustin discretisation, kept per process: every run of a
+    sweep builds the same few compensators, and cont2discrete took 1-3 ms each."""
+    b, a, _ = signal.cont2discrete((num, den), dt_s, method="bilinear")
+    return tuple(np.ravel(b).tolist()), tuple(np.ravel(a).tolist())
 
 
 # ---------------------------------------------------------------------------------------
