@@ -199,10 +199,11 @@ def breakdown(scenario: str, duration_s: float, plain_s: float | None = None) ->
     print(f"  {'total (instrumented)':40s} {total:7.3f} s")
     _message_cost(acc, duration_s)
     if plain_s is not None:
-        # what the calibration did not catch of the timers' cost lands in the bookkeeping row
-        print(f"  instrumented - plain run = {total - plain_s:.3f} s, of which "
-              f"{wrappers:.3f} s subtracted as timer cost; the rest inflates the rows above "
-              f"(mostly the bookkeeping row)")
+        # the no-op calibration is only an estimate of the timers' cost inside the loop; what
+        # it misses (or over-counts) ends up in the bookkeeping row
+        print(f"  instrumented - plain run = {total - plain_s:.3f} s; timer cost subtracted "
+              f"{wrappers:.3f} s (calibrated on a no-op): the bookkeeping row carries the "
+              f"difference between the two")
 
 
 def main() -> None:
