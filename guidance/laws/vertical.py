@@ -109,6 +109,14 @@ class Smc3dParams(Checked):
     s_ref_m2: float = param(1.0126, 0.0, 1e3, lo_open=True)
     cl_alpha_per_rad: float = param(4.5465, 0.0, 20.0, lo_open=True)
     cl0: float = param(0.1470, -2.0, 2.0)
+    #: How F_lat and F_vert of (7.5) become φ_req. False: φ_req = atan2(F_lat, F_vert), the
+    #: direction of the required force. True: φ_req = atan(F_lat / (m g cos γ)), the lateral
+    #: demand against the weight-balancing lift of non-accelerating longitudinal motion, the
+    #: assumption L cos φ = m g cos γ the thesis makes for the lateral channel (7.19); the two
+    #: agree on s2 = 0 (where F_vert = m g cos γ up to the small c3c4 V² sin γe and γ̇p terms),
+    #: and the second keeps a vertical transient the pitch loop cannot follow out of φ_req.
+    #: Either way L_req = F_vert / cos φ_req (the vertical demand is kept).
+    roll_on_weight: bool = False
 
 
 def smc_3d(e: PathErrors, m: MeasuredMotion, p: Smc3dParams) -> GuidanceCommand:
@@ -117,8 +125,9 @@ def smc_3d(e: PathErrors, m: MeasuredMotion, p: Smc3dParams) -> GuidanceCommand:
     a_lat  = V cos γ (−c1c2/(1+c2²y²) V cos γ sin χe + χ̇p − kΔ1 sat(s1) − k1 s1)
     a_vert = V (g cos γ / V − c3c4/(1+c4²z²) V sin γe + γ̇p − kΔ2 sat(s2) − k2 s2)
 
-    then φ_req = atan2(a_lat, a_vert) within ±φmax, and L_req = m a_vert / cos φ_req (the
-    vertical demand is kept when the roll limit is reached), n within [n_min, n_max].
+    then φ_req = atan2(a_lat, a_vert) (or atan(a_lat / (g cos γ)) with ``roll_on_weight``,
+    (7.19)) within ±φmax, and L_req = m a_vert / cos φ_req (the vertical demand is kept when
+    the roll limit is reached), n within [n_min, n_max].
     """
     v = max(m.vg_m_s, VG_FLOOR_M_S)
     g = m.g_m_s2
@@ -131,7 +140,10 @@ def smc_3d(e: PathErrors, m: MeasuredMotion, p: Smc3dParams) -> GuidanceCommand:
     a_vert = v * (g * cg / v
                   - p.c3 * p.c4 / (1.0 + (p.c4 * z) ** 2) * v * math.sin(e.gammae_rad)
                   + e.gammapdot_rad_s - p.k_delta2 * sat(s2, p.eps2) - p.k2 * s2)
-    phi = math.atan2(a_lat, max(a_vert, A_VERT_FLOOR_G * g))
+    if p.roll_on_weight:
+        phi = math.atan2(a_lat, g * cg)                        # L cos φ = m g cos γ (7.19)
+    else:
+        phi = math.atan2(a_lat, max(a_vert, A_VERT_FLOOR_G * g))
     phi = max(-p.phi_max_rad, min(p.phi_max_rad, phi))
     n = max(p.n_min, min(p.n_max, a_vert / (g * math.cos(phi))))
     lift = n * p.mass_kg * g
