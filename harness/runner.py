@@ -431,7 +431,8 @@ class Runner:
                                 nav)
                     if inner_due and isfinite(nav.phi_rad):
                         t_inner = t
-                        if ref is None:   # the references change only at guidance ticks
+                        # the references change only at guidance ticks and events
+                        if ref is None or ref.tas_ref_m_s != self.tas_ref:
                             ref = AutopilotReference(phi_ref, theta_ref, alt_ref, self.tas_ref,
                                                      self.throttle_fixed)
                         surf = update_inner(ref, nav)
