@@ -6,7 +6,9 @@ asked to climb. Design model (3.25)/(3.32): że = −Vg sin γe,
 γ̇e = (g/Vg)(L cos φ/(m g) − cos γ) − γ̇p, χ̇e = L sin φ/(m Vg cos γ) − χ̇p.
 
 The required lift is turned into a pitch reference as in section 7.5: α from
-L = (CL0 + CLα α) q̄ S with q̄ = ½ ρ Va², then θ_ref = α + γ (γ measured).
+L = (CL0 + CLα α) q̄ S with q̄ = ½ ρ Va², then θ_ref = α + γa, with γa the measured
+flight-path angle relative to the air, sin γa = ḣ / Va (:func:`air_path_angle_rad`; the ground
+angle γ in a wind would bias α by several degrees).
 The YAK-54 defaults are from Appendix A: CLα = 4.5465 /rad, CL0 = 0.1470 (Table 1),
 S_ref = 1.0126 m², take-off mass 11 kg (Table 6.1).
 """
@@ -29,9 +31,25 @@ def _qbar(m: MeasuredMotion) -> float:
     return 0.5 * m.rho_kg_m3 * max(va, VG_FLOOR_M_S) ** 2
 
 
+def air_path_angle_rad(m: MeasuredMotion) -> float:
+    """Flight-path angle relative to the air, rad, positive climbing: sin γa = ḣ / Va.
+
+    θ = α + γ (section 7.5) holds for the angle of the velocity relative to the air; with a
+    horizontal wind the ground angle γ of MeasuredMotion differs from it (a 4 m/s head wind
+    on a 20° climb at 35 m/s adds 2.5°). The climb rate ḣ = Vg tan γ (Vg horizontal) is the
+    same in both frames without vertical wind. Without a usable airspeed, γ is returned.
+    """
+    va = m.va_m_s
+    if not (math.isfinite(va) and va > VG_FLOOR_M_S):
+        return m.gamma_rad
+    climb = m.vg_m_s * math.tan(m.gamma_rad)
+    return math.asin(max(-1.0, min(1.0, climb / va)))
+
+
 def _theta_ref(lift_n, m: MeasuredMotion, mass, s_ref, cla, cl0, th_min, th_max):
     alpha = (lift_n / (_qbar(m) * s_ref) - cl0) / cla          # L = (CL0 + CLα α) q̄ S
-    return max(th_min, min(th_max, alpha + m.gamma_rad))        # θ = α + γ (section 7.5)
+    # θ = α + γ (section 7.5), γ relative to the air (the angle α is measured from)
+    return max(th_min, min(th_max, alpha + air_path_angle_rad(m)))
 
 
 # ----------------------------------------------------------------------------- (5.5)

@@ -78,3 +78,28 @@ def test_a_vertical_transient_moves_only_the_force_direction_roll():
 def test_roll_on_weight_must_be_a_bool():
     with pytest.raises(ValueError, match="roll_on_weight"):
         make_params("smc_3d", {"roll_on_weight": 1.0})
+
+
+def test_theta_ref_uses_the_air_relative_flight_path_angle():
+    """θ_ref = α_req + γa (section 7.5) with sin γa = ḣ / Va. A 4 m/s head wind on a 20°
+    air-path climb at 35 m/s (the 3d_disturbance wind on its eastbound climb) makes the ground
+    angle 22.5°; θ_ref built on it would leave the aircraft 2.5° more α than the law asks,
+    more than the whole α range from n = 1 down to n = 0 (1.9°), so a law asking for n = 0
+    still climbed, and 3d_disturbance climbed 600 m above its path. Geometry by hand here."""
+    va, gam_air, wind = 35.0, 20 * DEG, 4.0
+    climb = va * math.sin(gam_air)
+    vg = va * math.cos(gam_air) - wind                   # horizontal ground speed, head wind
+    gam_ground = math.atan2(climb, vg)
+    assert math.degrees(gam_ground - gam_air) > 2.0      # the bias is real
+    m = MeasuredMotion(vg_m_s=vg, gamma_rad=gam_ground, va_m_s=va, g_m_s2=G)
+    for law in ("smc_3d", "smc_longitudinal"):
+        p = make_params(law, {})
+        c = LAWS[law].fn(PathErrors(ye_m=0.0, chie_rad=0.0, chip_rad=0.0, ze_m=-50.0, gammae_rad=0.2,
+                                    gammap_rad=0.0), m, p)
+        qbar = 0.5 * m.rho_kg_m3 * va ** 2
+        alpha = (c.lift_req_n / (qbar * p.s_ref_m2) - p.cl0) / p.cl_alpha_per_rad
+        assert c.theta_ref_rad == pytest.approx(alpha + gam_air, abs=EXACT)
+    # still air: γa = γ
+    still = MeasuredMotion(vg_m_s=va * math.cos(gam_air), gamma_rad=gam_air, va_m_s=va, g_m_s2=G)
+    from guidance.laws.vertical import air_path_angle_rad
+    assert air_path_angle_rad(still) == pytest.approx(gam_air, abs=EXACT)
