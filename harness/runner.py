@@ -245,13 +245,6 @@ class Runner:
                                (ap.throttle_fixed if ap.throttle_fixed is not None
                                 else self.trim.throttle_norm))
         self.tas_ref = ap.tas_ref_m_s if ap.tas_ref_m_s is not None else sc.initial.tas_m_s
-        for i, step in enumerate(getattr(ap, "tas_schedule", ())):
-            def set_tas(v=step.tas_m_s):
-                self.tas_ref = v
-            k = self.sched.ticks(step.start_s)
-            k = -(-k // self.sched.stride) * self.sched.stride
-            self.events.append(disturbances.TimedEvent(k, f"tas step {i}", set_tas))
-        self.events.sort(key=lambda e: e.tick)
         # airspeed-reference changes (section 6.4.1.4) as timed events on the same grid
         for i, step in enumerate(ap.tas_schedule):
             def set_tas(v=step.tas_m_s):
