@@ -272,23 +272,55 @@ _WRAP = ("our law sees chi_e wrapped to (-180, 180] deg (PathErrors.chie_rad): o
          "right through a full circle and then converges; the thesis's simulation carried a "
          "continuous chi_e (209 deg), on which the surface chi_e = -lambda ye with "
          "lambda |ye| > pi drives ye away (4.5)")
+#: Side-force factor of the checkable cause of the (6.35) circle offset (aero/uncertainty/CY).
+CIRCLE_CAUSE_CY_FACTOR = 0.0
 _CIRCLE_FF = ("a standing offset, not a wind oscillation: the run sits outside the circle by "
-              "about 10 m with +/-3 m at the circle's period. Near the path (6.35) corrects "
-              "with k c1 c2 / eps = 4.2e-4 per m of ye (0.024 deg of bank per m), so a steady "
-              "bank shortfall of ~0.25 deg against the feed-forward costs ~10 m; the JSBSim "
-              "airframe turns with ~0.24 deg of sideslip, whose side force (CYbeta beta) is of "
-              "that size. The point-mass model (no sideslip) holds < 6 m "
-              "(tests/guidance/test_kinematic.py)")
+              "about 10 m (800 m) and 13 m (400 m) with +/-3 m at the circle's period. Near the "
+              "path (6.35) corrects with k c1 c2 / eps = 4.2e-4 per m of ye (0.024 deg of bank "
+              "per m), so a steady bank shortfall of ~0.25 deg against the feed-forward costs "
+              "~10 m; the JSBSim airframe turns uncoordinated with 0.24 deg (800 m) / 0.46 deg "
+              "(400 m) of sideslip, and its side force CYbeta beta is that shortfall: with the "
+              "side force removed (faults.aero_factors.CY = 0) the mean offset falls from 10.3 "
+              "to 1.7 m (800 m) and 12.7 to 4.2 m (400 m), the 400 m band (7.3 m) is inside the "
+              "thesis's, the 800 m band (5.4 m) 0.4 m outside it (test_cause_circle_6_35_is_"
+              "the_side_force). The point-mass model (no sideslip) holds < 6 m "
+              "(tests/guidance/test_kinematic.py). The autopilot's yaw channel cannot "
+              "coordinate the turn: its washout passes no steady yaw rate and the aileron "
+              "interconnect sees no steady aileron; rudder on the unwashed yaw rate (gain "
+              "-0.1 rad per rad/s) halves the sideslip and the offset only to 7.9 / 9.6 m, and "
+              "-0.2 destabilises the Dutch roll (the run leaves the circle by 110 m), so no "
+              "coordination is switched on")
 _PARK_L1 = ("the thesis does not give the L1 it flew; with L1 = 150 m "
             "(guidance.laws.ParkL1Params) Park's law is far stiffer near the path "
             "(2 V^2 / (g L1^2) = 0.011 per m) than (6.35) and holds a few metres")
 _VERT_CYCLE = ("the vertical gains of section 7.5.1 (kDelta2/eps2 + k2 = 3.5 /s) need a "
                "load-factor response faster than ~0.1 s (tests/guidance/test_kinematic.py::"
                "test_vertical_gains_need_a_fast_load_factor_loop); the JSBSim YAK-54's pitch "
-               "loop is slower, so the vertical channel limit-cycles (|s2| up to ~0.4) and, "
-               "through phi_req = atan2(a_lat, a_vert), shakes the roll reference in the turns; "
-               "the turn entries then cost tens of metres, which the weak lateral gain "
-               "(kDelta1 = 0.05) takes tens of seconds to remove")
+               "loop, even with the thesis's faster Appendix B lag that the 3-D scenarios fly "
+               "(0.28 s rise), is slower, so the vertical channel limit-cycles all run long "
+               "(|s2| 0.2-0.4, gamma_e several deg, ze a few m; after a large vertical "
+               "transient the cycle can settle at +/-13 m, seed by seed). The lateral channel "
+               "no longer suffers from it: with phi_req = atan2(F_lat, F_vert) each vertical "
+               "swing moved phi_req between ~5 and 35 deg on the 400 m arcs (ye ~140 m); the "
+               "scenarios use (7.19)'s L cos phi = m g cos gamma for phi_req (roll_on_weight) "
+               "and keep |s1| ~0.01 after the first leg")
+_NOM_STEADY = ("the steady window starts 20 s after engagement, on the first leg, where the "
+               "30 m start offset is still reaching and sliding onto s1 = 0 (near the path "
+               "c1 c2 Vg = 0.049 /s, a 20 s time constant): the steady maximum is there "
+               "(test_cause_3d_nominal_steady_error_is_the_start_offset); after the first leg "
+               "change it is ~9 m lateral and ~3 m vertical, above 1 m because of the vertical "
+               "limit cycle (" + _VERT_CYCLE[:60] + "...)")
+_NOM_PEAK = ("each 400 m arc entry costs 10-28 m: the roll-in lag and the uncoordinated "
+             "turn's side force (as on the (6.35) circles) against the weak correction near the "
+             "path (kDelta1/eps1 + k1 = 0.091 /s), plus the vertical limit cycle's gamma_e; "
+             "before the lateral fixes (atan2 roll reference, ground gamma in theta_ref) it "
+             "was 146 m")
+_DIST_PHI = ("the thesis's 35 deg comes from the MIMO coupling of phi_req = atan2(F_lat, "
+             "F_vert): recovering from 80 m above, F_vert falls towards the n = 0 floor and "
+             "phi_req runs to the limit (checked: the same run with roll_on_weight = false "
+             "reaches 35 deg within the vertical recovery, test_cause_3d_disturbance_phi_peak_"
+             "is_the_atan2_coupling); our scenarios use (7.19)'s weight-referenced phi_req, "
+             "whose peak is the lateral demand alone")
 #: Standing offsets of (6.34) without feed-forward on the 800 m and 400 m circles, m, by Vg.
 _EQ800 = {v: circle_offset_no_ff_m(800.0, v, 0.9, 0.012, 0.24, 0.7) for v in (30, 35, 40)}
 _EQ400 = {v: circle_offset_no_ff_m(400.0, v, 0.9, 0.012, 0.24, 0.7) for v in (30, 35, 40)}
@@ -414,10 +446,10 @@ PROGRAMME_TARGETS: tuple[Target, ...] = (
     # ---- section 7.5.2: 3-D nominal
     Target("3d_nominal", "manoeuvre_peak_err_m", 5.0, "section 7.5.2, Fig. 7.10",
            2.5, "half the value: '~5 m' read off a plot", reproduced=False,
-           difference=_VERT_CYCLE, unit="m"),
+           difference=_NOM_PEAK, unit="m"),
     Target("3d_nominal", "steady_pos_err_m", 1.0, "section 7.5.2 ('generally less than 1 m')",
            0.0, "a bound the thesis states", comparison="le", reproduced=False,
-           difference=_VERT_CYCLE, unit="m"),
+           difference=_NOM_STEADY, unit="m"),
     Target("3d_nominal", "steady_angle_err_deg", 0.5, "section 7.5.2 ('less than 0.5 "
            "degree')", 0.0, "a bound the thesis states", comparison="le", reproduced=False,
            difference=_VERT_CYCLE, unit="deg"),
@@ -461,7 +493,8 @@ PROGRAMME_TARGETS: tuple[Target, ...] = (
     Target("3d_disturbance", "max_theta_ref_deg", 14.0, "section 7.5.3, Fig. 7.16", 0.0, "",
            kind="report", difference=_3D_PATH, unit="deg"),
     Target("3d_disturbance", "max_abs_phi_ref_deg", 35.0, "section 7.5.3, Fig. 7.16",
-           1.0, "the 35 deg roll limit; 1 deg of reading", unit="deg"),
+           1.0, "the 35 deg roll limit; 1 deg of reading", reproduced=False,
+           difference=_DIST_PHI, unit="deg"),
 )
 
 

@@ -82,8 +82,13 @@ def test_chapter_6_and_7_scenarios_use_the_thesis_gains():
     assert (p["c1"], p["c2"], p["k"], p["eps"], p["feedforward"]) == (0.9, 0.012, 0.24, 0.7, False)
     for name in ("3d_nominal", "3d_disturbance"):
         p = prepare_scenario(name).guidance.params
+        # the gains are the thesis's; roll_on_weight is how F_lat, F_vert become phi_req
+        # ((7.19), a documented choice in the scenario file)
         assert p == dict(c1=0.7, c2=0.002, c3=0.17, c4=0.69, k_delta1=0.05, k1=0.02,
-                         k_delta2=1.2, k2=0.5, eps1=0.7, eps2=0.4)
+                         k_delta2=1.2, k2=0.5, eps1=0.7, eps2=0.4, roll_on_weight=True)
+        # and the pitch loop is the thesis's Appendix B lag (1.5 s + 1.5) / (s + 0.05)
+        lag = prepare_scenario(name).autopilot.loops.pitch.lag
+        assert (tuple(lag.num), tuple(lag.den)) == ((1.5, 1.5), (1.0, 0.05))
     d = prepare_scenario("3d_disturbance")
     assert d.disturbances.wind_e_m_s == -4.0          # an east wind blows from the east
     assert d.sensors.gps.outages_s[-1][1] == tt.GPS_RETURN_S
@@ -292,6 +297,79 @@ def test_cause_3d_vertical_channel_limit_cycles(flown):
     from harness.api import load_run
     run = load_run(flown["3d_nominal"]["out_dir"])
     df = run.telemetry[run.telemetry["guidance_engaged"]]
-    straight = df[(df["t_s"] > 190.0) & (df["t_s"] < 260.0)]     # the 4 km northbound leg
-    assert straight["leg"].nunique() == 1
+    leg = df.loc[(df["t_s"] - 220.0).abs().idxmin(), "leg"]     # the 4 km northbound leg
+    straight = df[(df["leg"] == leg) & (df["t_s"] > 190.0)]
+    assert straight["t_s"].max() - straight["t_s"].min() > 60.0
     assert np.abs(straight["s2"]).max() > 10 * 0.01
+
+
+#: |φ_ref| that counts as "at the 35 deg roll limit" (the limit less 1 deg of reading).
+PHI_AT_LIMIT_DEG = 34.0
+#: The side force removed must take away most of the (6.35) standing offset: what is left is
+#: below this fraction of the nominal mean offset (measured 0.17 at 800 m, 0.33 at 400 m).
+CY_OFFSET_LEFT_MAX = 0.4
+
+
+def _fly(name, tmp_path, overrides):
+    from harness.api import load_run, run_scenario
+    res = run_scenario(name, overrides=overrides, plots=False, out_dir=tmp_path / name)
+    return load_run(res.out_dir)
+
+
+@pytest.mark.sweep
+def test_cause_circle_6_35_is_the_side_force(flown, tmp_path):
+    """The (6.35) offset is the side force of the uncoordinated turn: with CY = 0 most of
+    the mean offset goes, and the 400 m circle's band meets the thesis's, which the nominal
+    does not (the 800 m band is left 0.4 m outside; see the target's difference text)."""
+    from harness.metrics import steady_window
+    for name in ("circle_800m_6_35", "circle_400m_6_35"):
+        target = next(t for t in tt.ALL_TARGETS
+                      if t.scenario == name and t.metric == "steady_ye_max_m")
+        nominal = load_run_dir(flown[name]["out_dir"])
+        cy0 = _fly(name, tmp_path, {"faults.aero_factors.CY": tt.CIRCLE_CAUSE_CY_FACTOR})
+        win = nominal.meta["scenario"]["metrics"]["steady_window_s"]
+        m_nom = steady_window(nominal.telemetry, win)["ye_m"].mean()
+        m_cy0 = steady_window(cy0.telemetry, win)["ye_m"].mean()
+        assert abs(m_cy0) < CY_OFFSET_LEFT_MAX * abs(m_nom), (name, m_nom, m_cy0)
+        assert not target.check(nominal.metrics["steady_ye_max_m"])
+        if name == "circle_400m_6_35":
+            assert target.check(cy0.metrics["steady_ye_max_m"]), cy0.metrics["steady_ye_max_m"]
+
+
+def load_run_dir(d):
+    from harness.api import load_run
+    return load_run(d)
+
+
+@pytest.mark.sweep
+def test_cause_3d_nominal_steady_error_is_the_start_offset(flown):
+    """The nominal run's steady maximum is on the first leg (the 30 m start offset still
+    sliding), and after the first leg change the steady error is several times smaller."""
+    run = load_run_dir(flown["3d_nominal"]["out_dir"])
+    df = run.telemetry[run.telemetry["guidance_engaged"]]
+    t = df["t_s"].to_numpy()
+    leg = df["leg"].to_numpy()
+    pos = np.maximum(np.abs(df["ye_m"].to_numpy()), np.abs(df["ze_m"].to_numpy()))
+    changes = t[1:][leg[1:] != leg[:-1]]
+    since = np.full_like(t, np.inf)
+    for tk in changes:
+        since = np.where(t >= tk, t - tk, since)
+    first = np.isinf(since) & (t >= t[0] + tt.STEADY_AFTER_LEG_S)
+    later = np.isfinite(since) & (since >= tt.STEADY_AFTER_LEG_S)
+    steady_max = flown["3d_nominal"]["metrics"]["steady_pos_err_m"]
+    assert pos[first].max() == pytest.approx(steady_max)
+    assert pos[later].max() < 0.7 * steady_max
+
+
+@pytest.mark.sweep
+def test_cause_3d_disturbance_phi_peak_is_the_atan2_coupling(flown, tmp_path):
+    """With phi_req = atan2(F_lat, F_vert) the vertical recovery from 80 m above drives the
+    roll reference to the 35 deg limit, as in the thesis; the weight-referenced phi_req our
+    scenario flies does not go there."""
+    ours = load_run_dir(flown["3d_disturbance"]["out_dir"])
+    assert np.degrees(np.abs(ours.telemetry["phi_ref_rad"])).max() < PHI_AT_LIMIT_DEG
+    run = _fly("3d_disturbance", tmp_path, {"guidance.params.roll_on_weight": False})
+    df = run.telemetry
+    rec = flown["3d_disturbance"]["metrics"]["ze_recovery_s"]
+    w = (df["t_s"] >= tt.GPS_RETURN_S) & (df["t_s"] <= tt.GPS_RETURN_S + rec + 5.0)
+    assert np.degrees(np.abs(df.loc[w, "phi_ref_rad"])).max() >= PHI_AT_LIMIT_DEG
