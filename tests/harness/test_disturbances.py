@@ -8,14 +8,30 @@ import math
 import numpy as np
 import pytest
 
+from guidance.geodesy import wrap_pi
+from harness.airframe import FT_M
 from tests.harness.run_helpers import fly
 
 DEG = math.pi / 180.0
-#: Table 6.1: take-off mass 11 kg, wing area 943869 mm².
+#: Table 6.1: take-off mass 11 kg.
 MASS_KG = 11.0
-WING_AREA_M2 = 0.943869
+#: Appendix A reference area, the one the coefficients (and the model XML) are referred to;
+#: Table 6.1's 0.943869 m² wing area is not the reference area of the derivatives.
+S_REF_M2 = 1.0126
 G = 9.80665
+#: WGS-84 Earth rotation rate, rad/s.
+OMEGA_EARTH_RAD_S = 7.292115e-5
 HOLD = {"sim__guidance_delay_s": 1000.0}   # trimmed straight flight, no guidance
+#: Bank angle FGTrim may leave unbalanced: its |vdot| tolerance (1e-3 ft/s²) over g.
+TRIM_BANK_RESIDUAL_RAD = 1e-3 * FT_M / G
+#: JSBSim's gravity at 33.6° N, 500 m (WGS-84 normal gravity, ≈ 9.795 m/s²) is 0.12 % below
+#: the standard 9.80665 used here: a bank computed with G is that much too small.
+LOCAL_G_REL = 0.0012
+#: The ground/air velocity identities below hold to rounding; the only approximation is the
+#: ground flight-path angle used for the air one, second order in |γ| < 1e-4 rad (V γ² ~ 1e-7).
+WIND_TRIANGLE_TOL_M_S = 1e-6
+#: Heading is the air-velocity direction up to the sideslip, which the trim leaves < 1e-7 rad.
+CRAB_TOL_RAD = 1e-6
 
 
 def _trim(run):
@@ -30,10 +46,21 @@ def test_steady_wind_is_the_wind_triangle(tmp_path):
     # ground velocity − wind = air velocity, whose magnitude is the airspeed
     vn = df["vg_m_s"] * np.cos(df["chi_rad"]) - df["wind_n_m_s"]
     ve = df["vg_m_s"] * np.sin(df["chi_rad"]) - df["wind_e_m_s"]
-    assert np.allclose(np.hypot(vn, ve), df["tas_m_s"] * np.cos(df["gamma_rad"]), atol=0.05)
+    assert np.allclose(np.hypot(vn, ve), df["tas_m_s"] * np.cos(df["gamma_rad"]),
+                       rtol=0.0, atol=WIND_TRIANGLE_TOL_M_S)
     # the trim crabs so that the initial course is the commanded one (χp + χe(0))
-    assert df["chi_rad"].iloc[0] == pytest.approx(run.meta["initial_pose"]["course_rad"], abs=1e-3)
-    assert abs(df["psi_rad"].iloc[0] - df["chi_rad"].iloc[0]) > 0.05
+    r = df.iloc[0]
+    assert r.chi_rad == pytest.approx(run.meta["initial_pose"]["course_rad"], abs=CRAB_TOL_RAD)
+    # ... with the nose along the air velocity (ground velocity − wind), wrapped: ψ is logged
+    # in [0, 2π) and χ in (−π, π], so an unwrapped difference is ~2π with or without a crab
+    air_dir = math.atan2(ve.iloc[0], vn.iloc[0])
+    assert wrap_pi(r.psi_rad - air_dir) == pytest.approx(0.0, abs=CRAB_TOL_RAD)
+    # and that crab is the wind triangle's: the air velocity's component across the course
+    # cancels the wind's, Va sin(ψ − χ) = −(wind across the course, right positive)
+    wind_right = -r.wind_n_m_s * math.sin(r.chi_rad) + r.wind_e_m_s * math.cos(r.chi_rad)
+    crab = math.asin(-wind_right / (r.tas_m_s * math.cos(r.gamma_rad)))
+    assert abs(crab) > 3.0 * DEG                       # 4 m/s across 35 m/s: a real crab
+    assert wrap_pi(r.psi_rad - r.chi_rad) == pytest.approx(crab, abs=CRAB_TOL_RAD)
 
 
 @pytest.mark.parametrize("model", ["milspec", "tustin"])
@@ -58,17 +85,26 @@ def test_cosine_gust_ramps_holds_and_dies(tmp_path):
     assert abs(w.loc[:0.98]).max() < 1e-9                         # before the gust
     assert np.allclose(w.loc[1.6:3.4], 5.0, atol=0.05)            # steady part
     assert abs(w.loc[4.1:]).max() < 1e-6                          # after it
-    assert 0.0 < w.loc[1.24] < 5.0                                 # on the ramp
+    # on the ramp: 5 (1 − cos(π τ / rise)) / 2, with τ counted from the gust start; the logged
+    # wind is that of JSBSim's previous frame, so it lies between τ − dt and τ
+    dt_s = 0.005
+    ramp = lambda tau: 5.0 * (1.0 - math.cos(math.pi * tau / 0.5)) / 2.0
+    assert ramp(0.24 - dt_s) - 1e-9 <= w.loc[1.24] <= ramp(0.24) + 1e-9
 
 
 def test_cy0_side_force_is_trimmed_with_bank(tmp_path):
     run, _ = fly(tmp_path, duration_s=1.0, ideal=True, faults__cy0=-0.013, **HOLD)
-    qbar = run.telemetry["qbar_pa"].iloc[0]
-    # wings-level-sideslip-free balance: m g sin φ = −q S Cy0 (side force from section 6.5)
-    phi_expected = math.asin(-qbar * WING_AREA_M2 * -0.013 / (MASS_KG * G))
-    assert _trim(run)["phi_rad"] == pytest.approx(phi_expected, abs=0.5 * DEG)
+    tel = run.telemetry.iloc[0]
+    # Straight flight over the rotating Earth: the Coriolis acceleration 2 Ω V sin(lat) to the
+    # right (northern hemisphere) is held by a small left bank, in every trim.
+    coriolis_bank = -2.0 * OMEGA_EARTH_RAD_S * _trim(run)["tas_m_s"] * math.sin(
+        math.radians(tel.lat_deg)) / G
+    # sideslip-free balance: m g sin φ = −q̄ S Cy0 (side force from section 6.5), plus that bank
+    phi_cy0 = math.asin(-tel.qbar_pa * S_REF_M2 * -0.013 / (MASS_KG * G))
+    tol = LOCAL_G_REL * phi_cy0 + TRIM_BANK_RESIDUAL_RAD
+    assert _trim(run)["phi_rad"] == pytest.approx(phi_cy0 + coriolis_bank, abs=tol)
     nominal, _ = fly(tmp_path / "nom", duration_s=1.0, ideal=True, **HOLD)
-    assert abs(_trim(nominal)["phi_rad"]) < 0.05 * DEG
+    assert _trim(nominal)["phi_rad"] == pytest.approx(coriolis_bank, abs=TRIM_BANK_RESIDUAL_RAD)
 
 
 def test_aero_factors_change_the_trim(tmp_path):
@@ -161,6 +197,11 @@ def test_rudder_hardover_goes_to_the_stop_and_yaws(tmp_path):
     assert abs(df.loc[1.5:, "r_rad_s"]).max() > 0.05
 
 
+#: Dead reckoning assumes α = β = 0: the trimmed |β| < 1e-7 rad and |α| ≈ 2e-4 rad over the
+#: 140 m flown in 4 s move the position by under 1 cm.
+DEAD_RECKONING_TOL_M = 0.01
+
+
 def test_gps_outage_dead_reckons_drifts_and_snaps_back(tmp_path):
     run, _ = fly(tmp_path, duration_s=10.0, ideal=True, **HOLD,
                  disturbances__wind_e_m_s=5.0, sensors__gps__outages_s=[[2.0, 6.0]])
@@ -174,8 +215,11 @@ def test_gps_outage_dead_reckons_drifts_and_snaps_back(tmp_path):
     t = df.index.to_numpy()
     assert err[(t > 0.5) & (t < 2.0)].max() < 0.5               # GPS in use
     assert not df.loc[3.2:5.9, "nav_gps_valid"].any()           # outage seen after 1 s timeout
-    # windless dead reckoning drifts by wind × time: 5 m/s for 4 s ≈ 20 m (navigation docstring)
-    assert err[np.argmin(abs(t - 5.98))] == pytest.approx(5.0 * 4.0, rel=0.15)
+    # windless dead reckoning drifts by wind × time (navigation docstring): the navigator
+    # (50 Hz) integrates each step with the velocity at its end, so the first outage sample
+    # (2.0 s) already covers 1.98 .. 2.0 s: 5 m/s × (5.98 − 2.0 + 0.02) s = 20 m
+    assert err[np.argmin(abs(t - 5.98))] == pytest.approx(5.0 * (5.98 - 2.0 + 0.02),
+                                                          abs=DEAD_RECKONING_TOL_M)
     assert err[t > 6.5].max() < 0.5                              # snapped back to the fix
     assert df.loc[6.5:, "nav_gps_valid"].all()
 
@@ -186,6 +230,13 @@ def test_ground_speed_error_scales_measured_speed(tmp_path):
     assert np.allclose(df["nav_vg_m_s"] / df["vg_m_s"], 1.1, rtol=2e-3)
 
 
+#: The roll loop's lag 0.5(s+1)/(s+0.1) acts with a 10 s time constant, so 4-6 s after the
+#: step the measured φ still carries a loop error of about 5 % of it (the closed-loop step
+#: requirement of test_inner_loops_jsbsim, FINAL_TOL); a tenth of the 3° bias allows that,
+#: while a loop ignoring the bias (0°) or doubling it (−6°) misses by 3°.
+ROLL_HOLD_TOL_RAD = 0.3 * DEG
+
+
 def test_roll_bias_step_tilts_the_aircraft(tmp_path):
     step = {"t_s": 2.0, "sensor": "ahrs", "field": "phi_rad", "value": 3.0 * DEG}
     run, _ = fly(tmp_path, duration_s=8.0, ideal=True, **HOLD, sensors__bias_steps=[step])
@@ -194,7 +245,7 @@ def test_roll_bias_step_tilts_the_aircraft(tmp_path):
     assert np.allclose(df.loc[2.02:, "nav_phi_rad"] - df.loc[2.02:, "phi_rad"], 3.0 * DEG,
                        atol=1e-3)
     # the roll loop holds the *measured* φ at 0, so the true bank settles near −3°
-    assert df.loc[6.0:, "phi_rad"].mean() == pytest.approx(-3.0 * DEG, abs=0.6 * DEG)
+    assert df.loc[6.0:, "phi_rad"].mean() == pytest.approx(-3.0 * DEG, abs=ROLL_HOLD_TOL_RAD)
 
 
 def test_gps_dropouts_lose_fixes(tmp_path):
