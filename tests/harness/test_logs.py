@@ -2,6 +2,9 @@
 import datetime as dt
 import json
 import math
+import re
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -34,11 +37,15 @@ def test_writer_round_trip_across_row_groups(tmp_path):
     w.close()
     w.close()                                    # idempotent
     df = pd.read_parquet(tmp_path / "t.parquet")
+    # shape and index first, then every value (a truncated or reordered file must fail)
     assert len(df) == n == w.rows
     assert list(df.columns) == ["t_s", "leg", "guidance_engaged"]
+    assert df.index.equals(pd.RangeIndex(n))
     assert df["leg"].dtype == np.int64 and df["guidance_engaged"].dtype == bool
-    assert df["t_s"].iloc[-1] == (n - 1) * 0.02
-    assert df["leg"].iloc[5] == 2 and bool(df["guidance_engaged"].iloc[5])
+    i = np.arange(n)
+    assert np.array_equal(df["t_s"].to_numpy(), i * 0.02)       # the same doubles, bit for bit
+    assert np.array_equal(df["leg"].to_numpy(), i % 3)
+    assert np.array_equal(df["guidance_engaged"].to_numpy(), (i % 2).astype(bool))
 
 
 def test_json_nan_becomes_null(tmp_path):
@@ -48,4 +55,20 @@ def test_json_nan_becomes_null(tmp_path):
 
 def test_git_commit_outside_repo(tmp_path):
     assert logs.git_commit(tmp_path) == "unknown"
-    assert len(logs.git_commit()) in (40, len("unknown"))
+
+
+def test_git_commit_of_the_checkout():
+    """Inside a git checkout the code's commit is its HEAD (read here with another git
+    command); only an installed copy outside git may say 'unknown'."""
+    root = Path(logs.__file__).resolve().parents[1]
+    if not (root / ".git").exists():
+        assert logs.git_commit() == "unknown"
+        return
+
+    def head():
+        return subprocess.run(["git", "log", "-1", "--format=%H"], cwd=root,
+                              capture_output=True, text=True, check=True).stdout.strip()
+    before = head()
+    got = logs.git_commit()
+    after = head()                      # the shared checkout may gain a commit meanwhile
+    assert re.fullmatch(r"[0-9a-f]{40}", got) and got in (before, after)
