@@ -196,14 +196,19 @@ def test_vertical_laws_on_path_fly_level_at_trim():
     """On the path and on course (all errors 0) the 3-D law asks for n = cos γ and φ = 0,
     and θ_ref is the trim α from the Appendix A lift model: at 35 m/s, 500 m,
     α = (m g / (q̄ S) − CL0) / CLα ≈ 0.0° (thesis-map: trim α ≈ 0.0°); at 25 m/s ≈ 1.8°."""
+    rho = 1.1673
+    mass_kg, s_ref_m2, cl0, cl_alpha = 11.0, 1.0126, 0.1470, 4.5465   # Table 6.1, App. A, Table 1
     for law in ("smc_3d", "smc_longitudinal"):
         p = make_params(law, {})
-        for va, alpha_deg in ((35.0, 0.025), (25.0, 1.83)):
-            m = MeasuredMotion(vg_m_s=va, va_m_s=va, rho_kg_m3=1.1673, g_m_s2=G)
+        for va in (35.0, 25.0):
+            alpha = (mass_kg * G / (0.5 * rho * va ** 2 * s_ref_m2) - cl0) / cl_alpha
+            m = MeasuredMotion(vg_m_s=va, va_m_s=va, rho_kg_m3=rho, g_m_s2=G)
             c = LAWS[law].fn(_errors(0.0, 0.0, KINDS[0]), m, p)
             assert c.load_factor_req == pytest.approx(1.0, abs=EXACT)
-            assert c.lift_req_n == pytest.approx(11.0 * G)
-            assert math.degrees(c.theta_ref_rad) == pytest.approx(alpha_deg, abs=0.01)
+            assert c.lift_req_n == pytest.approx(mass_kg * G, rel=EXACT)
+            assert c.theta_ref_rad == pytest.approx(alpha, abs=EXACT)   # γ = 0: θ_ref = α
+            if va == 35.0:      # thesis-map's "α ≈ 0.0°", printed to one decimal
+                assert abs(math.degrees(alpha)) < 0.05
             if law == "smc_3d":
                 assert c.phi_ref_rad == 0.0
 
