@@ -20,6 +20,8 @@ TRIM_ANG_ACCEL_RAD_S2 = 1e-4           # FGTrim's pdot/qdot/rdot tolerance
 HOLD_S = 2.0
 #: A servo chain at rest with a constant input reproduces it to rounding error.
 SURFACE_STILL_RAD = 1e-12
+#: theta - alpha - gamma_air in a wings-level trim: second order in phi, beta (< 3e-4 rad).
+WINGS_LEVEL_KINEMATICS_RAD = 1e-6
 
 
 def test_plain_jsbsim_loads_the_model():
@@ -96,7 +98,9 @@ def test_climbing_trim_has_the_asked_climb_rate():
     tr = trim_level(fdm, 30.0, 500.0, gamma_rad=0.05, wind_ned_m_s=(3.0, 4.0, 0.0))
     climb_m_s = fdm["velocities/h-dot-fps"] * FT_M
     assert climb_m_s == pytest.approx(30.0 * math.sin(0.05), abs=1e-6)
-    assert tr.theta_rad == pytest.approx(tr.alpha_rad + 0.05, abs=1e-3)  # theta = alpha + gamma_air, wings level
+    # theta = alpha + gamma_air when wings level with no sideslip; the trim leaves |phi| and
+    # |beta| below 3e-4 rad, and the relation's error is second order in them (< 1e-7 rad)
+    assert tr.theta_rad == pytest.approx(tr.alpha_rad + 0.05, abs=WINGS_LEVEL_KINEMATICS_RAD)
 
 
 @pytest.mark.parametrize("kwargs,field", [

@@ -17,6 +17,9 @@ DEG_PRINT_TOL = 6e-5
 #: whose printed 800 m is not reproduced (we get ≈860 m, +7.5 %).
 LEN_TOL_REL = 0.03
 ROW_500_TOL_REL = 0.08
+#: Upper ends of the Table 6.2 length ranges (worst admissible pair on the grid): printed to
+#: 100 m (±50 m, 2.2 % of the smallest, 2300 m) on top of the ≈2 % of the reproduction.
+LEN_RANGE_TOL_REL = 0.05
 #: Table 7.1 rows: within 6 % (worst: z0 = 100 m, γp = −10°, 171 m vs 181 m).
 LEN71_TOL_REL = 0.06
 #: Best pairs may sit a few grid steps away on the flat optimum.
@@ -44,7 +47,7 @@ def test_table_6_2(y0):
     tol = ROW_500_TOL_REL if y0 == 500.0 else LEN_TOL_REL
     assert length == pytest.approx(row["length_range_m"][0], rel=tol)
     # the worst admissible combination on the Fig. 6.4-6.5 grid: the table's upper end
-    assert m.length_range()[1] == pytest.approx(row["length_range_m"][1], rel=0.05)
+    assert m.length_range()[1] == pytest.approx(row["length_range_m"][1], rel=LEN_RANGE_TOL_REL)
     assert abs(c1 - row["best"][0]) <= C1_STEP_TOL and abs(c2 - row["best"][1]) <= C2_STEP_TOL
     # the thesis's best pair is admissible and within the tolerance of our optimum
     assert m.at(*row["best"]) <= length * (1 + LEN_TOL_REL)
