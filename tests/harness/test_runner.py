@@ -175,9 +175,14 @@ def test_same_seed_same_bytes_other_seed_other_bytes(tmp_path):
 
 def test_seed_streams_are_fixed():
     s = runner_mod.seeds_for(5)
-    assert list(s) == list(runner_mod.SEED_STREAMS)
+    assert list(s) == ["sensors", "jsbsim"]          # the streams the runner draws from
     assert runner_mod.jsbsim_seed(s["jsbsim"]) == runner_mod.jsbsim_seed(runner_mod.seeds_for(5)["jsbsim"])
     assert 0 <= runner_mod.jsbsim_seed(s["jsbsim"]) < 2**31
+    # independent streams: each stream's draws differ from the other's and from another seed's
+    draw = lambda seq: tuple(seq.generate_state(4))
+    assert draw(s["sensors"]) != draw(s["jsbsim"])
+    assert draw(s["sensors"]) != draw(runner_mod.seeds_for(6)["sensors"])
+    assert runner_mod.jsbsim_seed(s["jsbsim"]) != runner_mod.jsbsim_seed(runner_mod.seeds_for(6)["jsbsim"])
 
 
 def test_airspeed_schedule_steps_the_reference(tmp_path):
