@@ -63,10 +63,18 @@ def test_6_35_holds_circles_in_wind(radius):
     assert err_noff > 10 * err
 
 
+#: Both baselines carry the circle's curvature feed-forward (Park: the L1 geometry gives
+#: a = V²/R on track; PD: φ = atan(V²/(g R))), so in the point-mass model only the 0.3 s roll
+#: lag and the 5 m/s wind leave an error: "a few metres", the bound the (6.35) test uses.
+#: (The flights: Park within a 3 m band on 800 m, ≈20 m on 400 m, section 6.4.2; the
+#: point-mass model gives 0.5 m and 1.1 m.)
+BASELINE_CIRCLE_ERR_M = 5.0
+
+
 @pytest.mark.parametrize("law", ["park_l1", "pd_crosstrack"])
 def test_baselines_hold_a_circle(law):
     _, err = fly_circle(law, make_params(law, {}), 400.0)
-    assert err < 5.0
+    assert err < BASELINE_CIRCLE_ERR_M
 
 
 def test_linear_surface_runs_of_4_2_1():
