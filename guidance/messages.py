@@ -21,7 +21,9 @@ class PathErrors:
         Cross-track error, m. Positive when the vehicle is to the right of the path
         (looking along the path direction), as in Fig. 3.2 / 3.3.
     chie_rad : float
-        Course error (intercept course) χe = χ − χp, rad, wrapped to (−π, π].
+        Course error (intercept course) χe = χ − χp, rad, wrapped to (−π, π]; continuous
+        (unwrapped from the previous step, so beyond ±π after a loop) when the mission sets
+        ``continuous_course_error`` (section 4.2.2).
     chip_rad : float
         Desired course χp, rad, clockwise from true north.
     chipdot_rad_s : float

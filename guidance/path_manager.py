@@ -79,6 +79,18 @@ class Mission:
         Leg-shift distance, m (300 m in section 6.4.1.3). Used only without arcs.
     closed : bool
         Closed pattern: after the last waypoint go back to the first, forever.
+    continuous_course_error : bool
+        Report χe = χ − χp continuous (unwrapped) instead of wrapped to (−π, π]. Default
+        False. Section 4.2.2's simulation integrated χ, so its χe is continuous: the
+        −1500 m run reaches the linear surface at χe ≈ 209° and then slides unstably
+        ((4.5): λ |ye| > π), which a wrapped χe (209° read as −151°, s1 jumping by −2π)
+        hides. When set, each update unwraps χe from the previous update's value,
+        χe(k) = χe(k−1) + wrap(χ(k) − χp(k) − χe(k−1)), so the sign convention is the
+        usual one (positive clockwise of the path) and every full clockwise (right-hand)
+        loop adds +2π, every anticlockwise one −2π. The first update, and the update on
+        which the active segment changes, start again from the wrapped value (a new
+        leg's course error is measured afresh). Needs updates less than π of χe apart,
+        which any guidance rate gives (a 35° bank turns 0.2 rad/s at 35 m/s).
     """
 
     waypoints: tuple[Waypoint, ...] = ()
@@ -86,6 +98,7 @@ class Mission:
     turn_radius_m: float = NAN
     switch_distance_m: float = 300.0
     closed: bool = False
+    continuous_course_error: bool = False
 
     def __post_init__(self):
         wps = tuple(self.waypoints)
@@ -105,6 +118,9 @@ class Mission:
             raise ValueError(f"Mission: turn_radius_m must be NaN (no arcs) or > 0, got {self.turn_radius_m!r}")
         if not (math.isfinite(self.switch_distance_m) and self.switch_distance_m >= 0.0):
             raise ValueError(f"Mission: switch_distance_m must be >= 0, got {self.switch_distance_m!r}")
+        if not isinstance(self.continuous_course_error, bool):
+            raise ValueError("Mission: continuous_course_error must be a bool, got "
+                             f"{self.continuous_course_error!r}")
 
 
 def mission_from_local(origin_lat_deg: float, origin_lon_deg: float, origin_alt_msl_m: float,
@@ -121,7 +137,7 @@ def mission_from_local(origin_lat_deg: float, origin_lon_deg: float, origin_alt_
         given ``alt_msl_m``.
     **kw
         Passed to :class:`Mission` (``loiter``, ``turn_radius_m``, ``switch_distance_m``,
-        ``closed``). A ``loiter`` may be given as a Loiter, or as a dict
+        ``closed``, ``continuous_course_error``). A ``loiter`` may be given as a Loiter, or as a dict
         ``{"centre_ned_m": (n, e, alt), "radius_m": R, "clockwise": bool}``.
     """
     geo.check_lat_lon(origin_lat_deg, origin_lon_deg, "mission_from_local origin")
@@ -308,6 +324,7 @@ class PathManager:
         self.index = 0
         self.mission_complete = not mission.waypoints  # a loiter-only mission has no waypoint
         self._arc_half_flagged = False
+        self._chie_prev_rad = None   # last reported χe (continuous_course_error only)
 
     # -- errors on one segment -------------------------------------------------------
     def _straight_errors(self, seg: StraightSegment, lat, lon, alt, m: MeasuredMotion):
@@ -413,6 +430,13 @@ class PathManager:
             Measured altitude, m.
         motion : MeasuredMotion
             Measured course χ, flight-path angle γ and ground speed (for χ̇p = ±Vg/R).
+
+        Returns
+        -------
+        PathErrors
+            The errors on the active segment; ``chie_rad`` is wrapped to (−π, π], or
+            continuous from the previous update when the mission sets
+            ``continuous_course_error``.
         """
         geo.check_lat_lon(lat_deg, lon_deg, "PathManager.update")
         if not math.isfinite(alt_msl_m):
@@ -448,6 +472,12 @@ class PathManager:
                 break
             self._advance()
             switched = True
+        if self.mission.continuous_course_error:
+            chie = err["chie_rad"]
+            if self._chie_prev_rad is not None and not switched:
+                prev = self._chie_prev_rad          # unwrap from the last value (section 4.2.2)
+                chie = prev + math.remainder(chie - prev, 2.0 * math.pi)
+            self._chie_prev_rad = err["chie_rad"] = chie
         return PathErrors(leg_index=self.index, leg_switched=switched,
                           mission_complete=self.mission_complete, waypoint_achieved=achieved,
                           **err)

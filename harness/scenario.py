@@ -164,6 +164,10 @@ class MissionConfig:
         2.2.5.2); None flies straight legs with the leg shift (no arcs).
     closed : bool
         Closed pattern: after the last waypoint the first leg is flown again, for ever.
+    continuous_course_error : bool
+        The path manager reports χe continuous (unwrapped step to step) instead of wrapped
+        to (−180°, 180°] (``guidance.path_manager.Mission.continuous_course_error``): the
+        thesis's chapter-4 simulation carried χe so (section 4.2.2, χe ≈ 209°).
     """
 
     origin_lat_deg: float = _frange(-89.0, 89.0)
@@ -177,6 +181,7 @@ class MissionConfig:
     turn_radius_m: float | None = field(default=None, metadata=_check(
         lambda v: math.isfinite(v) and v > 0, "a turn radius > 0 m"))
     closed: bool = False
+    continuous_course_error: bool = False
 
     def _validate(self, err) -> None:
         if self.closed and (len(self.waypoints) < 3 or self.loiter is not None):
