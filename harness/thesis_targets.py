@@ -267,11 +267,14 @@ _L4_REACH_CHI = (f"the reach instant |s1| <= {REACH_S1} rad moves chi_e by "
 _L4_START = ("the text gives neither the initial heading nor the speed of the chapter-4 runs; "
              "they start flying straight at the line (chi_e(0) = 90 deg) at 35 m/s, the start "
              "whose -800 m reach point matches the thesis's")
-_WRAP = ("our law sees chi_e wrapped to (-180, 180] deg (PathErrors.chie_rad): once chi_e "
-         "passes 180 deg, s1 = chi_e + lambda ye jumps by -2 pi, the aircraft keeps turning "
-         "right through a full circle and then converges; the thesis's simulation carried a "
-         "continuous chi_e (209 deg), on which the surface chi_e = -lambda ye with "
-         "lambda |ye| > pi drives ye away (4.5)")
+#: Where section 4.2.2's unstable sliding ends: on s1 = chi_e + lambda ye = 0 with
+#: lambda |ye| > pi, ye_dot = -Vg sin(lambda ye) (4.5) drives ye away from the line until
+#: sin vanishes again, at lambda |ye| = 2 pi (chi_e = 360 deg: parallel to the path), m.
+#: Needs the continuous chi_e the chapter-4 scenarios set (mission.continuous_course_error).
+L4_UNSTABLE_END_YE_M = -2.0 * math.pi / 0.0035
+_L4_UNSTABLE = ("a bound: after the reach, unstable sliding moves ye away from the line, so "
+                "chi_e = -lambda ye on the surface climbs past the reach value (towards "
+                f"360 deg at ye = {L4_UNSTABLE_END_YE_M:.0f} m, where (4.5) stops it)")
 #: Side-force factor of the checkable cause of the (6.35) circle offset (aero/uncertainty/CY).
 CIRCLE_CAUSE_CY_FACTOR = 0.0
 _CIRCLE_FF = ("a standing offset, not a wind oscillation: the run sits outside the circle by "
@@ -379,8 +382,10 @@ PROGRAMME_TARGETS: tuple[Target, ...] = (
            math.degrees(REACH_S1) + ROUND_DEG, _L4_REACH_CHI, reproduced=False,
            difference=_L4_START, unit="deg"),
     Target("linear_l00035_m1500m", "converged", 0.0, "section 4.2.2 ('unstable sliding')",
-           0.0, "a yes/no outcome: |ye| < 10 m at the end of the run", reproduced=False,
-           difference=_WRAP),
+           0.0, "a yes/no outcome: |ye| < 10 m at the end of the run"),
+    Target("linear_l00035_m1500m", "max_chie_deg", 209.0, "section 4.2.2 ('reaches the "
+           "sliding surface at chi_e ~ 209 deg, and thereafter unstable sliding started')",
+           0.0, _L4_UNSTABLE, comparison="ge", unit="deg"),
     # ---- section 4.3.4: piece-wise linear surface
     Target("piecewise_m500m", "max_chie_deg", math.degrees(1.4), "section 4.3.4 ('attracted "
            "towards the central linear part')", math.degrees(REACH_S1),

@@ -97,6 +97,20 @@ def test_chapter_6_and_7_scenarios_use_the_thesis_gains():
     assert prepare_scenario("sim_vs_flight_circle").faults.cy0 == -0.013
 
 
+CHAPTER_4 = ("linear_l0003_1000m", "linear_l0002_1000m", "linear_l00035_m800m",
+             "linear_l00035_m1250m", "linear_l00035_m1500m", "piecewise_m500m",
+             "piecewise_m1000m", "piecewise_m1500m")
+
+
+def test_chapter_4_scenarios_carry_a_continuous_course_error():
+    # section 4.2.2: the thesis's chi_e is continuous (209 deg); the others keep the default
+    from harness.runner import build_mission
+    for name in CHAPTER_4:
+        sc = prepare_scenario(name)
+        assert sc.mission.continuous_course_error and build_mission(sc).continuous_course_error
+    assert not build_mission(prepare_scenario("straight_500m")).continuous_course_error
+
+
 def test_sharp_turn_heading_change_is_135_deg():
     wps = prepare_scenario("sharp_turn_135").mission.waypoints
     c1 = math.atan2(wps[1].east_m - wps[0].east_m, wps[1].north_m - wps[0].north_m)
@@ -262,15 +276,33 @@ def _continuous_linear_run(y0_m, chie0_rad, wrap, lam=0.0035, v=35.0, k=0.7, eps
 
 
 @pytest.mark.sweep
-def test_cause_linear_1500m_converges_because_chie_is_wrapped(flown):
-    """Section 4.2.2's -1500 m run never converges; ours does because the law sees a
-    wrapped χe. Checked: ours passes 180 deg and loops (unwrapped |χe| > 360 deg), and the
-    same law with a continuous χe stays far from the line, while the wrapped one converges."""
-    assert flown["linear_l00035_m1500m"]["metrics"]["max_chie_deg"] > 360.0
-    y_cont, _ = _continuous_linear_run(-1500.0, math.pi / 2, wrap=False)
-    y_wrap, _ = _continuous_linear_run(-1500.0, math.pi / 2, wrap=True)
-    assert abs(y_cont) > 1000.0 and abs(y_wrap) < 1.0
-    # and for -800 / -1250 m, where chi_e never passes 180 deg, both agree (converge)
+def test_linear_1500m_slides_unstably_to_where_4_5_stops_it(flown, tmp_path):
+    """Section 4.2.2's -1500 m run reaches the surface beyond 180 deg and then slides away
+    from the line. With χe continuous (the chapter-4 scenarios' mission option) the flown
+    run ends where (4.5) stops that sliding, ye = -2π/λ with χe = 360 deg, as the
+    independent integration does; the same scenario with a wrapped χe loops once and
+    converges (what the option removes)."""
+    lam = 0.0035                                    # the scenario's lambda_1
+    end = tt.L4_UNSTABLE_END_YE_M
+    rec = flown["linear_l00035_m1500m"]
+    assert rec["status"] == "completed"             # well inside the divergence limit
+    df = load_run_dir(rec["out_dir"]).telemetry
+    df = df[df["guidance_engaged"]]
+    # on the surface within the sliding accuracy |s1| <= REACH_S1 (section 6.3.3)
+    assert df["ye_m"].iloc[-1] == pytest.approx(end, abs=tt.REACH_S1 / lam)
+    assert df["chie_rad"].iloc[-1] == pytest.approx(2 * math.pi, abs=tt.REACH_S1)
+    assert rec["metrics"]["reach_chie_deg"] > 180.0   # reached where (4.5) diverges
+    y_cont, chi_cont = _continuous_linear_run(-1500.0, math.pi / 2, wrap=False)
+    assert y_cont == pytest.approx(end, abs=1.0) and chi_cont == pytest.approx(2 * math.pi,
+                                                                               abs=1e-3)
+    # the wrapped course error: the law's s1 jumps by -2 pi at 180 deg, the aircraft turns
+    # a full circle and converges, in our flight and in the independent integration
+    wrapped = _fly("linear_l00035_m1500m", tmp_path, {"mission.continuous_course_error": False})
+    w = wrapped.telemetry[wrapped.telemetry["guidance_engaged"]]
+    assert abs(w["ye_m"].iloc[-1]) < rp.CONVERGED_BAND_M
+    assert np.degrees(np.abs(np.unwrap(w["chie_rad"].to_numpy()))).max() > 360.0
+    assert abs(_continuous_linear_run(-1500.0, math.pi / 2, wrap=True)[0]) < 1.0
+    # for -800 / -1250 m, where chi_e never passes 180 deg, the integration converges
     for y0 in (-800.0, -1250.0):
         assert abs(_continuous_linear_run(y0, math.pi / 2, wrap=False)[0]) < 1.0
 
