@@ -23,6 +23,14 @@ import numpy as np  # noqa: E402
 DEG = 180.0 / math.pi
 
 
+def _save(fig, path: Path) -> Path:
+    """Lay out, write at the report's resolution and release the figure."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def _surface(meta: dict) -> tuple[float, float] | None:
     params = meta.get("law_params") or meta.get("scenario", {}).get("guidance", {}).get("params", {})
     c1, c2 = params.get("c1"), params.get("c2", params.get("c2_per_m"))
@@ -55,10 +63,7 @@ def plot_ground_track(df, meta: dict, path: Path) -> Path:
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best")
     ax.set_title(f"{meta.get('scenario_name', '')}: ground track")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_errors(df, meta: dict, path: Path) -> Path:
@@ -74,10 +79,7 @@ def plot_errors(df, meta: dict, path: Path) -> Path:
     a2.set_xlabel("t, s")
     a2.grid(True, alpha=0.3)
     a1.set_title(f"{meta.get('scenario_name', '')}: cross-track and course errors")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_phase_portrait(df, meta: dict, path: Path) -> Path | None:
@@ -100,10 +102,7 @@ def plot_phase_portrait(df, meta: dict, path: Path) -> Path | None:
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best")
     ax.set_title(f"{meta.get('scenario_name', '')}: phase portrait")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_roll(df, meta: dict, path: Path) -> Path:
@@ -119,10 +118,7 @@ def plot_roll(df, meta: dict, path: Path) -> Path:
     a2.set_xlabel("t, s")
     a2.grid(True, alpha=0.3)
     a1.set_title(f"{meta.get('scenario_name', '')}: roll reference, roll and aileron")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_vertical(df, meta: dict, path: Path) -> Path:
@@ -140,10 +136,7 @@ def plot_vertical(df, meta: dict, path: Path) -> Path:
     for a in axs:
         a.grid(True, alpha=0.3)
     axs[0].set_title(f"{meta.get('scenario_name', '')}: vertical errors and pitch")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def has_vertical(df, meta: dict) -> bool:

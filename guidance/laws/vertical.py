@@ -52,9 +52,29 @@ def _theta_ref(lift_n, m: MeasuredMotion, mass, s_ref, cla, cl0, th_min, th_max)
     return max(th_min, min(th_max, alpha + air_path_angle_rad(m)))
 
 
+# ----------------------------------------------------------------------------- lift → θ_ref
+@dataclass(frozen=True)
+class LiftToPitchParams(Checked):
+    """What the vertical laws need to turn required lift into θ_ref (section 7.5).
+
+    Load factor within [n_min, n_max] (the 2 g structural limit of section 7.3.1), θ_ref
+    within [theta_min_rad, theta_max_rad], and the YAK-54's lift curve L = (CL0 + CLα α) q̄ S
+    with m 11 kg (Table 6.1), S 1.0126 m², CLα 4.5465 /rad, CL0 0.147 (Appendix A, Table 1).
+    """
+
+    n_min: float = param(0.0, -3.0, 1.0)
+    n_max: float = param(2.0, 1.0, 10.0)
+    theta_min_rad: float = param(-25 * DEG, -90 * DEG, 0.0)
+    theta_max_rad: float = param(30 * DEG, 0.0, 90 * DEG)
+    mass_kg: float = param(11.0, 0.0, 1e4, lo_open=True)
+    s_ref_m2: float = param(1.0126, 0.0, 1e3, lo_open=True)
+    cl_alpha_per_rad: float = param(4.5465, 0.0, 20.0, lo_open=True)
+    cl0: float = param(0.1470, -2.0, 2.0)
+
+
 # ----------------------------------------------------------------------------- (5.5)
 @dataclass(frozen=True)
-class SmcLongitudinalParams(Checked):
+class SmcLongitudinalParams(LiftToPitchParams):
     """Vertical-plane SMC on s2 = γe − c3 atan(c4 z_e) (5.5).
 
     Defaults are the vertical half of the 3-D design of section 7.5: c3 0.17, c4 0.69
@@ -67,14 +87,6 @@ class SmcLongitudinalParams(Checked):
     k_delta: float = param(1.2, 0.0, 100.0)
     k_prop: float = param(0.5, 0.0, 100.0)
     eps: float = param(0.4, 0.0, 10.0, lo_open=True)
-    n_min: float = param(0.0, -3.0, 1.0)
-    n_max: float = param(2.0, 1.0, 10.0)
-    theta_min_rad: float = param(-25 * DEG, -90 * DEG, 0.0)
-    theta_max_rad: float = param(30 * DEG, 0.0, 90 * DEG)
-    mass_kg: float = param(11.0, 0.0, 1e4, lo_open=True)
-    s_ref_m2: float = param(1.0126, 0.0, 1e3, lo_open=True)
-    cl_alpha_per_rad: float = param(4.5465, 0.0, 20.0, lo_open=True)
-    cl0: float = param(0.1470, -2.0, 2.0)
 
 
 def smc_longitudinal(e: PathErrors, m: MeasuredMotion, p: SmcLongitudinalParams) -> GuidanceCommand:
@@ -100,7 +112,7 @@ def smc_longitudinal(e: PathErrors, m: MeasuredMotion, p: SmcLongitudinalParams)
 
 # ----------------------------------------------------------------------------- (7.5)
 @dataclass(frozen=True)
-class Smc3dParams(Checked):
+class Smc3dParams(LiftToPitchParams):
     """3-D MIMO SMC (7.5) with constant-plus-proportional reaching (7.3).
 
     Defaults are section 7.5.1: c1 0.7, c2 0.002, c3 0.17, c4 0.69, kΔ1 0.05, k1 0.02,
@@ -119,14 +131,6 @@ class Smc3dParams(Checked):
     eps1: float = param(0.7, 0.0, 10.0, lo_open=True)
     eps2: float = param(0.4, 0.0, 10.0, lo_open=True)
     phi_max_rad: float = param(35 * DEG, 0.0, 80 * DEG, lo_open=True)
-    n_min: float = param(0.0, -3.0, 1.0)
-    n_max: float = param(2.0, 1.0, 10.0)
-    theta_min_rad: float = param(-25 * DEG, -90 * DEG, 0.0)
-    theta_max_rad: float = param(30 * DEG, 0.0, 90 * DEG)
-    mass_kg: float = param(11.0, 0.0, 1e4, lo_open=True)
-    s_ref_m2: float = param(1.0126, 0.0, 1e3, lo_open=True)
-    cl_alpha_per_rad: float = param(4.5465, 0.0, 20.0, lo_open=True)
-    cl0: float = param(0.1470, -2.0, 2.0)
     #: How F_lat and F_vert of (7.5) become φ_req. False: φ_req = atan2(F_lat, F_vert), the
     #: direction of the required force. True: φ_req = atan(F_lat / (m g cos γ)), the lateral
     #: demand against the weight-balancing lift of non-accelerating longitudinal motion, the
