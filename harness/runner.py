@@ -409,16 +409,21 @@ class Runner:
                             engaged = True
                         if err.he_m == err.he_m:
                             alt_ref = nav.alt_msl_m - err.he_m
+                        # one call serves both axes of a MIMO law due at the same tick (7.5)
+                        lat_now = engaged and lat_due and lat_law
+                        lon_now = engaged and lon_due and lon_law
+                        if lat_now or lon_now:
+                            cmd = law_fn(err, motion, law_p)
                         if lat_due:
                             t_lat = t
-                            if engaged and lat_law:
-                                cmd_lat = law_fn(err, motion, law_p)
+                            if lat_now:
+                                cmd_lat = cmd
                                 phi_ref = max(-phi_limit, min(phi_limit, cmd_lat.phi_ref_rad))
                         if lon_due:
                             t_lon = t
                             th = NAN
-                            if engaged and lon_law:
-                                cmd_lon = law_fn(err, motion, law_p)
+                            if lon_now:
+                                cmd_lon = cmd
                                 th = cmd_lon.theta_ref_rad
                             # θ_ref: the law's (limited) or, if NaN, the altitude loop's
                             theta_ref = update_outer(AutopilotReference(
