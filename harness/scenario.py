@@ -805,6 +805,15 @@ def scenario_from_dict(raw: Mapping[str, Any], *, file: str = "<dict>",
     return _build(Scenario, raw, "", ctx)
 
 
+def read_toml(path: Path, error: type[ValueError]) -> dict:
+    """Read a TOML file; a syntax error raises ``error`` naming the file (scenarios, sweeps)."""
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{path}: not valid TOML: {exc}") from None
+
+
 def load_scenario(name_or_path: str | Path, overrides: Mapping[str, Any] | None = None
                   ) -> Scenario:
     """Load and validate a scenario file.
@@ -822,11 +831,7 @@ def load_scenario(name_or_path: str | Path, overrides: Mapping[str, Any] | None 
         (a ``ValueError``) naming the file, the field and what was expected.
     """
     path = resolve_scenario_path(name_or_path)
-    try:
-        with open(path, "rb") as fh:
-            raw = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    raw = read_toml(path, ScenarioError)
     return scenario_from_dict(raw, file=str(path), overrides=overrides, default_name=path.stem)
 
 

@@ -32,12 +32,13 @@ import multiprocessing as mp
 import os
 import sys
 import time
-import tomllib
 import traceback
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, NoReturn
+
+from harness.scenario import read_toml
 
 #: Folder of the sweep files shipped with the project.
 SWEEP_DIR = Path(__file__).resolve().parents[1] / "scenarios" / "sweeps"
@@ -520,11 +521,7 @@ def resolve_sweep_path(name_or_path: str | Path) -> Path:
 def load_sweep(name_or_path: str | Path, *, check_runs: bool = True) -> Sweep:
     """Load and validate a sweep file (see :func:`sweep_from_dict`)."""
     path = resolve_sweep_path(name_or_path)
-    try:
-        with open(path, "rb") as fh:
-            raw = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepError(f"{path}: not valid TOML: {exc}") from None
+    raw = read_toml(path, SweepError)
     return sweep_from_dict(raw, file=str(path), check_runs=check_runs)
 
 
