@@ -3,9 +3,12 @@
 Values, tolerances and reasons are in :mod:`harness.thesis_targets`; where our result is
 known to differ from the thesis, the target says why and gives the independent value checked.
 """
-import pytest
+import math
 
-from harness.thesis_targets import TARGETS, on_surface_roll_peak, targets_for
+import pytest
+from scipy.optimize import brentq
+
+from harness.thesis_targets import G_M_S2, TARGETS, on_surface_roll_peak, targets_for
 from tests.harness.run_helpers import fly
 
 
@@ -44,4 +47,13 @@ def test_on_surface_peak_is_fig_6_10():
     # (6.34) on s1 = 0 at 35 m/s: maximum effort near 55-60 m (thesis: ~55 m, Fig. 6.10)
     phi, ye, lo, hi = on_surface_roll_peak(0.9, 0.012, 0.24, 0.7, 35.0)
     assert 50.0 < ye < 65.0 and lo < 55.0 < hi
-    assert phi == pytest.approx(25.3, abs=0.1)   # matches the 108 m flight's 25 deg peak
+    # independent: on s1 = 0, with x = atan(c2 ye), u = c1 c2 V²/g cos²x sin(c1 x), whose
+    # maximum solves tan x tan(c1 x) = c1 / 2 (du/dx = 0); the grid search must agree to its
+    # 0.005 m step, far below 0.01 deg.
+    c1, c2, v = 0.9, 0.012, 35.0
+    x = brentq(lambda x: math.tan(x) * math.tan(c1 * x) - c1 / 2.0, 1e-6, math.pi / 2 - 1e-6)
+    u = c1 * c2 * v * v / G_M_S2 * math.cos(x) ** 2 * math.sin(c1 * x)
+    assert phi == pytest.approx(math.degrees(math.atan(u)), abs=0.01)
+    assert ye == pytest.approx(math.tan(x) / c2, abs=0.05)
+    # and it is the 108 m flight's ~25 deg peak (section 6.4.1.1), read off a plot to ~1 deg
+    assert phi == pytest.approx(25.0, abs=1.0)
