@@ -27,10 +27,10 @@ import types
 from collections import defaultdict
 from pathlib import Path
 
-from harness.airframe import new_fdm, trim_level
+from harness.jsbsim.airframe import new_fdm, trim_level
 from harness.api import run_scenario
-from harness.scenario import load_scenario
-from harness.runner import Runner, initial_pose
+from harness.config.scenario import load_scenario
+from harness.sim.runner import Runner, initial_pose
 
 
 def floor_s(scenario: str, duration_s: float) -> tuple[float, float]:

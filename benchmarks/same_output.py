@@ -1,11 +1,11 @@
-"""Check that a speed-up changed no number: fly the same cases with the ``harness/`` package of
-an earlier commit and with the working tree's, and compare telemetry and metrics.
+"""Check that a refactor or speed-up changed no number: fly the same cases with an earlier
+commit's code and with the working tree's, and compare telemetry and metrics.
 
     python benchmarks/same_output.py [--against d1070bb] [--cases straight,dist3d,...]
 
-The earlier ``harness/`` is taken with ``git archive`` into a temporary folder, next to links
-to this checkout's ``guidance/``, ``aircraft/`` and ``scenarios/``, so that only the harness
-differs between the two sides. Each side runs in its own process. Telemetry must be equal
+The earlier commit's ``harness/``, ``guidance/``, ``aircraft/`` and ``scenarios/`` are taken
+with ``git archive`` into a temporary folder (the parts a commit does not have, e.g. a folder
+added later, are linked from this checkout), so that the two sides are the two commits. Each side runs in its own process. Telemetry must be equal
 column by column (same columns, dtypes and values; NaN where the other has NaN) and
 ``metrics.json`` equal key by key. File bytes are reported too, but Parquet settings may
 change bytes without changing a value. Exit status 1 if any case differs.
@@ -29,6 +29,8 @@ import numpy as np
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
+#: What a side consists of: the packages and the data files they read.
+TREE_PARTS = ("harness", "guidance", "aircraft", "scenarios")
 
 _ZERO_NOISE = {f"sensors.{k}": 0.0 for k in (
     "ahrs.attitude_noise_std_deg", "ahrs.heading_noise_std_deg", "ahrs.rate_noise_std_deg_s",
@@ -71,15 +73,19 @@ for name, (scenario, overrides) in cases.items():
 
 
 def _baseline_tree(commit: str, dest: Path) -> Path:
-    """``harness/`` of ``commit`` under ``dest``, with links to this checkout's other parts."""
-    archive = dest / "harness.tar"
+    """The code parts of ``commit`` under ``dest`` (see the module docstring)."""
+    archive = dest / "tree.tar"
+    parts = [p for p in TREE_PARTS if subprocess.run(
+        ["git", "cat-file", "-e", f"{commit}:{p}"], cwd=ROOT).returncode == 0]
     with open(archive, "wb") as fh:
-        subprocess.run(["git", "archive", "--format=tar", commit, "harness"], cwd=ROOT,
+        subprocess.run(["git", "archive", "--format=tar", commit, *parts], cwd=ROOT,
                        stdout=fh, check=True)
     with tarfile.open(archive) as tar:
         tar.extractall(dest, filter="data")
-    for part in ("guidance", "aircraft", "scenarios"):
-        os.symlink(ROOT / part, dest / part)
+    archive.unlink()
+    for part in TREE_PARTS:
+        if part not in parts:
+            os.symlink(ROOT / part, dest / part)
     return dest
 
 
@@ -129,7 +135,7 @@ def main() -> None:
         d = Path(d)
         (d / "base").mkdir()
         base = _baseline_tree(a.against, d / "base")
-        print(f"reference: harness/ of {a.against}")
+        print(f"reference: {', '.join(TREE_PARTS)} of {a.against}")
         _fly(base, cases, d / "ref")
         print("working tree:")
         _fly(ROOT, cases, d / "new")

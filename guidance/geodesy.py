@@ -9,14 +9,8 @@ from __future__ import annotations
 
 import math
 
-#: WGS-84 semi-major axis a, m.
-A_M = 6378137.0
-#: WGS-84 flattening f.
-F = 1.0 / 298.257223563
-#: WGS-84 semi-minor axis b, m.
-B_M = A_M * (1.0 - F)
-#: First eccentricity squared e² = (a² − b²)/a² (thesis, after (2.3)).
-E2 = F * (2.0 - F)
+# WGS-84 a, f, b and e² (thesis, after (2.3)), from the one constants module
+from .units import WGS84_A_M as A_M, WGS84_B_M as B_M, WGS84_E2 as E2, WGS84_F as F  # noqa: E402
 
 Vec3 = tuple[float, float, float]
 
@@ -120,6 +114,8 @@ def unit(a: Vec3) -> Vec3:
     if n == 0.0:
         raise ValueError("cannot normalise a zero vector")
     return (a[0] / n, a[1] / n, a[2] / n)
+
+
 
 
 def wrap_pi(angle_rad: float) -> float:

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import geodesy as geo
+from .units import G0_M_S2
 from .laws import LawSpec
 from .messages import GuidanceCommand, MeasuredMotion, PathErrors
 from .path_manager import PathManager
@@ -59,7 +60,7 @@ class KinematicConfig:
     va_m_s: float = 35.0
     wind_n_m_s: float = 0.0
     wind_e_m_s: float = 0.0
-    g_m_s2: float = 9.80665
+    g_m_s2: float = G0_M_S2
     rho_kg_m3: float = 1.1673
     wind_known: bool = False
 

@@ -8,6 +8,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .units import G0_M_S2
+
 NAN = math.nan
 
 
@@ -119,7 +121,7 @@ class MeasuredMotion:
     rho_kg_m3: float = 1.1673  # ISA at 500 m
     wind_n_m_s: float = 0.0
     wind_e_m_s: float = 0.0
-    g_m_s2: float = 9.80665
+    g_m_s2: float = G0_M_S2
 
 
 @dataclass(frozen=True, slots=True)

@@ -15,8 +15,8 @@ from typing import Any
 
 import pandas as pd
 
-from harness import logs
-from harness.scenario import Scenario, load_scenario
+from harness.sim import logs
+from harness.config.scenario import Scenario, load_scenario
 
 
 @dataclass
@@ -104,7 +104,7 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
     plots : bool
         Write the figure set.
     """
-    from harness.runner import Runner   # heavy imports only when a run is made
+    from harness.sim.runner import Runner   # heavy imports only when a run is made
     sc = prepare_scenario(name_or_path, seed=seed, overrides=overrides)
     if out_dir is None:
         out = logs.new_run_dir(sc.name, None if runs_dir is None else Path(runs_dir))

@@ -9,7 +9,7 @@ import argparse
 import math
 import sys
 
-from harness.scenario import ScenarioError, list_scenarios, parse_override
+from harness.config.scenario import ScenarioError, list_scenarios, parse_override
 
 #: Metrics shown in the one-screen summary, with their display format.
 SUMMARY_METRICS = (

@@ -1,7 +1,7 @@
 """Typed messages on the harness's wires (one message type per signal).
 
 Everything here is SI, angles in radians, NED frame unless the name says otherwise.
-Only :mod:`harness.jsbsim_io` and :mod:`harness.airframe` speak JSBSim units.
+Only :mod:`harness.jsbsim.adapter` and :mod:`harness.jsbsim.airframe` speak JSBSim units.
 """
 from __future__ import annotations
 

@@ -19,8 +19,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from guidance.units import RAD2DEG
 
-DEG = 180.0 / math.pi
 
 
 def _save(fig, path: Path) -> Path:
@@ -73,7 +73,7 @@ def plot_errors(df, meta: dict, path: Path) -> Path:
     a1.axhline(0, color="k", lw=0.5)
     a1.set_ylabel("y_e, m")
     a1.grid(True, alpha=0.3)
-    a2.plot(df["t_s"], df["chie_rad"] * DEG, "r-")
+    a2.plot(df["t_s"], df["chie_rad"] * RAD2DEG, "r-")
     a2.axhline(0, color="k", lw=0.5)
     a2.set_ylabel("χ_e, deg")
     a2.set_xlabel("t, s")
@@ -93,10 +93,10 @@ def plot_phase_portrait(df, meta: dict, path: Path) -> Path | None:
     ye = e["ye_m"].to_numpy()
     span = np.nanmax(np.abs(ye)) if np.isfinite(ye).any() else 100.0
     y = np.linspace(-1.1 * span, 1.1 * span, 400)
-    ax.plot(y, -c1 * np.arctan(c2 * y) * DEG, "k--", label=f"s1 = 0 (c1 {c1:g}, c2 {c2:g})")
-    ax.plot(ye, e["chie_rad"] * DEG, "b-", label="flown")
+    ax.plot(y, -c1 * np.arctan(c2 * y) * RAD2DEG, "k--", label=f"s1 = 0 (c1 {c1:g}, c2 {c2:g})")
+    ax.plot(ye, e["chie_rad"] * RAD2DEG, "b-", label="flown")
     if len(e):
-        ax.plot(ye[0], e["chie_rad"].iloc[0] * DEG, "bs", label="engage")
+        ax.plot(ye[0], e["chie_rad"].iloc[0] * RAD2DEG, "bs", label="engage")
     ax.set_xlabel("y_e, m")
     ax.set_ylabel("χ_e, deg")
     ax.grid(True, alpha=0.3)
@@ -108,12 +108,12 @@ def plot_phase_portrait(df, meta: dict, path: Path) -> Path | None:
 def plot_roll(df, meta: dict, path: Path) -> Path:
     """φ_ref, φ (truth) and aileron deflection against time."""
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    a1.plot(df["t_s"], df["phi_ref_rad"] * DEG, "r-", label="φ_ref")
-    a1.plot(df["t_s"], df["phi_rad"] * DEG, "b-", label="φ")
+    a1.plot(df["t_s"], df["phi_ref_rad"] * RAD2DEG, "r-", label="φ_ref")
+    a1.plot(df["t_s"], df["phi_rad"] * RAD2DEG, "b-", label="φ")
     a1.set_ylabel("roll, deg")
     a1.grid(True, alpha=0.3)
     a1.legend(loc="best")
-    a2.plot(df["t_s"], df["aileron_rad"] * DEG, "g-", label="δa (surface)")
+    a2.plot(df["t_s"], df["aileron_rad"] * RAD2DEG, "g-", label="δa (surface)")
     a2.set_ylabel("δa, deg")
     a2.set_xlabel("t, s")
     a2.grid(True, alpha=0.3)
@@ -126,10 +126,10 @@ def plot_vertical(df, meta: dict, path: Path) -> Path:
     fig, axs = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     axs[0].plot(df["t_s"], df["ze_m"], "b-")
     axs[0].set_ylabel("z_e, m")
-    axs[1].plot(df["t_s"], df["gammae_rad"] * DEG, "r-")
+    axs[1].plot(df["t_s"], df["gammae_rad"] * RAD2DEG, "r-")
     axs[1].set_ylabel("γ_e, deg")
-    axs[2].plot(df["t_s"], df["theta_ref_rad"] * DEG, "r-", label="θ_ref")
-    axs[2].plot(df["t_s"], df["theta_rad"] * DEG, "b-", label="θ")
+    axs[2].plot(df["t_s"], df["theta_ref_rad"] * RAD2DEG, "r-", label="θ_ref")
+    axs[2].plot(df["t_s"], df["theta_rad"] * RAD2DEG, "b-", label="θ")
     axs[2].set_ylabel("pitch, deg")
     axs[2].set_xlabel("t, s")
     axs[2].legend(loc="best")

@@ -21,8 +21,8 @@ import math
 import numpy as np
 
 from .lateral import PathLengthMap, _check_grid
+from ..units import DEG2RAD
 
-DEG = math.pi / 180.0
 
 #: Thesis Table 7.1 rows: (z0 m, γp deg, best (c3, c4), best length m, length with (0.17, 0.69) m).
 TABLE_7_1 = (
@@ -77,7 +77,7 @@ def vertical_path_length_map(z0_m: float, gammap_deg: float, *, c3=C3_GRID, c4=C
     sgn = 1.0 if z0 > 0 else -1.0
     n = int(np.ceil((abs(z0) - z_end_m) / dz_m))
     z = sgn * np.linspace(z_end_m, abs(z0), n + 1)
-    gp = gammap_deg * DEG
+    gp = gammap_deg * DEG2RAD
     a = c3[:, None, None]
     b = c4[None, :, None]
     bz = b * z[None, None, :]
@@ -85,9 +85,9 @@ def vertical_path_length_map(z0_m: float, gammap_deg: float, *, c3=C3_GRID, c4=C
     length = np.abs(np.trapezoid(1.0 / np.sin(ge), z, axis=2))
     if constrained:
         if reading == "corrected":
-            ok_g = (ge + gp >= gamma_min_deg * DEG) & (ge + gp <= gamma_max_deg * DEG)
+            ok_g = (ge + gp >= gamma_min_deg * DEG2RAD) & (ge + gp <= gamma_max_deg * DEG2RAD)
         else:
-            ok_g = (ge >= gamma_min_deg * DEG + gp) & (ge <= gamma_max_deg * DEG + gp)
+            ok_g = (ge >= gamma_min_deg * DEG2RAD + gp) & (ge <= gamma_max_deg * DEG2RAD + gp)
         n_load = np.abs(np.cos(ge + gp) - v_m_s ** 2 / g_m_s2 * a * b / (1.0 + bz * bz) * np.sin(ge))
         ok = np.all(ok_g & (n_load <= n_max), axis=2)
         length = np.where(ok, length, np.nan)

@@ -13,7 +13,8 @@ import math
 from dataclasses import dataclass
 
 from ..messages import GuidanceCommand, MeasuredMotion, PathErrors
-from .params import DEG, Checked, param
+from ..units import DEG2RAD, G0_M_S2
+from .params import Checked, param
 
 #: Smallest ground speed the laws divide by, m/s (guards V = 0 on the ground; a flying
 #: YAK-54 is never below ~20 m/s).
@@ -61,7 +62,7 @@ class SmcLinearParams(Checked):
     k: float = param(0.7, 0.0, 10.0, doc="k1 (gain on tan φ)")
     eps: float = param(0.3, 0.0, 10.0, lo_open=True, doc="boundary layer ε")
     feedforward: bool = True
-    phi_max_rad: float = param(35 * DEG, 0.0, 80 * DEG, lo_open=True)
+    phi_max_rad: float = param(35 * DEG2RAD, 0.0, 80 * DEG2RAD, lo_open=True)
 
 
 def smc_linear(e: PathErrors, m: MeasuredMotion, p: SmcLinearParams) -> GuidanceCommand:
@@ -89,7 +90,7 @@ class SmcPiecewiseParams(Checked):
     k_outer: float = param(0.75, 0.0, 10.0)
     eps: float = param(0.3, 0.0, 10.0, lo_open=True)
     feedforward: bool = True
-    phi_max_rad: float = param(35 * DEG, 0.0, 80 * DEG, lo_open=True)
+    phi_max_rad: float = param(35 * DEG2RAD, 0.0, 80 * DEG2RAD, lo_open=True)
 
 
 def smc_piecewise(e: PathErrors, m: MeasuredMotion, p: SmcPiecewiseParams) -> GuidanceCommand:
@@ -127,7 +128,7 @@ class SmcLateralParams(Checked):
     eps: float = param(0.7, 0.0, 10.0, lo_open=True)
     feedforward: bool = False
     use_wind_gamma: bool = False
-    phi_max_rad: float = param(35 * DEG, 0.0, 80 * DEG, lo_open=True)
+    phi_max_rad: float = param(35 * DEG2RAD, 0.0, 80 * DEG2RAD, lo_open=True)
 
 
 def smc_lateral(e: PathErrors, m: MeasuredMotion, p: SmcLateralParams) -> GuidanceCommand:
@@ -162,7 +163,7 @@ class ParkL1Params(Checked):
     """
 
     l1_m: float = param(150.0, 1.0, 1e5)
-    phi_max_rad: float = param(35 * DEG, 0.0, 80 * DEG, lo_open=True)
+    phi_max_rad: float = param(35 * DEG2RAD, 0.0, 80 * DEG2RAD, lo_open=True)
 
 
 def _l1_bearing(e: PathErrors, l1: float) -> float:
@@ -208,10 +209,10 @@ class PdCrosstrackParams(Checked):
     ζ = g kd / (2 ωn) = 0.8, i.e. kp = 0.00408 rad/m and kd = 0.0326 rad s/m.
     """
 
-    kp_rad_per_m: float = param(0.2 ** 2 / 9.80665, 0.0, 1.0)
-    kd_rad_s_per_m: float = param(2 * 0.8 * 0.2 / 9.80665, 0.0, 10.0)
+    kp_rad_per_m: float = param(0.2 ** 2 / G0_M_S2, 0.0, 1.0)
+    kd_rad_s_per_m: float = param(2 * 0.8 * 0.2 / G0_M_S2, 0.0, 10.0)
     feedforward: bool = True
-    phi_max_rad: float = param(35 * DEG, 0.0, 80 * DEG, lo_open=True)
+    phi_max_rad: float = param(35 * DEG2RAD, 0.0, 80 * DEG2RAD, lo_open=True)
 
 
 def pd_crosstrack(e: PathErrors, m: MeasuredMotion, p: PdCrosstrackParams) -> GuidanceCommand:

@@ -10,7 +10,6 @@ import dataclasses
 import math
 from typing import Any
 
-DEG = math.pi / 180.0
 
 
 def param(default, lo=None, hi=None, *, lo_open=False, hi_open=False, doc=""):

@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 from ..messages import GuidanceCommand, MeasuredMotion, PathErrors
 from .lateral import VG_FLOOR_M_S, sat
-from .params import DEG, Checked, param
+from ..units import DEG2RAD
+from .params import Checked, param
 
 #: Vertical acceleration floor (per unit weight) used only to define φ = atan2(a_lat, a_vert)
 #: when the vertical demand is zero or negative: a bank angle needs positive lift.
@@ -64,8 +65,8 @@ class LiftToPitchParams(Checked):
 
     n_min: float = param(0.0, -3.0, 1.0)
     n_max: float = param(2.0, 1.0, 10.0)
-    theta_min_rad: float = param(-25 * DEG, -90 * DEG, 0.0)
-    theta_max_rad: float = param(30 * DEG, 0.0, 90 * DEG)
+    theta_min_rad: float = param(-25 * DEG2RAD, -90 * DEG2RAD, 0.0)
+    theta_max_rad: float = param(30 * DEG2RAD, 0.0, 90 * DEG2RAD)
     mass_kg: float = param(11.0, 0.0, 1e4, lo_open=True)
     s_ref_m2: float = param(1.0126, 0.0, 1e3, lo_open=True)
     cl_alpha_per_rad: float = param(4.5465, 0.0, 20.0, lo_open=True)
@@ -130,7 +131,7 @@ class Smc3dParams(LiftToPitchParams):
     k2: float = param(0.5, 0.0, 100.0)
     eps1: float = param(0.7, 0.0, 10.0, lo_open=True)
     eps2: float = param(0.4, 0.0, 10.0, lo_open=True)
-    phi_max_rad: float = param(35 * DEG, 0.0, 80 * DEG, lo_open=True)
+    phi_max_rad: float = param(35 * DEG2RAD, 0.0, 80 * DEG2RAD, lo_open=True)
     #: How F_lat and F_vert of (7.5) become φ_req. False: φ_req = atan2(F_lat, F_vert), the
     #: direction of the required force. True: φ_req = atan(F_lat / (m g cos γ)), the lateral
     #: demand against the weight-balancing lift of non-accelerating longitudinal motion, the

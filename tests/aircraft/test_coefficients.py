@@ -1,13 +1,13 @@
 """Check 1: JSBSim's aerodynamic forces and moments, as coefficients, equal the Appendix A
 equations (Tables 1-2) computed here independently of the model XML and of
-harness.validation's own copy of the formulas.
+harness.jsbsim.validation's own copy of the formulas.
 """
 import math
 
 import pytest
 
-from harness.airframe import new_fdm
-from harness.validation.coefficients import (COEFFICIENTS, fly_state, jsbsim_coefficients,
+from harness.jsbsim.airframe import new_fdm
+from harness.jsbsim.validation.coefficients import (COEFFICIENTS, fly_state, jsbsim_coefficients,
                                              spread_of_states)
 
 #: JSBSim converts SI inputs with a rounded metre-to-foot factor (3.2808399 ft/m, 1.5e-9

@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from harness.validation import appendix_a as ref
-from harness.validation.servo import (SURFACE_LIMIT_RAD, dead_zone_describing_gain,
+from harness.jsbsim.validation import appendix_a as ref
+from harness.jsbsim.validation.servo import (SURFACE_LIMIT_RAD, dead_zone_describing_gain,
                                       dead_zone_edges, effective_delay_s, estimate_delay_s,
                                       frequency_response, reference_frequency_response,
                                       run_jsbsim_servo, step_experiment, step_metrics,
@@ -108,7 +108,7 @@ def test_all_three_surfaces_have_the_same_chain():
 @pytest.mark.parametrize("fail,expected", [("fail_zero", 0.0), ("fail_hardover", 25.0)])
 def test_actuator_failure_properties(fail, expected):
     """fcs/<surface>-actuator/malfunction/{fail_zero, fail_hardover, fail_stuck} (README)."""
-    from harness.airframe import new_fdm
+    from harness.jsbsim.airframe import new_fdm
     fdm = new_fdm(0.005)
     fdm.run_ic()
     fdm["simulation/models/FGPropagate/enabled"] = 0

@@ -4,9 +4,9 @@ import math
 
 import pytest
 
-from harness.validation.modes import (MODE_NAMES, derivative_modes, jsbsim_modes,
+from harness.jsbsim.validation.modes import (MODE_NAMES, derivative_modes, jsbsim_modes,
                                       thesis_lateral_denominator_roots, thesis_modes)
-from harness.validation.trim import TRIM_SPEEDS_M_S, hand_trim, trim_table
+from harness.jsbsim.validation.trim import TRIM_SPEEDS_M_S, hand_trim, trim_table
 
 DEG = math.pi / 180
 #: JSBSim's gravity (WGS-84 J2 field plus Earth rotation) and the hand solution's normal

@@ -11,7 +11,7 @@ import math
 import jsbsim
 import pytest
 
-from harness.airframe import (FT_M, JSBSIM_ROOT, NORM_CHANNELS, SURFACES, TrimError,
+from harness.jsbsim.airframe import (FT_M, JSBSIM_ROOT, NORM_CHANNELS, SURFACES, TrimError,
                               TrimResult, new_fdm, trim_level)
 
 R_EARTH_M = 6.371e6

@@ -1,5 +1,5 @@
 """yak54-validate runs end to end and writes the report with its tables and figures."""
-from harness.validation.cli import main
+from harness.jsbsim.validation.cli import main
 
 
 def test_cli_writes_report_and_figures(tmp_path, capsys):

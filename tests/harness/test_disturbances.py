@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from guidance.geodesy import wrap_pi
-from harness.airframe import FT_M
+from harness.jsbsim.airframe import FT_M
 from tests.harness.run_helpers import fly
 
 DEG = math.pi / 180.0

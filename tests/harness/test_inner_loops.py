@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from harness.inner_loops import (AirspeedLoopParams, Autopilot, ContinuousTF, DiscreteFilter,
+from harness.fcc.autopilot import (AirspeedLoopParams, Autopilot, ContinuousTF, DiscreteFilter,
                                  InnerLoopParams, YawLoopParams, thesis_pitch_loop,
                                  thesis_roll_loop)
 from harness.messages import AutopilotReference, NavState

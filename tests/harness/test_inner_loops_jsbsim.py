@@ -5,8 +5,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from harness.inner_loops import InnerLoopParams, thesis_pitch_loop, thesis_roll_loop
-from harness.linear_model import (INPUT_NAMES, STATE_NAMES, all_margins, linearise,
+from harness.fcc.autopilot import InnerLoopParams, thesis_pitch_loop, thesis_roll_loop
+from harness.jsbsim.linear_model import (INPUT_NAMES, STATE_NAMES, all_margins, linearise,
                                   nonlinear_step, step_metrics)
 
 DEG = math.pi / 180.0

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from harness import logs
+from harness.sim import logs
 
 
 def test_run_dirs_never_overwrite(tmp_path):
@@ -60,7 +60,7 @@ def test_git_commit_outside_repo(tmp_path):
 def test_git_commit_of_the_checkout():
     """Inside a git checkout the code's commit is its HEAD (read here with another git
     command); only an installed copy outside git may say 'unknown'."""
-    root = Path(logs.__file__).resolve().parents[1]
+    root = Path(logs.__file__).resolve().parents[2]
     if not (root / ".git").exists():
         assert logs.git_commit() == "unknown"
         return

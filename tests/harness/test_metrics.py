@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from harness.metrics import compute_metrics, overshoot_m, settle_time_s
+from harness.kpi import compute_metrics, overshoot_m, settle_time_s
 
 DEG = math.pi / 180.0
 

@@ -6,8 +6,8 @@ import pymap3d
 import pytest
 
 from harness.messages import Truth
-from harness.navigation import Navigator, NavParams
-from harness.sensors import GpsParams, SensorParams, SensorSuite
+from harness.fcc.navigation import Navigator, NavParams
+from harness.fcc.sensors import GpsParams, SensorParams, SensorSuite
 
 LAT0, LON0, ALT0 = 33.6, 73.1, 500.0
 BASE_DT_S = 0.01                      # 100 Hz base tick: every sensor rate divides it

@@ -1,6 +1,6 @@
 """The thesis's flight-test programme (chapters 4, 6, 7) against the thesis's numbers.
 
-Every number, tolerance and known difference is in :mod:`harness.thesis_targets`. The fast
+Every number, tolerance and known difference is in :mod:`harness.thesis.targets`. The fast
 tests check the programme's bookkeeping and the independent computations the targets use;
 the tests marked ``sweep`` fly the whole programme once (in parallel, as ``thesis-report``
 does) and compare every target, every ordering claim, and the checkable causes of the known
@@ -15,10 +15,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from harness import report as rp
-from harness import thesis_targets as tt
+from harness.thesis import report as rp
+from harness.thesis import targets as tt
 from harness.api import prepare_scenario
-from harness.scenario import SCENARIO_DIR, list_scenarios
+from harness.config.scenario import SCENARIO_DIR, list_scenarios
 
 G = 9.80665
 #: Metrics programme_metrics adds to metrics.json (the names targets may use).
@@ -104,7 +104,7 @@ CHAPTER_4 = ("linear_l0003_1000m", "linear_l0002_1000m", "linear_l00035_m800m",
 
 def test_chapter_4_scenarios_carry_a_continuous_course_error():
     # section 4.2.2: the thesis's chi_e is continuous (209 deg); the others keep the default
-    from harness.runner import build_mission
+    from harness.sim.runner import build_mission
     for name in CHAPTER_4:
         sc = prepare_scenario(name)
         assert sc.mission.continuous_course_error and build_mission(sc).continuous_course_error
@@ -313,7 +313,7 @@ def test_cause_circle_6_35_offset_is_standing_not_periodic(flown, tmp_path):
     half the peak-to-peak), which is what a steady bank shortfall against a weak correction
     gives, not the periodic error a wind would."""
     from harness.api import load_run
-    from harness.metrics import steady_window
+    from harness.kpi import steady_window
     for name in ("circle_800m_6_35", "circle_400m_6_35"):
         run = load_run(flown[name]["out_dir"])
         st = steady_window(run.telemetry, run.meta["scenario"]["metrics"]["steady_window_s"])
@@ -353,7 +353,7 @@ def test_cause_circle_6_35_is_the_side_force(flown, tmp_path):
     """The (6.35) offset is the side force of the uncoordinated turn: with CY = 0 most of
     the mean offset goes, and the 400 m circle's band meets the thesis's, which the nominal
     does not (the 800 m band is left 0.4 m outside; see the target's difference text)."""
-    from harness.metrics import steady_window
+    from harness.kpi import steady_window
     for name in ("circle_800m_6_35", "circle_400m_6_35"):
         target = next(t for t in tt.ALL_TARGETS
                       if t.scenario == name and t.metric == "steady_ye_max_m")

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from harness import report as rp
-from harness import thesis_targets as tt
+from harness.thesis import report as rp
+from harness.thesis import targets as tt
 
 
 def _record(label, scenario=None, status="completed", metrics=None, out_dir="/nonexistent",

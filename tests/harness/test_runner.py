@@ -12,8 +12,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from harness import runner as runner_mod
-from harness.jsbsim_io import JSBSimIO
+from harness.sim import runner as runner_mod
+from harness.jsbsim.adapter import JSBSimIO
 from tests.harness.run_helpers import fly
 
 #: Times in the log are tick * dt; intervals agree with the period to rounding only.
@@ -52,7 +52,7 @@ def fast_log(tmp_path_factory):
     ("ahrs_sample_t_s", 0.01),        # Table 6: AHRS 100 Hz
     ("gps_fix_t_s", 0.25),            # Table 6: GPS 4 Hz
     ("altimeter_sample_t_s", 0.1),    # RC-ALTPro3 10 Hz
-    ("airspeed_sample_t_s", 0.02),    # harness.sensors default 50 Hz
+    ("airspeed_sample_t_s", 0.02),    # harness.fcc.sensors default 50 Hz
 ])
 def test_block_rates_measured_from_telemetry(fast_log, column, period_s):
     iv = _intervals(fast_log.telemetry[column])

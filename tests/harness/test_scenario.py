@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from harness.scenario import (SCENARIO_DIR, ScenarioError, initial_course_error_rad,
+from harness.config.scenario import (SCENARIO_DIR, ScenarioError, initial_course_error_rad,
                               list_scenarios, load_scenario, parse_override)
 
 GOOD = (SCENARIO_DIR / "straight_108m.toml").read_text()
@@ -136,7 +136,7 @@ def test_degree_keys_become_radians():
 
 def test_schema_doc_names_every_key():
     import dataclasses
-    from harness import scenario as S
+    from harness.config import scenario as S
     doc = (SCENARIO_DIR.parent / "docs" / "scenario-schema.md").read_text()
     own = [S.SimConfig, S.RatesConfig, S.WaypointSpec, S.LoiterSpec, S.MissionConfig,
            S.InitialConfig, S.GuidanceConfig, S.AutopilotConfig, S.TurbulenceSpec, S.GustSpec,

@@ -1,7 +1,7 @@
 """Integer-tick scheduler: periods, stride, hyper-period and rejected rates."""
 import pytest
 
-from harness.scheduler import Scheduler
+from harness.sim.scheduler import Scheduler
 
 # Appendix A Table 6/7 rates at the 200 Hz default base rate.
 TABLE7 = {"ahrs": 100.0, "gps": 4.0, "altimeter": 10.0, "lateral": 4.0,

@@ -6,7 +6,7 @@ import pymap3d
 import pytest
 
 from harness.messages import Truth
-from harness.sensors import (AhrsParams, AirspeedParams, AltimeterParams, BiasStep, GpsParams,
+from harness.fcc.sensors import (AhrsParams, AirspeedParams, AltimeterParams, BiasStep, GpsParams,
                              SensorParams, SensorSuite)
 
 DEG = math.pi / 180.0

@@ -1,4 +1,4 @@
-"""Sweep files, grid expansion, failure recording and KPI gates (harness/sweep.py).
+"""Sweep files, grid expansion, failure recording and KPI gates (harness/batch/sweep.py).
 
 The machinery tests use stand-in jobs (module-level functions, so ``spawn`` workers can import
 them) that return, raise, kill their process or hang; one small real sweep on JSBSim checks
@@ -15,8 +15,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from harness import sweep as sw
-from harness.thesis_targets import TARGETS
+from harness.batch import sweep as sw
+from harness.thesis.targets import TARGETS
 
 #: Wall-clock limit of the stand-in "hang" job in the timeout test, s: long enough that
 #: spawning a worker (a few seconds of imports on a loaded machine) never trips it falsely.

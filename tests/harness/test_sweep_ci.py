@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from harness import sweep as sw
+from harness.batch import sweep as sw
 from harness.api import prepare_scenario
-from harness.scenario import SCENARIO_DIR, initial_course_error_rad, law_params
+from harness.config.scenario import SCENARIO_DIR, initial_course_error_rad, law_params
 
 CI = sw.SWEEP_DIR / "ci.toml"
 

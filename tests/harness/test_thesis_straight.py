@@ -1,6 +1,6 @@
 """straight_500m and straight_108m against the thesis's flights (section 6.4.1.1-2).
 
-Values, tolerances and reasons are in :mod:`harness.thesis_targets`; where our result is
+Values, tolerances and reasons are in :mod:`harness.thesis.targets`; where our result is
 known to differ from the thesis, the target says why and gives the independent value checked.
 """
 import math
@@ -8,7 +8,8 @@ import math
 import pytest
 from scipy.optimize import brentq
 
-from harness.thesis_targets import G_M_S2, TARGETS, on_surface_roll_peak, targets_for
+from guidance.units import G0_M_S2 as G_M_S2
+from harness.thesis.targets import TARGETS, on_surface_roll_peak, targets_for
 from tests.harness.run_helpers import fly
 
 

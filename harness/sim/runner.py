@@ -27,16 +27,17 @@ from guidance.geodesy import enu_to_geodetic
 from guidance.laws import LAWS
 from guidance.messages import GuidanceCommand, MeasuredMotion, PathErrors
 from guidance.path_manager import Mission, PathManager, mission_from_local
-from harness import disturbances, logs
-from harness.airframe import new_fdm, trim_level
-from harness.inner_loops import Autopilot
-from harness.jsbsim_io import JSBSimIO
+from harness.sim import disturbances
+from harness.sim import logs
+from harness.jsbsim.airframe import new_fdm, trim_level
+from harness.fcc.autopilot import Autopilot
+from harness.jsbsim.adapter import JSBSimIO
 from harness.messages import AutopilotReference, NavState, SurfaceCommand
-from harness.metrics import compute_metrics
-from harness.navigation import Navigator
-from harness.scenario import (Scenario, initial_course_error_rad, law_params, to_plain)
-from harness.scheduler import Scheduler
-from harness.sensors import SENSOR_NAMES, SensorSuite
+from harness.kpi import compute_metrics
+from harness.fcc.navigation import Navigator
+from harness.config.scenario import (Scenario, initial_course_error_rad, law_params, to_plain)
+from harness.sim.scheduler import Scheduler
+from harness.fcc.sensors import SENSOR_NAMES, SensorSuite
 
 #: Order in which the seed sequence is split (never reorder: it changes every noise source).
 SEED_STREAMS = ("sensors", "jsbsim")
@@ -224,7 +225,7 @@ class Runner:
         m = sc.mission
         self.io = io = JSBSimIO(self.fdm, m.origin_lat_deg, m.origin_lon_deg, 0.0)
         io.set_random_seed(jsbsim_seed(self.seeds["jsbsim"]))
-        io.set("ic/terrain-elevation-ft", m.ground_alt_msl_m / 0.3048)
+        io.set_initial_terrain_elevation(m.ground_alt_msl_m)
         disturbances.apply_aircraft_faults(io, sc)
         d = sc.disturbances
         psi = disturbances.wind_triangle_heading_rad(pose.course_rad, sc.initial.tas_m_s,

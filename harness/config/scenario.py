@@ -20,12 +20,12 @@ from pathlib import Path
 from typing import Any, Literal
 from collections.abc import Mapping
 
-from harness.inner_loops import InnerLoopParams
-from harness.navigation import NavParams
-from harness.sensors import SensorParams
+from harness.fcc.autopilot import InnerLoopParams
+from harness.fcc.navigation import NavParams
+from harness.fcc.sensors import SensorParams
 
 #: Folder that holds the scenario files shipped with the project.
-SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 
 
 class ScenarioError(ValueError):
@@ -103,7 +103,7 @@ class SimConfig:
 class RatesConfig:
     """Mission-computer block rates, Hz. Defaults are Appendix A Table 7's.
 
-    Sensor update rates are ``sensors.<name>.rate_hz`` (:mod:`harness.sensors`, Table 6).
+    Sensor update rates are ``sensors.<name>.rate_hz`` (:mod:`harness.fcc.sensors`, Table 6).
 
     Attributes
     ----------
@@ -268,7 +268,7 @@ class TasStep:
 
 @dataclass(frozen=True, kw_only=True)
 class AutopilotConfig:
-    """Inner-loop settings (Appendix B loops of :mod:`harness.inner_loops`).
+    """Inner-loop settings (Appendix B loops of :mod:`harness.fcc.autopilot`).
 
     Attributes
     ----------
@@ -713,7 +713,7 @@ def _build(cls: type, raw: dict, prefix: str, ctx: _Ctx, base: Any = None) -> An
         kwargs[name] = v
     try:
         obj = cls(**kwargs)
-    except ValueError as exc:   # the component's own checks (e.g. harness.sensors)
+    except ValueError as exc:   # the component's own checks (e.g. harness.fcc.sensors)
         ctx.fail(prefix or "<top level>", "values the component accepts", str(exc))
     hook = getattr(obj, "_validate", None)
     if hook is not None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from harness.airframe import ROOT
+from harness.jsbsim.airframe import ROOT
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -15,7 +15,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-figures", action="store_true",
                         help="print the tables only; write nothing")
     args = parser.parse_args(argv)
-    from harness.validation.report import build_report
+    from harness.jsbsim.validation.report import build_report
     fig_dir = None if args.no_figures else args.out
     text = build_report(fig_dir)
     print(text)

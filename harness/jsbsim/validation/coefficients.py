@@ -13,10 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from harness.airframe import FT_M, LBF_N, SURFACES, new_fdm
-from harness.validation import appendix_a as ref
+from guidance.units import FT_M, LBF_N, PSF_PA
+from harness.jsbsim.adapter import SURFACES
+from harness.jsbsim.airframe import new_fdm
+from harness.jsbsim.validation import appendix_a as ref
 
-PSF_PA = LBF_N / FT_M ** 2
 
 COEFFICIENTS = ("CL", "CD", "CY", "Cl", "Cm", "Cn")
 FACTOR_PROPERTY = {c: f"aero/uncertainty/{c}-factor" for c in COEFFICIENTS}

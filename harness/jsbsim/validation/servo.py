@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-from harness.airframe import new_fdm
-from harness.validation import appendix_a as ref
+from harness.jsbsim.airframe import new_fdm
+from harness.jsbsim.validation import appendix_a as ref
 
 #: Delay written in the XML (seconds). JSBSim sizes the buffer as int(delay/dt) frames and
 #: delays by one frame less.

@@ -1,6 +1,6 @@
 """The one adapter between the harness and JSBSim's property tree.
 
-Every read and write of a JSBSim property outside :mod:`harness.airframe` goes through here.
+Every read and write of a JSBSim property outside :mod:`harness.jsbsim.airframe` goes through here.
 Properties are looked up once and kept as cached property nodes
 (``fdm.get_property_manager().get_node(name)``), which the hot loop reads far faster than
 ``fdm[name]``; values are converted to SI on the way out and from SI on the way in. Past this
@@ -13,13 +13,15 @@ import math
 import jsbsim
 
 from guidance.geodesy import enu_basis, geodetic_to_ecef
+from guidance.units import FT_M, IN_M, LB_KG, PSF_PA, SLUG_FT3_KG_M3
 from harness.messages import SurfaceCommand, Truth
 
-FT_M = 0.3048                       #: metres per foot (exact)
-SLUG_FT3_KG_M3 = 515.378818         #: kg/m³ per slug/ft³
-PSF_PA = 47.880259                  #: Pa per lbf/ft²
-LB_KG = 0.45359237                  #: kg per pound-mass (exact)
-IN_M = 0.0254                       #: metres per inch (exact)
+
+#: Point mass that carries a mass/CG fault (index 0 of the aircraft's <pointmass> list).
+POINTMASS_WEIGHT = "inertia/pointmass-weight-lbs"
+POINTMASS_X = "inertia/pointmass-location-X-inches"
+#: Failure mode -> the servo actuator's JSBSim malfunction property (hs5645mg-servos.xml).
+ACTUATOR_FAILURE_MODES = {"stuck": "fail_stuck", "hardover": "fail_hardover", "zero": "fail_zero"}
 
 #: Surface command / position properties the aircraft model exposes (aircraft/yak54/README.md).
 SURFACES = ("aileron", "elevator", "rudder")
@@ -210,6 +212,38 @@ class JSBSimIO:
         self.set("simulation/randomseed", seed)
         if self.has("atmosphere/randomseed"):
             self.set("atmosphere/randomseed", seed)
+
+    def set_initial_terrain_elevation(self, alt_msl_m: float) -> None:
+        """Terrain elevation of the initial conditions (before trim), m MSL."""
+        self.set("ic/terrain-elevation-ft", alt_msl_m / FT_M)
+
+    # ---------------------------------------------------------------- model errors and faults
+    def set_side_force_cy0(self, cy0: float) -> None:
+        """Side-force coefficient at zero sideslip (``aero/Cy0``; section 6.5's −0.013)."""
+        self.set("aero/Cy0", cy0)
+
+    def set_aero_factor(self, coefficient: str, factor: float) -> None:
+        """Multiplicative uncertainty on one aerodynamic coefficient (CL, CD, CY, Cl, Cm, Cn)."""
+        self.set(f"aero/uncertainty/{coefficient}-factor", factor)
+
+    def has_payload_point_mass(self) -> bool:
+        """Whether the model has the payload point mass that carries mass/CG faults."""
+        return self.has(POINTMASS_WEIGHT)
+
+    def set_payload(self, mass_kg: float, x_aft_of_cg_m: float) -> None:
+        """Payload point mass: ``mass_kg`` at ``x_aft_of_cg_m`` aft (+) of the current CG."""
+        cg_x_in = self.get("inertia/cg-x-in")
+        self.set(POINTMASS_WEIGHT, mass_kg / LB_KG)
+        self.set(POINTMASS_X, cg_x_in + x_aft_of_cg_m / IN_M)
+
+    def actuator_failure(self, surface: str, mode: str):
+        """A callable that fails the ``surface`` servo in ``mode`` (stuck, hardover, zero).
+
+        The property is looked up now, so a model without it fails at set-up, not mid-run.
+        """
+        prop = f"fcs/{surface}-actuator/malfunction/{ACTUATOR_FAILURE_MODES[mode]}"
+        node = self.node(prop)
+        return lambda: node.set_double_value(1.0)
 
     # ---------------------------------------------------------------- mass
     def mass_kg(self) -> float:

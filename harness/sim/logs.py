@@ -158,7 +158,7 @@ def write_json(path: Path, data: dict) -> None:
 
 def git_commit(repo: Path | None = None) -> str:
     """``git rev-parse HEAD`` of the code, or ``'unknown'`` outside a git checkout."""
-    repo = repo or Path(__file__).resolve().parents[1]
+    repo = repo or Path(__file__).resolve().parents[2]
     try:
         out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True,
                              text=True, timeout=10)

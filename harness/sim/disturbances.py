@@ -1,4 +1,6 @@
-"""Disturbances and aircraft faults of a scenario, applied through JSBSim properties.
+"""Disturbances and aircraft faults of a scenario, applied through the JSBSim adapter.
+
+What each becomes in JSBSim (the adapter, :mod:`harness.jsbsim.adapter`, writes it):
 
 * Before trim (they are part of the aircraft the trim finds an equilibrium for): ``Cy0``
   (``aero/Cy0``, the side force of section 6.5), aerodynamic uncertainty factors
@@ -14,7 +16,7 @@
   documented with the servo chain in ``aircraft/yak54/Systems/hs5645mg-servos.xml``).
 
 Sensor faults (GPS outages and dropouts, bias steps, the ground-speed error) belong to
-:mod:`harness.sensors` and are configured in the scenario's ``[sensors]`` table.
+:mod:`harness.fcc.sensors` and are configured in the scenario's ``[sensors]`` table.
 """
 from __future__ import annotations
 
@@ -22,13 +24,8 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, fields
 
-from harness.jsbsim_io import FT_M, IN_M, LB_KG, JSBSimIO
-from harness.scenario import Scenario
-
-#: Point mass that carries a mass/CG fault (index 0 of the aircraft's <pointmass> list).
-POINTMASS_WEIGHT = "inertia/pointmass-weight-lbs"
-POINTMASS_X = "inertia/pointmass-location-X-inches"
-_MODE_PROPERTY = {"stuck": "fail_stuck", "hardover": "fail_hardover", "zero": "fail_zero"}
+from harness.config.scenario import Scenario
+from harness.jsbsim.adapter import JSBSimIO
 
 
 @dataclass(frozen=True, slots=True)
@@ -49,17 +46,14 @@ def apply_aircraft_faults(io: JSBSimIO, sc: Scenario) -> None:
         If a mass/CG fault is asked for and the aircraft has no payload point mass.
     """
     f = sc.faults
-    io.set("aero/Cy0", f.cy0)
+    io.set_side_force_cy0(f.cy0)
     for fld in fields(f.aero_factors):
-        io.set(f"aero/uncertainty/{fld.name}-factor", getattr(f.aero_factors, fld.name))
+        io.set_aero_factor(fld.name, getattr(f.aero_factors, fld.name))
     if f.mass_delta_kg != 0.0 or f.cg_shift_x_m != 0.0:
-        if not io.has(POINTMASS_WEIGHT):
+        if not io.has_payload_point_mass():
             raise ValueError(f"{sc.source}: field 'faults.mass_delta_kg': the aircraft has no "
-                             f"payload point mass ({POINTMASS_WEIGHT}), so mass/CG faults "
-                             "cannot be applied")
-        cg_x_in = io.get("inertia/cg-x-in")
-        io.set(POINTMASS_WEIGHT, f.mass_delta_kg / LB_KG)
-        io.set(POINTMASS_X, cg_x_in + f.cg_shift_x_m / IN_M)
+                             "payload point mass, so mass/CG faults cannot be applied")
+        io.set_payload(f.mass_delta_kg, f.cg_shift_x_m)
 
 
 def apply_after_trim(io: JSBSimIO, sc: Scenario) -> None:
@@ -87,11 +81,7 @@ def timed_events(io: JSBSimIO, sc: Scenario, dt_s: float, stride: int) -> list[T
                                  g.north, g.east, g.down)
         ev.append(TimedEvent(tick_of(g.start_s), f"gust {i}", gust))
     for i, a in enumerate(sc.faults.actuators):
-        prop = f"fcs/{a.surface}-actuator/malfunction/{_MODE_PROPERTY[a.mode]}"
-        io.node(prop)   # fail now, at set-up, if the aircraft lacks the property
-
-        def fail(prop=prop):
-            io.set(prop, 1.0)
+        fail = io.actuator_failure(a.surface, a.mode)   # fails now if the model lacks it
         ev.append(TimedEvent(tick_of(a.start_s), f"actuator {i}: {a.surface} {a.mode}", fail))
     ev.sort(key=lambda e: e.tick)
     return ev
@@ -112,4 +102,4 @@ def wind_triangle_heading_rad(course_rad: float, tas_m_s: float, wind_n_m_s: flo
 
 
 __all__ = ["TimedEvent", "apply_aircraft_faults", "apply_after_trim", "timed_events",
-           "wind_triangle_heading_rad", "FT_M"]
+           "wind_triangle_heading_rad"]

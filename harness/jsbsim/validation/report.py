@@ -1,6 +1,6 @@
 """Builds the validation report: the four checks as tables (text) and figures (PNG).
 
-Used by ``yak54-validate`` (:mod:`harness.validation.cli`); writes
+Used by ``yak54-validate`` (:mod:`harness.jsbsim.validation.cli`); writes
 ``docs/validation/report.md`` and its figures next to it.
 """
 from __future__ import annotations
@@ -10,18 +10,18 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.validation import appendix_a as ref
-from harness.validation.coefficients import COEFFICIENTS, coefficient_check
-from harness.validation.modes import (ALPHADOT_NOTE, MODE_NAMES, THESIS_MAP_EXPECTED,
+from harness.jsbsim.validation import appendix_a as ref
+from harness.jsbsim.validation.coefficients import COEFFICIENTS, coefficient_check
+from harness.jsbsim.validation.modes import (ALPHADOT_NOTE, MODE_NAMES, THESIS_MAP_EXPECTED,
                                       derivative_modes, jsbsim_modes, thesis_modes)
-from harness.validation.servo import (XML_DELAY_S, effective_delay_s, estimate_delay_s,
+from harness.jsbsim.validation.servo import (XML_DELAY_S, effective_delay_s, estimate_delay_s,
                                       frequency_response, reference_frequency_response,
                                       step_experiment, step_metrics, sweep_experiment,
                                       dead_zone_edges, tf_step_figures,
                                       dead_zone_describing_gain)
-from harness.validation.trim import THESIS_MAP_TRIM_DEG, hand_trim, trim_table
+from harness.jsbsim.validation.trim import THESIS_MAP_TRIM_DEG, hand_trim, trim_table
+from guidance.units import RAD2DEG
 
-DEG = 180.0 / math.pi
 DTS = (0.0025, 0.005, 0.01)
 
 
@@ -55,9 +55,9 @@ def trim_section() -> list[str]:
     for j, h in trim_table():
         lin = max(abs(j.udot_m_s2), abs(j.vdot_m_s2), abs(j.wdot_m_s2))
         ang = max(abs(j.pdot_rad_s2), abs(j.qdot_rad_s2), abs(j.rdot_rad_s2))
-        out.append(f"| {j.tas_m_s:.0f} | {j.alpha_rad * DEG:+.4f} | {h.alpha_rad * DEG:+.4f} | "
-                   f"{j.elevator_pos_rad * DEG:+.4f} | {h.elevator_rad * DEG:+.4f} | "
-                   f"{j.elevator_rad * DEG:+.4f} | {j.throttle_norm:.4f} | {h.thrust_n:.2f} | "
+        out.append(f"| {j.tas_m_s:.0f} | {j.alpha_rad * RAD2DEG:+.4f} | {h.alpha_rad * RAD2DEG:+.4f} | "
+                   f"{j.elevator_pos_rad * RAD2DEG:+.4f} | {h.elevator_rad * RAD2DEG:+.4f} | "
+                   f"{j.elevator_rad * RAD2DEG:+.4f} | {j.throttle_norm:.4f} | {h.thrust_n:.2f} | "
                    f"{lin:.1e} | {ang:.1e} |")
     out += ["", "Against thesis-map.md's reading of Tables 1-2 (no thrust pitching terms; the "
             "thesis prints no trim table):", "",
@@ -65,8 +65,8 @@ def trim_section() -> list[str]:
             "δe deg ours (with CmT, CmTα) |", "|---|---|---|---|---|---|"]
     for v, (a_map, de_map) in THESIS_MAP_TRIM_DEG.items():
         h0, h1 = hand_trim(v, thrust_moments=False), hand_trim(v)
-        out.append(f"| {v:.0f} | {a_map:+.1f} | {h0.alpha_rad * DEG:+.3f} | {de_map:+.1f} | "
-                   f"{h0.elevator_rad * DEG:+.3f} | {h1.elevator_rad * DEG:+.3f} |")
+        out.append(f"| {v:.0f} | {a_map:+.1f} | {h0.alpha_rad * RAD2DEG:+.3f} | {de_map:+.1f} | "
+                   f"{h0.elevator_rad * RAD2DEG:+.3f} | {h1.elevator_rad * RAD2DEG:+.3f} |")
     out += ["", "δe cmd is what `fcs/elevator-cmd-rad` holds after hand-over: the surface "
             "position plus the servo's 0.1 deg dead zone in the direction of deflection.", ""]
     return out
@@ -120,14 +120,14 @@ def servo_section(fig_dir: Path | None) -> list[str]:
         t, shaft, _pos, ref_eff, _r23, t_cmd = step_experiment(math.radians(2.0), dt)
         sm = step_metrics(t, shaft, t_cmd)
         tb, shaft_b, _pb, _rb, _rb23, tcb = step_experiment(math.radians(48.0), dt)
-        peak = step_metrics(tb, shaft_b, tcb).peak_rate_rad_s * DEG
+        peak = step_metrics(tb, shaft_b, tcb).peak_rate_rad_s * RAD2DEG
         ts, _c, sh, lag = sweep_experiment(dt)
         up, lo = dead_zone_edges(lag, sh, ts)
         out.append(f"| {dt} | {estimate_delay_s(dt) * 1000:.2f} | "
                    f"{effective_delay_s(dt) * 1000:.1f} | {ref.SERVO_DELAY_S * 1000:.0f} | "
                    f"{sm.rise_time_s * 1000:.1f} | {sm.overshoot_pct:.2f} | "
-                   f"{np.max(np.abs(shaft - ref_eff)) * DEG:.4f} | {peak:.1f} | "
-                   f"{lo * DEG:+.4f} / {up * DEG:+.4f} |")
+                   f"{np.max(np.abs(shaft - ref_eff)) * RAD2DEG:.4f} | {peak:.1f} | "
+                   f"{lo * RAD2DEG:+.4f} / {up * RAD2DEG:+.4f} |")
     out += ["", "Saturation: servo shaft ±50.000 deg, surface stop ±25.000 deg (tests). "
             f"The XML gives the delay as {XML_DELAY_S} s; JSBSim buffers int(delay/dt) frames "
             "and delays one frame less, so the delay is 25 ms at the default 200 Hz, 27.5 ms at "
@@ -149,11 +149,11 @@ def save_figures(fig_dir: Path, modes: dict) -> None:
     for ax, amp in zip(axes, (2.0, 48.0)):
         t, shaft, pos, ref_eff, ref23, t_cmd = step_experiment(math.radians(amp), 0.005)
         ax.plot((t - t_cmd) * 1000, np.where(t >= t_cmd, amp, 0.0), "k:", label="command")
-        ax.plot((t - t_cmd) * 1000, shaft * DEG, "C0.", ms=3, label="JSBSim servo shaft (200 Hz)")
+        ax.plot((t - t_cmd) * 1000, shaft * RAD2DEG, "C0.", ms=3, label="JSBSim servo shaft (200 Hz)")
         if amp > 25:
-            ax.plot((t - t_cmd) * 1000, pos * DEG, "C2.", ms=3, label="JSBSim surface (±25° stop)")
-        ax.plot((t - t_cmd) * 1000, ref_eff * DEG, "C1-", label="Appendix A model, 25 ms delay")
-        ax.plot((t - t_cmd) * 1000, ref23 * DEG, "C3--", lw=1, label="Appendix A model, 23 ms")
+            ax.plot((t - t_cmd) * 1000, pos * RAD2DEG, "C2.", ms=3, label="JSBSim surface (±25° stop)")
+        ax.plot((t - t_cmd) * 1000, ref_eff * RAD2DEG, "C1-", label="Appendix A model, 25 ms delay")
+        ax.plot((t - t_cmd) * 1000, ref23 * RAD2DEG, "C3--", lw=1, label="Appendix A model, 23 ms")
         ax.set_xlim(-20, 300)
         ax.set_xlabel("time after command, ms")
         ax.set_ylabel("deflection, deg")
@@ -178,9 +178,9 @@ def save_figures(fig_dir: Path, modes: dict) -> None:
     a1.set_ylabel("gain, dB")
     a1.grid(True, which="both", alpha=0.3)
     a1.legend(fontsize=8)
-    a2.semilogx(wf, pr0 * DEG, "k-", label="729/(s²+48s+729)")
-    a2.semilogx(wf, pr23 * DEG, "C3--", label="… × e^(−0.023 s)")
-    a2.semilogx(w, ph * DEG, "C0o", label="JSBSim chain (25 ms delay)")
+    a2.semilogx(wf, pr0 * RAD2DEG, "k-", label="729/(s²+48s+729)")
+    a2.semilogx(wf, pr23 * RAD2DEG, "C3--", label="… × e^(−0.023 s)")
+    a2.semilogx(w, ph * RAD2DEG, "C0o", label="JSBSim chain (25 ms delay)")
     a2.set_ylabel("phase, deg")
     a2.set_xlabel("ω, rad/s")
     a2.grid(True, which="both", alpha=0.3)

@@ -37,16 +37,11 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from guidance.units import DEG2RAD, WGS84_A_M, WGS84_E2, wrap_pi
 from harness.messages import AhrsSample, AirspeedSample, AltimeterSample, GpsFix, Truth
 
 #: Sensor names, in the order in which the seed is split (do not reorder: it changes noise).
 SENSOR_NAMES = ("ahrs", "gps", "altimeter", "airspeed")
-
-DEG = math.pi / 180.0
-
-#: WGS-84 semi-major axis, m, and first eccentricity squared (NIMA TR8350.2).
-WGS84_A_M = 6378137.0
-WGS84_E2 = 6.69437999014e-3
 
 #: Slack when comparing a delivery time with the clock: times are built from integer ticks,
 #: so they agree to rounding error only.
@@ -55,7 +50,7 @@ TIME_EPS_S = 1e-9
 # Table 6: angles in 2 bytes. A signed 16-bit count over a full turn gives 2π/65536 rad.
 _ANGLE_QUANTUM_RAD = 2.0 * math.pi / 65536.0
 # Table 6: rates in 2 bytes; full scale ±300 °/s (a common MEMS gyro range) -> 600°/65536.
-_RATE_QUANTUM_RAD_S = 600.0 * DEG / 65536.0
+_RATE_QUANTUM_RAD_S = 600.0 * DEG2RAD / 65536.0
 # Table 6: velocities in 2 bytes; 0.01 m/s per count covers ±327 m/s.
 _VELOCITY_QUANTUM_M_S = 0.01
 # Table 6: latitude/longitude in 4 bytes; 1e-7 degree per count (about 1.1 cm of latitude).
@@ -111,9 +106,9 @@ class AhrsParams:
     """
 
     rate_hz: float = 100.0
-    attitude_noise_std_rad: float = 0.2 * DEG
-    heading_noise_std_rad: float = 0.5 * DEG
-    rate_noise_std_rad_s: float = 0.1 * DEG
+    attitude_noise_std_rad: float = 0.2 * DEG2RAD
+    heading_noise_std_rad: float = 0.5 * DEG2RAD
+    rate_noise_std_rad_s: float = 0.1 * DEG2RAD
     velocity_noise_std_m_s: float = 0.1
     attitude_bias_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rate_bias_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -366,7 +361,7 @@ class SensorParams:
 
 def _radii_m(lat_deg: float, alt_m: float) -> tuple[float, float]:
     """Meridian and prime-vertical radii of curvature (plus altitude) at ``lat_deg``, m."""
-    s = math.sin(lat_deg * DEG)
+    s = math.sin(lat_deg * DEG2RAD)
     w = math.sqrt(1.0 - WGS84_E2 * s * s)
     r_n = WGS84_A_M / w
     r_m = WGS84_A_M * (1.0 - WGS84_E2) / (w * w * w)
@@ -383,22 +378,22 @@ def latlon_scale_m(lat_deg: float, alt_m: float) -> tuple[float, float]:
         cos(latitude), m/rad: the divisors of :func:`ned_offset_to_latlon`.
     """
     r_m, r_n = _radii_m(lat_deg, alt_m)
-    return r_m, r_n * math.cos(lat_deg * DEG)
+    return r_m, r_n * math.cos(lat_deg * DEG2RAD)
 
 
 def ned_offset_to_latlon(lat_deg: float, lon_deg: float, alt_m: float,
                          d_north_m: float, d_east_m: float) -> tuple[float, float]:
     """Latitude/longitude, deg, of a small north/east offset (m) from a point (tangent plane)."""
     r_lat, r_lon = latlon_scale_m(lat_deg, alt_m)
-    return lat_deg + d_north_m / r_lat / DEG, lon_deg + d_east_m / r_lon / DEG
+    return lat_deg + d_north_m / r_lat / DEG2RAD, lon_deg + d_east_m / r_lon / DEG2RAD
 
 
 def latlon_to_ned_offset(lat0_deg: float, lon0_deg: float, alt_m: float,
                          lat_deg: float, lon_deg: float) -> tuple[float, float]:
     """North/east offset, m, of (lat, lon) from (lat0, lon0) on the tangent plane."""
     r_m, r_n = _radii_m(lat0_deg, alt_m)
-    return ((lat_deg - lat0_deg) * DEG * r_m,
-            (lon_deg - lon0_deg) * DEG * r_n * math.cos(lat0_deg * DEG))
+    return ((lat_deg - lat0_deg) * DEG2RAD * r_m,
+            (lon_deg - lon0_deg) * DEG2RAD * r_n * math.cos(lat0_deg * DEG2RAD))
 
 
 def _quantise(x: float, q: float) -> float:
@@ -409,12 +404,6 @@ def _quantise(x: float, q: float) -> float:
         except (ValueError, OverflowError):   # NaN or inf: nothing to round
             return x
     return x
-
-
-def _wrap_pi(a: float) -> float:
-    """Wrap an angle to (−π, π]."""
-    w = math.remainder(a, 2.0 * math.pi)
-    return math.pi if w == -math.pi else w
 
 
 #: Rows of standard-normal noise drawn per refill of a sensor's block (about 10 s of AHRS
@@ -632,9 +621,9 @@ class SensorSuite:
             vn = ve = vd = math.nan
         return AhrsSample(
             t,
-            _quantise(_wrap_pi(phi), qa),
+            _quantise(wrap_pi(phi), qa),
             _quantise(theta, qa),
-            _wrap_pi(_quantise(_wrap_pi(psi), qa)),
+            wrap_pi(_quantise(wrap_pi(psi), qa)),
             _quantise(p_t + rate_b[0] + sr * n[3], qr),
             _quantise(q_t + rate_b[1] + sr * n[4], qr),
             _quantise(r_t + rate_b[2] + sr * n[5], qr),

@@ -1,6 +1,6 @@
 """Where the aircraft lives, how a fresh JSBSim instance of it is made, and how it is trimmed.
 
-This is part of the one place that speaks JSBSim (with :mod:`harness.jsbsim_io`): nothing
+This is part of the one place that speaks JSBSim (with :mod:`harness.jsbsim.adapter`): nothing
 past it uses feet, slugs or property strings.
 
 The YAK-54 model (``aircraft/yak54``) is documented in ``aircraft/yak54/README.md``.
@@ -22,14 +22,15 @@ from pathlib import Path
 
 import jsbsim
 
+from guidance.units import FT_M
+from harness.jsbsim.adapter import SURFACES
+
 #: Repository root (the project is installed in editable mode; see README).
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 #: Folder that holds ``aircraft/yak54/yak54.xml``; JSBSim's root directory.
 JSBSIM_ROOT = ROOT
 AIRCRAFT_NAME = "yak54"
 
-FT_M = 0.3048                 # m per ft (exact)
-LBF_N = 4.4482216152605       # N per lbf (exact)
 
 #: Default trim location. The thesis does not say where it flew; 33.6 N, 73.0 E
 #: (Islamabad/Rawalpindi area) is the project's default, at the thesis's 500 m MSL.
@@ -37,8 +38,6 @@ DEFAULT_LAT_DEG = 33.6
 DEFAULT_LON_DEG = 73.0
 DEFAULT_ALT_MSL_M = 500.0
 
-#: Surfaces of the model, in the order of :class:`TrimResult`'s fields.
-SURFACES = ("aileron", "elevator", "rudder")
 #: JSBSim's normalised channels that the servo inputs add (25 deg per unit; FGTrim drives
 #: aileron-cmd-norm, pitch-trim-cmd-norm, rudder-cmd-norm). Zeroed at hand-over.
 NORM_CHANNELS = ("fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/pitch-trim-cmd-norm",

@@ -51,8 +51,8 @@ import numpy as np
 from scipy import signal
 
 from harness.messages import AutopilotReference, NavState, SurfaceCommand
+from guidance.units import DEG2RAD
 
-DEG = math.pi / 180.0
 
 
 def _finite_tuple(owner: str, name: str, value) -> tuple[float, ...]:
@@ -258,7 +258,7 @@ def retuned_roll_loop() -> AttitudeLoopParams:
     """Roll loop retuned for the JSBSim YAK-54 at 50 Hz: the thesis's filter and lead, lag
     gain 0.5 instead of 1, Klag_φ = 0.5(s+1)/(s+0.1). With the 25 ms servo delay and the
     AHRS latency the thesis's gain leaves 1.4-4.0 dB of gain margin over 30-40 m/s; 0.5 gives
-    7.4-10 dB and 63-65° (``python3 -m harness.linear_model``; docs/inner_loops.md)."""
+    7.4-10 dB and 63-65° (``python3 -m harness.jsbsim.linear_model``; docs/inner_loops.md)."""
     thesis = thesis_roll_loop()
     return AttitudeLoopParams(filter=thesis.filter, lead=thesis.lead,
                               lag=ContinuousTF((0.5, 0.5), (1.0, 0.1)), surface_sign=1.0)
@@ -299,7 +299,7 @@ class AltitudeLoopParams:
     @property
     def rad_per_m(self) -> float:
         """Factor from altitude error in m to the lag/filter input (deg of θ per unit → rad)."""
-        return DEG / self.error_unit_m
+        return DEG2RAD / self.error_unit_m
 
 
 @dataclass(frozen=True, slots=True)
@@ -381,12 +381,12 @@ class InnerLoopParams:
     altitude: AltitudeLoopParams = field(default_factory=AltitudeLoopParams)
     yaw: YawLoopParams = field(default_factory=YawLoopParams)
     airspeed: AirspeedLoopParams = field(default_factory=AirspeedLoopParams)
-    phi_ref_max_rad: float = 35.0 * DEG
-    theta_ref_min_rad: float = -15.0 * DEG
-    theta_ref_max_rad: float = 20.0 * DEG
-    aileron_limit_rad: float = 25.0 * DEG
-    elevator_limit_rad: float = 25.0 * DEG
-    rudder_limit_rad: float = 25.0 * DEG
+    phi_ref_max_rad: float = 35.0 * DEG2RAD
+    theta_ref_min_rad: float = -15.0 * DEG2RAD
+    theta_ref_max_rad: float = 20.0 * DEG2RAD
+    aileron_limit_rad: float = 25.0 * DEG2RAD
+    elevator_limit_rad: float = 25.0 * DEG2RAD
+    rudder_limit_rad: float = 25.0 * DEG2RAD
 
     def __post_init__(self) -> None:
         for name in ("phi_ref_max_rad", "aileron_limit_rad", "elevator_limit_rad",
@@ -400,7 +400,7 @@ class InnerLoopParams:
 
 
 class TrimPoint(Protocol):
-    """What the autopilot reads of a trim result (``harness.airframe.TrimResult``)."""
+    """What the autopilot reads of a trim result (``harness.jsbsim.airframe.TrimResult``)."""
 
     aileron_rad: float
     elevator_rad: float

@@ -11,9 +11,11 @@ from dataclasses import dataclass
 
 from scipy.optimize import fsolve
 
-from harness.airframe import (DEFAULT_ALT_MSL_M, DEFAULT_LAT_DEG, TrimResult, new_fdm,
+from guidance.units import G0_M_S2
+
+from harness.jsbsim.airframe import (DEFAULT_ALT_MSL_M, DEFAULT_LAT_DEG, TrimResult, new_fdm,
                               trim_level)
-from harness.validation import appendix_a as ref
+from harness.jsbsim.validation import appendix_a as ref
 
 #: Thrust law of the model (aircraft/yak54/yak54.xml, README "Propulsion").
 THRUST_STATIC_N = 150.0
@@ -30,7 +32,7 @@ def isa_density_kg_m3(alt_m: float) -> float:
     r_earth = 6356766.0
     h = r_earth * alt_m / (r_earth + alt_m)          # geopotential altitude, m
     t = 288.15 - 0.0065 * h
-    p = 101325.0 * (t / 288.15) ** (9.80665 / (0.0065 * 287.05287))
+    p = 101325.0 * (t / 288.15) ** (G0_M_S2 / (0.0065 * 287.05287))
     return p / (287.05287 * t)
 
 

@@ -38,10 +38,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, NoReturn
 
-from harness.scenario import read_toml
+from harness.config.scenario import read_toml
 
 #: Folder of the sweep files shipped with the project.
-SWEEP_DIR = Path(__file__).resolve().parents[1] / "scenarios" / "sweeps"
+SWEEP_DIR = Path(__file__).resolve().parents[2] / "scenarios" / "sweeps"
 
 #: Statuses a run can end with: the runner's own, plus the sweep's for a run it had to stop.
 RUN_STATUSES = ("completed", "terminated", "interrupted", "error", "crashed", "timeout")
@@ -106,7 +106,7 @@ class Gate:
     ----------
     name : str
     metric : str
-        A key of ``metrics.json`` (see :mod:`harness.metrics`) or ``status``.
+        A key of ``metrics.json`` (see :mod:`harness.kpi`) or ``status``.
     reason : str
         Why the bound is what it is (required: a gate without a reason is rejected).
     max, min : float or None
@@ -364,15 +364,15 @@ def _grid(tab: Any, i: int, ctx: _Ctx) -> Grid:
 
 
 def _targets_bound(tab: Mapping, w: str, ctx: _Ctx, metric: str) -> float:
-    """``max_from_target``: reference + tolerance of a :mod:`harness.thesis_targets` target."""
-    from harness.thesis_targets import TARGETS
+    """``max_from_target``: reference + tolerance of a :mod:`harness.thesis.targets` target."""
+    from harness.thesis.targets import TARGETS
     sc = _str(tab["max_from_target"], f"{w}.max_from_target", ctx)
     for t in TARGETS:
         if t.scenario == sc and t.metric == metric:
             return t.reference() + t.tolerance
     have = sorted({f"{t.scenario}:{t.metric}" for t in TARGETS})
     ctx.fail(f"{w}.max_from_target", f"a scenario with a target for {metric!r} in "
-             f"harness/thesis_targets.py (have {', '.join(have)})", repr(sc))
+             f"harness/thesis/targets.py (have {', '.join(have)})", repr(sc))
 
 
 def _gate(tab: Any, i: int, ctx: _Ctx, metrics_known: set[str] | None) -> Gate:
@@ -385,7 +385,7 @@ def _gate(tab: Any, i: int, ctx: _Ctx, metrics_known: set[str] | None) -> Gate:
     name = _str(tab["name"], f"{w}.name", ctx)
     metric = _str(tab["metric"], f"{w}.metric", ctx)
     if metrics_known is not None and metric != "status" and metric not in metrics_known:
-        ctx.fail(f"{w}.metric", f"'status' or a metric of harness.metrics "
+        ctx.fail(f"{w}.metric", f"'status' or a metric of harness.kpi "
                  f"({', '.join(sorted(metrics_known))})", repr(metric))
     reason = _str(tab["reason"], f"{w}.reason", ctx)
     use_abs = tab.get("use_abs", False)
@@ -426,11 +426,11 @@ def _gate(tab: Any, i: int, ctx: _Ctx, metrics_known: set[str] | None) -> Gate:
 
 
 def known_metrics() -> set[str]:
-    """Every metric name :func:`harness.metrics.compute_metrics` can write (vertical included)."""
+    """Every metric name :func:`harness.kpi.compute_metrics` can write (vertical included)."""
     import numpy as np
     import pandas as pd
 
-    from harness.metrics import compute_metrics
+    from harness.kpi import compute_metrics
     t = np.arange(0.0, 3.0, 0.5)
     df = pd.DataFrame({"t_s": t, "ye_m": t, "chie_rad": t, "ze_m": t, "s1": t, "s2": t,
                        "phi_ref_rad": t, "theta_ref_rad": t})
@@ -864,7 +864,7 @@ def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
     plan = {"sweep": sw.name, "description": sw.description, "source": sw.source,
             "workers": n, "start_method": start_method, "run_timeout_s": sw.run_timeout_s,
             "gates": [asdict(g) for g in sw.gates], "runs": [r.to_json() for r in runs]}
-    from harness import logs
+    from harness.sim import logs
     plan["code_commit"] = logs.git_commit()
     logs.write_json(out / PLAN_FILE, plan)
     jobs = [(r.scenario, r.scenario_overrides, str(out / "runs" / r.run_id)) for r in runs]
@@ -964,5 +964,5 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-if __name__ == "__main__":   # python -m harness.sweep
+if __name__ == "__main__":   # python -m harness.batch.sweep
     sys.exit(main())

@@ -5,7 +5,7 @@
 Every scenario in ``scenarios/`` (chapters 4, 6 and 7) is flown, plus the variants the
 comparison needs (:data:`VARIANTS`: ``sim_vs_flight_straight`` again with Cy0 = 0), each in
 its own worker process (an ``FGFDMExec`` cannot be pickled, so each process builds its own).
-For each run the numbers the thesis states (:mod:`harness.thesis_targets`, the one place that
+For each run the numbers the thesis states (:mod:`harness.thesis.targets`, the one place that
 holds them and their tolerances) are put beside ours with the tolerance, the verdict and the
 known cause of a difference, and the run's figures are linked. ``DIR`` receives
 ``report.md``, ``report.html``, ``summary.json``, ``figures/`` (a small copy of each run's
@@ -35,8 +35,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from harness import thesis_targets as tt
-from harness.scenario import list_scenarios
+from harness.thesis import targets as tt
+from harness.config.scenario import list_scenarios
+from guidance.units import RAD2DEG
 
 #: Extra runs the comparison needs: (label, scenario, overrides, why).
 VARIANTS: tuple[tuple[str, str, dict, str], ...] = (
@@ -51,7 +52,6 @@ PUBLISH_FIGURES = ("ground_track.png", "errors.png", "vertical.png")
 #: Band of the ``converged`` outcome: |ye| at the end of the run below this, m (the 10 m band
 #: of the thesis's straight-path flights, section 6.4.1).
 CONVERGED_BAND_M = 10.0
-DEG = 180.0 / math.pi
 
 
 @dataclass(frozen=True)
@@ -113,7 +113,7 @@ def reach_point(t_s, ye_m, chie_rad, lam_per_m: float, s1_max: float = tt.REACH_
     if not len(hit):
         return None
     i = int(hit[0])
-    return float(t_s[i]), float(ye[i]), float(chi[i] * DEG)
+    return float(t_s[i]), float(ye[i]), float(chi[i] * RAD2DEG)
 
 
 def programme_metrics(df: pd.DataFrame, meta: Mapping[str, Any],
@@ -123,7 +123,7 @@ def programme_metrics(df: pd.DataFrame, meta: Mapping[str, Any],
     Parameters
     ----------
     df : DataFrame
-        Telemetry of the run (:mod:`harness.runner` columns).
+        Telemetry of the run (:mod:`harness.sim.runner` columns).
     meta : mapping
         run.json (the scenario as run).
     base : mapping, optional
@@ -141,7 +141,7 @@ def programme_metrics(df: pd.DataFrame, meta: Mapping[str, Any],
         ``steady_s_max``, ``max/min_theta_ref_deg``, ``max/min_phi_ref_deg`` and, with a GPS
         outage, ``gps_return_ye_m``, ``gps_return_ze_m``, ``ze_recovery_s``, ``ye_recovery_s``.
     """
-    from harness.metrics import engage_time_s, steady_window
+    from harness.kpi import engage_time_s, steady_window
     out: dict[str, float] = dict(base or {})
     sc = meta.get("scenario", {})
     law = sc.get("guidance", {}).get("law", "")
@@ -156,7 +156,7 @@ def programme_metrics(df: pd.DataFrame, meta: Mapping[str, Any],
     chi_u = np.unwrap(e["chie_rad"].to_numpy(dtype=float))
     out["vg_min_m_s"] = _finite_min(e["vg_m_s"])
     out["vg_max_m_s"] = _finite_max(e["vg_m_s"])
-    out["max_chie_deg"] = _finite_max(np.abs(chi_u)) * DEG
+    out["max_chie_deg"] = _finite_max(np.abs(chi_u)) * RAD2DEG
     out["converged"] = 1.0 if abs(ye[-1]) < CONVERGED_BAND_M else 0.0
     win = sc.get("metrics", {}).get("steady_window_s")
     st = steady_window(df, win)
@@ -173,7 +173,7 @@ def programme_metrics(df: pd.DataFrame, meta: Mapping[str, Any],
     if law == "smc_piecewise":
         lim = float(params.get("ye_lim_m", 400.0))
         cross = np.flatnonzero(ye >= -lim)
-        out["chie_at_ye_m400_deg"] = (float(chi_u[cross[0]] * DEG)
+        out["chie_at_ye_m400_deg"] = (float(chi_u[cross[0]] * RAD2DEG)
                                       if ye[0] < -lim and len(cross) else nan)
     if law == "smc_3d":
         out.update(_metrics_3d(e, t, legs, sc))
@@ -186,7 +186,7 @@ def _metrics_3d(e: pd.DataFrame, t: np.ndarray, legs: np.ndarray,
     ze = e["ze_m"].to_numpy(dtype=float)
     pos = np.maximum(np.abs(ye), np.abs(ze))
     ang = np.maximum(np.abs(e["chie_rad"].to_numpy(dtype=float)),
-                     np.abs(e["gammae_rad"].to_numpy(dtype=float))) * DEG
+                     np.abs(e["gammae_rad"].to_numpy(dtype=float))) * RAD2DEG
     sm = np.maximum(np.abs(e["s1"].to_numpy(dtype=float)), np.abs(e["s2"].to_numpy(dtype=float)))
     out: dict[str, float] = {}
     outages = sc.get("sensors", {}).get("gps", {}).get("outages_s", [])
@@ -223,8 +223,8 @@ def _metrics_3d(e: pd.DataFrame, t: np.ndarray, legs: np.ndarray,
     out["steady_pos_err_m"] = _finite_max(pos[steady]) if steady.any() else math.nan
     out["steady_angle_err_deg"] = _finite_max(ang[steady]) if steady.any() else math.nan
     out["steady_s_max"] = _finite_max(sm[steady]) if steady.any() else math.nan
-    th = e["theta_ref_rad"].to_numpy(dtype=float) * DEG
-    ph = e["phi_ref_rad"].to_numpy(dtype=float) * DEG
+    th = e["theta_ref_rad"].to_numpy(dtype=float) * RAD2DEG
+    ph = e["phi_ref_rad"].to_numpy(dtype=float) * RAD2DEG
     out["max_theta_ref_deg"], out["min_theta_ref_deg"] = _finite_max(th), _finite_min(th)
     out["max_phi_ref_deg"], out["min_phi_ref_deg"] = _finite_max(ph), _finite_min(ph)
     return out
@@ -490,7 +490,7 @@ def write_report(records: Sequence[Mapping[str, Any]], out_dir: str | Path,
     rows = compare(records)
     orders = compare_orderings(records)
     cy0 = cy0_effect(records)
-    from harness.logs import git_commit
+    from harness.sim.logs import git_commit
     commit = git_commit()
     summary_rows = []
     totals = {"pass": 0, "differs": 0, "FAIL": 0, "reported": 0}
@@ -521,7 +521,7 @@ def write_report(records: Sequence[Mapping[str, Any]], out_dir: str | Path,
     intro = (f"Generated by `thesis-report` from commit `{commit}`; {len(records)} runs"
              + (f", {wall_time_s:.0f} s wall time" if math.isfinite(wall_time_s) else "")
              + ". Numbers, tolerances and the causes of known differences are stated once, in "
-             "`harness/thesis_targets.py`; a verdict is `pass` (within tolerance of the "
+             "`harness/thesis/targets.py`; a verdict is `pass` (within tolerance of the "
              "thesis), `differs: <cause>` (a known difference: checked against the "
              "independent value when there is one), `reported` (the thesis's number belongs "
              "to something our scenario cannot share) or `FAIL`.")

@@ -21,9 +21,9 @@ from dataclasses import dataclass
 import jsbsim
 import numpy as np
 
-from harness.airframe import DEFAULT_ALT_MSL_M, FT_M, new_fdm, trim_level
-from harness.validation import appendix_a as ref
-from harness.validation.trim import (PITCH_SPEED_M_S, THRUST_STATIC_N, hand_trim,
+from harness.jsbsim.airframe import DEFAULT_ALT_MSL_M, FT_M, new_fdm, trim_level
+from harness.jsbsim.validation import appendix_a as ref
+from harness.jsbsim.validation.trim import (PITCH_SPEED_M_S, THRUST_STATIC_N, hand_trim,
                                      isa_density_kg_m3, normal_gravity_m_s2)
 
 MODE_NAMES = ("short period", "phugoid", "roll", "Dutch roll", "spiral")

@@ -37,7 +37,8 @@ from collections import deque
 from dataclasses import dataclass
 
 from harness.messages import NavState
-from harness.sensors import DEG, TIME_EPS_S, SensorSuite, latlon_scale_m
+from guidance.units import DEG2RAD
+from harness.fcc.sensors import TIME_EPS_S, SensorSuite, latlon_scale_m
 
 ALTITUDE_SOURCES = ("altimeter", "gps")
 
@@ -192,8 +193,8 @@ class Navigator:
         if self._anchor is not None:
             lat0, lon0, alt0, n0, e0, d0 = self._anchor
             r_lat, r_lon = self._anchor_scale
-            lat = lat0 + (disp[0] - n0) / r_lat / DEG
-            lon = lon0 + (disp[1] - e0) / r_lon / DEG
+            lat = lat0 + (disp[0] - n0) / r_lat / DEG2RAD
+            lon = lon0 + (disp[1] - e0) / r_lon / DEG2RAD
             gps_alt = alt0 - (disp[2] - d0)
         else:
             lat = lon = gps_alt = nan

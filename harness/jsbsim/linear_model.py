@@ -1,6 +1,6 @@
 """Linear models of the JSBSim YAK-54 for inner-loop design and checking.
 
-:func:`linearise` trims a throw-away JSBSim instance with :func:`harness.airframe.trim_level`
+:func:`linearise` trims a throw-away JSBSim instance with :func:`harness.jsbsim.airframe.trim_level`
 and takes the state matrix A from :class:`jsbsim.FGLinearization`. The input matrix is
 taken per **surface position** instead of JSBSim's normalised commands: on this model every
 command passes through the HS-5645MG servo chain (second-order filter, 25 ms delay line), so
@@ -27,9 +27,9 @@ import jsbsim
 import numpy as np
 from scipy import linalg, optimize
 
-from harness import airframe
+from guidance.units import DEG2RAD, FT_M, RAD2DEG
+from harness.jsbsim import airframe
 
-FT_M = airframe.FT_M
 STATE_NAMES = ("V_m_s", "alpha_rad", "theta_rad", "q_rad_s", "beta_rad", "phi_rad", "p_rad_s",
                "psi_rad", "r_rad_s", "h_m")
 INPUT_NAMES = ("aileron_rad", "elevator_rad", "rudder_rad", "throttle_norm")
@@ -38,7 +38,7 @@ _JSBSIM_STATES = ("Vt", "Alpha", "Theta", "Q", "Beta", "Phi", "P", "Psi", "R", "
 
 #: Surface perturbation for the central differences, rad (0.5°: well above the servo's
 #: ±0.1° dead zone, small enough for the aerodynamics, which are linear in δ here).
-SURFACE_STEP_RAD = 0.5 * math.pi / 180.0
+SURFACE_STEP_RAD = 0.5 * DEG2RAD
 THROTTLE_STEP = 0.05
 #: Frozen-state FCS frames for the servo to settle on a perturbed command (1.5 s, as the
 #: trim hand-over uses).
@@ -58,7 +58,7 @@ class LinearModel:
     ----------
     A : ndarray (10, 10)
     B : ndarray (10, 4)
-    trim : harness.airframe.TrimResult
+    trim : harness.jsbsim.airframe.TrimResult
     B_fglin_elevator : ndarray (10,)
         FGLinearization's own elevator column converted per rad (a cross-check).
     """
@@ -156,7 +156,7 @@ def linearise(tas_m_s: float = 35.0, alt_msl_m: float = airframe.DEFAULT_ALT_MSL
         if n in ("theta_rad", "phi_rad", "psi_rad", "h_m"):
             B[i, :] = 0.0
     u_names = list(lin.u_names)
-    de_norm_rad = 25.0 * math.pi / 180.0   # servo input per unit of elevator-cmd-norm
+    de_norm_rad = 25.0 * DEG2RAD   # servo input per unit of elevator-cmd-norm
     b_de = b_js[idx, u_names.index("DeCmd")] * scale / de_norm_rad
     return LinearModel(A=A, B=B, trim=trim, B_fglin_elevator=b_de)
 
@@ -299,7 +299,7 @@ def discretise_zoh(A: np.ndarray, B: np.ndarray, dt_s: float) -> tuple[np.ndarra
 # The autopilot's loops on a linear model
 # ---------------------------------------------------------------------------------------
 
-#: Measurement delays of the default sensors (harness.sensors): AHRS 10 ms, altimeter 50 ms,
+#: Measurement delays of the default sensors (harness.fcc.sensors): AHRS 10 ms, altimeter 50 ms,
 #: airspeed 20 ms.
 AHRS_LATENCY_S = 0.01
 ALTIMETER_LATENCY_S = 0.05
@@ -312,7 +312,7 @@ def attitude_loop(model: LinearModel, loop, out: str, inp: str, dt_s: float,
 
     Parameters
     ----------
-    loop : harness.inner_loops.AttitudeLoopParams
+    loop : harness.fcc.autopilot.AttitudeLoopParams
     out, inp : str
         State and input names (``"phi_rad"``/``"aileron_rad"`` or ``"theta_rad"``/
         ``"elevator_rad"``).
@@ -323,7 +323,7 @@ def attitude_loop(model: LinearModel, loop, out: str, inp: str, dt_s: float,
         Loop transfer broken at the servo command, reference→attitude, and
         reference→surface command.
     """
-    from harness.inner_loops import DiscreteFilter
+    from harness.fcc.autopilot import DiscreteFilter
     f = DiscreteFilter.from_continuous(loop.filter, dt_s)
     lead = DiscreteFilter.from_continuous(loop.lead, dt_s)
     lag = DiscreteFilter.from_continuous(loop.lag, dt_s)
@@ -347,7 +347,7 @@ def attitude_loop(model: LinearModel, loop, out: str, inp: str, dt_s: float,
 def altitude_loop(model: LinearModel, params, inner_dt_s: float, outer_dt_s: float,
                   sensor_delay_s: float = ALTIMETER_LATENCY_S):
     """Loop transfer of the altitude loop around the closed pitch loop, broken at h."""
-    from harness.inner_loops import DiscreteFilter
+    from harness.fcc.autopilot import DiscreteFilter
     a = params.altitude
     f = DiscreteFilter.from_continuous(a.filter, outer_dt_s)
     lag = DiscreteFilter.from_continuous(a.lag, outer_dt_s)
@@ -411,7 +411,7 @@ def nonlinear_step(params, channel: str, step: float, duration_s: float = 8.0,
                    tas_m_s: float = 35.0, alt_msl_m: float = airframe.DEFAULT_ALT_MSL_M,
                    base_dt_s: float = 0.005, inner_dt_s: float = 0.02,
                    outer_dt_s: float = 0.1, sensor_delay_s: float = AHRS_LATENCY_S) -> StepRun:
-    """Trim the YAK-54, hand over to the :class:`~harness.inner_loops.Autopilot`, step one
+    """Trim the YAK-54, hand over to the :class:`~harness.fcc.autopilot.Autopilot`, step one
     reference at t = 0 and fly ``duration_s`` on the nonlinear JSBSim model.
 
     The autopilot reads the truth delayed by ``sensor_delay_s`` (the AHRS latency; no noise),
@@ -420,8 +420,8 @@ def nonlinear_step(params, channel: str, step: float, duration_s: float = 8.0,
     m/s). Throttle is held at trim except in the airspeed step; the altitude loop holds the
     trim altitude except in the pitch step.
     """
-    from harness.inner_loops import Autopilot
-    from harness.jsbsim_io import JSBSimIO
+    from harness.fcc.autopilot import Autopilot
+    from harness.jsbsim.adapter import JSBSimIO
     from harness.messages import AutopilotReference, NavState
 
     if channel not in ("roll", "pitch", "altitude", "airspeed"):
@@ -500,7 +500,7 @@ def main(argv=None) -> int:
 
     from dataclasses import replace
 
-    from harness.inner_loops import InnerLoopParams, thesis_pitch_loop, thesis_roll_loop
+    from harness.fcc.autopilot import InnerLoopParams, thesis_pitch_loop, thesis_roll_loop
 
     ap = argparse.ArgumentParser(description=main.__doc__)
     ap.add_argument("--figures", type=Path, default=airframe.ROOT / "docs" / "inner_loops")
@@ -509,7 +509,7 @@ def main(argv=None) -> int:
 
     new = InnerLoopParams()
     old = replace(new, roll=thesis_roll_loop(), pitch=thesis_pitch_loop())
-    steps = {"roll": (20 * math.pi / 180, 8.0), "pitch": (3 * math.pi / 180, 8.0),
+    steps = {"roll": (20 * DEG2RAD, 8.0), "pitch": (3 * DEG2RAD, 8.0),
              "altitude": (20.0, 40.0), "airspeed": (3.0, 40.0)}
     print("| TAS m/s | loop | gains | GM dB (at rad/s) | PM deg (at rad/s) | rise 10-90 % s "
           "| overshoot % | final/step |")
@@ -546,7 +546,7 @@ def main(argv=None) -> int:
 
     # Figures: nonlinear steps, old vs new roll; pitch, altitude, airspeed.
     fig, axes = plt.subplots(2, 2, figsize=(10, 7))
-    scale = {"roll": 180 / math.pi, "pitch": 180 / math.pi, "altitude": 1.0, "airspeed": 1.0}
+    scale = {"roll": RAD2DEG, "pitch": RAD2DEG, "altitude": 1.0, "airspeed": 1.0}
     unit = {"roll": "φ − φ0, deg", "pitch": "θ − θ0, deg", "altitude": "h − h0, m",
             "airspeed": "V − V0, m/s"}
     for ax, loop in zip(axes.ravel(), ("roll", "pitch", "altitude", "airspeed")):

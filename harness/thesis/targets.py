@@ -1,7 +1,7 @@
 """The thesis's flight numbers that our runs are compared with, and the tolerances, with reasons.
 
 One place for every comparison with the thesis (extend it for the whole programme). Each
-:class:`Target` names a scenario, a metric of :mod:`harness.metrics`, the thesis's value and
+:class:`Target` names a scenario, a metric of :mod:`harness.kpi`, the thesis's value and
 where it is printed, the tolerance and why that tolerance. Where our result differs from the
 thesis and we know why, the target says so (``reproduced=False``), gives the cause and an
 independent value that our result is checked against instead; the thesis number is still
@@ -20,7 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-G_M_S2 = 9.80665
+from guidance.units import G0_M_S2
+
 
 #: |s1| the thesis designs the straight law to keep near the origin (section 6.3.3, "sliding
 #: accuracy of 0.1"); used to bound how far a real run's φ_ref can sit above the on-surface one.
@@ -50,7 +51,7 @@ def on_surface_roll_peak(c1: float, c2_per_m: float, k: float, eps: float, vg_m_
     y = np.linspace(0.5, 1000.0, 200_000)
     chie = -c1 * np.arctan(c2_per_m * y) - s1_dev
     s1 = chie + c1 * np.arctan(c2_per_m * y)
-    u = (-c1 * c2_per_m / (1.0 + (c2_per_m * y) ** 2) * vg_m_s ** 2 / G_M_S2 * np.sin(chie)
+    u = (-c1 * c2_per_m / (1.0 + (c2_per_m * y) ** 2) * vg_m_s ** 2 / G0_M_S2 * np.sin(chie)
          - k * s1 / (np.abs(s1) + eps))
     i = int(np.argmax(u))
     band = y[u >= 0.98 * u[i]]
@@ -198,7 +199,7 @@ TARGETS: tuple[Target, ...] = (
 # ============================================================================================
 # The whole flight-test programme (chapters 4, 6 and 7): numbers, tolerances, reasons.
 # Metrics that metrics.json does not carry (reach points, recovery times, ...) are computed by
-# harness.report.programme_metrics from the telemetry; their names are defined there.
+# harness.thesis.report.programme_metrics from the telemetry; their names are defined there.
 # ============================================================================================
 
 #: Reading precision of a time the thesis gives as "~X s" off a figure, s.
@@ -249,7 +250,7 @@ def circle_offset_no_ff_m(radius_m: float, vg_m_s: float, c1: float, c2_per_m: f
 
     def gap(y):
         s = c1 * math.atan(c2_per_m * y)
-        return k * s / (s + eps) - vg_m_s ** 2 / (G_M_S2 * (radius_m + y))
+        return k * s / (s + eps) - vg_m_s ** 2 / (G0_M_S2 * (radius_m + y))
     hi = 20.0 * radius_m
     if gap(hi) < 0.0:
         return math.nan
