@@ -13,13 +13,15 @@ from __future__ import annotations
 
 import math
 import tomllib
-import types
-import typing
-from dataclasses import MISSING, dataclass, field, fields, is_dataclass, replace
+from collections.abc import Mapping
+from dataclasses import MISSING, dataclass, field, fields
 from pathlib import Path
 from typing import Any, Literal
-from collections.abc import Mapping
 
+from harness.config.engine import (ConfigError, Ctx, apply_overrides, build, check, ffinite,
+                                   finite, fnonneg, fpos, frange, nonneg, read_toml,
+                                   to_plain)
+from harness.config import engine
 from harness.fcc.autopilot import InnerLoopParams
 from harness.fcc.navigation import NavParams
 from harness.fcc.sensors import SensorParams
@@ -28,44 +30,8 @@ from harness.fcc.sensors import SensorParams
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 
 
-class ScenarioError(ValueError):
+class ScenarioError(ConfigError):
     """A scenario file or override is invalid; the message names file, field and expectation."""
-
-
-def _check(pred, expected: str) -> dict:
-    """Field metadata: a predicate on the converted value and a description of what it wants."""
-    return {"check": pred, "expected": expected}
-
-
-def _positive(v) -> bool:
-    return v > 0
-
-
-def _nonneg(v) -> bool:
-    return v >= 0
-
-
-def _finite(v) -> bool:
-    return math.isfinite(v)
-
-
-def _fpos(default=MISSING, **kw):
-    return field(default=default, metadata=_check(lambda v: math.isfinite(v) and v > 0,
-                                                   "a finite number > 0"), **kw)
-
-
-def _fnonneg(default=MISSING):
-    return field(default=default, metadata=_check(lambda v: math.isfinite(v) and v >= 0,
-                                                   "a finite number >= 0"))
-
-
-def _ffinite(default=MISSING):
-    return field(default=default, metadata=_check(_finite, "a finite number"))
-
-
-def _frange(lo: float, hi: float, default=MISSING):
-    return field(default=default, metadata=_check(lambda v: lo <= v <= hi,
-                                                   f"a number in [{lo}, {hi}]"))
 
 
 # --------------------------------------------------------------------------------------------
@@ -91,12 +57,12 @@ class SimConfig:
         on the trimmed course.
     """
 
-    dt_s: float = field(default=0.005, metadata=_check(lambda v: 1e-4 <= v <= 0.05,
+    dt_s: float = field(default=0.005, metadata=check(lambda v: 1e-4 <= v <= 0.05,
                                                          "a time step in [0.0001, 0.05] s"))
-    duration_s: float = _fpos(60.0)
-    seed: int = field(default=0, metadata=_check(lambda v: 0 <= v < 2**63,
+    duration_s: float = fpos(60.0)
+    seed: int = field(default=0, metadata=check(lambda v: 0 <= v < 2**63,
                                                   "an integer in [0, 2**63)"))
-    guidance_delay_s: float = _fnonneg(0.0)
+    guidance_delay_s: float = fnonneg(0.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -117,29 +83,29 @@ class RatesConfig:
         TELMS() data-logger rate (Table 7: 50 Hz): one telemetry row per tick at this rate.
     """
 
-    lateral_guidance_hz: float = _fpos(4.0)
-    longitudinal_guidance_hz: float = _fpos(10.0)
-    inner_loop_hz: float = _fpos(50.0)
-    telemetry_hz: float = _fpos(50.0)
+    lateral_guidance_hz: float = fpos(4.0)
+    longitudinal_guidance_hz: float = fpos(10.0)
+    inner_loop_hz: float = fpos(50.0)
+    telemetry_hz: float = fpos(50.0)
 
 
 @dataclass(frozen=True, kw_only=True)
 class WaypointSpec:
     """A waypoint in the mission's local frame: metres north/east of the origin, MSL altitude."""
 
-    north_m: float = _ffinite()
-    east_m: float = _ffinite()
-    alt_msl_m: float = _ffinite()
+    north_m: float = ffinite()
+    east_m: float = ffinite()
+    alt_msl_m: float = ffinite()
 
 
 @dataclass(frozen=True, kw_only=True)
 class LoiterSpec:
     """A loiter circle flown after the last waypoint (or alone when there are no waypoints)."""
 
-    center_north_m: float = _ffinite()
-    center_east_m: float = _ffinite()
-    radius_m: float = _fpos()
-    alt_msl_m: float = _ffinite()
+    center_north_m: float = ffinite()
+    center_east_m: float = ffinite()
+    radius_m: float = fpos()
+    alt_msl_m: float = ffinite()
     clockwise: bool = True
 
 
@@ -170,15 +136,15 @@ class MissionConfig:
         thesis's chapter-4 simulation carried χe so (section 4.2.2, χe ≈ 209°).
     """
 
-    origin_lat_deg: float = _frange(-89.0, 89.0)
-    origin_lon_deg: float = _frange(-180.0, 180.0)
-    ground_alt_msl_m: float = field(default=0.0, metadata=_check(
+    origin_lat_deg: float = frange(-89.0, 89.0)
+    origin_lon_deg: float = frange(-180.0, 180.0)
+    ground_alt_msl_m: float = field(default=0.0, metadata=check(
         lambda v: -500.0 <= v <= 9000.0, "a terrain elevation in [-500, 9000] m"))
     waypoints: tuple[WaypointSpec, ...] = ()
     loiter: LoiterSpec | None = None
-    leg_switch_distance_m: float | None = field(default=None, metadata=_check(
-        _nonneg, "a distance >= 0 m"))
-    turn_radius_m: float | None = field(default=None, metadata=_check(
+    leg_switch_distance_m: float | None = field(default=None, metadata=check(
+        nonneg, "a distance >= 0 m"))
+    turn_radius_m: float | None = field(default=None, metadata=check(
         lambda v: math.isfinite(v) and v > 0, "a turn radius > 0 m"))
     closed: bool = False
     continuous_course_error: bool = False
@@ -221,14 +187,14 @@ class InitialConfig:
         Flight-path angle to trim at, rad (file: ``gamma_deg`` or ``gamma_rad``).
     """
 
-    along_track_m: float = _ffinite(0.0)
-    ye_m: float = _ffinite(0.0)
-    chie_rad: float | None = field(default=None, metadata=_check(
+    along_track_m: float = ffinite(0.0)
+    ye_m: float = ffinite(0.0)
+    chie_rad: float | None = field(default=None, metadata=check(
         lambda v: -math.pi <= v <= math.pi, "a course error in [-pi, pi] rad ([-180, 180] deg)"))
     chie_on_sliding_surface: bool = False
-    tas_m_s: float = _frange(10.0, 80.0, 35.0)
-    alt_msl_m: float | None = field(default=None, metadata=_check(_finite, "a finite altitude"))
-    gamma_rad: float = _frange(-0.35, 0.35, 0.0)
+    tas_m_s: float = frange(10.0, 80.0, 35.0)
+    alt_msl_m: float | None = field(default=None, metadata=check(finite, "a finite altitude"))
+    gamma_rad: float = frange(-0.35, 0.35, 0.0)
 
     def _validate(self, err) -> None:
         if (self.chie_rad is None) == (not self.chie_on_sliding_surface):
@@ -252,9 +218,9 @@ class GuidanceConfig:
         ``phi_ref_limit_deg``; the thesis flew ±35°, section 6.3.2).
     """
 
-    law: str = field(default=MISSING, metadata=_check(lambda v: len(v) > 0, "a law name"))
+    law: str = field(default=MISSING, metadata=check(lambda v: len(v) > 0, "a law name"))
     params: Mapping[str, Any] = field(default_factory=dict)
-    phi_ref_limit_rad: float = field(default=math.radians(35.0), metadata=_check(
+    phi_ref_limit_rad: float = field(default=math.radians(35.0), metadata=check(
         lambda v: 0 < v <= math.radians(60.0), "a limit in (0, 60] deg"))
 
 
@@ -262,8 +228,8 @@ class GuidanceConfig:
 class TasStep:
     """A change of the throttle loop's airspeed reference at ``start_s`` (s after trim)."""
 
-    start_s: float = _fnonneg()
-    tas_m_s: float = _frange(10.0, 80.0)
+    start_s: float = fnonneg()
+    tas_m_s: float = frange(10.0, 80.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -289,9 +255,9 @@ class AutopilotConfig:
     """
 
     throttle_mode: Literal["fixed", "airspeed"] = "fixed"
-    throttle_fixed: float | None = field(default=None, metadata=_check(
+    throttle_fixed: float | None = field(default=None, metadata=check(
         lambda v: 0.0 <= v <= 1.0, "a throttle in [0, 1]"))
-    tas_ref_m_s: float | None = field(default=None, metadata=_check(
+    tas_ref_m_s: float | None = field(default=None, metadata=check(
         lambda v: 10.0 <= v <= 80.0, "an airspeed in [10, 80] m/s"))
     loops: InnerLoopParams = field(default_factory=InnerLoopParams)
     tas_schedule: tuple[TasStep, ...] = ()
@@ -316,9 +282,9 @@ class TurbulenceSpec:
     """
 
     model: Literal["none", "milspec", "tustin"] = "none"
-    severity: int = field(default=3, metadata=_check(lambda v: 0 <= v <= 7,
+    severity: int = field(default=3, metadata=check(lambda v: 0 <= v <= 7,
                                                       "an integer severity in 0..7"))
-    wind_at_20ft_m_s: float = _fnonneg(0.0)
+    wind_at_20ft_m_s: float = fnonneg(0.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -337,14 +303,14 @@ class GustSpec:
         Direction (normalised by JSBSim), NED.
     """
 
-    start_s: float = _fnonneg()
-    rise_s: float = _fnonneg(1.0)
-    steady_s: float = _fnonneg(1.0)
-    fall_s: float = _fnonneg(1.0)
-    magnitude_m_s: float = _fnonneg()
-    north: float = _ffinite(0.0)
-    east: float = _ffinite(0.0)
-    down: float = _ffinite(0.0)
+    start_s: float = fnonneg()
+    rise_s: float = fnonneg(1.0)
+    steady_s: float = fnonneg(1.0)
+    fall_s: float = fnonneg(1.0)
+    magnitude_m_s: float = fnonneg()
+    north: float = ffinite(0.0)
+    east: float = ffinite(0.0)
+    down: float = ffinite(0.0)
 
     def _validate(self, err) -> None:
         if self.north == self.east == self.down == 0.0:
@@ -364,9 +330,9 @@ class DisturbancesConfig:
     gusts : tuple of GustSpec
     """
 
-    wind_n_m_s: float = _ffinite(0.0)
-    wind_e_m_s: float = _ffinite(0.0)
-    wind_d_m_s: float = _ffinite(0.0)
+    wind_n_m_s: float = ffinite(0.0)
+    wind_e_m_s: float = ffinite(0.0)
+    wind_d_m_s: float = ffinite(0.0)
     turbulence: TurbulenceSpec = TurbulenceSpec()
     gusts: tuple[GustSpec, ...] = ()
 
@@ -375,12 +341,12 @@ class DisturbancesConfig:
 class AeroFactorsSpec:
     """Multiplicative uncertainty on each aerodynamic coefficient (1 = nominal)."""
 
-    CL: float = _frange(0.0, 3.0, 1.0)
-    CD: float = _frange(0.0, 3.0, 1.0)
-    CY: float = _frange(0.0, 3.0, 1.0)
-    Cl: float = _frange(0.0, 3.0, 1.0)
-    Cm: float = _frange(0.0, 3.0, 1.0)
-    Cn: float = _frange(0.0, 3.0, 1.0)
+    CL: float = frange(0.0, 3.0, 1.0)
+    CD: float = frange(0.0, 3.0, 1.0)
+    CY: float = frange(0.0, 3.0, 1.0)
+    Cl: float = frange(0.0, 3.0, 1.0)
+    Cm: float = frange(0.0, 3.0, 1.0)
+    Cn: float = frange(0.0, 3.0, 1.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -400,7 +366,7 @@ class ActuatorFaultSpec:
 
     surface: Literal["aileron", "elevator", "rudder"] = "aileron"
     mode: Literal["stuck", "hardover", "zero"] = "stuck"
-    start_s: float = _fnonneg()
+    start_s: float = fnonneg()
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -419,9 +385,9 @@ class FaultsConfig:
     actuators : tuple of ActuatorFaultSpec
     """
 
-    cy0: float = _frange(-0.2, 0.2, 0.0)
-    mass_delta_kg: float = _frange(-5.0, 10.0, 0.0)
-    cg_shift_x_m: float = _frange(-0.5, 0.5, 0.0)
+    cy0: float = frange(-0.2, 0.2, 0.0)
+    mass_delta_kg: float = frange(-5.0, 10.0, 0.0)
+    cg_shift_x_m: float = frange(-0.5, 0.5, 0.0)
     aero_factors: AeroFactorsSpec = AeroFactorsSpec()
     actuators: tuple[ActuatorFaultSpec, ...] = ()
 
@@ -442,11 +408,11 @@ class LimitsConfig:
         Ground impact: height above the terrain below this, m.
     """
 
-    ye_max_m: float = _fpos(5000.0)
-    alpha_max_rad: float = _frange(0.05, 1.0, math.radians(20.0))
-    nz_max_g: float = _frange(1.0, 20.0, 4.0)
-    nz_min_g: float = _frange(-10.0, 1.0, -2.0)
-    alt_min_agl_m: float = _frange(0.0, 1000.0, 0.0)
+    ye_max_m: float = fpos(5000.0)
+    alpha_max_rad: float = frange(0.05, 1.0, math.radians(20.0))
+    nz_max_g: float = frange(1.0, 20.0, 4.0)
+    nz_min_g: float = frange(-10.0, 1.0, -2.0)
+    alt_min_agl_m: float = frange(0.0, 1000.0, 0.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -461,7 +427,7 @@ class MetricsConfig:
         [start, end] of the steady-state window, s of run time; None is the last third.
     """
 
-    settle_threshold_m: float = _fpos(10.0)
+    settle_threshold_m: float = fpos(10.0)
     steady_window_s: tuple[float, float] | None = None
 
     def _validate(self, err) -> None:
@@ -474,7 +440,7 @@ class MetricsConfig:
 class Scenario:
     """One scenario file, validated. ``source`` is the file it came from (not a TOML key)."""
 
-    name: str = field(default=MISSING, metadata=_check(
+    name: str = field(default=MISSING, metadata=check(
         lambda v: v.replace("_", "").replace("-", "").isalnum(),
         "a name of letters, digits, '_' and '-'"))
     description: str = ""
@@ -557,223 +523,9 @@ def initial_course_error_rad(sc: Scenario) -> float:
 # Loader
 # --------------------------------------------------------------------------------------------
 
-#: Fields written in degrees in the file and stored in radians: file key -> dataclass field.
-_DEG_ALIASES = {
-    "chie_deg": "chie_rad",
-    "gamma_deg": "gamma_rad",
-    "phi_ref_limit_deg": "phi_ref_limit_rad",
-    "theta_ref_min_deg": "theta_ref_min_rad",
-    "theta_ref_max_deg": "theta_ref_max_rad",
-    "alpha_max_deg": "alpha_max_rad",
-    "attitude_noise_std_deg": "attitude_noise_std_rad",
-    "heading_noise_std_deg": "heading_noise_std_rad",
-    "rate_noise_std_deg_s": "rate_noise_std_rad_s",
-    "attitude_bias_deg": "attitude_bias_rad",
-    "rate_bias_deg_s": "rate_bias_rad_s",
-    "attitude_quantum_deg": "attitude_quantum_rad",
-    "rate_quantum_deg_s": "rate_quantum_rad_s",
-}
-
-
-class _Ctx:
-    def __init__(self, file: str):
-        self.file = file
-
-    def fail(self, path: str, expected: str, got: str) -> typing.NoReturn:
-        raise ScenarioError(f"{self.file}: field '{path}': expected {expected}, got {got}")
-
-
-def _describe(v: Any) -> str:
-    return f"{type(v).__name__} {v!r}"
-
-
-def _convert(tp: Any, raw: Any, path: str, ctx: _Ctx, base: Any = None) -> Any:
-    """Convert one raw TOML value to the annotated type, or fail naming the field."""
-    origin = typing.get_origin(tp)
-    args = typing.get_args(tp)
-    if origin in (typing.Union, types.UnionType):
-        inner = [a for a in args if a is not type(None)]
-        if raw is None:
-            return None
-        if len(inner) == 1:
-            return _convert(inner[0], raw, path, ctx, base)
-        for alt in inner:      # the first alternative that accepts the value
-            try:
-                return _convert(alt, raw, path, ctx, base)
-            except ScenarioError:
-                continue
-        ctx.fail(path, " or ".join(getattr(a, "__name__", str(a)) for a in inner), _describe(raw))
-    if origin is Literal:
-        if raw not in args:
-            ctx.fail(path, "one of " + ", ".join(repr(a) for a in args), _describe(raw))
-        return raw
-    if origin is tuple:
-        if not isinstance(raw, list):
-            ctx.fail(path, "an array", _describe(raw))
-        if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_convert(args[0], r, f"{path}.{i}", ctx) for i, r in enumerate(raw))
-        if len(raw) != len(args):
-            ctx.fail(path, f"an array of {len(args)} values", f"{len(raw)} values")
-        return tuple(_convert(a, r, f"{path}.{i}", ctx) for i, (a, r) in enumerate(zip(args, raw)))
-    if origin in (Mapping, dict):
-        if not isinstance(raw, dict):
-            ctx.fail(path, "a table", _describe(raw))
-        for k, v in raw.items():
-            if isinstance(v, (dict, list)) or not isinstance(v, (int, float, bool, str)):
-                ctx.fail(f"{path}.{k}", "a number, boolean or string", _describe(v))
-            if isinstance(v, float) and not math.isfinite(v):
-                ctx.fail(f"{path}.{k}", "a finite number", repr(v))
-        return dict(raw)
-    if is_dataclass(tp):
-        if not isinstance(raw, dict):
-            ctx.fail(path, f"a table ([{path}])", _describe(raw))
-        return _build(tp, raw, path, ctx, base)
-    if tp is float:
-        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
-            ctx.fail(path, "a number", _describe(raw))
-        return float(raw)
-    if tp is int:
-        if isinstance(raw, bool) or not isinstance(raw, int):
-            ctx.fail(path, "an integer", _describe(raw))
-        return raw
-    if tp is bool:
-        if not isinstance(raw, bool):
-            ctx.fail(path, "true or false", _describe(raw))
-        return raw
-    if tp is str:
-        if not isinstance(raw, str):
-            ctx.fail(path, "a string", _describe(raw))
-        return raw
-    raise TypeError(f"schema type {tp!r} not handled")  # a bug in this module, not in a file
-
-
-def _build(cls: type, raw: dict, prefix: str, ctx: _Ctx, base: Any = None) -> Any:
-    """Build dataclass ``cls`` from table ``raw``, validating every key.
-
-    Keys the table does not give take their value from ``base`` (the default instance of a
-    nested table) when there is one, else from the field's default.
-    """
-    hints = typing.get_type_hints(cls)
-    flds = {f.name: f for f in fields(cls)}
-    raw = dict(raw)
-
-    shown_as: dict[str, str] = {}
-    # degree aliases: a _deg key becomes the _rad field
-    for deg_key, rad_key in _DEG_ALIASES.items():
-        if deg_key in raw and rad_key in flds:
-            p = f"{prefix}.{deg_key}" if prefix else deg_key
-            if rad_key in raw:
-                ctx.fail(p, f"either {deg_key} or {rad_key}, not both", "both")
-            v = raw.pop(deg_key)
-            if isinstance(v, list) and all(isinstance(x, (int, float)) and
-                                           not isinstance(x, bool) for x in v):
-                raw[rad_key] = [math.radians(x) for x in v]
-            elif isinstance(v, bool) or not isinstance(v, (int, float)):
-                ctx.fail(p, "a number (or an array of numbers)", _describe(v))
-            else:
-                raw[rad_key] = math.radians(v)
-            shown_as[rad_key] = deg_key
-    unknown = sorted(set(raw) - set(flds))
-    if unknown:
-        k = unknown[0]
-        p = f"{prefix}.{k}" if prefix else k
-        known = sorted(set(flds) | {d for d, r in _DEG_ALIASES.items() if r in flds})
-        ctx.fail(p, f"a known key (one of {', '.join(known)})", f"unknown key {k!r}")
-    kwargs = {}
-    for name, f in flds.items():
-        key = shown_as.get(name, name)
-        p = f"{prefix}.{key}" if prefix else key
-        if name not in raw:
-            if base is not None:
-                kwargs[name] = getattr(base, name)
-            elif f.default is MISSING and f.default_factory is MISSING:
-                ctx.fail(p, "a value (this field is required)", "nothing")
-            continue
-        sub_base = None
-        if base is not None:
-            sub_base = getattr(base, name)
-        elif f.default is not MISSING:
-            sub_base = f.default
-        elif f.default_factory is not MISSING:
-            sub_base = f.default_factory()
-        if not is_dataclass(sub_base):
-            sub_base = None
-        v = _convert(hints[name], raw[name], p, ctx, sub_base)
-        chk = f.metadata.get("check")
-        if chk is not None and v is not None:
-            if isinstance(v, float) and not math.isfinite(v):
-                ctx.fail(p, f.metadata["expected"], repr(v))
-            if not chk(v):
-                shown = v
-                if key.endswith("_deg") and isinstance(v, float):
-                    shown = f"{math.degrees(v):.6g} deg"
-                elif name.endswith("_rad") and not isinstance(v, tuple):
-                    shown = f"{v!r} rad ({math.degrees(v):.6g} deg)"
-                ctx.fail(p, f.metadata["expected"], str(shown))
-        kwargs[name] = v
-    try:
-        obj = cls(**kwargs)
-    except ValueError as exc:   # the component's own checks (e.g. harness.fcc.sensors)
-        ctx.fail(prefix or "<top level>", "values the component accepts", str(exc))
-    hook = getattr(obj, "_validate", None)
-    if hook is not None:
-        def err(sub: str, expected: str, got: str) -> None:
-            full = sub if (not prefix or sub.startswith(prefix + ".")) else f"{prefix}.{sub}"
-            ctx.fail(full, expected, got)
-        hook(err)
-    return obj
-
-
 def parse_override(item: str) -> tuple[str, Any]:
-    """Parse ``key=value`` (value in TOML syntax; a bare word is taken as a string)."""
-    if "=" not in item:
-        raise ScenarioError(f"--set {item!r}: expected key=value")
-    key, text = item.split("=", 1)
-    key = key.strip()
-    if not key or any(not part for part in key.split(".")):
-        raise ScenarioError(f"--set {item!r}: expected a dotted key such as sim.seed")
-    text = text.strip()
-    try:
-        value = tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = text
-    return key, value
-
-
-def apply_overrides(raw: dict, overrides: Mapping[str, Any] | None, file: str) -> dict:
-    """Return a copy of the raw table with dotted-path overrides applied.
-
-    A path element that is an integer indexes an array (``mission.waypoints.1.east_m``).
-    Whether the resulting key is valid is checked afterwards, exactly as for the file.
-    """
-    import copy
-    out = copy.deepcopy(raw)
-    for key, value in (overrides or {}).items():
-        parts = key.split(".")
-        node: Any = out
-        for i, part in enumerate(parts[:-1]):
-            where = ".".join(parts[: i + 1])
-            if isinstance(node, list):
-                if not part.isdigit() or int(part) >= len(node):
-                    raise ScenarioError(f"{file}: override '{key}': '{where}' is not an index "
-                                        f"of an array of {len(node)}")
-                node = node[int(part)]
-            elif isinstance(node, dict):
-                node = node.setdefault(part, {})
-                if not isinstance(node, (dict, list)):
-                    raise ScenarioError(f"{file}: override '{key}': '{where}' is a value, "
-                                        f"not a table")
-            else:
-                raise ScenarioError(f"{file}: override '{key}': '{where}' is not a table")
-        last = parts[-1]
-        if isinstance(node, list):
-            if not last.isdigit() or int(last) >= len(node):
-                raise ScenarioError(f"{file}: override '{key}': '{last}' is not an index of "
-                                    f"an array of {len(node)}")
-            node[int(last)] = value
-        else:
-            node[last] = value
-    return out
+    """``key=value`` of ``--set`` (value in TOML syntax); a ScenarioError if malformed."""
+    return engine.parse_override(item, ScenarioError)
 
 
 def resolve_scenario_path(name_or_path: str | Path) -> Path:
@@ -794,24 +546,15 @@ def scenario_from_dict(raw: Mapping[str, Any], *, file: str = "<dict>",
                        overrides: Mapping[str, Any] | None = None,
                        default_name: str | None = None) -> Scenario:
     """Validate a raw table (as parsed from TOML) into a :class:`Scenario`."""
-    raw = apply_overrides(dict(raw), overrides, file)
+    raw = apply_overrides(dict(raw), overrides, file, ScenarioError)
     if "name" not in raw and default_name is not None:
         raw["name"] = default_name
-    ctx = _Ctx(file)
+    ctx = Ctx(file, ScenarioError)
     if "source" in raw:
         ctx.fail("source", "no 'source' key (it is set to the file's path by the loader)",
                  repr(raw["source"]))
     raw["source"] = file
-    return _build(Scenario, raw, "", ctx)
-
-
-def read_toml(path: Path, error: type[ValueError]) -> dict:
-    """Read a TOML file; a syntax error raises ``error`` naming the file (scenarios, sweeps)."""
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise error(f"{path}: not valid TOML: {exc}") from None
+    return build(Scenario, raw, "", ctx)
 
 
 def load_scenario(name_or_path: str | Path, overrides: Mapping[str, Any] | None = None
@@ -833,17 +576,6 @@ def load_scenario(name_or_path: str | Path, overrides: Mapping[str, Any] | None 
     path = resolve_scenario_path(name_or_path)
     raw = read_toml(path, ScenarioError)
     return scenario_from_dict(raw, file=str(path), overrides=overrides, default_name=path.stem)
-
-
-def to_plain(obj: Any) -> Any:
-    """The scenario as plain JSON-able data (radians as stored), for ``run.json``."""
-    if is_dataclass(obj):
-        return {f.name: to_plain(getattr(obj, f.name)) for f in fields(obj)}
-    if isinstance(obj, Mapping):
-        return {k: to_plain(v) for k, v in obj.items()}
-    if isinstance(obj, tuple):
-        return [to_plain(v) for v in obj]
-    return obj
 
 
 def list_scenarios(folder: Path = SCENARIO_DIR) -> list[tuple[str, str]]:
