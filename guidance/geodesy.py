@@ -11,6 +11,7 @@ import math
 
 # WGS-84 a, f, b and e² (thesis, after (2.3)), from the one constants module
 from .units import WGS84_A_M as A_M, WGS84_B_M as B_M, WGS84_E2 as E2, WGS84_F as F  # noqa: E402
+from .units import wrap_pi  # noqa: E402,F401  (re-exported: the path manager's angle wrap)
 
 Vec3 = tuple[float, float, float]
 
@@ -117,10 +118,3 @@ def unit(a: Vec3) -> Vec3:
 
 
 
-
-def wrap_pi(angle_rad: float) -> float:
-    """Wrap an angle to (−π, π]."""
-    a = math.fmod(angle_rad + math.pi, 2.0 * math.pi)
-    if a <= 0.0:
-        a += 2.0 * math.pi
-    return a - math.pi
