@@ -30,7 +30,8 @@ from pathlib import Path
 from harness.jsbsim.airframe import new_fdm, trim_level
 from harness.api import run_scenario
 from harness.config.scenario import load_scenario
-from harness.sim.runner import Runner, initial_pose
+from harness.sim.initial import initial_pose
+from harness.sim.runner import Runner
 
 
 def floor_s(scenario: str, duration_s: float) -> tuple[float, float]:

@@ -12,6 +12,7 @@ wings-level flight (φ_ref = 0, θ_ref from the altitude loop on the initial alt
 """
 from __future__ import annotations
 
+import functools
 import math
 import signal
 import threading
@@ -23,54 +24,26 @@ from typing import Any
 
 import numpy as np
 
-from guidance.geodesy import enu_to_geodetic
 from guidance.laws import LAWS
 from guidance.messages import GuidanceCommand, MeasuredMotion, PathErrors
-from guidance.path_manager import Mission, PathManager, mission_from_local
-from harness.sim import disturbances
-from harness.sim import logs
-from harness.jsbsim.airframe import new_fdm, trim_level
+from guidance.path_manager import PathManager
+from harness.config.scenario import Scenario, law_params, to_plain
 from harness.fcc.autopilot import Autopilot
-from harness.jsbsim.adapter import JSBSimIO
-from harness.messages import AutopilotReference, NavState, SurfaceCommand
-from harness.kpi import compute_metrics
 from harness.fcc.navigation import Navigator
-from harness.config.scenario import (Scenario, initial_course_error_rad, law_params, to_plain)
-from harness.sim.scheduler import Scheduler
 from harness.fcc.sensors import SENSOR_NAMES, SensorSuite
+from harness.jsbsim.adapter import JSBSimIO
+from harness.jsbsim.airframe import new_fdm, trim_level
+from harness.kpi import compute_metrics
+from harness.messages import AutopilotReference, NavState, SurfaceCommand
+from harness.sim import disturbances, logs
+from harness.sim.initial import InitialPose, build_mission, initial_pose  # noqa: F401
+from harness.sim.scheduler import Scheduler
+from harness.sim.telemetry import COLUMN_NAMES, TELEMETRY_COLUMNS
+from harness.sim.telemetry import row as telemetry_row
 
 #: Order in which the seed sequence is split (never reorder: it changes every noise source).
 SEED_STREAMS = ("sensors", "jsbsim")
 
-#: Telemetry columns: (name, kind). The issue's list first, then extras; units in every name.
-TELEMETRY_COLUMNS: tuple[tuple[str, str], ...] = (
-    ("t_s", "f8"),
-    ("north_m", "f8"), ("east_m", "f8"), ("alt_m", "f8"), ("lat_deg", "f8"), ("lon_deg", "f8"),
-    ("phi_rad", "f8"), ("theta_rad", "f8"), ("psi_rad", "f8"),
-    ("p_rad_s", "f8"), ("q_rad_s", "f8"), ("r_rad_s", "f8"),
-    ("tas_m_s", "f8"), ("vg_m_s", "f8"), ("chi_rad", "f8"), ("gamma_rad", "f8"),
-    ("alpha_rad", "f8"), ("beta_rad", "f8"),
-    ("wind_n_m_s", "f8"), ("wind_e_m_s", "f8"), ("wind_d_m_s", "f8"),
-    ("ye_m", "f8"), ("chie_rad", "f8"), ("ze_m", "f8"), ("gammae_rad", "f8"),
-    ("s1", "f8"), ("s2", "f8"), ("leg", "i8"),
-    ("phi_ref_rad", "f8"), ("theta_ref_rad", "f8"),
-    ("aileron_cmd_rad", "f8"), ("elevator_cmd_rad", "f8"), ("rudder_cmd_rad", "f8"),
-    ("throttle_cmd", "f8"),
-    ("aileron_rad", "f8"), ("elevator_rad", "f8"), ("rudder_rad", "f8"),
-    # extras
-    ("guidance_engaged", "b1"), ("chip_rad", "f8"), ("he_m", "f8"), ("alt_ref_m", "f8"),
-    ("alt_agl_m", "f8"), ("nz_g", "f8"), ("qbar_pa", "f8"),
-    ("nav_lat_deg", "f8"), ("nav_lon_deg", "f8"), ("nav_alt_m", "f8"),
-    ("nav_phi_rad", "f8"), ("nav_theta_rad", "f8"), ("nav_psi_rad", "f8"),
-    ("nav_vg_m_s", "f8"), ("nav_chi_rad", "f8"), ("nav_gamma_rad", "f8"),
-    ("nav_tas_m_s", "f8"), ("nav_gps_valid", "b1"),
-    # when each block last ran / which sample it last had (for measuring rates from the log;
-    # gps_fix_t_s is the newest *valid* fix)
-    ("lat_guidance_t_s", "f8"), ("lon_guidance_t_s", "f8"), ("inner_loop_t_s", "f8"),
-    ("ahrs_sample_t_s", "f8"), ("gps_fix_t_s", "f8"), ("altimeter_sample_t_s", "f8"),
-    ("airspeed_sample_t_s", "f8"),
-)
-COLUMN_NAMES = tuple(c[0] for c in TELEMETRY_COLUMNS)
 NAN = math.nan
 
 
@@ -100,78 +73,6 @@ def seeds_for(seed: int) -> dict[str, np.random.SeedSequence]:
 def jsbsim_seed(seq: np.random.SeedSequence) -> int:
     """A non-negative 31-bit integer for JSBSim's ``simulation/randomseed``."""
     return int(seq.generate_state(1, dtype=np.uint32)[0] & 0x7FFFFFFF)
-
-
-def build_mission(sc: Scenario) -> Mission:
-    """The guidance library's Mission from the scenario's local-frame waypoints."""
-    m = sc.mission
-    kw: dict[str, Any] = {}
-    if m.loiter is not None:
-        lo = m.loiter
-        kw["loiter"] = {"centre_ned_m": (lo.center_north_m, lo.center_east_m, lo.alt_msl_m),
-                        "radius_m": lo.radius_m, "clockwise": lo.clockwise}
-    if m.leg_switch_distance_m is not None:
-        kw["switch_distance_m"] = m.leg_switch_distance_m
-    if m.turn_radius_m is not None:
-        kw["turn_radius_m"] = m.turn_radius_m
-    if m.closed:
-        kw["closed"] = True
-    if m.continuous_course_error:
-        kw["continuous_course_error"] = True
-    pts = [(w.north_m, w.east_m, w.alt_msl_m) for w in m.waypoints]
-    try:
-        return mission_from_local(m.origin_lat_deg, m.origin_lon_deg, 0.0, pts, **kw)
-    except ValueError as exc:
-        raise ValueError(f"{sc.source}: field 'mission': {exc}") from None
-
-
-@dataclass(frozen=True)
-class InitialPose:
-    """Initial position and course in the local frame (from the scenario's relative IC)."""
-
-    north_m: float
-    east_m: float
-    alt_msl_m: float
-    lat_deg: float
-    lon_deg: float
-    course_rad: float
-    chip_rad: float
-    chie_rad: float
-
-
-def initial_pose(sc: Scenario) -> InitialPose:
-    """Place the aircraft ``ye_m`` to the right of the first leg (or the loiter circle),
-    ``along_track_m`` along it, flying the course χp + χe(0)."""
-    m, ic = sc.mission, sc.initial
-    chie = initial_course_error_rad(sc)
-    if len(m.waypoints) >= 2:
-        a, b = m.waypoints[0], m.waypoints[1]
-        dn, de = b.north_m - a.north_m, b.east_m - a.east_m
-        length = math.hypot(dn, de)
-        un, ue = dn / length, de / length
-        # right of the path direction (un, ue) is (−ue, un)  (thesis Fig. 3.2: ye > 0 right)
-        n = a.north_m + ic.along_track_m * un - ic.ye_m * ue
-        e = a.east_m + ic.along_track_m * ue + ic.ye_m * un
-        chip = math.atan2(ue, un)
-        frac = ic.along_track_m / length
-        path_alt = a.alt_msl_m + (b.alt_msl_m - a.alt_msl_m) * min(max(frac, 0.0), 1.0)
-    else:
-        lo = m.loiter
-        sigma = 1.0 if lo.clockwise else -1.0
-        # clockwise: ye = R − d (centre on the right); anticlockwise: ye = d − R
-        d = lo.radius_m - sigma * ic.ye_m
-        if d <= 0.0:
-            raise ValueError(f"{sc.source}: field 'initial.ye_m': the start must be outside the "
-                             f"loiter centre (|ye| < radius), got ye = {ic.ye_m} m")
-        bearing = ic.along_track_m / lo.radius_m           # along the circle from north
-        n = lo.center_north_m + d * math.cos(bearing)
-        e = lo.center_east_m + d * math.sin(bearing)
-        chip = bearing + sigma * math.pi / 2.0
-        path_alt = lo.alt_msl_m
-    alt = path_alt if ic.alt_msl_m is None else ic.alt_msl_m
-    lat, lon, _ = enu_to_geodetic(e, n, 0.0, m.origin_lat_deg, m.origin_lon_deg, 0.0)
-    return InitialPose(n, e, alt, lat, lon, math.remainder(chip + chie, 2 * math.pi),
-                       chip, chie)
 
 
 def _motion(nav: NavState) -> MeasuredMotion:
@@ -345,7 +246,8 @@ class Runner:
         update_outer, update_inner = self.inner.update_outer, self.inner.update_inner
         read_truth, ahrs_truth, state_finite = io.truth, io.ahrs_truth, io.state_finite
         write_surfaces, append = io.write_surfaces, writer.append
-        make_row, check_end, truth_finite = self._row, self._check_end, self._state_finite
+        check_end, truth_finite = self._check_end, self._state_finite
+        make_row = functools.partial(telemetry_row, self.io, self.lon_law)
         isfinite = math.isfinite
         lim = sc.limits
         dt_s = sched.dt_s
@@ -459,40 +361,6 @@ class Runner:
                 fdm_run()
             tick += stride
         return "completed", "", self._t_last
-
-    def _row(self, tr, nav, err, engaged, cmd_lat, cmd_lon, phi_ref, theta_ref, alt_ref,
-             surf, t_lat, t_lon, t_inner, sample_t) -> list[float]:
-        io = self.io
-        a, e, r = io.surfaces()
-        if err is None:
-            ye = chie = ze = gammae = chip = he = NAN
-            leg = -1
-        else:
-            ye, chie, ze, gammae = err.ye_m, err.chie_rad, err.ze_m, err.gammae_rad
-            chip, he, leg = err.chip_rad, err.he_m, err.leg_index
-        s1 = cmd_lat.s1 if engaged else NAN
-        s2 = cmd_lon.s2 if engaged and self.lon_law else (cmd_lat.s2 if engaged else NAN)
-        if nav is None:
-            nv = (NAN,) * 10 + (0.0,)
-        else:
-            nv = (nav.lat_deg, nav.lon_deg, nav.alt_msl_m, nav.phi_rad, nav.theta_rad,
-                  nav.psi_rad, nav.vg_m_s, nav.chi_rad, nav.gamma_rad, nav.tas_m_s,
-                  1.0 if nav.gps_valid else 0.0)
-        return [
-            tr.t_s, tr.north_m, tr.east_m, tr.alt_msl_m, tr.lat_deg, tr.lon_deg,
-            tr.phi_rad, tr.theta_rad, tr.psi_rad, tr.p_rad_s, tr.q_rad_s, tr.r_rad_s,
-            tr.tas_m_s, tr.vg_m_s, tr.chi_rad, tr.gamma_rad, tr.alpha_rad, tr.beta_rad,
-            tr.wind_n_m_s, tr.wind_e_m_s, tr.wind_d_m_s,
-            ye, chie, ze, gammae, s1, s2, leg,
-            phi_ref, theta_ref,
-            surf.aileron_rad, surf.elevator_rad, surf.rudder_rad, surf.throttle_norm,
-            a, e, r,
-            1.0 if engaged else 0.0, chip, he, alt_ref,
-            io.alt_agl_m(), tr.nz_g, tr.qbar_pa,
-            *nv,
-            t_lat, t_lon, t_inner,
-            sample_t["ahrs"], sample_t["gps"], sample_t["altimeter"], sample_t["airspeed"],
-        ]
 
     @staticmethod
     def _state_finite(tr) -> bool:

@@ -104,7 +104,7 @@ CHAPTER_4 = ("linear_l0003_1000m", "linear_l0002_1000m", "linear_l00035_m800m",
 
 def test_chapter_4_scenarios_carry_a_continuous_course_error():
     # section 4.2.2: the thesis's chi_e is continuous (209 deg); the others keep the default
-    from harness.sim.runner import build_mission
+    from harness.sim.initial import build_mission
     for name in CHAPTER_4:
         sc = prepare_scenario(name)
         assert sc.mission.continuous_course_error and build_mission(sc).continuous_course_error

@@ -1,0 +1,83 @@
+"""The telemetry row: its columns (name, Arrow kind; SI with the unit in every name) and how
+one row is assembled from the blocks' latest outputs at a telemetry tick (Table 7's TELMS()).
+
+The row is a flat list in :data:`TELEMETRY_COLUMNS` order, written by
+:class:`harness.sim.logs.TelemetryWriter`. Truth comes first, then the errors as guidance saw
+them, the references, the surface commands and positions, the navigation solution and the
+times at which each block last ran.
+"""
+from __future__ import annotations
+
+import math
+
+NAN = math.nan
+
+#: Telemetry columns: (name, kind). The issue's list first, then extras; units in every name.
+TELEMETRY_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("t_s", "f8"),
+    ("north_m", "f8"), ("east_m", "f8"), ("alt_m", "f8"), ("lat_deg", "f8"), ("lon_deg", "f8"),
+    ("phi_rad", "f8"), ("theta_rad", "f8"), ("psi_rad", "f8"),
+    ("p_rad_s", "f8"), ("q_rad_s", "f8"), ("r_rad_s", "f8"),
+    ("tas_m_s", "f8"), ("vg_m_s", "f8"), ("chi_rad", "f8"), ("gamma_rad", "f8"),
+    ("alpha_rad", "f8"), ("beta_rad", "f8"),
+    ("wind_n_m_s", "f8"), ("wind_e_m_s", "f8"), ("wind_d_m_s", "f8"),
+    ("ye_m", "f8"), ("chie_rad", "f8"), ("ze_m", "f8"), ("gammae_rad", "f8"),
+    ("s1", "f8"), ("s2", "f8"), ("leg", "i8"),
+    ("phi_ref_rad", "f8"), ("theta_ref_rad", "f8"),
+    ("aileron_cmd_rad", "f8"), ("elevator_cmd_rad", "f8"), ("rudder_cmd_rad", "f8"),
+    ("throttle_cmd", "f8"),
+    ("aileron_rad", "f8"), ("elevator_rad", "f8"), ("rudder_rad", "f8"),
+    # extras
+    ("guidance_engaged", "b1"), ("chip_rad", "f8"), ("he_m", "f8"), ("alt_ref_m", "f8"),
+    ("alt_agl_m", "f8"), ("nz_g", "f8"), ("qbar_pa", "f8"),
+    ("nav_lat_deg", "f8"), ("nav_lon_deg", "f8"), ("nav_alt_m", "f8"),
+    ("nav_phi_rad", "f8"), ("nav_theta_rad", "f8"), ("nav_psi_rad", "f8"),
+    ("nav_vg_m_s", "f8"), ("nav_chi_rad", "f8"), ("nav_gamma_rad", "f8"),
+    ("nav_tas_m_s", "f8"), ("nav_gps_valid", "b1"),
+    # when each block last ran / which sample it last had (for measuring rates from the log;
+    # gps_fix_t_s is the newest *valid* fix)
+    ("lat_guidance_t_s", "f8"), ("lon_guidance_t_s", "f8"), ("inner_loop_t_s", "f8"),
+    ("ahrs_sample_t_s", "f8"), ("gps_fix_t_s", "f8"), ("altimeter_sample_t_s", "f8"),
+    ("airspeed_sample_t_s", "f8"),
+)
+COLUMN_NAMES = tuple(c[0] for c in TELEMETRY_COLUMNS)
+
+
+def row(io, lon_law, tr, nav, err, engaged, cmd_lat, cmd_lon, phi_ref, theta_ref, alt_ref,
+    surf, t_lat, t_lon, t_inner, sample_t) -> list[float]:
+    """One telemetry row, in :data:`TELEMETRY_COLUMNS` order.
+
+    ``io`` is the run's JSBSim adapter (surface positions, height above terrain), ``lon_law``
+    whether the law commands the longitudinal axis (then ``s2`` is its own, else the lateral
+    command's), ``tr`` the truth now; the rest are the blocks' latest outputs.
+    """
+    a, e, r = io.surfaces()
+    if err is None:
+        ye = chie = ze = gammae = chip = he = NAN
+        leg = -1
+    else:
+        ye, chie, ze, gammae = err.ye_m, err.chie_rad, err.ze_m, err.gammae_rad
+        chip, he, leg = err.chip_rad, err.he_m, err.leg_index
+    s1 = cmd_lat.s1 if engaged else NAN
+    s2 = cmd_lon.s2 if engaged and lon_law else (cmd_lat.s2 if engaged else NAN)
+    if nav is None:
+        nv = (NAN,) * 10 + (0.0,)
+    else:
+        nv = (nav.lat_deg, nav.lon_deg, nav.alt_msl_m, nav.phi_rad, nav.theta_rad,
+              nav.psi_rad, nav.vg_m_s, nav.chi_rad, nav.gamma_rad, nav.tas_m_s,
+              1.0 if nav.gps_valid else 0.0)
+    return [
+        tr.t_s, tr.north_m, tr.east_m, tr.alt_msl_m, tr.lat_deg, tr.lon_deg,
+        tr.phi_rad, tr.theta_rad, tr.psi_rad, tr.p_rad_s, tr.q_rad_s, tr.r_rad_s,
+        tr.tas_m_s, tr.vg_m_s, tr.chi_rad, tr.gamma_rad, tr.alpha_rad, tr.beta_rad,
+        tr.wind_n_m_s, tr.wind_e_m_s, tr.wind_d_m_s,
+        ye, chie, ze, gammae, s1, s2, leg,
+        phi_ref, theta_ref,
+        surf.aileron_rad, surf.elevator_rad, surf.rudder_rad, surf.throttle_norm,
+        a, e, r,
+        1.0 if engaged else 0.0, chip, he, alt_ref,
+        io.alt_agl_m(), tr.nz_g, tr.qbar_pa,
+        *nv,
+        t_lat, t_lon, t_inner,
+        sample_t["ahrs"], sample_t["gps"], sample_t["altimeter"], sample_t["airspeed"],
+    ]
