@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from harness.fcc.autopilot import InnerLoopParams, thesis_pitch_loop, thesis_roll_loop
-from harness.jsbsim.linear_model import (INPUT_NAMES, STATE_NAMES, all_margins, linearise,
-                                  nonlinear_step, step_metrics)
+from harness.fcc.loop_analysis import all_margins, nonlinear_step, step_metrics
+from harness.jsbsim.linear_model import INPUT_NAMES, STATE_NAMES, linearise
 
 DEG = math.pi / 180.0
 #: Usual flight-control stability requirement (MIL-F-9490D): 6 dB gain, 45° phase margin.

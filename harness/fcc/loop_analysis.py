@@ -1,0 +1,445 @@
+"""Analysis of the flight control computer's loops on the linearised and the nonlinear airframe.
+
+:func:`loop_margins` evaluates a sampled-data loop in the frequency domain,
+``L(jω) = C(e^{jωT}) · ZOH(jω) · e^{−jωτ} · G(jω)``, the usual approximation below the
+Nyquist frequency; :func:`step_metrics` summarises a step response; :func:`nonlinear_step`
+flies a closed-loop step on JSBSim through the harness's own :class:`Autopilot`; :func:`main`
+(``python -m harness.fcc.loop_analysis``) prints the table and writes the figures of
+``docs/inner_loops.md``. The models come from :func:`harness.jsbsim.linear_model.linearise`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import linalg, optimize
+
+from guidance.units import DEG2RAD, RAD2DEG
+from harness import resources
+from harness.jsbsim import airframe
+from harness.jsbsim.linear_model import (INPUT_NAMES, SERVO_DELAY_S, SERVO_DEN, SERVO_NUM,
+                                         STATE_NAMES, LinearModel, linearise)
+
+
+def plant_response(model: LinearModel, omega: np.ndarray, out: str, inp: str,
+                   closed=None) -> np.ndarray:
+    """G(jω) from input ``inp`` to state ``out`` of ``A + B K`` (``closed`` = K or None)."""
+    A = model.A if closed is None else model.A + model.B @ closed
+    b = model.B[:, INPUT_NAMES.index(inp)]
+    i = STATE_NAMES.index(out)
+    eye = np.eye(A.shape[0])
+    return np.array([np.linalg.solve(1j * w * eye - A, b)[i] for w in omega])
+
+
+def servo_response(omega: np.ndarray, delay_s: float = SERVO_DELAY_S) -> np.ndarray:
+    """HS-5645MG servo with its delay line, surface per command."""
+    s = 1j * omega
+    return np.polyval(SERVO_NUM, s) / np.polyval(SERVO_DEN, s) * np.exp(-s * delay_s)
+
+
+def zoh_response(omega: np.ndarray, dt_s: float) -> np.ndarray:
+    """Zero-order hold including the sampler's 1/T: (1 − e^{−jωT})/(jωT)."""
+    x = 1j * omega * dt_s
+    return np.where(np.abs(x) > 1e-12, (1.0 - np.exp(-x)) / np.where(x == 0, 1, x), 1.0)
+
+
+@dataclass(frozen=True)
+class Margins:
+    """Stability margins of a loop L (closed loop L/(1+L)).
+
+    Attributes
+    ----------
+    gain_margin_db : float
+        At the first phase crossover (−180°) above the gain crossover; inf if none.
+    phase_crossover_rad_s : float
+    phase_margin_deg : float
+        At the gain crossover |L| = 1 (the highest one).
+    gain_crossover_rad_s : float
+    """
+
+    gain_margin_db: float
+    phase_crossover_rad_s: float
+    phase_margin_deg: float
+    gain_crossover_rad_s: float
+
+
+def loop_margins(loop, omega_min: float = 1e-3, omega_max: float | None = None,
+                 n: int = 4000) -> Margins:
+    """Gain and phase margins of ``loop(omega) -> L(jω)`` (vectorised callable)."""
+    if omega_max is None:
+        omega_max = 1e3
+    w = np.logspace(math.log10(omega_min), math.log10(omega_max), n)
+    L = loop(w)
+    mag = np.abs(L)
+    phase = np.unwrap(np.angle(L))
+    # Gain crossover: the highest frequency where |L| passes 1.
+    idx = np.nonzero(np.diff(np.sign(mag - 1.0)))[0]
+    if len(idx):
+        k = idx[-1]
+        wc = optimize.brentq(lambda x: abs(loop(np.array([x]))[0]) - 1.0, w[k], w[k + 1])
+        ph = np.angle(loop(np.array([wc]))[0], deg=True)
+        pm = (ph + 180.0) % 360.0
+        pm = pm - 360.0 if pm > 180.0 else pm
+    else:
+        wc, pm = math.nan, math.inf
+    # Phase crossover: phase through −180° (mod 360) where |L| < 1, first above wc.
+    ph_deg = np.degrees(phase)
+    shifted = (ph_deg + 180.0) / 360.0
+    cross = np.nonzero(np.diff(np.floor(shifted)))[0]
+    gm, wp = math.inf, math.nan
+    for k in cross:
+        if math.isfinite(wc) and w[k + 1] < wc:
+            continue
+        target = 360.0 * np.floor(shifted[k + 1]) - 180.0
+        f = lambda x: np.interp(x, w, ph_deg) - target
+        try:
+            wp = optimize.brentq(f, w[k], w[k + 1])
+        except ValueError:
+            wp = w[k]
+        gm = -20.0 * math.log10(abs(loop(np.array([wp]))[0]))
+        break
+    return Margins(gain_margin_db=gm, phase_crossover_rad_s=wp, phase_margin_deg=pm,
+                   gain_crossover_rad_s=wc)
+
+
+@dataclass(frozen=True)
+class StepMetrics:
+    """Step-response summary.
+
+    Attributes
+    ----------
+    rise_time_s : float
+        10 % to 90 % of the final value.
+    overshoot_pct : float
+        Peak above the final value, % of the final value.
+    settling_time_s : float
+        Last time the response is outside ±5 % of the final value.
+    final_value : float
+        Mean over the last 10 % of the record.
+    """
+
+    rise_time_s: float
+    overshoot_pct: float
+    settling_time_s: float
+    final_value: float
+
+
+def step_metrics(t_s: np.ndarray, y: np.ndarray, y0: float = 0.0) -> StepMetrics:
+    """Metrics of a step response ``y(t)`` starting from ``y0``."""
+    t_s = np.asarray(t_s)
+    y = np.asarray(y) - y0
+    final = float(np.mean(y[int(0.9 * len(y)):]))
+    if final == 0.0:
+        raise ValueError("step_metrics: final value is zero")
+    yn = y / final
+    t10 = t_s[np.argmax(yn >= 0.1)]
+    t90 = t_s[np.argmax(yn >= 0.9)]
+    outside = np.nonzero(np.abs(yn - 1.0) > 0.05)[0]
+    settle = float(t_s[outside[-1]]) if len(outside) else 0.0
+    return StepMetrics(rise_time_s=float(t90 - t10),
+                       overshoot_pct=float(max(0.0, (yn.max() - 1.0) * 100.0)),
+                       settling_time_s=settle, final_value=final + y0)
+
+
+def discretise_zoh(A: np.ndarray, B: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretisation of x' = A x + B u."""
+    n, m = B.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n] = A
+    M[:n, n:] = B
+    E = linalg.expm(M * dt_s)
+    return E[:n, :n], E[:n, n:]
+
+
+# ---------------------------------------------------------------------------------------
+# The autopilot's loops on a linear model
+# ---------------------------------------------------------------------------------------
+
+#: Measurement delays of the default sensors (harness.fcc.sensors): AHRS 10 ms, altimeter 50 ms,
+#: airspeed 20 ms.
+AHRS_LATENCY_S = 0.01
+ALTIMETER_LATENCY_S = 0.05
+AIRSPEED_LATENCY_S = 0.02
+
+
+def attitude_loop(model: LinearModel, loop, out: str, inp: str, dt_s: float,
+                  sensor_delay_s: float = AHRS_LATENCY_S):
+    """Loop transfer and closed-loop responses of one attitude loop (roll or pitch).
+
+    Parameters
+    ----------
+    loop : harness.fcc.autopilot.AttitudeLoopParams
+    out, inp : str
+        State and input names (``"phi_rad"``/``"aileron_rad"`` or ``"theta_rad"``/
+        ``"elevator_rad"``).
+
+    Returns
+    -------
+    L, T, U : callables of ω (rad/s)
+        Loop transfer broken at the servo command, reference→attitude, and
+        reference→surface command.
+    """
+    from harness.fcc.filters import DiscreteFilter
+    f = DiscreteFilter.from_continuous(loop.filter, dt_s)
+    lead = DiscreteFilter.from_continuous(loop.lead, dt_s)
+    lag = DiscreteFilter.from_continuous(loop.lag, dt_s)
+
+    def L(w):
+        G = plant_response(model, w, out, inp)
+        return (loop.surface_sign * lag.response(w, dt_s) * f.response(w, dt_s)
+                * lead.response(w, dt_s) * np.exp(-1j * w * sensor_delay_s)
+                * zoh_response(w, dt_s) * servo_response(w) * G)
+
+    def U(w):
+        fwd = loop.reference_gain_value * loop.surface_sign * lag.response(w, dt_s)
+        return fwd / (1.0 + L(w))
+
+    def T(w):
+        return U(w) * zoh_response(w, dt_s) * servo_response(w) * plant_response(model, w, out, inp)
+
+    return L, T, U
+
+
+def altitude_loop(model: LinearModel, params, inner_dt_s: float, outer_dt_s: float,
+                  sensor_delay_s: float = ALTIMETER_LATENCY_S):
+    """Loop transfer of the altitude loop around the closed pitch loop, broken at h."""
+    from harness.fcc.filters import DiscreteFilter
+    a = params.altitude
+    f = DiscreteFilter.from_continuous(a.filter, outer_dt_s)
+    lag = DiscreteFilter.from_continuous(a.lag, outer_dt_s)
+    _, _, U = attitude_loop(model, params.pitch, "theta_rad", "elevator_rad", inner_dt_s)
+
+    def L(w):
+        h_per_theta_ref = (U(w) * zoh_response(w, inner_dt_s) * servo_response(w)
+                           * plant_response(model, w, "h_m", "elevator_rad"))
+        return (f.response(w, outer_dt_s) * lag.response(w, outer_dt_s) * a.rad_per_m
+                * zoh_response(w, outer_dt_s) * h_per_theta_ref
+                * np.exp(-1j * w * sensor_delay_s))
+    return L
+
+
+def airspeed_loop(model: LinearModel, params, dt_s: float,
+                  sensor_delay_s: float = AIRSPEED_LATENCY_S):
+    """Loop transfer of the PI throttle loop (pitch loop open, elevator at trim)."""
+    a = params.airspeed
+
+    def L(w):
+        z = np.exp(1j * w * dt_s)
+        # Forward-Euler accumulation as in Autopilot: integral += e dt, used the same step.
+        pi = a.kp_per_m_s + a.ki_per_m * dt_s * z / (z - 1.0)
+        return (pi * zoh_response(w, dt_s) * np.exp(-1j * w * sensor_delay_s)
+                * plant_response(model, w, "V_m_s", "throttle_norm"))
+    return L
+
+
+def all_margins(model: LinearModel, params, inner_dt_s: float = 0.02,
+                outer_dt_s: float = 0.1) -> dict[str, Margins]:
+    """Margins of the roll, pitch, altitude and airspeed loops of ``params`` on ``model``."""
+    nyq_in = 0.999 * math.pi / inner_dt_s
+    nyq_out = 0.999 * math.pi / outer_dt_s
+    roll_L, _, _ = attitude_loop(model, params.roll, "phi_rad", "aileron_rad", inner_dt_s)
+    pitch_L, _, _ = attitude_loop(model, params.pitch, "theta_rad", "elevator_rad", inner_dt_s)
+    return {
+        "roll": loop_margins(roll_L, omega_max=nyq_in),
+        "pitch": loop_margins(pitch_L, omega_max=nyq_in),
+        "altitude": loop_margins(altitude_loop(model, params, inner_dt_s, outer_dt_s),
+                                 omega_max=nyq_out),
+        "airspeed": loop_margins(airspeed_loop(model, params, inner_dt_s), omega_max=nyq_in),
+    }
+
+
+# ---------------------------------------------------------------------------------------
+# Closed-loop steps on the nonlinear JSBSim model
+# ---------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class StepRun:
+    """Time history of one closed-loop step on JSBSim (SI; angles rad)."""
+
+    t_s: np.ndarray
+    y: np.ndarray
+    command: np.ndarray
+    y0: float
+    step: float
+
+
+def nonlinear_step(params, channel: str, step: float, duration_s: float = 8.0,
+                   tas_m_s: float = 35.0, alt_msl_m: float = airframe.DEFAULT_ALT_MSL_M,
+                   base_dt_s: float = 0.005, inner_dt_s: float = 0.02,
+                   outer_dt_s: float = 0.1, sensor_delay_s: float = AHRS_LATENCY_S) -> StepRun:
+    """Trim the YAK-54, hand over to the :class:`~harness.fcc.autopilot.Autopilot`, step one
+    reference at t = 0 and fly ``duration_s`` on the nonlinear JSBSim model.
+
+    The autopilot reads the truth delayed by ``sensor_delay_s`` (the AHRS latency; no noise),
+    so the run shows the loops, the servo chain and the airframe. ``channel`` is ``"roll"`` (φ_ref step, rad), ``"pitch"`` (θ_ref step, rad),
+    ``"altitude"`` (altitude reference step, m) or ``"airspeed"`` (airspeed reference step,
+    m/s). Throttle is held at trim except in the airspeed step; the altitude loop holds the
+    trim altitude except in the pitch step.
+    """
+    from harness.fcc.autopilot import Autopilot
+    from harness.jsbsim.adapter import JSBSimIO
+    from harness.messages import AutopilotReference, NavState
+
+    if channel not in ("roll", "pitch", "altitude", "airspeed"):
+        raise ValueError(f"nonlinear_step: channel must be roll, pitch, altitude or airspeed, "
+                         f"got {channel!r}")
+    fdm = airframe.new_fdm(base_dt_s)
+    trim = airframe.trim_level(fdm, tas_m_s, alt_msl_m)
+    io = JSBSimIO(fdm, airframe.DEFAULT_LAT_DEG, airframe.DEFAULT_LON_DEG, alt_msl_m)
+    ap = Autopilot(params, trim, inner_dt_s=inner_dt_s, outer_dt_s=outer_dt_s)
+    n_in = round(inner_dt_s / base_dt_s)
+    n_out = round(outer_dt_s / base_dt_s)
+    ref = AutopilotReference(
+        phi_ref_rad=step if channel == "roll" else 0.0,
+        theta_ref_rad=trim.theta_rad + step if channel == "pitch" else math.nan,
+        alt_ref_m=trim.alt_msl_m + step if channel == "altitude" else math.nan,
+        tas_ref_m_s=trim.tas_m_s + step if channel == "airspeed" else math.nan,
+        throttle_fixed=math.nan if channel == "airspeed" else trim.throttle_norm)
+    pick = {"roll": lambda tr: tr.phi_rad, "pitch": lambda tr: tr.theta_rad,
+            "altitude": lambda tr: tr.alt_msl_m, "airspeed": lambda tr: tr.tas_m_s}[channel]
+    cmd_pick = {"roll": "aileron_rad", "pitch": "elevator_rad", "altitude": "elevator_rad",
+                "airspeed": "throttle_norm"}[channel]
+    ts, ys, us = [], [], []
+    n_steps = round(duration_s / base_dt_s)
+    n_delay = round(sensor_delay_s / base_dt_s)
+    y0 = pick(io.truth(0.0))
+    history = [io.truth(0.0)] * (n_delay + 1)
+    for k in range(n_steps + 1):
+        t = k * base_dt_s
+        history.append(io.truth(t))
+        history.pop(0)
+        tr = history[0]
+        if k % n_in == 0:
+            nav = NavState(t_s=t, lat_deg=tr.lat_deg, lon_deg=tr.lon_deg,
+                           alt_msl_m=tr.alt_msl_m, phi_rad=tr.phi_rad, theta_rad=tr.theta_rad,
+                           psi_rad=tr.psi_rad, p_rad_s=tr.p_rad_s, q_rad_s=tr.q_rad_s,
+                           r_rad_s=tr.r_rad_s, v_north_m_s=tr.v_north_m_s,
+                           v_east_m_s=tr.v_east_m_s, v_down_m_s=tr.v_down_m_s,
+                           vg_m_s=tr.vg_m_s, chi_rad=tr.chi_rad, gamma_rad=tr.gamma_rad,
+                           climb_rate_m_s=tr.climb_rate_m_s, tas_m_s=tr.tas_m_s)
+            if k % n_out == 0:
+                ap.update_outer(ref, nav)
+            cmd = ap.update_inner(ref, nav)
+            io.write_surfaces(cmd)
+            ts.append(t)
+            ys.append(pick(history[-1]))
+            us.append(getattr(cmd, cmd_pick))
+        if k < n_steps:
+            fdm.run()
+    return StepRun(t_s=np.array(ts), y=np.array(ys), command=np.array(us), y0=y0, step=step)
+
+
+# ---------------------------------------------------------------------------------------
+# Report: the tables and figures of docs/inner_loops.md
+# ---------------------------------------------------------------------------------------
+
+def _dutch_roll(model: LinearModel, yaw_gain: float) -> tuple[float, float]:
+    """Dutch-roll ωn (rad/s) and ζ with δr = yaw_gain · r (no washout; positive opposes r)."""
+    K = np.zeros((len(INPUT_NAMES), len(STATE_NAMES)))
+    K[INPUT_NAMES.index("rudder_rad"), STATE_NAMES.index("r_rad_s")] = yaw_gain
+    A = model.A + model.B @ K
+    keep = [i for i, n in enumerate(STATE_NAMES) if n not in ("psi_rad", "h_m")]
+    ev = np.linalg.eigvals(A[np.ix_(keep, keep)])
+    lat = [e for e in ev if e.imag > 1e-6 and abs(e) > 2.0 and abs(e) < 10.0]
+    e = lat[0]
+    return abs(e), -e.real / abs(e)
+
+
+def main(argv=None) -> int:
+    """Print the margins/step table of docs/inner_loops.md and write its figures."""
+    import argparse
+    from pathlib import Path
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from dataclasses import replace
+
+    from harness.fcc.autopilot import InnerLoopParams, thesis_pitch_loop, thesis_roll_loop
+
+    ap = argparse.ArgumentParser(description=main.__doc__)
+    ap.add_argument("--figures", type=Path, default=resources.docs_dir() / "inner_loops")
+    args = ap.parse_args(argv)
+    args.figures.mkdir(parents=True, exist_ok=True)
+
+    new = InnerLoopParams()
+    old = replace(new, roll=thesis_roll_loop(), pitch=thesis_pitch_loop())
+    steps = {"roll": (20 * DEG2RAD, 8.0), "pitch": (3 * DEG2RAD, 8.0),
+             "altitude": (20.0, 40.0), "airspeed": (3.0, 40.0)}
+    print("| TAS m/s | loop | gains | GM dB (at rad/s) | PM deg (at rad/s) | rise 10-90 % s "
+          "| overshoot % | final/step |")
+    print("|---|---|---|---|---|---|---|---|")
+    runs = {}
+    for tas in (30.0, 35.0, 40.0):
+        model = linearise(tas)
+        for label, params in (("thesis", old), ("ours", new)):
+            margins = all_margins(model, params)
+            for loop, m in margins.items():
+                if label == "thesis" and loop not in ("roll", "pitch"):
+                    continue      # altitude and airspeed loops are the same in both
+                gains = {"roll": label, "pitch": label, "altitude": "thesis",
+                         "airspeed": "ours"}[loop]
+                if tas == 35.0:
+                    st, dur = steps[loop]
+                    run = nonlinear_step(params, loop, st, duration_s=dur, tas_m_s=tas)
+                    runs[(loop, label)] = run
+                    sm = step_metrics(run.t_s, run.y, run.y0)
+                    tail = (f"{sm.rise_time_s:.2f} | {sm.overshoot_pct:.1f} | "
+                            f"{(sm.final_value - run.y0) / st:.3f}")
+                else:
+                    tail = "– | – | –"
+                print(f"| {tas:.0f} | {loop} | {gains} | {m.gain_margin_db:.1f} "
+                      f"({m.phase_crossover_rad_s:.2f}) | {m.phase_margin_deg:.1f} "
+                      f"({m.gain_crossover_rad_s:.2f}) | {tail} |")
+        if tas == 35.0:
+            m35 = model
+    print()
+    print("Dutch roll at 35 m/s, yaw damper δr = k·r:")
+    for k in (0.0, 0.05, 0.1, 0.2):
+        wn, zeta = _dutch_roll(m35, k)
+        print(f"  k = {k:.2f} rad/(rad/s): ωn = {wn:.2f} rad/s, ζ = {zeta:.3f}")
+
+    # Figures: nonlinear steps, old vs new roll; pitch, altitude, airspeed.
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7))
+    scale = {"roll": RAD2DEG, "pitch": RAD2DEG, "altitude": 1.0, "airspeed": 1.0}
+    unit = {"roll": "φ − φ0, deg", "pitch": "θ − θ0, deg", "altitude": "h − h0, m",
+            "airspeed": "V − V0, m/s"}
+    for ax, loop in zip(axes.ravel(), ("roll", "pitch", "altitude", "airspeed")):
+        for (lp, label), run in runs.items():
+            if lp == loop:
+                ax.plot(run.t_s, (run.y - run.y0) * scale[loop], label=f"{label} gains")
+        ax.axhline(steps[loop][0] * scale[loop], color="k", lw=0.5, ls="--", label="reference")
+        ax.set_xlabel("t, s")
+        ax.set_ylabel(unit[loop])
+        ax.set_title(f"{loop} step, nonlinear JSBSim, 35 m/s", fontsize=10)
+        ax.legend()
+        ax.grid(True)
+    fig.tight_layout()
+    fig.savefig(args.figures / "steps_35ms.png", dpi=110)
+
+    w = np.logspace(-1, math.log10(0.999 * math.pi / 0.02), 800)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    for label, params in (("thesis", old), ("ours", new)):
+        L, _, _ = attitude_loop(m35, params.roll, "phi_rad", "aileron_rad", 0.02)
+        Lw = L(w)
+        a1.semilogx(w, 20 * np.log10(np.abs(Lw)), label=f"{label} roll gains")
+        a2.semilogx(w, np.degrees(np.unwrap(np.angle(Lw))), label=f"{label} roll gains")
+    a1.axhline(0, color="k", lw=0.5)
+    a2.axhline(-180, color="k", lw=0.5)
+    a1.set_ylabel("|L|, dB")
+    a2.set_ylabel("∠L, deg")
+    a2.set_xlabel("ω, rad/s")
+    a1.set_title("Roll loop broken at the aileron command, 35 m/s, 50 Hz, servo + delays")
+    a1.legend()
+    a1.grid(True, which="both")
+    a2.grid(True, which="both")
+    fig.tight_layout()
+    fig.savefig(args.figures / "roll_loop_bode_35ms.png", dpi=110)
+    print(f"figures written to {args.figures}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
