@@ -38,10 +38,11 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, NoReturn
 
+from harness import resources
 from harness.config.scenario import read_toml
 
-#: Folder of the sweep files shipped with the project.
-SWEEP_DIR = Path(__file__).resolve().parents[2] / "scenarios" / "sweeps"
+#: Folder of the sweep files shipped with the project (see harness.resources).
+SWEEP_DIR = resources.sweep_dir()
 
 #: Statuses a run can end with: the runner's own, plus the sweep's for a run it had to stop.
 RUN_STATUSES = ("completed", "terminated", "interrupted", "error", "crashed", "timeout")

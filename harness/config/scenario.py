@@ -21,13 +21,14 @@ from typing import Any, Literal
 from harness.config.engine import (ConfigError, Ctx, apply_overrides, build, check, ffinite,
                                    finite, fnonneg, fpos, frange, nonneg, read_toml,
                                    to_plain)
+from harness import resources
 from harness.config import engine
 from harness.fcc.autopilot import InnerLoopParams
 from harness.fcc.navigation import NavParams
 from harness.fcc.sensors import SensorParams
 
-#: Folder that holds the scenario files shipped with the project.
-SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
+#: Folder that holds the scenario files shipped with the project (see harness.resources).
+SCENARIO_DIR = resources.scenario_dir()
 
 
 class ScenarioError(ConfigError):

@@ -23,12 +23,14 @@ from pathlib import Path
 import jsbsim
 
 from guidance.units import FT_M
+from harness import resources
 from harness.jsbsim.adapter import SURFACES
 
-#: Repository root (the project is installed in editable mode; see README).
-ROOT = Path(__file__).resolve().parents[2]
-#: Folder that holds ``aircraft/yak54/yak54.xml``; JSBSim's root directory.
-JSBSIM_ROOT = ROOT
+#: Folder that holds ``aircraft/yak54/yak54.xml`` (the checkout, or the installed package's
+#: data folder: :func:`harness.resources.aircraft_root` is its ``aircraft``).
+JSBSIM_ROOT = resources.aircraft_root().parent
+#: Repository root when run from a checkout, else the installed data folder.
+ROOT = resources.source_checkout() or JSBSIM_ROOT
 AIRCRAFT_NAME = "yak54"
 
 

@@ -31,6 +31,8 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from harness import resources
+
 #: Rows per Parquet row group (and per flush): 50 s of 50 Hz telemetry.
 CHUNK_ROWS = 2500
 TELEMETRY_FILE = "telemetry.parquet"
@@ -157,8 +159,17 @@ def write_json(path: Path, data: dict) -> None:
 
 
 def git_commit(repo: Path | None = None) -> str:
-    """``git rev-parse HEAD`` of the code, or ``'unknown'`` outside a git checkout."""
-    repo = repo or Path(__file__).resolve().parents[2]
+    """``git rev-parse HEAD`` of the code, or ``'unknown'`` outside a git checkout.
+
+    With no ``repo``, the code's own checkout; an installed wheel has none, and says
+    ``'installed yak54-smc-harness <version> (no git checkout)'`` instead: asking git from
+    ``site-packages`` would give the commit of whatever repository holds the virtualenv.
+    """
+    if repo is None:
+        repo = resources.source_checkout()
+        if repo is None:
+            return (f"installed {resources.DISTRIBUTION} {resources.installed_version()} "
+                    f"(no git checkout)")
     try:
         out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True,
                              text=True, timeout=10)

@@ -5,12 +5,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from harness.jsbsim.airframe import ROOT
+from harness import resources
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="yak54-validate", description=__doc__)
-    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "validation",
+    parser.add_argument("--out", type=Path, default=resources.docs_dir() / "validation",
                         help="folder for report.md and the figures (default docs/validation)")
     parser.add_argument("--no-figures", action="store_true",
                         help="print the tables only; write nothing")
