@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import math
 import sys
 
@@ -126,20 +127,41 @@ def _print_text(name, res):
         print(json.dumps(res, indent=1))
 
 
+#: Levels of ``--log-level`` (the standard ``logging`` names).
+LOG_LEVELS = ("debug", "info", "warning", "error", "critical")
+
+
+def _common_options(parser: argparse.ArgumentParser, defaults: bool) -> None:
+    """Options accepted before and after the subcommand.
+
+    The subcommand's copies default to SUPPRESS, so that ``smc-design --json lateral`` is not
+    reset by the subparser's own default and ``smc-design lateral --json`` works too.
+    """
+    d = (lambda v: v) if defaults else (lambda v: argparse.SUPPRESS)
+    parser.add_argument("--json", action="store_true", default=d(False), help="print JSON")
+    parser.add_argument("--plot", metavar="DIR", default=d(None),
+                        help="also write the design figures (PNG) to DIR")
+    parser.add_argument("--log-level", choices=LOG_LEVELS, default=d("warning"),
+                        help="diagnostics on stderr from this level up (default warning)")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="smc-design", description=__doc__.splitlines()[0])
-    ap.add_argument("--json", action="store_true", help="print JSON")
-    ap.add_argument("--plot", metavar="DIR", help="also write the design figures (PNG) to DIR")
+    _common_options(ap, defaults=True)
+    common = argparse.ArgumentParser(add_help=False)
+    _common_options(common, defaults=False)
     sub = ap.add_subparsers(dest="cmd", required=True)
 
-    p = sub.add_parser("lateral", help="path-length criterion (6.31) / (6.33), Table 6.2")
+    p = sub.add_parser("lateral", parents=[common],
+                       help="path-length criterion (6.31) / (6.33), Table 6.2")
     p.add_argument("--y0", type=float, nargs="+", default=[200.0, 500.0, 1000.0, 2500.0])
     p.add_argument("--circle-radius", type=float, default=None, help="circle case (6.33), m")
     p.add_argument("--v", type=float, default=35.0)
     p.add_argument("--g", type=float, default=9.8)
     p.add_argument("--budget", type=float, default=None, help="roll budget (0.5 straight, 0.1 circle)")
 
-    p = sub.add_parser("longitudinal", help="path-length criterion (7.17), Table 7.1")
+    p = sub.add_parser("longitudinal", parents=[common],
+                       help="path-length criterion (7.17), Table 7.1")
     p.add_argument("--z0", type=float, nargs="+", default=None)
     p.add_argument("--gamma-p", type=float, default=0.0, help="deg")
     p.add_argument("--n-max", type=float, default=2.0)
@@ -147,7 +169,8 @@ def main(argv=None) -> int:
     p.add_argument("--v", type=float, default=35.0)
     p.add_argument("--g", type=float, default=9.8)
 
-    p = sub.add_parser("gains", help="gain bounds (6.17), (6.20), (6.27), (6.29), (7.11)")
+    p = sub.add_parser("gains", parents=[common],
+                       help="gain bounds (6.17), (6.20), (6.27), (6.29), (7.11)")
     p.add_argument("--c1", type=float, default=0.9)
     p.add_argument("--c2", type=float, default=0.012)
     p.add_argument("--k", type=float, default=0.24)
@@ -164,9 +187,10 @@ def main(argv=None) -> int:
     p.add_argument("--phi-max-deg", type=float, default=35.0)
     p.add_argument("--g", type=float, default=9.8)
 
-    sub.add_parser("tables", help="Tables 4.1 and 4.2")
-    sub.add_parser("all", help="everything above with thesis defaults")
+    sub.add_parser("tables", parents=[common], help="Tables 4.1 and 4.2")
+    sub.add_parser("all", parents=[common], help="everything above with thesis defaults")
     a = ap.parse_args(argv)
+    logging.basicConfig(level=a.log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
 
     out = {}
     if a.cmd in ("lateral", "all"):
