@@ -30,11 +30,15 @@ DISTRIBUTION = "yak54-smc-harness"
 def source_checkout() -> Path | None:
     """The repository root when ``harness`` is imported from a source tree, else ``None``.
 
-    A source tree is recognised by its ``pyproject.toml`` and ``aircraft/`` folder beside the
-    ``harness`` package; an installed wheel has neither next to it in ``site-packages``.
+    A source tree is recognised by ``aircraft/`` and ``scenarios/`` beside the ``harness``
+    package (``pyproject.toml`` is not required: ``benchmarks/same_output.py`` flies a commit's
+    four folders alone). A package that carries its own data folder is an installed wheel, and
+    never a checkout, whatever else ``site-packages`` holds.
     """
     root = _PACKAGE.parent
-    if (root / "pyproject.toml").is_file() and (root / "aircraft").is_dir():
+    if INSTALLED_DATA.is_dir():
+        return None
+    if (root / "aircraft").is_dir() and (root / "scenarios").is_dir():
         return root
     return None
 
@@ -44,7 +48,7 @@ def _data_root() -> Path:
     if (INSTALLED_DATA / "aircraft").is_dir() and (INSTALLED_DATA / "scenarios").is_dir():
         return INSTALLED_DATA
     root = source_checkout()
-    if root is not None and (root / "scenarios").is_dir():
+    if root is not None:
         return root
     raise FileNotFoundError(
         f"harness: no aircraft/ and scenarios/ folders in {INSTALLED_DATA} (installed package) "
