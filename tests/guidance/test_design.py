@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from guidance.design import cli, gains, lateral, longitudinal, tables
+from tests.guidance import thesis_tables as thesis
 
 #: Table 4.1 prints 3 decimals of km, truncated (2.2440 → 2.243).
 KM_PRINT_TOL = 1.1e-3
@@ -28,20 +29,23 @@ C2_STEP_TOL = 0.0055
 
 
 def test_table_4_1():
-    for lam, km in tables.table_4_1().items():
-        assert km == pytest.approx(tables.TABLE_4_1[lam], abs=KM_PRINT_TOL)
+    ours = tables.table_4_1(tuple(thesis.TABLE_4_1))
+    assert set(ours) == set(thesis.TABLE_4_1)
+    for lam, km in ours.items():
+        assert km == pytest.approx(thesis.TABLE_4_1[lam], abs=KM_PRINT_TOL)
 
 
 def test_table_4_2():
-    ours = tables.table_4_2()
-    for r_ours, r_thesis in zip(ours, tables.TABLE_4_2):
+    ours = tables.table_4_2(thesis.TABLE_4_2_LAMBDAS, tuple(k * math.pi / 12 for k in range(1, 7)))
+    assert len(ours) == len(thesis.TABLE_4_2) and all(len(r) == 4 for r in ours)
+    for r_ours, r_thesis in zip(ours, thesis.TABLE_4_2):
         for a, b in zip(r_ours, r_thesis):
             assert a == pytest.approx(b, abs=DEG_PRINT_TOL)
 
 
 @pytest.mark.parametrize("y0", [200.0, 500.0, 1000.0, 2500.0])
 def test_table_6_2(y0):
-    row = lateral.TABLE_6_2[y0]
+    row = thesis.TABLE_6_2[y0]
     m = lateral.lateral_path_length_map(y0)
     c1, c2, length = m.best()
     tol = ROW_500_TOL_REL if y0 == 500.0 else LEN_TOL_REL
@@ -74,7 +78,7 @@ def test_circle_criterion_is_sign_symmetric_and_rejects_bad_y0():
         lateral.circle_path_length_map(450.0, 400.0)
 
 
-@pytest.mark.parametrize("row", longitudinal.TABLE_7_1, ids=lambda r: f"z0={r[0]:.0f},gp={r[1]:.0f}")
+@pytest.mark.parametrize("row", thesis.TABLE_7_1, ids=lambda r: f"z0={r[0]:.0f},gp={r[1]:.0f}")
 def test_table_7_1(row):
     z0, gp, best, length, length_chosen = row
     m = longitudinal.vertical_path_length_map(z0, gp)          # reading "corrected", n_max 2
