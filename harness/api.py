@@ -32,7 +32,8 @@ class RunResult:
     reason : str
         Why a run was terminated or interrupted ('' when completed).
     metrics : dict
-        Contents of metrics.json.
+        Contents of metrics.json, as :func:`load_run` reads them back (an undefined metric
+        is NaN in both).
     scenario : Scenario
         The scenario as run (after overrides and seed).
     plots : list of Path
@@ -63,7 +64,7 @@ class Run:
     telemetry : DataFrame
         One row per telemetry tick (SI, radians, unit suffix in every column name).
     metrics : dict
-        metrics.json.
+        metrics.json (``null`` read as NaN; numbers as Python floats).
     meta : dict
         run.json: scenario as run, seed, status, code commit, versions, wall time.
     path : Path
@@ -115,8 +116,8 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
     if plots and outcome.rows:
         from harness.plots import plot_run
         figs = plot_run(out)
-    return RunResult(out, outcome.status, outcome.reason, outcome.metrics, sc, figs,
-                     outcome.wall_time_s)
+    return RunResult(out, outcome.status, outcome.reason, logs.metric_values(outcome.metrics),
+                     sc, figs, outcome.wall_time_s)
 
 
 def load_run(run_dir: str | Path) -> Run:
@@ -126,6 +127,5 @@ def load_run(run_dir: str | Path) -> Run:
     if not tel.is_file():
         raise ValueError(f"{p}: not a run directory (no {logs.TELEMETRY_FILE})")
     meta = json.loads((p / logs.RUN_FILE).read_text()) if (p / logs.RUN_FILE).is_file() else {}
-    met = (json.loads((p / logs.METRICS_FILE).read_text())
-           if (p / logs.METRICS_FILE).is_file() else {})
+    met = logs.read_metrics(p)
     return Run(pd.read_parquet(tel), met, meta, p)

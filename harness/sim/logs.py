@@ -158,6 +158,26 @@ def write_json(path: Path, data: dict) -> None:
     os.replace(tmp, path)
 
 
+def metric_values(metrics: dict[str, Any]) -> dict[str, Any]:
+    """Metrics as ``metrics.json`` gives them back, so that a run's result and its directory
+    agree: every number a Python ``float`` or ``int`` (no numpy scalars), an undefined or
+    non-finite value NaN (the file's ``null``), other values (``status``) as they are."""
+    out = {}
+    for k, v in metrics.items():
+        if isinstance(v, (np.floating, np.integer, np.bool_)):
+            v = v.item()
+        if v is None or (isinstance(v, float) and not math.isfinite(v)):
+            v = math.nan
+        out[str(k)] = v
+    return out
+
+
+def read_metrics(run_dir: Path) -> dict[str, Any]:
+    """``metrics.json`` of a run directory through :func:`metric_values` (``{}`` if absent)."""
+    path = Path(run_dir) / METRICS_FILE
+    return metric_values(json.loads(path.read_text())) if path.is_file() else {}
+
+
 def git_commit(repo: Path | None = None) -> str:
     """``git rev-parse HEAD`` of the code, or ``'unknown'`` outside a git checkout.
 

@@ -5,10 +5,19 @@ The row is a flat list in :data:`TELEMETRY_COLUMNS` order, written by
 :class:`harness.sim.logs.TelemetryWriter`. Truth comes first, then the errors as guidance saw
 them, the references, the surface commands and positions, the navigation solution and the
 times at which each block last ran.
+
+Headings and courses (``psi_rad``, ``chi_rad``, ``chip_rad``, ``nav_psi_rad``,
+``nav_chi_rad``) are all in (−π, π], clockwise from north, as :func:`guidance.units.wrap_pi`
+gives. JSBSim's ψ and the path manager's χp are in [0, 2π); they are wrapped here, in the row
+only, so that the loop still computes with the same numbers. ``chie_rad`` is the course error
+as guidance saw it: in (−π, π] too, except with ``[mission] continuous_course_error``, where
+it is carried continuously (a full loop reads 2π).
 """
 from __future__ import annotations
 
 import math
+
+from guidance.units import wrap_pi
 
 NAN = math.nan
 
@@ -57,7 +66,7 @@ def row(io, lon_law, tr, nav, err, engaged, cmd_lat, cmd_lon, phi_ref, theta_ref
         leg = -1
     else:
         ye, chie, ze, gammae = err.ye_m, err.chie_rad, err.ze_m, err.gammae_rad
-        chip, he, leg = err.chip_rad, err.he_m, err.leg_index
+        chip, he, leg = wrap_pi(err.chip_rad), err.he_m, err.leg_index
     s1 = cmd_lat.s1 if engaged else NAN
     s2 = cmd_lon.s2 if engaged and lon_law else (cmd_lat.s2 if engaged else NAN)
     if nav is None:
@@ -68,7 +77,7 @@ def row(io, lon_law, tr, nav, err, engaged, cmd_lat, cmd_lon, phi_ref, theta_ref
               1.0 if nav.gps_valid else 0.0)
     return [
         tr.t_s, tr.north_m, tr.east_m, tr.alt_msl_m, tr.lat_deg, tr.lon_deg,
-        tr.phi_rad, tr.theta_rad, tr.psi_rad, tr.p_rad_s, tr.q_rad_s, tr.r_rad_s,
+        tr.phi_rad, tr.theta_rad, wrap_pi(tr.psi_rad), tr.p_rad_s, tr.q_rad_s, tr.r_rad_s,
         tr.tas_m_s, tr.vg_m_s, tr.chi_rad, tr.gamma_rad, tr.alpha_rad, tr.beta_rad,
         tr.wind_n_m_s, tr.wind_e_m_s, tr.wind_d_m_s,
         ye, chie, ze, gammae, s1, s2, leg,
