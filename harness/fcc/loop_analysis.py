@@ -17,6 +17,7 @@ from scipy import linalg, optimize
 
 from guidance.units import DEG2RAD, RAD2DEG
 from harness import resources
+from harness.fcc.sensors import AhrsParams, AirspeedParams, AltimeterParams
 from harness.jsbsim import airframe
 from harness.jsbsim.linear_model import (INPUT_NAMES, SERVO_DELAY_S, SERVO_DEN, SERVO_NUM,
                                          STATE_NAMES, LinearModel, linearise)
@@ -83,20 +84,25 @@ def loop_margins(loop, omega_min: float = 1e-3, omega_max: float | None = None,
         pm = pm - 360.0 if pm > 180.0 else pm
     else:
         wc, pm = math.nan, math.inf
-    # Phase crossover: phase through −180° (mod 360) where |L| < 1, first above wc.
+    # Phase crossover: the unwrapped phase through −180° + 360° m where |L| < 1, the first
+    # above wc. The boundary crossed is the one between the two grid phases, whichever the
+    # direction (taking floor() of the later point picked −540° for a falling phase, so
+    # brentq had no sign change and the crossover stayed on a grid point).
     ph_deg = np.degrees(phase)
-    shifted = (ph_deg + 180.0) / 360.0
-    cross = np.nonzero(np.diff(np.floor(shifted)))[0]
+    branch = np.floor((ph_deg + 180.0) / 360.0)
+    cross = np.nonzero(np.diff(branch))[0]
     gm, wp = math.inf, math.nan
     for k in cross:
         if math.isfinite(wc) and w[k + 1] < wc:
             continue
-        target = 360.0 * np.floor(shifted[k + 1]) - 180.0
-        f = lambda x: np.interp(x, w, ph_deg) - target
-        try:
-            wp = optimize.brentq(f, w[k], w[k + 1])
-        except ValueError:
-            wp = w[k]
+        target = 360.0 * max(branch[k], branch[k + 1]) - 180.0
+        ref_deg = ph_deg[k]
+
+        def f(x, ref_deg=ref_deg, target=target):
+            # the loop's own phase at x, on the branch continuous with the grid point w[k]
+            d = np.angle(loop(np.array([x]))[0], deg=True) - ref_deg
+            return ref_deg + (d + 180.0) % 360.0 - 180.0 - target
+        wp = optimize.brentq(f, w[k], w[k + 1], xtol=1e-12, rtol=1e-13)
         gm = -20.0 * math.log10(abs(loop(np.array([wp]))[0]))
         break
     return Margins(gain_margin_db=gm, phase_crossover_rad_s=wp, phase_margin_deg=pm,
@@ -156,11 +162,11 @@ def discretise_zoh(A: np.ndarray, B: np.ndarray, dt_s: float) -> tuple[np.ndarra
 # The autopilot's loops on a linear model
 # ---------------------------------------------------------------------------------------
 
-#: Measurement delays of the default sensors (harness.fcc.sensors): AHRS 10 ms, altimeter 50 ms,
-#: airspeed 20 ms.
-AHRS_LATENCY_S = 0.01
-ALTIMETER_LATENCY_S = 0.05
-AIRSPEED_LATENCY_S = 0.02
+#: Measurement delays of the default sensors, from their parameter defaults
+#: (harness.fcc.sensors: AHRS 10 ms, altimeter 50 ms, airspeed 20 ms).
+AHRS_LATENCY_S = AhrsParams().latency_s
+ALTIMETER_LATENCY_S = AltimeterParams().latency_s
+AIRSPEED_LATENCY_S = AirspeedParams().latency_s
 
 
 def attitude_loop(model: LinearModel, loop, out: str, inp: str, dt_s: float,
