@@ -16,7 +16,7 @@ from typing import Any
 import pandas as pd
 
 from harness.sim import logs
-from harness.config.scenario import Scenario, load_scenario
+from harness.config.scenario import Scenario, load_scenario, run_label
 
 
 @dataclass
@@ -97,7 +97,7 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
         Scenario name in ``scenarios/`` or a path to a TOML file.
     out_dir : path, optional
         Run directory to write (created; must not already hold a run). Default: a new
-        ``runs/<scenario>-<YYYYmmdd-HHMMSS>[-N]`` under ``runs_dir`` (default ``./runs``).
+        ``runs/<scenario>-<law>-<YYYYmmdd-HHMMSS>[-N]`` under ``runs_dir`` (default ``./runs``).
     seed : int, optional
         Replaces ``sim.seed``.
     overrides : mapping, optional
@@ -108,7 +108,7 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
     from harness.sim.runner import Runner   # heavy imports only when a run is made
     sc = prepare_scenario(name_or_path, seed=seed, overrides=overrides)
     if out_dir is None:
-        out = logs.new_run_dir(sc.name, None if runs_dir is None else Path(runs_dir))
+        out = logs.new_run_dir(run_label(sc), None if runs_dir is None else Path(runs_dir))
     else:
         out = logs.prepare_out_dir(Path(out_dir))
     outcome = Runner(sc, out, on_progress=on_progress).run()

@@ -3,8 +3,8 @@
 * ``ground_track.png``: desired path (waypoints, loiter circle) and the flown track (truth),
   north up (Figs. 6.19, 6.21, 6.25);
 * ``errors.png``: ye and χe against time (Figs. 6.13, 6.16);
-* ``phase_portrait.png``: χe against ye with the sliding surface χe = −c1 atan(c2 ye)
-  (Figs. 6.14, 6.17), when the law has one;
+* ``phase_portrait.png``: χe against ye with the sliding surface s1 = 0 the law declares
+  (e.g. χe = −c1 atan(c2 ye), Figs. 6.14, 6.17), when it declares one;
 * ``roll.png``: φ_ref, φ and δa against time (Figs. 6.15, 6.18);
 * ``vertical.png``: ze, γe, θ_ref / θ against time, when the run has vertical guidance
   (Figs. 7.10-7.12).
@@ -31,10 +31,10 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def _surface(meta: dict) -> tuple[float, float] | None:
-    params = meta.get("law_params") or meta.get("scenario", {}).get("guidance", {}).get("params", {})
-    c1, c2 = params.get("c1"), params.get("c2", params.get("c2_per_m"))
-    return (float(c1), float(c2)) if c1 is not None and c2 is not None else None
+def _surface(meta: dict):
+    """The law's declared sliding surface recorded in run.json (``law.sliding_surface``)."""
+    from guidance.laws import SlidingSurface
+    return SlidingSurface.from_dict((meta.get("law") or {}).get("sliding_surface"))
 
 
 def _engaged(df):
@@ -84,16 +84,15 @@ def plot_errors(df, meta: dict, path: Path) -> Path:
 
 def plot_phase_portrait(df, meta: dict, path: Path) -> Path | None:
     """χe against ye with the sliding surface χe = −c1 atan(c2 ye) of (5.1)/(6.1)."""
-    cs = _surface(meta)
-    if cs is None:
+    surface = _surface(meta)
+    if surface is None:
         return None
-    c1, c2 = cs
     e = _engaged(df)
     fig, ax = plt.subplots(figsize=(7, 5))
     ye = e["ye_m"].to_numpy()
     span = np.nanmax(np.abs(ye)) if np.isfinite(ye).any() else 100.0
     y = np.linspace(-1.1 * span, 1.1 * span, 400)
-    ax.plot(y, -c1 * np.arctan(c2 * y) * RAD2DEG, "k--", label=f"s1 = 0 (c1 {c1:g}, c2 {c2:g})")
+    ax.plot(y, surface.chie_rad(y) * RAD2DEG, "k--", label=f"s1 = 0: {surface.equation}")
     ax.plot(ye, e["chie_rad"] * RAD2DEG, "b-", label="flown")
     if len(e):
         ax.plot(ye[0], e["chie_rad"].iloc[0] * RAD2DEG, "bs", label="engage")

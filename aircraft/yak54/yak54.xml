@@ -97,6 +97,10 @@
   -->
   <aerodynamics>
     <property value="0.0"> aero/Cy0 </property>
+    <!-- The linear lift curve the guidance laws design with (Table 1: CL0, CLalpha), read by
+         the harness (harness.jsbsim.airframe.airframe_constants) and used by aero/yak54/CL. -->
+    <property value="0.1470"> aero/lift-model/CL0 </property>
+    <property value="4.5465"> aero/lift-model/CLalpha-per-rad </property>
     <property value="1.0"> aero/uncertainty/CL-factor </property>
     <property value="1.0"> aero/uncertainty/CD-factor </property>
     <property value="1.0"> aero/uncertainty/CY-factor </property>
@@ -117,8 +121,8 @@
       <product>
         <property> aero/uncertainty/CL-factor </property>
         <sum>
-          <value> 0.1470 </value>                                                            <!-- CL0 -->
-          <product> <value> 4.5465 </value> <property> aero/alpha-rad </property> </product>   <!-- CLalpha -->
+          <property> aero/lift-model/CL0 </property>                                         <!-- CL0 -->
+          <product> <property> aero/lift-model/CLalpha-per-rad </property> <property> aero/alpha-rad </property> </product> <!-- CLalpha -->
           <product> <value> 0.0017 </value> <property> aero/yak54/u-over-V </property> </product> <!-- CLu -->
           <product> <value> 0.3792 </value> <property> fcs/elevator-pos-rad </property> </product> <!-- CLde -->
           <product> <value> 5.5046 </value> <property> aero/ci2vel </property> <property> velocities/q-aero-rad_sec </property> </product> <!-- CLq -->

@@ -1,7 +1,13 @@
-"""Tables 4.1 and 4.2 of the thesis as functions (linear sliding surface, section 4.2)."""
+"""Tables 4.1 and 4.2 of the thesis as functions (linear sliding surface, section 4.2), and
+the YAK-54 airframe constants the thesis designed with."""
 from __future__ import annotations
 
 import math
+
+#: The YAK-54's airframe constants as the thesis designed the vertical laws with them: take-off
+#: mass (Table 6.1), S_ref, CLα, CL0 (Appendix A, Table 1). A design input for the guidance
+#: package's own tools and tests; a flight takes them from the aircraft model it loads.
+YAK54_AIRFRAME = {"mass_kg": 11.0, "s_ref_m2": 1.0126, "cl_alpha_per_rad": 4.5465, "cl0": 0.1470}
 
 #: Thesis Table 4.1: λ1 → half-width of the region of applicability, km.
 TABLE_4_1 = {0.0002: 7.854, 0.0004: 3.927, 0.0007: 2.243, 0.001: 1.571}

@@ -18,6 +18,37 @@ def param(default, lo=None, hi=None, *, lo_open=False, hi_open=False, doc=""):
         "lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open, "doc": doc})
 
 
+#: Airframe constants a law may need, with their units: the harness reads them from the loaded
+#: aircraft model (``harness.jsbsim.airframe.airframe_constants``) and fills the fields declared
+#: with :func:`airframe_param` that a scenario does not set.
+AIRFRAME_KEYS = {
+    "mass_kg": "take-off mass, kg",
+    "s_ref_m2": "wing reference area, m^2",
+    "cl_alpha_per_rad": "lift-curve slope dCL/dalpha, 1/rad",
+    "cl0": "lift coefficient at zero angle of attack",
+}
+
+
+def airframe_param(key: str, lo=None, hi=None, *, lo_open=False, hi_open=False, doc=""):
+    """A dataclass field without a default, holding the airframe constant ``key``.
+
+    ``key`` is one of :data:`AIRFRAME_KEYS`. A law's parameters never default to one
+    airframe: the harness fills the field from the aircraft it flies (a direct caller of
+    :func:`build` gives it). Use in a ``kw_only`` dataclass (the field has no default).
+    """
+    if key not in AIRFRAME_KEYS:
+        raise ValueError(f"airframe_param: key must be one of {sorted(AIRFRAME_KEYS)}, got {key!r}")
+    return dataclasses.field(metadata={
+        "lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open,
+        "doc": doc or AIRFRAME_KEYS[key], "airframe": key})
+
+
+def airframe_fields(params_type: type) -> dict[str, str]:
+    """Field name -> airframe key of the fields declared with :func:`airframe_param`."""
+    return {f.name: f.metadata["airframe"] for f in dataclasses.fields(params_type)
+            if "airframe" in f.metadata}
+
+
 def _range_text(md) -> str:
     lo, hi = md.get("lo"), md.get("hi")
     left = "(" if md.get("lo_open") else "["
@@ -61,6 +92,15 @@ def build(params_type: type, values: dict, source: str) -> Any:
     if unknown:
         raise ValueError(f"{source}: unknown parameter(s) {unknown} for {params_type.__name__}; "
                          f"expected some of {sorted(names)}")
+    missing = [f.name for f in dataclasses.fields(params_type)
+               if f.name not in values and f.default is dataclasses.MISSING
+               and f.default_factory is dataclasses.MISSING]
+    if missing:
+        air = [m for m in missing if m in airframe_fields(params_type)]
+        note = (f"; {', '.join(air)} are airframe constants, filled by the harness from the "
+                "aircraft model (give them when building the parameters directly)" if air else "")
+        raise ValueError(f"{source}: missing parameter(s) {missing} of "
+                         f"{params_type.__name__}{note}")
     kw = {}
     for k, v in values.items():
         if isinstance(names[k].default, bool):

@@ -9,8 +9,9 @@ The required lift is turned into a pitch reference as in section 7.5: α from
 L = (CL0 + CLα α) q̄ S with q̄ = ½ ρ Va², then θ_ref = α + γa, with γa the measured
 flight-path angle relative to the air, sin γa = ḣ / Va (:func:`air_path_angle_rad`; the ground
 angle γ in a wind would bias α by several degrees).
-The YAK-54 defaults are from Appendix A: CLα = 4.5465 /rad, CL0 = 0.1470 (Table 1),
-S_ref = 1.0126 m², take-off mass 11 kg (Table 6.1).
+The airframe constants (m, S, CLα, CL0) have no default: the harness fills them from the
+aircraft model it flies (for the YAK-54, Appendix A: CLα = 4.5465 /rad, CL0 = 0.1470
+(Table 1), S_ref = 1.0126 m², take-off mass 11 kg (Table 6.1)); a direct caller gives them.
 """
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ from dataclasses import dataclass
 from ..messages import GuidanceCommand, MeasuredMotion, PathErrors
 from .lateral import VG_FLOOR_M_S, sat
 from ..units import DEG2RAD
-from .params import Checked, param
+from .params import Checked, airframe_param, param
 
 #: Vertical acceleration floor (per unit weight) used only to define φ = atan2(a_lat, a_vert)
 #: when the vertical demand is zero or negative: a bank angle needs positive lift.
@@ -54,27 +55,29 @@ def _theta_ref(lift_n, m: MeasuredMotion, mass, s_ref, cla, cl0, th_min, th_max)
 
 
 # ----------------------------------------------------------------------------- lift → θ_ref
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class LiftToPitchParams(Checked):
     """What the vertical laws need to turn required lift into θ_ref (section 7.5).
 
     Load factor within [n_min, n_max] (the 2 g structural limit of section 7.3.1), θ_ref
-    within [theta_min_rad, theta_max_rad], and the YAK-54's lift curve L = (CL0 + CLα α) q̄ S
-    with m 11 kg (Table 6.1), S 1.0126 m², CLα 4.5465 /rad, CL0 0.147 (Appendix A, Table 1).
+    within [theta_min_rad, theta_max_rad], and the airframe's lift curve
+    L = (CL0 + CLα α) q̄ S with its mass m: airframe constants without a default, filled by
+    the harness from the loaded aircraft model (the YAK-54: m 11 kg (Table 6.1), S 1.0126 m²,
+    CLα 4.5465 /rad, CL0 0.147 (Appendix A, Table 1)).
     """
 
     n_min: float = param(0.0, -3.0, 1.0)
     n_max: float = param(2.0, 1.0, 10.0)
     theta_min_rad: float = param(-25 * DEG2RAD, -90 * DEG2RAD, 0.0)
     theta_max_rad: float = param(30 * DEG2RAD, 0.0, 90 * DEG2RAD)
-    mass_kg: float = param(11.0, 0.0, 1e4, lo_open=True)
-    s_ref_m2: float = param(1.0126, 0.0, 1e3, lo_open=True)
-    cl_alpha_per_rad: float = param(4.5465, 0.0, 20.0, lo_open=True)
-    cl0: float = param(0.1470, -2.0, 2.0)
+    mass_kg: float = airframe_param("mass_kg", 0.0, 1e4, lo_open=True)
+    s_ref_m2: float = airframe_param("s_ref_m2", 0.0, 1e3, lo_open=True)
+    cl_alpha_per_rad: float = airframe_param("cl_alpha_per_rad", 0.0, 20.0, lo_open=True)
+    cl0: float = airframe_param("cl0", -2.0, 2.0)
 
 
 # ----------------------------------------------------------------------------- (5.5)
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SmcLongitudinalParams(LiftToPitchParams):
     """Vertical-plane SMC on s2 = γe − c3 atan(c4 z_e) (5.5).
 
@@ -112,7 +115,7 @@ def smc_longitudinal(e: PathErrors, m: MeasuredMotion, p: SmcLongitudinalParams)
 
 
 # ----------------------------------------------------------------------------- (7.5)
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Smc3dParams(LiftToPitchParams):
     """3-D MIMO SMC (7.5) with constant-plus-proportional reaching (7.3).
 

@@ -210,7 +210,12 @@ class GuidanceConfig:
     Attributes
     ----------
     law : str
-        A name in :data:`guidance.laws.LAWS` (e.g. ``smc_lateral``).
+        A name in :data:`guidance.laws.LAWS` (e.g. ``smc_lateral``), a name published in the
+        entry-point group ``yak54_harness.laws``, or the import path ``"module:function"`` of
+        a user law (:func:`guidance.laws.resolve_law`; ``docs/extending.md``).
+    enabled : bool
+        False flies the whole run on the trimmed autopilot alone (wings level, altitude
+        hold), guidance never engaging: the way to see a disturbance or fault on its own.
     params : dict
         Keyword arguments of :func:`guidance.laws.make_params` for that law (numbers or
         booleans; angles with their unit in the key, as the law defines them).
@@ -223,6 +228,22 @@ class GuidanceConfig:
     params: Mapping[str, Any] = field(default_factory=dict)
     phi_ref_limit_rad: float = field(default=math.radians(35.0), metadata=check(
         lambda v: 0 < v <= math.radians(60.0), "a limit in (0, 60] deg"))
+
+
+@dataclass(frozen=True, kw_only=True)
+class AircraftConfig:
+    """The airframe flown.
+
+    Attributes
+    ----------
+    path : str
+        An aircraft folder holding ``<folder name>.xml`` with its ``Engines/`` and ``Systems/``
+        (plain JSBSim layout); a relative path is taken from the scenario file's folder. Empty:
+        the shipped YAK-54. The airframe constants a law needs (mass, S, CLα, CL0) are read
+        from this model unless ``guidance.params`` sets them.
+    """
+
+    path: str = ""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -451,6 +472,7 @@ class Scenario:
     mission: MissionConfig = field(default=MISSING)
     initial: InitialConfig = field(default=MISSING)
     guidance: GuidanceConfig = field(default=MISSING)
+    aircraft: AircraftConfig = AircraftConfig()
     autopilot: AutopilotConfig = AutopilotConfig()
     sensors: SensorParams = field(default_factory=SensorParams)
     navigation: NavParams = field(default_factory=NavParams)
@@ -470,54 +492,107 @@ class Scenario:
             if rate > base_hz * (1 + 1e-9) or abs(ratio - round(ratio)) > 1e-6:
                 err(where, f"a rate that divides the base rate 1/dt_s = {base_hz:g} Hz",
                     f"{rate:g} Hz")
+        _validate_aircraft(self, err)
         _validate_law(self, err)
+
+
+def aircraft_folder(sc: Scenario) -> Path:
+    """The aircraft folder flown: ``aircraft.path`` (relative to the scenario file's folder),
+    or the shipped YAK-54."""
+    from harness.jsbsim.airframe import default_aircraft_dir
+    if not sc.aircraft.path:
+        return default_aircraft_dir()
+    p = Path(sc.aircraft.path).expanduser()
+    if not p.is_absolute() and sc.source and Path(sc.source).is_file():
+        p = Path(sc.source).resolve().parent / p
+    return p.resolve()
+
+
+def _validate_aircraft(sc: Scenario, err) -> None:
+    if not sc.aircraft.path:
+        return
+    folder = aircraft_folder(sc)
+    if not (folder / f"{folder.name}.xml").is_file():
+        err("aircraft.path", "an aircraft folder holding <folder name>.xml (relative paths from "
+            "the scenario file's folder)", f"{sc.aircraft.path!r} ({folder / (folder.name + '.xml')}"
+            " does not exist)")
 
 
 def _validate_law(sc: Scenario, err) -> None:
     """The law must exist and accept the parameters (checked by the guidance library)."""
-    from guidance.laws import LAWS
-    if sc.guidance.law not in LAWS:
-        err("guidance.law", f"one of {sorted(LAWS)}", repr(sc.guidance.law))
+    from guidance.laws import LAWS, resolve_law
+    try:
+        resolve_law(sc.guidance.law, source=f"{sc.source or 'scenario'}: guidance.law")
+    except ValueError as exc:
+        err("guidance.law", f"one of {sorted(LAWS)}, an entry point of 'yak54_harness.laws' or "
+            f"an import path 'module:function' ({exc})", repr(sc.guidance.law))
         return
     try:
-        p = law_params(sc)
+        law_params(sc)
     except ValueError as exc:   # make_params names the file and the field itself
         raise ScenarioError(str(exc)) from None
-    if sc.initial.chie_on_sliding_surface and sliding_surface_coeffs(p) is None:
-        err("initial.chie_on_sliding_surface", "a law with a surface s1 = chi_e + c1 atan(c2 "
-            "y_e) (c1 and c2 parameters)", f"law {sc.guidance.law!r}")
+    if sc.initial.chie_on_sliding_surface and law_surface(sc) is None:
+        err("initial.chie_on_sliding_surface", "a law that declares a sliding surface "
+            "(LawSpec.surface)", f"law {sc.guidance.law!r}, which declares none")
+
+
+def law_spec(sc: Scenario):
+    """The :class:`guidance.laws.LawSpec` that ``guidance.law`` names."""
+    from guidance.laws import resolve_law
+    return resolve_law(sc.guidance.law, source=f"{sc.source or 'scenario'}: guidance.law")
 
 
 def law_params(sc: Scenario):
     """The law's parameter dataclass, built by :func:`guidance.laws.make_params`.
 
-    A law with a ``phi_max_rad`` parameter that the file does not set gets the scenario's
-    ``guidance.phi_ref_limit_rad``, so that the law and the harness limit agree.
+    What the file does not set is filled by the harness: a ``phi_max_rad`` parameter gets the
+    scenario's ``guidance.phi_ref_limit_rad``, so that the law and the harness limit agree;
+    the airframe constants the law declares (:func:`guidance.laws.params.airframe_param`:
+    mass, S, CLα, CL0) come from the aircraft model flown (:func:`aircraft_folder`,
+    :func:`harness.jsbsim.airframe.airframe_constants`).
     """
     from dataclasses import fields as dc_fields
 
-    from guidance.laws import LAWS, make_params
+    from guidance.laws import airframe_fields, make_params
+    spec = law_spec(sc)
+    src = f"{sc.source or 'scenario'}: guidance.params"
     values = dict(sc.guidance.params)
-    names = {f.name for f in dc_fields(LAWS[sc.guidance.law].params_type)}
+    names = {f.name for f in dc_fields(spec.params_type)}
     if "phi_max_rad" in names and "phi_max_rad" not in values:
         values["phi_max_rad"] = sc.guidance.phi_ref_limit_rad
-    return make_params(sc.guidance.law, values,
-                       source=f"{sc.source or 'scenario'}: guidance.params")
+    need = {f: key for f, key in airframe_fields(spec.params_type).items() if f not in values}
+    if need:
+        from harness.jsbsim.airframe import airframe_constants
+        consts = airframe_constants(aircraft_folder(sc))
+        for f, key in need.items():
+            v = getattr(consts, key)
+            if not math.isfinite(v):
+                raise ScenarioError(f"{src}: law {sc.guidance.law!r} needs {f} and the aircraft "
+                                    f"model {consts.aircraft_dir} does not declare it (see "
+                                    "docs/extending.md, 'Your own airframe'); set "
+                                    f"guidance.params.{f}")
+            values[f] = v
+    return make_params(spec, values, source=src)
 
 
-def sliding_surface_coeffs(params) -> tuple[float, float] | None:
-    """(c1, c2 in 1/m) of a law with the nonlinear surface (5.1), or None."""
-    c1 = getattr(params, "c1", None)
-    c2 = getattr(params, "c2_per_m", getattr(params, "c2", None))
-    return None if c1 is None or c2 is None else (float(c1), float(c2))
+def law_surface(sc: Scenario):
+    """The lateral sliding surface the law declares for these parameters, or None."""
+    return law_spec(sc).sliding_surface(law_params(sc))
+
+
+def run_label(sc: Scenario) -> str:
+    """``<scenario>-<law>`` for run directory names: the law with ':' and other characters a
+    folder name should not hold turned into '.' (``mylaw:my_law`` -> ``mylaw.my_law``)."""
+    import re
+    return f"{sc.name}-{re.sub(r'[^A-Za-z0-9_.-]+', '.', sc.guidance.law)}"
 
 
 def initial_course_error_rad(sc: Scenario) -> float:
-    """χe(0), rad: given, or on the sliding surface χe = −c1·atan(c2·ye(0)) of (5.1)/(6.1)."""
+    """χe(0), rad: given, or on the law's declared sliding surface s1 = 0 (e.g. χe =
+    −c1·atan(c2·ye(0)) of (5.1)/(6.1))."""
     if not sc.initial.chie_on_sliding_surface:
         return sc.initial.chie_rad
-    c1, c2 = sliding_surface_coeffs(law_params(sc))
-    return -c1 * math.atan(c2 * sc.initial.ye_m)
+    return law_surface(sc).chie_rad(sc.initial.ye_m)
 
 
 # --------------------------------------------------------------------------------------------

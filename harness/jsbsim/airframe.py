@@ -22,7 +22,7 @@ from pathlib import Path
 
 import jsbsim
 
-from guidance.units import FT_M
+from guidance.units import FT_M, LB_KG
 from harness import resources
 from harness.jsbsim.adapter import SURFACES
 
@@ -32,6 +32,83 @@ JSBSIM_ROOT = resources.aircraft_root().parent
 #: Repository root when run from a checkout, else the installed data folder.
 ROOT = resources.source_checkout() or JSBSIM_ROOT
 AIRCRAFT_NAME = "yak54"
+#: Properties through which a model declares the linear lift curve CL = CL0 + CLα α that the
+#: vertical guidance laws design with (``aircraft/yak54/yak54.xml`` declares and uses them).
+LIFT_MODEL_CL0 = "aero/lift-model/CL0"
+LIFT_MODEL_CL_ALPHA = "aero/lift-model/CLalpha-per-rad"
+#: Significant digits kept of the mass and area JSBSim derives from the XML: it converts SI
+#: inputs with factors carried to 8-9 digits (M2 -> FT2 is 10.7639104), so 1.0126 m^2 comes
+#: back as 1.0126000031 m^2 and 11 kg as 10.999999999999998 kg; 8 digits give back the typed
+#: value of any input typed with 8 digits or fewer.
+MODEL_SIGNIFICANT_DIGITS = 8
+
+
+def default_aircraft_dir() -> Path:
+    """The shipped YAK-54 folder (``<aircraft root>/yak54``, holding ``yak54.xml``)."""
+    return resources.aircraft_root() / AIRCRAFT_NAME
+
+
+def aircraft_model_file(aircraft_dir: Path | str | None = None) -> Path:
+    """``<folder>/<folder name>.xml`` of an aircraft folder; ValueError if it is not there."""
+    folder = Path(aircraft_dir) if aircraft_dir is not None else default_aircraft_dir()
+    xml = folder / f"{folder.name}.xml"
+    if not xml.is_file():
+        raise ValueError(f"aircraft folder {folder}: no {folder.name}.xml in it (an aircraft "
+                         f"folder holds <name>.xml, named as the folder, with Engines/ and "
+                         f"Systems/)")
+    return xml
+
+
+@dataclass(frozen=True, slots=True)
+class AirframeConstants:
+    """What the guidance laws need of an airframe, read from its loaded JSBSim model.
+
+    Attributes
+    ----------
+    aircraft_dir : str
+        The aircraft folder.
+    mass_kg : float
+        Mass with the model's point masses as loaded (``inertia/weight-lbs``), kg.
+    s_ref_m2 : float
+        Wing reference area (``metrics/Sw-sqft``), m^2.
+    cl_alpha_per_rad, cl0 : float
+        The declared linear lift curve (:data:`LIFT_MODEL_CL_ALPHA`, :data:`LIFT_MODEL_CL0`);
+        NaN when the model does not declare it.
+    """
+
+    aircraft_dir: str
+    mass_kg: float
+    s_ref_m2: float
+    cl_alpha_per_rad: float
+    cl0: float
+
+
+def _typed(value: float) -> float:
+    return float(f"{value:.{MODEL_SIGNIFICANT_DIGITS}g}")
+
+
+_CONSTANTS: dict[tuple[str, float], AirframeConstants] = {}
+
+
+def airframe_constants(aircraft_dir: Path | str | None = None) -> AirframeConstants:
+    """Mass, wing area and declared lift curve of an aircraft folder's model (cached per file).
+
+    The mass and area are what JSBSim loaded, to :data:`MODEL_SIGNIFICANT_DIGITS` digits.
+    """
+    xml = aircraft_model_file(aircraft_dir).resolve()
+    key = (str(xml), xml.stat().st_mtime)
+    if key not in _CONSTANTS:
+        fdm = new_fdm(0.005, xml.parent)
+        pm = fdm.get_property_manager()
+        nan = math.nan
+        _CONSTANTS[key] = AirframeConstants(
+            aircraft_dir=str(xml.parent),
+            mass_kg=_typed(fdm["inertia/weight-lbs"] * LB_KG),
+            s_ref_m2=_typed(fdm["metrics/Sw-sqft"] * FT_M * FT_M),
+            cl_alpha_per_rad=fdm[LIFT_MODEL_CL_ALPHA] if pm.hasNode(LIFT_MODEL_CL_ALPHA) else nan,
+            cl0=fdm[LIFT_MODEL_CL0] if pm.hasNode(LIFT_MODEL_CL0) else nan)
+    return _CONSTANTS[key]
+
 
 
 #: Default trim location. The thesis does not say where it flew; 33.6 N, 73.0 E
@@ -137,21 +214,24 @@ def quiet_jsbsim() -> None:
         _quiet = True
 
 
-def new_fdm(dt_s: float) -> jsbsim.FGFDMExec:
-    """Return a fresh ``FGFDMExec`` with the YAK-54 loaded at time step ``dt_s``.
+def new_fdm(dt_s: float, aircraft_dir: Path | str | None = None) -> jsbsim.FGFDMExec:
+    """Return a fresh ``FGFDMExec`` with an aircraft loaded at time step ``dt_s``.
 
-    The time step is set before the model loads, because JSBSim discretises its filters
-    (Tustin) and sizes the servo delay buffers once at load time.
+    ``aircraft_dir`` is an aircraft folder holding ``<folder name>.xml`` with its ``Engines/``
+    and ``Systems/``; None is the shipped YAK-54 (:func:`default_aircraft_dir`). The time step
+    is set before the model loads, because JSBSim discretises its filters (Tustin) and sizes
+    the servo delay buffers once at load time.
     """
     if not (isinstance(dt_s, (int, float)) and math.isfinite(dt_s) and dt_s > 0.0):
         raise ValueError(f"dt_s must be a finite time step > 0 s, got {dt_s!r}")
+    xml = aircraft_model_file(aircraft_dir)
     quiet_jsbsim()
-    fdm = jsbsim.FGFDMExec(str(JSBSIM_ROOT / "aircraft"))
+    fdm = jsbsim.FGFDMExec(str(xml.parent.parent))
     fdm.set_debug_level(0)          # no per-component load messages on stdout
     fdm.set_aircraft_path(".")
     fdm.set_dt(dt_s)
-    if not fdm.load_model(AIRCRAFT_NAME):
-        raise RuntimeError(f"JSBSim could not load aircraft/{AIRCRAFT_NAME}/{AIRCRAFT_NAME}.xml")
+    if not fdm.load_model(xml.parent.name):
+        raise RuntimeError(f"JSBSim could not load {xml}")
     return fdm
 
 

@@ -24,15 +24,15 @@ from typing import Any
 
 import numpy as np
 
-from guidance.laws import LAWS
 from guidance.messages import GuidanceCommand, MeasuredMotion, PathErrors
 from guidance.path_manager import PathManager
-from harness.config.scenario import Scenario, law_params, to_plain
+from harness.config.scenario import (Scenario, aircraft_folder, law_params, law_spec,
+                                     to_plain)
 from harness.fcc.autopilot import Autopilot
 from harness.fcc.navigation import Navigator
 from harness.fcc.sensors import SENSOR_NAMES, SensorSuite
 from harness.jsbsim.adapter import JSBSimIO
-from harness.jsbsim.airframe import new_fdm, trim_level
+from harness.jsbsim.airframe import airframe_constants, new_fdm, trim_level
 from harness.kpi import compute_metrics
 from harness.messages import AutopilotReference, NavState, SurfaceCommand
 from harness.sim import disturbances, logs
@@ -111,7 +111,8 @@ class Runner:
         rates.update(lateral=r.lateral_guidance_hz, longitudinal=r.longitudinal_guidance_hz,
                      inner=r.inner_loop_hz, telemetry=r.telemetry_hz)
         self.sched = Scheduler(dt, rates)
-        self.law = LAWS[sc.guidance.law]
+        self.law = law_spec(sc)
+        self.aircraft_dir = aircraft_folder(sc)
         self.law_params = law_params(sc)
         self.lat_law = "lateral" in self.law.axes
         self.lon_law = "longitudinal" in self.law.axes
@@ -122,7 +123,7 @@ class Runner:
     # ------------------------------------------------------------------ set-up
     def _setup(self) -> None:
         sc, pose = self.sc, self.pose
-        self.fdm = new_fdm(sc.sim.dt_s)
+        self.fdm = new_fdm(sc.sim.dt_s, self.aircraft_dir)
         m = sc.mission
         self.io = io = JSBSimIO(self.fdm, m.origin_lat_deg, m.origin_lon_deg, 0.0)
         io.set_random_seed(jsbsim_seed(self.seeds["jsbsim"]))
@@ -172,6 +173,9 @@ class Runner:
             "base_dt_s": sc.sim.dt_s, "block_periods_ticks": dict(self.sched.periods),
             "telemetry_columns": list(COLUMN_NAMES),
             "law_params": to_plain(self.law_params),
+            # which law flew: the scenario's name for it, its code, equation and surface
+            "law": {"law": sc.guidance.law, **self.law.describe(self.law_params)},
+            "aircraft": to_plain(airframe_constants(self.aircraft_dir)),
         }
         logs.write_json(self.out_dir / logs.RUN_FILE, info)
         writer = logs.TelemetryWriter(self.out_dir / logs.TELEMETRY_FILE, TELEMETRY_COLUMNS)

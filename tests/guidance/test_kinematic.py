@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from guidance.kinematic import KinematicConfig, KinematicState, simulate
+from guidance.design.tables import YAK54_AIRFRAME
 from guidance.laws import LAWS, PRESETS, make_params
 from guidance.path_manager import Loiter, Mission, PathManager, Waypoint, mission_from_local
 
@@ -111,7 +112,7 @@ def test_3d_law_recovers_vertical_and_lateral_errors():
 
 
 def test_longitudinal_law_climbs_back_onto_the_path():
-    tr = fly_straight("smc_longitudinal", make_params("smc_longitudinal", {}), 0.0, alt0=420.0, t_end=40.0)
+    tr = fly_straight("smc_longitudinal", make_params("smc_longitudinal", YAK54_AIRFRAME), 0.0, alt0=420.0, t_end=40.0)
     assert abs(tr.ze_m[-1]) < 1.0
     # on the surface s2 = γe − c3 atan(c4 ze): |s2| small once reached
     assert np.abs(tr.s2[tr.t_s > 15.0]).max() < 0.01     # thesis 7.5.2: "less than 0.01"
@@ -121,7 +122,7 @@ def test_vertical_gains_need_a_fast_load_factor_loop():
     """Found here: with the section 7.5.1 gains (kΔ2/ε2 + k2 = 3.5 /s) and 10 Hz guidance, a
     0.3 s load-factor lag limit-cycles (n swings up to its 2 g limit); the short period's
     0.1 s does not. The inner pitch loop must be that fast for these gains."""
-    p = make_params("smc_longitudinal", {})
+    p = make_params("smc_longitudinal", YAK54_AIRFRAME)
     slow = fly_straight("smc_longitudinal", p, 0.0, alt0=420.0, t_end=40.0,
                         cfg=KinematicConfig(tau_n_s=0.3))
     fast = fly_straight("smc_longitudinal", p, 0.0, alt0=420.0, t_end=40.0,

@@ -3,11 +3,15 @@ printed equations (coefficients typed as the thesis prints them, e.g. 0.0108 = c
 import dataclasses
 import itertools
 import math
+import pathlib
+import sys
 
 import numpy as np
 import pytest
 
-from guidance.laws import LAWS, PRESETS, make_params
+from guidance.design.tables import YAK54_AIRFRAME
+from guidance.laws import (BUILTIN_LAWS, LAWS, PRESETS, SlidingSurface, airframe_fields,
+                           law, make_params, register_law, resolve_law)
 from guidance.laws.lateral import sat, wind_gamma
 from guidance.messages import GuidanceCommand, MeasuredMotion, PathErrors
 
@@ -33,15 +37,39 @@ MOTIONS = [MeasuredMotion(vg_m_s=35.0, chi_rad=0.3, gamma_rad=0.05, va_m_s=36.0)
            MeasuredMotion(vg_m_s=0.0, chi_rad=0.0, va_m_s=math.nan)]
 
 
+#: The worked example of docs/extending.md, a module outside the package.
+EXAMPLES = pathlib.Path(__file__).resolve().parents[2] / "docs" / "examples"
+USER_LAW = "mylaw:tanh_smc"
+
+
+@pytest.fixture
+def user_laws(monkeypatch):
+    monkeypatch.syspath_prepend(str(EXAMPLES))
+    yield
+    sys.modules.pop("mylaw", None)
+
+
+def _spec(name):
+    return resolve_law(name)
+
+
+def _params(spec):
+    """Default parameters, with the YAK-54 airframe constants where the law declares them
+    (a flight takes them from the aircraft model)."""
+    air = airframe_fields(spec.params_type)
+    return make_params(spec, {f: YAK54_AIRFRAME[k] for f, k in air.items()})
+
+
 def _limits(p):
     return (getattr(p, "phi_max_rad", math.inf), getattr(p, "n_min", -math.inf),
             getattr(p, "n_max", math.inf))
 
 
-@pytest.mark.parametrize("name", sorted(LAWS))
-def test_every_law_finite_bounded_symmetric_deterministic(name):
-    spec = LAWS[name]
-    p = make_params(name, {})
+@pytest.mark.parametrize("name", sorted(BUILTIN_LAWS) + [USER_LAW])
+def test_every_law_finite_bounded_symmetric_deterministic(name, user_laws):
+    spec = _spec(name)
+    p = _params(spec)
+    surface = spec.sliding_surface(p)
     phi_max, n_min, n_max = _limits(p)
     lat = "lateral" in spec.axes
     lon = "longitudinal" in spec.axes
@@ -59,6 +87,8 @@ def test_every_law_finite_bounded_symmetric_deterministic(name):
             assert cm.phi_ref_rad == pytest.approx(-c.phi_ref_rad, abs=1e-9)
             if not math.isnan(c.s1):
                 assert cm.s1 == pytest.approx(-c.s1, abs=1e-9)
+            if surface is not None:   # the declared surface is the one the law slides on
+                assert c.s1 == pytest.approx(surface.s1(e.ye_m, e.chie_rad), abs=EXACT)
         else:
             assert math.isnan(c.phi_ref_rad)
         if lon:
@@ -71,7 +101,7 @@ def test_every_law_finite_bounded_symmetric_deterministic(name):
 
 
 def test_registry_and_presets():
-    assert set(LAWS) == {"smc_linear", "smc_piecewise", "smc_lateral", "park_l1", "pd_crosstrack",
+    assert set(BUILTIN_LAWS) == {"smc_linear", "smc_piecewise", "smc_lateral", "park_l1", "pd_crosstrack",
                          "smc_longitudinal", "smc_3d"}
     assert LAWS["smc_3d"].axes == {"lateral", "longitudinal"}
     for preset, (law, values) in PRESETS.items():
@@ -92,7 +122,7 @@ def test_make_params_rejects_bad_input_naming_source_and_field():
     with pytest.raises(ValueError, match=r"unknown guidance law"):
         make_params("smc_banana", {})
     with pytest.raises(ValueError, match=r"eps"):
-        make_params("smc_3d", {"eps1": 0.0})
+        make_params("smc_3d", {**YAK54_AIRFRAME, "eps1": 0.0})
     # ints are accepted for floats
     assert make_params("park_l1", {"l1_m": 200}).l1_m == 200.0
 
@@ -192,6 +222,59 @@ def test_pd_law_and_its_feedforward():
     assert c.phi_ref_rad == pytest.approx(math.atan(35 ** 2 / (G * 400)))
 
 
+def test_declared_surfaces_of_the_builtins():
+    """Each law declares its own surface: (5.1)/(6.1) for the nonlinear SMC laws, (4.1) for
+    the linear one, (4.7) for the piece-wise one, none for the baselines and the vertical law."""
+    kinds = {n: _spec(n).sliding_surface(_params(_spec(n))) for n in BUILTIN_LAWS}
+    assert kinds["smc_lateral"] == SlidingSurface(0.9, 0.012)
+    assert kinds["smc_3d"] == SlidingSurface(0.7, 0.002)
+    assert kinds["smc_linear"] == SlidingSurface(1.0, 0.003, "linear")
+    pw = kinds["smc_piecewise"]
+    assert (pw.chie_rad(-500.0), pw.chie_rad(500.0), pw.chie_rad(100.0)) == (
+        1.4, -1.4, pytest.approx(-0.35, abs=EXACT))                       # (4.7a-c)
+    assert kinds["park_l1"] is kinds["pd_crosstrack"] is kinds["smc_longitudinal"] is None
+    # the chapter-6 straight law's surface at ye = 108 m: chi_e = -0.9 atan(1.296)
+    assert kinds["smc_lateral"].chie_rad(108.0) == -0.9 * math.atan(0.012 * 108.0)
+
+
+def test_vertical_laws_need_the_airframe_constants():
+    """No vertical law defaults to the YAK-54: without m, S, CLα, CL0 its parameters are
+    refused, naming the fields and who fills them."""
+    assert set(airframe_fields(LAWS["smc_3d"].params_type)) == set(YAK54_AIRFRAME)
+    with pytest.raises(ValueError, match=r"missing parameter.*mass_kg.*airframe constants"):
+        make_params("smc_longitudinal", {})
+
+
+def test_user_law_by_import_path_by_registration_and_refusals(user_laws, monkeypatch):
+    spec = resolve_law(USER_LAW)
+    assert spec.name == "tanh_smc" and spec.axes == {"lateral"}
+    assert spec.import_path == "mylaw:tanh_smc"
+    assert spec.describe(_params(spec))["sliding_surface"]["equation"] == (
+        "s1 = chi_e + 0.9 atan(0.012 y_e)")
+    with pytest.raises(ValueError, match=r"c1 = 1\.5 is out of range"):
+        make_params(USER_LAW, {"c1": 1.5}, source="scn.toml")
+    # registered under a name (one process): same spec, found by name
+    monkeypatch.setitem(LAWS, "tanh_smc", LAWS.get("tanh_smc", spec))
+    del LAWS["tanh_smc"]
+    register_law(spec)
+    try:
+        assert resolve_law("tanh_smc") is spec
+        with pytest.raises(ValueError, match="already registered"):
+            register_law(dataclasses.replace(spec, equation="other"))
+    finally:
+        del LAWS["tanh_smc"]
+    with pytest.raises(ValueError, match="already registered"):
+        register_law(dataclasses.replace(LAWS["smc_lateral"], equation="x"), replace=True)
+    with pytest.raises(ValueError, match="cannot import 'no_such_mod'"):
+        resolve_law("no_such_mod:f")
+    with pytest.raises(ValueError, match="has no attribute 'nope'"):
+        resolve_law("mylaw:nope")
+    with pytest.raises(ValueError, match="not a guidance law"):
+        resolve_law("mylaw:TanhSmcParams")
+    with pytest.raises(ValueError, match="axes must be"):
+        law(spec.params_type, axes={"sideways"})(lambda e, m, p: None)
+
+
 def test_vertical_laws_on_path_fly_level_at_trim():
     """On the path and on course (all errors 0) the 3-D law asks for n = cos γ and φ = 0,
     and θ_ref is the trim α from the Appendix A lift model: at 35 m/s, 500 m,
@@ -199,7 +282,8 @@ def test_vertical_laws_on_path_fly_level_at_trim():
     rho = 1.1673
     mass_kg, s_ref_m2, cl0, cl_alpha = 11.0, 1.0126, 0.1470, 4.5465   # Table 6.1, App. A, Table 1
     for law in ("smc_3d", "smc_longitudinal"):
-        p = make_params(law, {})
+        p = make_params(law, dict(mass_kg=mass_kg, s_ref_m2=s_ref_m2, cl0=cl0,
+                                  cl_alpha_per_rad=cl_alpha))
         for va in (35.0, 25.0):
             alpha = (mass_kg * G / (0.5 * rho * va ** 2 * s_ref_m2) - cl0) / cl_alpha
             m = MeasuredMotion(vg_m_s=va, va_m_s=va, rho_kg_m3=rho, g_m_s2=G)

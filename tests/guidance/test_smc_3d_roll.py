@@ -7,6 +7,7 @@ import math
 
 import pytest
 
+from guidance.design.tables import YAK54_AIRFRAME
 from guidance.laws import LAWS, PRESETS, make_params
 from guidance.messages import MeasuredMotion, PathErrors
 
@@ -77,7 +78,7 @@ def test_a_vertical_transient_moves_only_the_force_direction_roll():
 
 def test_roll_on_weight_must_be_a_bool():
     with pytest.raises(ValueError, match="roll_on_weight"):
-        make_params("smc_3d", {"roll_on_weight": 1.0})
+        make_params("smc_3d", {**YAK54_AIRFRAME, "roll_on_weight": 1.0})
 
 
 def test_theta_ref_uses_the_air_relative_flight_path_angle():
@@ -93,7 +94,7 @@ def test_theta_ref_uses_the_air_relative_flight_path_angle():
     assert math.degrees(gam_ground - gam_air) > 2.0      # the bias is real
     m = MeasuredMotion(vg_m_s=vg, gamma_rad=gam_ground, va_m_s=va, g_m_s2=G)
     for law in ("smc_3d", "smc_longitudinal"):
-        p = make_params(law, {})
+        p = make_params(law, YAK54_AIRFRAME)
         c = LAWS[law].fn(PathErrors(ye_m=0.0, chie_rad=0.0, chip_rad=0.0, ze_m=-50.0, gammae_rad=0.2,
                                     gammap_rad=0.0), m, p)
         qbar = 0.5 * m.rho_kg_m3 * va ** 2

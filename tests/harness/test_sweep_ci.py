@@ -16,7 +16,8 @@ from scipy.integrate import quad
 
 from harness.batch import sweep as sw
 from harness.api import prepare_scenario
-from harness.config.scenario import SCENARIO_DIR, initial_course_error_rad, law_params
+from harness.config.scenario import (SCENARIO_DIR, initial_course_error_rad, law_params,
+                                     law_surface)
 
 CI = sw.SWEEP_DIR / "ci.toml"
 
@@ -74,10 +75,11 @@ def test_ci_settle_bounds_are_twice_the_on_surface_time(ci):
                 continue
             sc = prepare_scenario(r.scenario, overrides=r.scenario_overrides)
             p = law_params(sc)
+            surf = law_surface(sc)          # the (5.1) surface the law declares
+            assert surf.form == "atan"
             wind = math.hypot(sc.disturbances.wind_n_m_s, sc.disturbances.wind_e_m_s)
-            t = on_surface_settle_time_s(sc.initial.ye_m, sc.initial.tas_m_s - wind, p.c1,
-                                         getattr(p, "c2_per_m", getattr(p, "c2", None)),
-                                         sc.metrics.settle_threshold_m)
+            t = on_surface_settle_time_s(sc.initial.ye_m, sc.initial.tas_m_s - wind, surf.c1,
+                                         surf.c2_per_m, sc.metrics.settle_threshold_m)
             need = max(need, SETTLE_FACTOR * t)
             longest_ok = min(longest_ok, sc.sim.duration_s)
             # the run starts on the surface, as the bound assumes

@@ -12,12 +12,20 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="yak54-validate", description=__doc__)
     parser.add_argument("--out", type=Path, default=resources.docs_dir() / "validation",
                         help="folder for report.md and the figures (default docs/validation)")
+    parser.add_argument("--aircraft", type=Path, default=None, metavar="DIR",
+                        help="aircraft folder holding <folder name>.xml (default: the YAK-54)")
     parser.add_argument("--no-figures", action="store_true",
                         help="print the tables only; write nothing")
     args = parser.parse_args(argv)
     from harness.jsbsim.validation.report import build_report
     fig_dir = None if args.no_figures else args.out
-    text = build_report(fig_dir)
+    if args.aircraft is not None:
+        from harness.jsbsim.airframe import aircraft_model_file
+        try:
+            aircraft_model_file(args.aircraft)
+        except ValueError as exc:
+            parser.error(str(exc))
+    text = build_report(fig_dir, args.aircraft)
     print(text)
     if not args.no_figures:
         args.out.mkdir(parents=True, exist_ok=True)

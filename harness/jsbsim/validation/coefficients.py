@@ -161,11 +161,12 @@ def appendix_a_coefficients(flown: FlownState, cy0: float = 0.0,
     return {"CL": cl_lift, "CD": cd, "CY": cy, "Cl": cl_roll, "Cm": cm, "Cn": cn}
 
 
-def coefficient_check(states: list[AeroState] | None = None, dt_s: float = 0.005):
+def coefficient_check(states: list[AeroState] | None = None, dt_s: float = 0.005,
+                      aircraft_dir=None):
     """Fly each state and return rows (state, flown, JSBSim coefficients, Appendix A)."""
     rows = []
     for state in states or spread_of_states():
-        fdm = new_fdm(dt_s)
+        fdm = new_fdm(dt_s, aircraft_dir)
         flown = fly_state(fdm, state)
         rows.append((state, flown, jsbsim_coefficients(fdm, flown),
                      appendix_a_coefficients(flown, state.cy0, state.factors)))

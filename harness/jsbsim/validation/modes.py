@@ -74,23 +74,24 @@ def classify(lon_eigs, lat_eigs) -> dict[str, Mode]:
 
 
 def jsbsim_state_space(tas_m_s: float = MODES_TAS_M_S, alt_msl_m: float = DEFAULT_ALT_MSL_M,
-                       dt_s: float = 0.005):
+                       dt_s: float = 0.005, aircraft_dir=None):
     """FGLinearization about the full trim on a fresh, throw-away instance.
 
     Returns (A, state names, TrimResult). JSBSim's units: Vt ft/s, angles rad, Alt ft.
     """
-    fdm = new_fdm(dt_s)
+    fdm = new_fdm(dt_s, aircraft_dir)
     trim = trim_level(fdm, tas_m_s, alt_msl_m)
     lin = jsbsim.FGLinearization(fdm)
     a, _b, _c, _d = lin.state_space
     return np.array(a), tuple(lin.x_names), trim
 
 
-def jsbsim_modes(tas_m_s: float = MODES_TAS_M_S, alt_msl_m: float = DEFAULT_ALT_MSL_M):
+def jsbsim_modes(tas_m_s: float = MODES_TAS_M_S, alt_msl_m: float = DEFAULT_ALT_MSL_M,
+                 aircraft_dir=None):
     """Modes of JSBSim's linearisation: eigenvalues of its longitudinal (Vt, alpha, theta, q)
     and lateral (beta, phi, p, r) blocks. Also returns the largest coupling entry between
     the blocks, scaled to 1/s, to show the split is sound."""
-    a, names, _trim = jsbsim_state_space(tas_m_s, alt_msl_m)
+    a, names, _trim = jsbsim_state_space(tas_m_s, alt_msl_m, aircraft_dir=aircraft_dir)
     lon = [names.index(n) for n in LON_STATES]
     lat = [names.index(n) for n in LAT_STATES]
     a_lon, a_lat = a[np.ix_(lon, lon)], a[np.ix_(lat, lat)]

@@ -32,8 +32,8 @@ def _eig(m) -> str:
     return f"{lam.real:+.4f} ± {lam.imag:.4f}i"
 
 
-def coefficient_section() -> list[str]:
-    rows = coefficient_check()
+def coefficient_section(aircraft_dir=None) -> list[str]:
+    rows = coefficient_check(aircraft_dir=aircraft_dir)
     worst = {c: max(abs(j[c] - a[c]) for _s, _f, j, a in rows) for c in COEFFICIENTS}
     rel = {c: max(abs(j[c] - a[c]) / max(abs(a[c]), 1e-12) for _s, _f, j, a in rows)
            for c in COEFFICIENTS}
@@ -47,12 +47,12 @@ def coefficient_section() -> list[str]:
     return out
 
 
-def trim_section() -> list[str]:
+def trim_section(aircraft_dir=None) -> list[str]:
     out = ["## 2. Trim (JSBSim full trim, still air, 500 m MSL, heading north)", "",
            "| V m/s | α deg JSBSim | α deg hand | δe deg JSBSim | δe deg hand | δe cmd deg | "
            "throttle | thrust N (hand) | max abs(u̇, v̇, ẇ) m/s² | max abs(ṗ, q̇, ṙ) rad/s² |",
            "|---|---|---|---|---|---|---|---|---|---|"]
-    for j, h in trim_table():
+    for j, h in trim_table(aircraft_dir=aircraft_dir):
         lin = max(abs(j.udot_m_s2), abs(j.vdot_m_s2), abs(j.wdot_m_s2))
         ang = max(abs(j.pdot_rad_s2), abs(j.qdot_rad_s2), abs(j.rdot_rad_s2))
         out.append(f"| {j.tas_m_s:.0f} | {j.alpha_rad * RAD2DEG:+.4f} | {h.alpha_rad * RAD2DEG:+.4f} | "
@@ -72,8 +72,8 @@ def trim_section() -> list[str]:
     return out
 
 
-def mode_section() -> tuple[list[str], dict]:
-    js, coupling = jsbsim_modes()
+def mode_section(aircraft_dir=None) -> tuple[list[str], dict]:
+    js, coupling = jsbsim_modes(aircraft_dir=aircraft_dir)
     dm = derivative_modes()
     dz = derivative_modes(z_alphadot_implicit=False)
     dt = derivative_modes(thesis_thrust=True)
@@ -108,7 +108,7 @@ def mode_section() -> tuple[list[str], dict]:
     return out, {"jsbsim": js, "thesis": th}
 
 
-def servo_section(fig_dir: Path | None) -> list[str]:
+def servo_section(fig_dir: Path | None, aircraft_dir=None) -> list[str]:
     rise_tf, over_tf = tf_step_figures()
     out = ["## 4. Servo (HS-5645MG chain)", "",
            f"729/(s²+48s+729): ωn = 27 rad/s, ζ = {ref.SERVO_ZETA:.3f}; its unit step has a "
@@ -117,13 +117,14 @@ def servo_section(fig_dir: Path | None) -> list[str]:
            "2 deg step: rise ms | overshoot % | max abs(JSBSim − model) deg | 48 deg step: peak "
            "deg/s | dead zone edges deg |", "|---|---|---|---|---|---|---|---|---|"]
     for dt in DTS:
-        t, shaft, _pos, ref_eff, _r23, t_cmd = step_experiment(math.radians(2.0), dt)
+        t, shaft, _pos, ref_eff, _r23, t_cmd = step_experiment(math.radians(2.0), dt, aircraft_dir=aircraft_dir)
         sm = step_metrics(t, shaft, t_cmd)
-        tb, shaft_b, _pb, _rb, _rb23, tcb = step_experiment(math.radians(48.0), dt)
+        tb, shaft_b, _pb, _rb, _rb23, tcb = step_experiment(math.radians(48.0), dt,
+                                                      aircraft_dir=aircraft_dir)
         peak = step_metrics(tb, shaft_b, tcb).peak_rate_rad_s * RAD2DEG
-        ts, _c, sh, lag = sweep_experiment(dt)
+        ts, _c, sh, lag = sweep_experiment(dt, aircraft_dir=aircraft_dir)
         up, lo = dead_zone_edges(lag, sh, ts)
-        out.append(f"| {dt} | {estimate_delay_s(dt) * 1000:.2f} | "
+        out.append(f"| {dt} | {estimate_delay_s(dt, aircraft_dir=aircraft_dir) * 1000:.2f} | "
                    f"{effective_delay_s(dt) * 1000:.1f} | {ref.SERVO_DELAY_S * 1000:.0f} | "
                    f"{sm.rise_time_s * 1000:.1f} | {sm.overshoot_pct:.2f} | "
                    f"{np.max(np.abs(shaft - ref_eff)) * RAD2DEG:.4f} | {peak:.1f} | "
@@ -138,7 +139,7 @@ def servo_section(fig_dir: Path | None) -> list[str]:
     return out
 
 
-def save_figures(fig_dir: Path, modes: dict) -> None:
+def save_figures(fig_dir: Path, modes: dict, aircraft_dir=None) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -147,7 +148,8 @@ def save_figures(fig_dir: Path, modes: dict) -> None:
     # step responses
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     for ax, amp in zip(axes, (2.0, 48.0)):
-        t, shaft, pos, ref_eff, ref23, t_cmd = step_experiment(math.radians(amp), 0.005)
+        t, shaft, pos, ref_eff, ref23, t_cmd = step_experiment(math.radians(amp), 0.005,
+                                                              aircraft_dir=aircraft_dir)
         ax.plot((t - t_cmd) * 1000, np.where(t >= t_cmd, amp, 0.0), "k:", label="command")
         ax.plot((t - t_cmd) * 1000, shaft * RAD2DEG, "C0.", ms=3, label="JSBSim servo shaft (200 Hz)")
         if amp > 25:
@@ -166,7 +168,7 @@ def save_figures(fig_dir: Path, modes: dict) -> None:
     # Bode
     w = np.logspace(0, 2, 13)
     wf = np.logspace(-0.2, 2.2, 300)
-    g, ph = frequency_response(w, 0.005)
+    g, ph = frequency_response(w, 0.005, aircraft_dir=aircraft_dir)
     gr0, pr0 = reference_frequency_response(wf, 0.0)
     gr23, pr23 = reference_frequency_response(wf, ref.SERVO_DELAY_S)
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
@@ -211,18 +213,28 @@ def save_figures(fig_dir: Path, modes: dict) -> None:
     plt.close(fig)
 
 
-def build_report(fig_dir: Path | None) -> str:
-    """Run the four checks; return the report as Markdown (figures saved in ``fig_dir``)."""
-    lines = ["# YAK-54 JSBSim model: validation report", "",
-             "Generated by `yak54-validate` (harness/validation). The same checks are asserted "
-             "by `tests/aircraft`. Model: `aircraft/yak54` (see its README).", ""]
-    lines += coefficient_section()
-    lines += trim_section()
-    mode_lines, modes = mode_section()
+def build_report(fig_dir: Path | None, aircraft_dir: Path | None = None) -> str:
+    """Run the four checks on an aircraft folder (None: the YAK-54); return the report as
+    Markdown (figures saved in ``fig_dir``). The reference columns stay the YAK-54's Appendix
+    A values: another airframe is reported against them."""
+    if aircraft_dir is None:
+        lines = ["# YAK-54 JSBSim model: validation report", "",
+                 "Generated by `yak54-validate` (harness/validation). The same checks are "
+                 "asserted by `tests/aircraft`. Model: `aircraft/yak54` (see its README).", ""]
+    else:
+        from harness.jsbsim.airframe import airframe_constants
+        c = airframe_constants(aircraft_dir)
+        lines = [f"# {Path(aircraft_dir).name} JSBSim model: validation report", "",
+                 f"Generated by `airframe-validate --aircraft {aircraft_dir}`. Model mass "
+                 f"{c.mass_kg:g} kg, S {c.s_ref_m2:g} m², CLα {c.cl_alpha_per_rad:g} /rad, "
+                 f"CL0 {c.cl0:g}. Reference columns: the YAK-54's Appendix A.", ""]
+    lines += coefficient_section(aircraft_dir)
+    lines += trim_section(aircraft_dir)
+    mode_lines, modes = mode_section(aircraft_dir)
     lines += mode_lines
     if fig_dir is not None:
         lines += ["![modes](modes.png)", ""]
-    lines += servo_section(fig_dir)
+    lines += servo_section(fig_dir, aircraft_dir)
     if fig_dir is not None:
-        save_figures(fig_dir, modes)
+        save_figures(fig_dir, modes, aircraft_dir)
     return "\n".join(lines) + "\n"

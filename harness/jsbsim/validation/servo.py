@@ -32,10 +32,11 @@ def effective_delay_s(dt_s: float) -> float:
     return (int(XML_DELAY_S / dt_s) - 1) * dt_s
 
 
-def run_jsbsim_servo(command_rad: np.ndarray, dt_s: float, surface: str = "elevator"):
+def run_jsbsim_servo(command_rad: np.ndarray, dt_s: float, surface: str = "elevator",
+                     aircraft_dir=None):
     """Drive one servo with ``command_rad`` (one sample per frame, applied before each
     ``run()``); return (servo shaft, surface) position arrays, rad."""
-    fdm = new_fdm(dt_s)
+    fdm = new_fdm(dt_s, aircraft_dir)
     fdm["ic/h-sl-ft"] = 1640.0
     fdm["ic/vt-fps"] = 115.0
     fdm.run_ic()
@@ -132,7 +133,7 @@ def tf_step_figures():
 
 
 def step_experiment(amplitude_rad: float, dt_s: float, duration_s: float = 0.6,
-                    t_step_s: float = 0.05):
+                    t_step_s: float = 0.05, aircraft_dir=None):
     """Step of ``amplitude_rad`` at ``t_step_s``: (t, JSBSim shaft, JSBSim surface,
     reference with effective delay, reference with 23 ms)."""
     n = int(round(duration_s / dt_s))
@@ -140,7 +141,7 @@ def step_experiment(amplitude_rad: float, dt_s: float, duration_s: float = 0.6,
     t = np.arange(n) * dt_s
     k_step = int(round(t_step_s / dt_s))
     cmd = np.where(np.arange(n) >= k_step, amplitude_rad, 0.0)
-    shaft, pos = run_jsbsim_servo(cmd, dt_s)
+    shaft, pos = run_jsbsim_servo(cmd, dt_s, aircraft_dir=aircraft_dir)
     # JSBSim's command at frame k acts from t = k dt; Tustin sees it as a ramp over the frame
     # before, i.e. half a frame earlier on average than a continuous step.
     t_cmd = k_step * dt_s
@@ -154,7 +155,7 @@ SWEEP_HOLD_S = 1.0
 
 
 def sweep_experiment(dt_s: float, rate_rad_s: float = math.radians(0.1),
-                     span_rad: float = math.radians(0.5)):
+                     span_rad: float = math.radians(0.5), aircraft_dir=None):
     """Hold -span for 1 s (servo settles), then ramp slowly to +span.
 
     Returns (t, command, JSBSim shaft, lagged command): for a ramp the second-order part
@@ -170,7 +171,7 @@ def sweep_experiment(dt_s: float, rate_rad_s: float = math.radians(0.1),
                        -span_rad, span_rad)
 
     cmd = command(t)
-    shaft, _ = run_jsbsim_servo(cmd, dt_s)
+    shaft, _ = run_jsbsim_servo(cmd, dt_s, aircraft_dir=aircraft_dir)
     lag = 2.0 * ref.SERVO_ZETA / ref.SERVO_WN_RAD_S
     lagged = command(t - effective_delay_s(dt_s) - lag)
     return t, cmd, shaft, lagged
@@ -186,10 +187,11 @@ def dead_zone_edges(lagged_rad: np.ndarray, out_rad: np.ndarray, t_s: np.ndarray
 
 
 def estimate_delay_s(dt_s: float, amplitude_rad: float = math.radians(2.0),
-                     resolution_s: float = 2.5e-4) -> float:
+                     resolution_s: float = 2.5e-4, aircraft_dir=None) -> float:
     """Transport delay of the JSBSim chain, found as the reference-model delay (on a grid of
     ``resolution_s``, 0 to 50 ms) that best fits the JSBSim step response."""
-    t, shaft, _pos, _r, _r23, t_cmd = step_experiment(amplitude_rad, dt_s, duration_s=0.3)
+    t, shaft, _pos, _r, _r23, t_cmd = step_experiment(amplitude_rad, dt_s, duration_s=0.3,
+                                                          aircraft_dir=aircraft_dir)
     step = lambda tau: amplitude_rad if tau >= t_cmd - dt_s / 2 else 0.0
     tt, dz = _reference_undelayed(step, float(t[-1]), 1e-4)
     delays = np.arange(0.0, 0.05 + resolution_s / 2, resolution_s)
@@ -209,7 +211,7 @@ SETTLE_S = 0.6
 
 
 def frequency_response(omegas_rad_s, dt_s: float, amplitude_rad: float = math.radians(5.0),
-                       cycles: int = 6):
+                       cycles: int = 6, aircraft_dir=None):
     """Gain (ratio) and phase (rad) of the JSBSim chain's fundamental response to sines of
     ``amplitude_rad``: least-squares fit over ``cycles`` whole periods after the transient."""
     gains, phases = [], []
@@ -219,7 +221,8 @@ def frequency_response(omegas_rad_s, dt_s: float, amplitude_rad: float = math.ra
         n_fit = int(round(cycles * period / dt_s))
         n = int(math.ceil(t_start / dt_s)) + n_fit
         t = np.arange(n) * dt_s
-        shaft, _ = run_jsbsim_servo(amplitude_rad * np.sin(w * t), dt_s)
+        shaft, _ = run_jsbsim_servo(amplitude_rad * np.sin(w * t), dt_s,
+                                    aircraft_dir=aircraft_dir)
         tt, yy = t[-n_fit:], shaft[-n_fit:]
         m = np.column_stack([np.sin(w * tt), np.cos(w * tt), np.ones_like(tt)])
         (s, c, _), *_ = np.linalg.lstsq(m, yy, rcond=None)

@@ -83,9 +83,10 @@ def hand_trim(tas_m_s: float, alt_msl_m: float = DEFAULT_ALT_MSL_M,
     return HandTrim(tas_m_s, a, de, t, throttle)
 
 
-def trim_table(speeds=TRIM_SPEEDS_M_S, dt_s: float = 0.005) -> list[tuple[TrimResult, HandTrim]]:
+def trim_table(speeds=TRIM_SPEEDS_M_S, dt_s: float = 0.005,
+               aircraft_dir=None) -> list[tuple[TrimResult, HandTrim]]:
     """JSBSim full trim (still air, 500 m MSL, heading north) next to the hand solution."""
     rows = []
     for v in speeds:
-        rows.append((trim_level(new_fdm(dt_s), v, DEFAULT_ALT_MSL_M), hand_trim(v)))
+        rows.append((trim_level(new_fdm(dt_s, aircraft_dir), v, DEFAULT_ALT_MSL_M), hand_trim(v)))
     return rows
