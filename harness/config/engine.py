@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import copy
 import math
+import re
 import tomllib
 import types
 import typing
@@ -25,6 +26,10 @@ from pathlib import Path
 from typing import Any, Literal
 
 from guidance.units import RAD2DEG
+
+
+#: What ``--set key=value`` takes as a string when the value is not TOML.
+_BARE_WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_.\-:/]*")
 
 
 class ConfigError(ValueError):
@@ -229,7 +234,13 @@ def build(cls: type, raw: dict, prefix: str, ctx: Ctx, base: Any = None) -> Any:
     try:
         obj = cls(**kwargs)
     except ValueError as exc:   # the component's own checks (e.g. harness.fcc.sensors)
-        ctx.fail(prefix or "<top level>", "values the component accepts", str(exc))
+        # "Params.field must be ..." names one field: report it at that field's path
+        m = re.match(r"^\w+\.(\w+) ", str(exc))
+        where = prefix or "<top level>"
+        if m and m.group(1) in flds:
+            key = shown_as.get(m.group(1), m.group(1))
+            where = f"{prefix}.{key}" if prefix else key
+        ctx.fail(where, "values the component accepts", str(exc))
     hook = getattr(obj, "_validate", None)
     if hook is not None:
         def err(sub: str, expected: str, got: str) -> None:
@@ -250,7 +261,11 @@ def parse_override(item: str, error: type[ConfigError] = ConfigError) -> tuple[s
     text = text.strip()
     try:
         value = tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
+    except tomllib.TOMLDecodeError as exc:
+        if not _BARE_WORD.fullmatch(text):
+            raise error(f"--set {item!r}: expected a TOML value for {key!r} (a number, "
+                        f"true/false, \"a string\", [an, array] or a bare word), got "
+                        f"{text!r} ({exc})") from None
         value = text
     return key, value
 
@@ -292,10 +307,20 @@ def apply_overrides(raw: dict, overrides: Mapping[str, Any] | None, file: str,
 
 
 def read_toml(path: Path, error: type[ValueError]) -> dict:
-    """Read a TOML file; a syntax error raises ``error`` naming the file (scenarios, sweeps)."""
+    """Read a TOML file; any failure raises ``error`` naming the file (scenarios, sweeps):
+    a syntax error, bytes that are not UTF-8, or a file that cannot be read."""
     try:
         with open(path, "rb") as fh:
-            return tomllib.load(fh)
+            data = fh.read()
+    except OSError as exc:
+        raise error(f"{path}: cannot read the file: {exc.strerror or exc}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(f"{path}: not a UTF-8 text file (byte {exc.start}: "
+                    f"{data[exc.start:exc.start + 1]!r}); expected a TOML file") from None
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise error(f"{path}: not valid TOML: {exc}") from None
 

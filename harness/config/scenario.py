@@ -23,6 +23,7 @@ from harness.config.engine import (ConfigError, Ctx, apply_overrides, build, che
                                    to_plain)
 from harness import resources
 from harness.config import engine
+from harness.jsbsim.envelope import GAMMA_TRIM_MAX_RAD, TAS_RANGE_M_S
 from harness.fcc.autopilot import InnerLoopParams
 from harness.fcc.navigation import NavParams
 from harness.fcc.sensors import SensorParams
@@ -193,9 +194,9 @@ class InitialConfig:
     chie_rad: float | None = field(default=None, metadata=check(
         lambda v: -math.pi <= v <= math.pi, "a course error in [-pi, pi] rad ([-180, 180] deg)"))
     chie_on_sliding_surface: bool = False
-    tas_m_s: float = frange(10.0, 80.0, 35.0)
+    tas_m_s: float = frange(*TAS_RANGE_M_S, 35.0)
     alt_msl_m: float | None = field(default=None, metadata=check(finite, "a finite altitude"))
-    gamma_rad: float = frange(-0.35, 0.35, 0.0)
+    gamma_rad: float = frange(-GAMMA_TRIM_MAX_RAD, GAMMA_TRIM_MAX_RAD, 0.0)
 
     def _validate(self, err) -> None:
         if (self.chie_rad is None) == (not self.chie_on_sliding_surface):
@@ -225,6 +226,7 @@ class GuidanceConfig:
     """
 
     law: str = field(default=MISSING, metadata=check(lambda v: len(v) > 0, "a law name"))
+    enabled: bool = True
     params: Mapping[str, Any] = field(default_factory=dict)
     phi_ref_limit_rad: float = field(default=math.radians(35.0), metadata=check(
         lambda v: 0 < v <= math.radians(60.0), "a limit in (0, 60] deg"))
@@ -251,7 +253,7 @@ class TasStep:
     """A change of the throttle loop's airspeed reference at ``start_s`` (s after trim)."""
 
     start_s: float = fnonneg()
-    tas_m_s: float = frange(10.0, 80.0)
+    tas_m_s: float = frange(*TAS_RANGE_M_S)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -279,8 +281,7 @@ class AutopilotConfig:
     throttle_mode: Literal["fixed", "airspeed"] = "fixed"
     throttle_fixed: float | None = field(default=None, metadata=check(
         lambda v: 0.0 <= v <= 1.0, "a throttle in [0, 1]"))
-    tas_ref_m_s: float | None = field(default=None, metadata=check(
-        lambda v: 10.0 <= v <= 80.0, "an airspeed in [10, 80] m/s"))
+    tas_ref_m_s: float | None = frange(*TAS_RANGE_M_S, None)
     loops: InnerLoopParams = field(default_factory=InnerLoopParams)
     tas_schedule: tuple[TasStep, ...] = ()
 
@@ -347,7 +348,10 @@ class DisturbancesConfig:
     ----------
     wind_n_m_s, wind_e_m_s, wind_d_m_s : float
         Steady wind, m/s, the velocity of the air (towards north/east/down). A meteorological
-        "east wind" of 4 m/s blows from the east: ``wind_e_m_s = -4``.
+        "east wind" of 4 m/s blows from the east: ``wind_e_m_s = -4``. The aircraft is
+        trimmed in the horizontal wind; the down component (an updraft is negative) starts
+        after trim, at t = 0, a disturbance the autopilot meets (JSBSim's initial conditions
+        and trim carry a horizontal wind only).
     turbulence : TurbulenceSpec
     gusts : tuple of GustSpec
     """
@@ -493,6 +497,44 @@ class Scenario:
                 err(where, f"a rate that divides the base rate 1/dt_s = {base_hz:g} Hz",
                     f"{rate:g} Hz")
         _validate_aircraft(self, err)
+        _validate_run(self, err)
+
+
+def _start_alt_msl_m(sc: Scenario) -> float:
+    """Altitude the run starts at, m MSL (as :func:`harness.sim.initial.initial_pose` puts it)."""
+    m, ic = sc.mission, sc.initial
+    if ic.alt_msl_m is not None:
+        return ic.alt_msl_m
+    if len(m.waypoints) >= 2:
+        a, b = m.waypoints[0], m.waypoints[1]
+        length = math.hypot(b.north_m - a.north_m, b.east_m - a.east_m)
+        frac = min(max(ic.along_track_m / length, 0.0), 1.0)
+        return a.alt_msl_m + (b.alt_msl_m - a.alt_msl_m) * frac
+    return m.loiter.alt_msl_m
+
+
+def _validate_run(sc: Scenario, err) -> None:
+    """Checks across tables: guidance engages within the run; the start and the path are
+    above the terrain (a start below it would end the run at t = 0 as a ground impact)."""
+    if sc.guidance.enabled and sc.sim.guidance_delay_s >= sc.sim.duration_s:
+        err("sim.guidance_delay_s", f"a delay shorter than sim.duration_s = "
+            f"{sc.sim.duration_s:g} s (guidance would never engage; to fly the trimmed "
+            f"autopilot alone, set guidance.enabled = false)",
+            f"{sc.sim.guidance_delay_s:g} s")
+    floor = sc.mission.ground_alt_msl_m + sc.limits.alt_min_agl_m
+    alt0 = _start_alt_msl_m(sc)
+    if not alt0 > floor:
+        err("initial.alt_msl_m", f"a start above the terrain + limits.alt_min_agl_m = "
+            f"{floor:g} m MSL (mission.ground_alt_msl_m {sc.mission.ground_alt_msl_m:g} m)",
+            f"{alt0:g} m MSL")
+    for i, w in enumerate(sc.mission.waypoints):
+        if not w.alt_msl_m > floor:
+            err(f"mission.waypoints.{i}.alt_msl_m", f"a waypoint above the terrain + "
+                f"limits.alt_min_agl_m = {floor:g} m MSL", f"{w.alt_msl_m:g} m MSL")
+    lo = sc.mission.loiter
+    if lo is not None and not lo.alt_msl_m > floor:
+        err("mission.loiter.alt_msl_m", f"a loiter above the terrain + limits.alt_min_agl_m "
+            f"= {floor:g} m MSL", f"{lo.alt_msl_m:g} m MSL")
         _validate_law(self, err)
 
 

@@ -45,7 +45,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from guidance.units import DEG2RAD
+from guidance.units import DEG2RAD, G0_M_S2, RAD2DEG
 from harness.fcc.filters import ContinuousTF, DiscreteFilter
 from harness.messages import AutopilotReference, NavState, SurfaceCommand
 
@@ -280,6 +280,11 @@ class Autopilot:
         Step of :meth:`update_inner`, s (50 Hz per Table 7).
     outer_dt_s : float
         Step of :meth:`update_outer`, s (10 Hz per Table 7).
+#: Largest |θ_ref| limit accepted, rad: 60° is past any attitude this airframe can hold in
+#: trimmed flight (α_max 20° + the trim's |γ| ≤ 15°) with room for aerobatic references.
+THETA_REF_LIMIT_RAD = 60.0 * DEG2RAD
+
+
     """
 
     def __init__(self, params: InnerLoopParams, trim: TrimPoint, inner_dt_s: float = 0.02,
@@ -319,6 +324,12 @@ class Autopilot:
         self._consts = (p.phi_ref_max_rad, p.aileron_limit_rad, p.elevator_limit_rad,
                         p.rudder_limit_rad, p.roll.surface_sign, p.pitch.surface_sign,
                         p.yaw.yaw_damper_gain_rad_per_rad_s, p.yaw.aileron_to_rudder)
+        for name, lo, hi in (("theta_ref_min_rad", -THETA_REF_LIMIT_RAD, 0.0),
+                             ("theta_ref_max_rad", 0.0, THETA_REF_LIMIT_RAD)):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and lo <= v <= hi):
+                raise ValueError(f"InnerLoopParams.{name} must be within [{lo * RAD2DEG:g}, "
+                                 f"{hi * RAD2DEG:g}] deg, got {v * RAD2DEG:.6g} deg")
         self.theta_ref_rad = self.trim_theta_rad
         self.last_command = SurfaceCommand(self.trim_aileron_rad, self.trim_elevator_rad,
                                            self.trim_rudder_rad, self.trim_throttle)

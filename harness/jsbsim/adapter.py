@@ -13,7 +13,7 @@ import math
 import jsbsim
 
 from guidance.geodesy import enu_basis, geodetic_to_ecef
-from guidance.units import FT_M, IN_M, LB_KG, PSF_PA, SLUG_FT3_KG_M3
+from guidance.units import DEG2RAD, FT_M, IN_M, LB_KG, PSF_PA, SLUG_FT3_KG_M3
 from harness.messages import SurfaceCommand, Truth
 
 
@@ -22,6 +22,9 @@ POINTMASS_WEIGHT = "inertia/pointmass-weight-lbs"
 POINTMASS_X = "inertia/pointmass-location-X-inches"
 #: Failure mode -> the servo actuator's JSBSim malfunction property (hs5645mg-servos.xml).
 ACTUATOR_FAILURE_MODES = {"stuck": "fail_stuck", "hardover": "fail_hardover", "zero": "fail_zero"}
+
+#: Command a hard-over failure holds (its sign is what matters: the actuator goes to its stop).
+HARDOVER_PIN_RAD = 25.0 * DEG2RAD
 
 #: Surface command / position properties the aircraft model exposes (aircraft/yak54/README.md).
 SURFACES = ("aileron", "elevator", "rudder")
@@ -77,6 +80,7 @@ class JSBSimIO:
         self._thr_set = n("fcs/throttle-cmd-norm").set_double_value
         self._pos_get = tuple(n(f"fcs/{s}-pos-rad").get_double_value for s in SURFACES)
         self._thr_get = n("fcs/throttle-cmd-norm").get_double_value
+        self._pinned: dict[int, float] = {}   # surface index -> command held by a hard-over
 
     # ---------------------------------------------------------------- generic access
     def node(self, name: str):
@@ -164,6 +168,9 @@ class JSBSimIO:
         e(cmd.elevator_rad)
         r(cmd.rudder_rad)
         self._thr_set(cmd.throttle_norm)
+        if self._pinned:          # a hard-over failure holds its side (actuator_failure)
+            for i, v in self._pinned.items():
+                self._cmd_set[i](v)
 
     def surfaces(self) -> tuple[float, float, float]:
         """Surface positions read back (aileron, elevator, rudder), rad."""
@@ -240,10 +247,26 @@ class JSBSimIO:
         """A callable that fails the ``surface`` servo in ``mode`` (stuck, hardover, zero).
 
         The property is looked up now, so a model without it fails at set-up, not mid-run.
+
+        ``hardover``: JSBSim's ``fail_hardover`` drives the actuator to the stop on the side of
+        its *current* input, every frame, so a command that changes sign flips the surface
+        from stop to stop. A real hard-over stays on the side it failed to; so at the failure
+        the adapter also pins that surface's command to the side the surface was deflected to
+        (+ when exactly centred), and :meth:`write_surfaces` keeps it there.
         """
         prop = f"fcs/{surface}-actuator/malfunction/{ACTUATOR_FAILURE_MODES[mode]}"
         node = self.node(prop)
-        return lambda: node.set_double_value(1.0)
+        if mode != "hardover":
+            return lambda: node.set_double_value(1.0)
+        index = SURFACES.index(surface)
+        position = self._pos_get[index]
+
+        def hardover() -> None:
+            side = -1.0 if position() < 0.0 else 1.0
+            self._pinned[index] = side * HARDOVER_PIN_RAD
+            self._cmd_set[index](self._pinned[index])
+            node.set_double_value(1.0)
+        return hardover
 
     # ---------------------------------------------------------------- mass
     def mass_kg(self) -> float:

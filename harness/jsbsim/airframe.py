@@ -25,6 +25,7 @@ import jsbsim
 from guidance.units import FT_M, LB_KG
 from harness import resources
 from harness.jsbsim.adapter import SURFACES
+from harness.jsbsim.envelope import GAMMA_TRIM_MAX_RAD, TAS_RANGE_M_S
 
 #: Folder that holds ``aircraft/yak54/yak54.xml`` (the checkout, or the installed package's
 #: data folder: :func:`harness.resources.aircraft_root` is its ``aircraft``).
@@ -141,8 +142,6 @@ SERVO_SETTLE_TOL_RAD = 1e-9
 #: JSBSim's trim moves alpha, theta, phi and the controls only.
 TRIM_CONDITION_TOL = 1e-6
 
-#: Airspeeds for which the model is validated (Appendix A data; thesis cruise 30-40 m/s).
-TAS_RANGE_M_S = (20.0, 45.0)
 
 _quiet = False
 
@@ -303,8 +302,9 @@ def trim_level(fdm: jsbsim.FGFDMExec, tas_m_s: float, alt_msl_m: float = DEFAULT
         raise ValueError(f"trim_level: lat_deg must be within [-90, 90] deg, got {lat}")
     if not -180.0 <= lon <= 360.0:
         raise ValueError(f"trim_level: lon_deg must be within [-180, 360] deg, got {lon}")
-    if abs(gamma) > math.radians(15.0):
-        raise ValueError(f"trim_level: |gamma_rad| must be <= 15 deg (0.2618 rad), got {gamma}")
+    if abs(gamma) > GAMMA_TRIM_MAX_RAD:
+        raise ValueError(f"trim_level: |gamma_rad| must be <= {GAMMA_TRIM_MAX_RAD:.4f} rad "
+                         f"(15 deg), got {gamma}")
     try:
         wn, we, wd = (_check_finite(f"wind_ned_m_s[{i}]", w) for i, w in
                       enumerate(wind_ned_m_s))

@@ -26,13 +26,13 @@ import numpy as np
 
 from guidance.messages import GuidanceCommand, MeasuredMotion, PathErrors
 from guidance.path_manager import PathManager
-from harness.config.scenario import (Scenario, aircraft_folder, law_params, law_spec,
-                                     to_plain)
+from harness.config.scenario import (Scenario, ScenarioError, aircraft_folder, law_params,
+                                     law_spec, to_plain)
 from harness.fcc.autopilot import Autopilot
 from harness.fcc.navigation import Navigator
 from harness.fcc.sensors import SENSOR_NAMES, SensorSuite
 from harness.jsbsim.adapter import JSBSimIO
-from harness.jsbsim.airframe import airframe_constants, new_fdm, trim_level
+from harness.jsbsim.airframe import TrimError, airframe_constants, new_fdm, trim_level
 from harness.kpi import compute_metrics
 from harness.messages import AutopilotReference, NavState, SurfaceCommand
 from harness.sim import disturbances, logs
@@ -132,10 +132,17 @@ class Runner:
         d = sc.disturbances
         psi = disturbances.wind_triangle_heading_rad(pose.course_rad, sc.initial.tas_m_s,
                                                      d.wind_n_m_s, d.wind_e_m_s)
-        self.trim = trim_level(self.fdm, tas_m_s=sc.initial.tas_m_s, alt_msl_m=pose.alt_msl_m,
-                               psi_rad=psi, lat_deg=pose.lat_deg, lon_deg=pose.lon_deg,
-                               wind_ned_m_s=(d.wind_n_m_s, d.wind_e_m_s, d.wind_d_m_s),
-                               gamma_rad=sc.initial.gamma_rad)
+        try:   # the vertical wind starts after trim (apply_after_trim)
+            self.trim = trim_level(self.fdm, tas_m_s=sc.initial.tas_m_s,
+                                   alt_msl_m=pose.alt_msl_m, psi_rad=psi, lat_deg=pose.lat_deg,
+                                   lon_deg=pose.lon_deg,
+                                   wind_ned_m_s=(d.wind_n_m_s, d.wind_e_m_s, 0.0),
+                                   gamma_rad=sc.initial.gamma_rad)
+        except (TrimError, ValueError) as exc:
+            raise ScenarioError(
+                f"{sc.source}: fields 'initial.tas_m_s', 'initial.gamma_deg', 'initial.alt_msl_m',"
+                f" 'disturbances.wind_n_m_s', 'disturbances.wind_e_m_s': expected a flight "
+                f"condition the aircraft can be trimmed in, got {exc}") from None
         io.set_terrain_elevation(m.ground_alt_msl_m)
         disturbances.apply_after_trim(io, sc)
         self.events = disturbances.timed_events(io, sc, sc.sim.dt_s, self.sched.stride)
@@ -260,7 +267,8 @@ class Runner:
         steps = range(stride)
         plan = self._plan(sched.cycle())
         hyper = sched.hyperperiod
-        engage_tick = sched.ticks(sc.sim.guidance_delay_s)
+        engage_tick = (sched.ticks(sc.sim.guidance_delay_s) if sc.guidance.enabled
+                       else n_ticks + 1)         # never: the trimmed autopilot alone
         phi_limit = sc.guidance.phi_ref_limit_rad
         events = list(self.events)
         law_fn, law_p = self.law.fn, self.law_params

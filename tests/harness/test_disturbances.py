@@ -1,6 +1,6 @@
 """Each disturbance and fault of the scenario file has its physical effect on the run.
 
-Runs are a few seconds long with perfect sensors, guidance held off (``guidance_delay_s``)
+Runs are a few seconds long with perfect sensors, guidance held off (``guidance.enabled = false``)
 where the aircraft should fly trimmed and straight, so each effect stands alone.
 """
 import math
@@ -21,7 +21,7 @@ S_REF_M2 = 1.0126
 G = 9.80665
 #: WGS-84 Earth rotation rate, rad/s.
 OMEGA_EARTH_RAD_S = 7.292115e-5
-HOLD = {"sim__guidance_delay_s": 1000.0}   # trimmed straight flight, no guidance
+HOLD = {"guidance__enabled": False}   # trimmed straight flight, no guidance
 #: Bank angle FGTrim may leave unbalanced: its |vdot| tolerance (1e-3 ft/s²) over g.
 TRIM_BANK_RESIDUAL_RAD = 1e-3 * FT_M / G
 #: JSBSim's gravity at 33.6° N, 500 m (WGS-84 normal gravity, ≈ 9.795 m/s²) is 0.12 % below
@@ -195,6 +195,24 @@ def test_rudder_hardover_goes_to_the_stop_and_yaws(tmp_path):
     # servo to its ±50° limit, surface stop at ±25° (aircraft/yak54 servo chain)
     assert np.allclose(abs(df.loc[1.5:, "rudder_rad"]), 25.0 * DEG, atol=1e-6)
     assert abs(df.loc[1.5:, "r_rad_s"]).max() > 0.05
+
+
+def test_aileron_hardover_stays_on_the_side_it_failed_to(tmp_path):
+    # straight_108m with guidance flying: the autopilot's aileron command changes sign many
+    # times after the failure; JSBSim's fail_hardover alone follows that sign from stop to
+    # stop (122 sign changes in 35 s were seen), a real hard-over stays on its side
+    # the aircraft then rolls hard: the envelope limits are opened (the widest the schema
+    # allows) so that the run goes on long enough for the command to change sign
+    run, _ = fly(tmp_path, duration_s=20.0, limits__nz_max_g=20.0,
+                 limits__nz_min_g=-10.0, limits__alpha_max_deg=57.0,
+                 faults__actuators=[{"surface": "aileron", "mode": "hardover", "start_s": 5.0}])
+    df = run.telemetry.set_index("t_s")
+    side = np.sign(df.loc[:5.0, "aileron_rad"].iloc[-1]) or 1.0
+    after = df.loc[5.3:, "aileron_rad"]          # the servo reaches the stop within 0.3 s
+    assert run.meta["status"] == "completed" and len(after) > 100
+    assert np.allclose(after, side * 25.0 * DEG, atol=1e-6)           # at the stop, all along
+    cmd = np.sign(df.loc[5.3:, "aileron_cmd_rad"].to_numpy())
+    assert (np.diff(cmd) != 0).any()      # while the autopilot's command did change sign
 
 
 #: Dead reckoning assumes α = β = 0: the trimmed |β| < 1e-7 rad and |α| ≈ 2e-4 rad over the

@@ -97,7 +97,8 @@ def test_default_telemetry_is_50_hz_with_required_columns(tmp_path):
 
 @pytest.mark.parametrize("overrides, reason", [
     ({"limits__ye_max_m": 50.0}, "divergence"),
-    ({"limits__alt_min_agl_m": 150.0}, "ground impact"),          # 100 m AGL at the start
+    ({"limits__alt_min_agl_m": 97.0, "initial__gamma_deg": -10.0},  # 100 m AGL, descending
+     "ground impact"),
     ({"initial__tas_m_s": 22.0, "limits__alpha_max_deg": 3.0}, "stall"),
     ({"limits__nz_max_g": 1.05}, "load factor"),                   # a 28 deg turn pulls 1.13 g
 ])
@@ -186,7 +187,7 @@ def test_seed_streams_are_fixed():
 
 
 def test_airspeed_schedule_steps_the_reference(tmp_path):
-    run, res = fly(tmp_path, duration_s=12.0, ideal=True, sim__guidance_delay_s=1000.0,
+    run, res = fly(tmp_path, duration_s=12.0, ideal=True, guidance__enabled=False,
                    autopilot__tas_schedule=[{"start_s": 2.0, "tas_m_s": 30.0}])
     df = run.telemetry.set_index("t_s")
     assert df.loc[:1.9, "tas_m_s"].sub(35.0).abs().max() < 0.3

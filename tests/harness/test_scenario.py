@@ -54,7 +54,7 @@ def _edit(old: str, new: str) -> str:
     (_edit("chie_on_sliding_surface = true    #", "chie_on_sliding_surface = true\nchie_deg = 3    #"),
      "initial.chie_deg", "exactly one"),
     (_edit("chie_on_sliding_surface = true    #", "chie_deg = 300    #"), "initial.chie_deg", "[-180, 180]"),
-    (_edit("tas_m_s = 35.0 ", "tas_m_s = 5.0 "), "initial.tas_m_s", "[10.0, 80.0]"),
+    (_edit("tas_m_s = 35.0 ", "tas_m_s = 5.0 "), "initial.tas_m_s", "[20.0, 45.0]"),
     (_edit('law = "smc_lateral"', 'law = "smc_nonsense"'), "guidance.law", "one of"),
     (_edit("phi_ref_limit_deg = 35.0", "phi_ref_limit_deg = 75.0"),
      "guidance.phi_ref_limit_deg", "(0, 60] deg"),

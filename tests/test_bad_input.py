@@ -1,0 +1,116 @@
+"""Bad input and faults, as a user meets them on the command line.
+
+Each case runs a real command in a subprocess and checks what a user sees: the exit code
+(0 completed, 1 terminated flight, 2 bad input, 130 interrupted), one line of error on stderr
+that names the file, the field or the path, no Python traceback, and that a run written
+earlier in the same folder is still there, byte for byte, and readable.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+#: A short flight: long enough to write every file, short enough for a test.
+SHORT = ["--set", "sim.duration_s=2", "--no-plots"]
+
+
+def _cli(*args: str, cwd: Path, timeout: float = 120.0) -> subprocess.CompletedProcess:
+    """Run ``python -m <module> args`` as a user would run the console script."""
+    return subprocess.run([sys.executable, *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=timeout, env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})
+
+
+def _digest(folder: Path) -> dict[str, str]:
+    return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def earlier(tmp_path_factory) -> tuple[Path, dict[str, str]]:
+    """A completed run in the working folder, written before any bad command."""
+    work = tmp_path_factory.mktemp("work")
+    r = _cli("-m", "harness.cli", "straight_108m", "--out", "runs/earlier", *SHORT, cwd=work)
+    assert r.returncode == 0, r.stderr
+    return work, _digest(work / "runs" / "earlier")
+
+
+def _bad_utf8(work: Path) -> list[str]:
+    p = work / "garbage.toml"
+    p.write_bytes(b"\xff\xfe\x00 not a scenario")
+    return [str(p)]
+
+
+def _plain(work: Path, name: str, text: str) -> Path:
+    p = work / name
+    p.write_text(text)
+    return p
+
+
+#: (id, argv builder, exit code, strings the one-line message must contain)
+CASES = [
+    ("unknown key", lambda w: ["straight_108m", "--set", "sim.sede=3"], 2, ["sim.sede"]),
+    ("override not TOML", lambda w: ["straight_108m", "--set", "k=[1,"], 2, ["k=[1,"]),
+    ("non-UTF-8 file", _bad_utf8, 2, ["garbage.toml", "UTF-8"]),
+    ("missing file", lambda w: [str(w / "nope.toml")], 2, ["nope.toml"]),
+    ("deg value echoed in deg", lambda w: ["straight_108m", "--set", "mission.origin_lat_deg=91"],
+     2, ["mission.origin_lat_deg", "91"]),
+    ("deg range shown in deg", lambda w: ["straight_108m", "--set", "initial.gamma_deg=60"], 2,
+     ["initial.gamma_deg", "[-15, 15] deg", "60 deg"]),
+    ("airspeed outside the trim range", lambda w: ["straight_108m", "--set",
+                                                  "initial.tas_m_s=60"], 2,
+     ["initial.tas_m_s", "[20.0, 45.0]"]),
+    ("guidance delay past the end", lambda w: ["straight_108m", "--set",
+                                              "sim.guidance_delay_s=100", "--set",
+                                              "sim.duration_s=10"], 2,
+     ["sim.guidance_delay_s", "guidance.enabled"]),
+    ("theta_ref limit out of range", lambda w: ["straight_108m", "--set",
+                                               "autopilot.loops.theta_ref_min_deg=-100"], 2,
+     ["autopilot.loops.theta_ref_min_deg", "-100 deg"]),
+    ("start below the ground", lambda w: ["straight_108m", "--set", "initial.alt_msl_m=300"], 2,
+     ["initial.alt_msl_m", "terrain"]),
+    ("waypoint below the ground", lambda w: ["straight_108m", "--set",
+                                            "mission.waypoints.1.alt_msl_m=10"], 2,
+     ["mission.waypoints.1.alt_msl_m"]),
+    ("trim infeasible names the fields", lambda w: ["straight_108m", "--set",
+                                                   "disturbances.wind_e_m_s=30", "--set",
+                                                   "disturbances.wind_n_m_s=0"], 2,
+     ["disturbances.wind_e_m_s"]),
+]
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
+def test_bad_input_is_one_line_exit_2_and_loses_nothing(case, earlier):
+    work, before = earlier
+    _, argv, code, needles = case
+    r = _cli("-m", "harness.cli", *argv(work), cwd=work)
+    err = r.stderr.strip()
+    assert r.returncode == code, (r.returncode, err)
+    assert "Traceback" not in r.stderr and "Traceback" not in r.stdout
+    assert len(err.splitlines()) == 1, err
+    for n in needles:
+        assert n in err, (n, err)
+    assert _digest(work / "runs" / "earlier") == before         # nothing earlier touched
+    from harness.api import load_run
+    assert len(load_run(work / "runs" / "earlier").telemetry) > 0
+
+
+def test_vertical_wind_is_a_disturbance_after_trim(tmp_path):
+    # documented in the schema and now accepted: the trim is done in the horizontal wind,
+    # the 1 m/s sink starts at t = 0 and the aircraft, trimmed level, starts sinking
+    r = _cli("-m", "harness.cli", "straight_108m", "--out", "run", "--set",
+             "disturbances.wind_d_m_s=1.0", "--set", "guidance.enabled=false", *SHORT,
+             cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    from harness.api import load_run
+    df = load_run(tmp_path / "run").telemetry
+    # row 0 is the trimmed state (JSBSim's total wind is updated by the first step)
+    assert abs(df["wind_d_m_s"].iloc[0]) < 1e-9
+    assert np.allclose(df["wind_d_m_s"].iloc[1:], 1.0, rtol=0.0, atol=1e-9)   # ft/s round trip
+    # the air sinks at 1 m/s and carries the aircraft with it before the altitude loop acts
+    assert df["alt_m"].iloc[10] < df["alt_m"].iloc[0]
