@@ -208,6 +208,11 @@ class AirspeedLoopParams:
             raise ValueError("AirspeedLoopParams needs 0 <= throttle_min < throttle_max <= 1")
 
 
+#: Largest |θ_ref| limit accepted, rad: 60° is past any attitude this airframe can hold in
+#: trimmed flight (α_max 20° + the trim's |γ| ≤ 15°) with room for aerobatic references.
+THETA_REF_LIMIT_RAD = 60.0 * DEG2RAD
+
+
 @dataclass(frozen=True, slots=True)
 class InnerLoopParams:
     """All inner-loop parameters and command limits.
@@ -280,11 +285,6 @@ class Autopilot:
         Step of :meth:`update_inner`, s (50 Hz per Table 7).
     outer_dt_s : float
         Step of :meth:`update_outer`, s (10 Hz per Table 7).
-#: Largest |θ_ref| limit accepted, rad: 60° is past any attitude this airframe can hold in
-#: trimmed flight (α_max 20° + the trim's |γ| ≤ 15°) with room for aerobatic references.
-THETA_REF_LIMIT_RAD = 60.0 * DEG2RAD
-
-
     """
 
     def __init__(self, params: InnerLoopParams, trim: TrimPoint, inner_dt_s: float = 0.02,
