@@ -135,6 +135,11 @@ def convert(tp: Any, raw: Any, path: str, ctx: Ctx, base: Any = None) -> Any:
             if isinstance(v, float) and not math.isfinite(v):
                 ctx.fail(f"{path}.{k}", "a finite number", repr(v))
         return dict(raw)
+    from_config = getattr(tp, "from_config", None)
+    if from_config is not None:   # a table whose keys come from a registry (the sensors)
+        if not isinstance(raw, dict):
+            ctx.fail(path, f"a table ([{path}])", _describe(raw))
+        return from_config(raw, path, ctx, base)
     if is_dataclass(tp):
         if not isinstance(raw, dict):
             ctx.fail(path, f"a table ([{path}])", _describe(raw))
@@ -209,7 +214,7 @@ def build(cls: type, raw: dict, prefix: str, ctx: Ctx, base: Any = None) -> Any:
             sub_base = f.default
         elif f.default_factory is not MISSING:
             sub_base = f.default_factory()
-        if not is_dataclass(sub_base):
+        if not (is_dataclass(sub_base) or hasattr(sub_base, "config_table")):
             sub_base = None
         v = convert(hints[name], raw[name], p, ctx, sub_base)
         chk = f.metadata.get("check")
@@ -327,6 +332,9 @@ def read_toml(path: Path, error: type[ValueError]) -> dict:
 
 def to_plain(obj: Any) -> Any:
     """The scenario as plain JSON-able data (radians as stored), for ``run.json``."""
+    table = getattr(obj, "config_table", None)
+    if table is not None and not isinstance(obj, type):   # built by from_config
+        return to_plain(table())
     if is_dataclass(obj):
         return {f.name: to_plain(getattr(obj, f.name)) for f in fields(obj)}
     if isinstance(obj, Mapping):

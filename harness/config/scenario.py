@@ -489,15 +489,13 @@ class Scenario:
     def _validate(self, err) -> None:
         base_hz = 1.0 / self.sim.dt_s
         rates = [(f"rates.{f.name}", getattr(self.rates, f.name)) for f in fields(RatesConfig)]
-        rates += [(f"sensors.{n}.rate_hz", getattr(self.sensors, n).rate_hz)
-                  for n in ("ahrs", "gps", "altimeter", "airspeed")]
+        rates += [(f"sensors.{n}.rate_hz", rate) for n, rate in self.sensors.rates_hz().items()]
         for where, rate in rates:
             ratio = base_hz / rate
             if rate > base_hz * (1 + 1e-9) or abs(ratio - round(ratio)) > 1e-6:
                 err(where, f"a rate that divides the base rate 1/dt_s = {base_hz:g} Hz",
                     f"{rate:g} Hz")
         _validate_aircraft(self, err)
-        _validate_law(self, err)
         _validate_run(self, err)
 
 
@@ -536,6 +534,7 @@ def _validate_run(sc: Scenario, err) -> None:
     if lo is not None and not lo.alt_msl_m > floor:
         err("mission.loiter.alt_msl_m", f"a loiter above the terrain + limits.alt_min_agl_m "
             f"= {floor:g} m MSL", f"{lo.alt_msl_m:g} m MSL")
+        _validate_law(self, err)
 
 
 def aircraft_folder(sc: Scenario) -> Path:

@@ -30,7 +30,7 @@ from harness.config.scenario import (Scenario, ScenarioError, aircraft_folder, l
                                      law_spec, to_plain)
 from harness.fcc.autopilot import Autopilot
 from harness.fcc.navigation import Navigator
-from harness.fcc.sensors import SENSOR_NAMES, SensorSuite
+from harness.fcc.sensors import SensorSuite
 from harness.jsbsim.adapter import JSBSimIO
 from harness.jsbsim.airframe import TrimError, airframe_constants, new_fdm, trim_level
 from harness.kpi import compute_metrics
@@ -38,7 +38,7 @@ from harness.messages import AutopilotReference, NavState, SurfaceCommand
 from harness.sim import disturbances, logs
 from harness.sim.initial import InitialPose, build_mission, initial_pose  # noqa: F401
 from harness.sim.scheduler import Scheduler
-from harness.sim.telemetry import COLUMN_NAMES, TELEMETRY_COLUMNS
+from harness.sim.telemetry import columns as telemetry_columns
 from harness.sim.telemetry import row as telemetry_row
 
 #: Order in which the seed sequence is split (never reorder: it changes every noise source).
@@ -107,10 +107,11 @@ class Runner:
         self.on_progress = on_progress
         dt = sc.sim.dt_s
         r = sc.rates
-        rates = {name: getattr(sc.sensors, name).rate_hz for name in SENSOR_NAMES}
+        rates = sc.sensors.rates_hz()        # every sensor of the run, registry order first
         rates.update(lateral=r.lateral_guidance_hz, longitudinal=r.longitudinal_guidance_hz,
                      inner=r.inner_loop_hz, telemetry=r.telemetry_hz)
         self.sched = Scheduler(dt, rates)
+        self.columns = telemetry_columns(sc.sensors.columns())
         self.law = law_spec(sc)
         self.aircraft_dir = aircraft_folder(sc)
         self.law_params = law_params(sc)
@@ -178,14 +179,14 @@ class Runner:
             "status": "running", "reason": "", "started_at": started,
             "code_commit": logs.git_commit(), "versions": logs.versions(),
             "base_dt_s": sc.sim.dt_s, "block_periods_ticks": dict(self.sched.periods),
-            "telemetry_columns": list(COLUMN_NAMES),
+            "telemetry_columns": [c[0] for c in self.columns],
             "law_params": to_plain(self.law_params),
             # which law flew: the scenario's name for it, its code, equation and surface
             "law": {"law": sc.guidance.law, **self.law.describe(self.law_params)},
             "aircraft": to_plain(airframe_constants(self.aircraft_dir)),
         }
         logs.write_json(self.out_dir / logs.RUN_FILE, info)
-        writer = logs.TelemetryWriter(self.out_dir / logs.TELEMETRY_FILE, TELEMETRY_COLUMNS)
+        writer = logs.TelemetryWriter(self.out_dir / logs.TELEMETRY_FILE, self.columns)
         status, reason, t_end = "completed", "", 0.0
         old_term = None
         if threading.current_thread() is threading.main_thread():
@@ -228,7 +229,7 @@ class Runner:
         return RunOutcome(self.out_dir, status, reason, metrics, writer.rows, wall, t_end, info)
 
     @staticmethod
-    def _plan(cycle: tuple[tuple[str, ...], ...]) -> tuple:
+    def _plan(cycle: tuple[tuple[str, ...], ...], sensor_names) -> tuple:
         """What each slot of the scheduler's cycle runs, worked out once (None: nothing).
 
         A slot is ``(sensors, ahrs_only, nav, lateral, longitudinal, inner, telemetry)``;
@@ -240,10 +241,10 @@ class Runner:
             if not due:
                 plan.append(None)
                 continue
-            sens = tuple(n for n in due if n in SENSOR_NAMES)
+            sens = tuple(n for n in due if n in sensor_names)
             tel = "telemetry" in due
             plan.append((sens, sens == ("ahrs",) and not tel,
-                         any(n not in SENSOR_NAMES and n != "telemetry" for n in due),
+                         any(n not in sensor_names and n != "telemetry" for n in due),
                          "lateral" in due, "longitudinal" in due, "inner" in due, tel))
         return tuple(plan)
 
@@ -252,7 +253,8 @@ class Runner:
         fdm_run = self.fdm.run
         # bound methods hoisted out of the loop (it runs at the 100 Hz sensor rate)
         sensors = self.sensors
-        sample, sample_ahrs, latest = sensors.sample, sensors.sample_ahrs, sensors.latest
+        sample, sample_ahrs, sensor_telemetry = (sensors.sample, sensors.sample_ahrs,
+                                                 sensors.telemetry)
         nav_update, pm_update = self.nav.update, self.pm.update
         update_outer, update_inner = self.inner.update_outer, self.inner.update_inner
         read_truth, ahrs_truth, state_finite = io.truth, io.ahrs_truth, io.state_finite
@@ -265,7 +267,7 @@ class Runner:
         n_ticks = sched.ticks(sc.sim.duration_s)
         stride = sched.stride
         steps = range(stride)
-        plan = self._plan(sched.cycle())
+        plan = self._plan(sched.cycle(), set(sensors.rates_hz))
         hyper = sched.hyperperiod
         engage_tick = (sched.ticks(sc.sim.guidance_delay_s) if sc.guidance.enabled
                        else n_ticks + 1)         # never: the trimmed autopilot alone
@@ -288,7 +290,7 @@ class Runner:
         surf = SurfaceCommand(self.trim.aileron_rad, self.trim.elevator_rad,
                               self.trim.rudder_rad, self.trim.throttle_norm)
         t_lat = t_lon = t_inner = NAN
-        sample_t = {n: NAN for n in SENSOR_NAMES}
+        sensor_values = sensors.telemetry_last()     # each sensor's columns (NaN: no sample)
         tick = 0
         self._t_last = 0.0
         while tick <= n_ticks:
@@ -310,7 +312,7 @@ class Runner:
                             self._t_last = t
                             append(make_row(truth, nav, err, engaged, cmd_lat, cmd_lon, phi_ref,
                                             theta_ref, alt_ref, surf, t_lat, t_lon, t_inner,
-                                            sample_t))
+                                            sensor_values))
                             return "terminated", check_end(truth, err, engaged, lim), t
                         for name in sens:
                             sample(name, truth)
@@ -355,13 +357,11 @@ class Runner:
                 if tel_due:
                     if truth is None:
                         truth = read_truth(t)
-                    for n in SENSOR_NAMES:
-                        s = latest(n, t)
-                        if s is not None and getattr(s, "valid", True):
-                            sample_t[n] = s.t_s       # GPS: the newest *valid* fix
+                    sensor_values = sensor_telemetry(t)   # GPS: the newest *valid* fix
                     self._t_last = t
                     append(make_row(truth, nav, err, engaged, cmd_lat, cmd_lon, phi_ref,
-                                    theta_ref, alt_ref, surf, t_lat, t_lon, t_inner, sample_t))
+                                    theta_ref, alt_ref, surf, t_lat, t_lon, t_inner,
+                                    sensor_values))
                     end = check_end(truth, err, engaged, lim)
                     if end is not None:
                         return "terminated", end, t

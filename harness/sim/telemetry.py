@@ -1,10 +1,12 @@
 """The telemetry row: its columns (name, Arrow kind; SI with the unit in every name) and how
 one row is assembled from the blocks' latest outputs at a telemetry tick (Table 7's TELMS()).
 
-The row is a flat list in :data:`TELEMETRY_COLUMNS` order, written by
+The row is a flat list in :func:`columns` order, written by
 :class:`harness.sim.logs.TelemetryWriter`. Truth comes first, then the errors as guidance saw
-them, the references, the surface commands and positions, the navigation solution and the
-times at which each block last ran.
+them, the references, the surface commands and positions, the navigation solution, the
+times at which each block last ran (:data:`FLIGHT_COLUMNS`), and last the columns each sensor
+of the run declares (``Sensor.columns``, in the run's sensor order: ``ahrs_sample_t_s``,
+``gps_fix_t_s``, ``altimeter_sample_t_s``, ``airspeed_sample_t_s``, then any user sensor's).
 
 Headings and courses (``psi_rad``, ``chi_rad``, ``chip_rad``, ``nav_psi_rad``,
 ``nav_chi_rad``) are all in (−π, π], clockwise from north, as :func:`guidance.units.wrap_pi`
@@ -21,8 +23,9 @@ from guidance.units import wrap_pi
 
 NAN = math.nan
 
-#: Telemetry columns: (name, kind). The issue's list first, then extras; units in every name.
-TELEMETRY_COLUMNS: tuple[tuple[str, str], ...] = (
+#: Telemetry columns before the sensors': (name, kind). The issue's list first, then extras;
+#: units in every name.
+FLIGHT_COLUMNS: tuple[tuple[str, str], ...] = (
     ("t_s", "f8"),
     ("north_m", "f8"), ("east_m", "f8"), ("alt_m", "f8"), ("lat_deg", "f8"), ("lon_deg", "f8"),
     ("phi_rad", "f8"), ("theta_rad", "f8"), ("psi_rad", "f8"),
@@ -43,18 +46,26 @@ TELEMETRY_COLUMNS: tuple[tuple[str, str], ...] = (
     ("nav_phi_rad", "f8"), ("nav_theta_rad", "f8"), ("nav_psi_rad", "f8"),
     ("nav_vg_m_s", "f8"), ("nav_chi_rad", "f8"), ("nav_gamma_rad", "f8"),
     ("nav_tas_m_s", "f8"), ("nav_gps_valid", "b1"),
-    # when each block last ran / which sample it last had (for measuring rates from the log;
-    # gps_fix_t_s is the newest *valid* fix)
+    # when each block last ran (for measuring rates from the log)
     ("lat_guidance_t_s", "f8"), ("lon_guidance_t_s", "f8"), ("inner_loop_t_s", "f8"),
-    ("ahrs_sample_t_s", "f8"), ("gps_fix_t_s", "f8"), ("altimeter_sample_t_s", "f8"),
-    ("airspeed_sample_t_s", "f8"),
 )
-COLUMN_NAMES = tuple(c[0] for c in TELEMETRY_COLUMNS)
+
+
+def columns(sensor_columns) -> tuple[tuple[str, str], ...]:
+    """The run's telemetry columns: :data:`FLIGHT_COLUMNS`, then the sensors' columns
+    (``SensorSuite.columns``: which sample each sensor last delivered; ``gps_fix_t_s`` is the
+    newest *valid* fix). ValueError if a sensor column repeats a name."""
+    out = FLIGHT_COLUMNS + tuple(sensor_columns)
+    names = [c[0] for c in out]
+    if len(set(names)) != len(names):
+        dup = sorted({n for n in names if names.count(n) > 1})
+        raise ValueError(f"telemetry: sensor column(s) {dup} repeat a column name")
+    return out
 
 
 def row(io, lon_law, tr, nav, err, engaged, cmd_lat, cmd_lon, phi_ref, theta_ref, alt_ref,
-    surf, t_lat, t_lon, t_inner, sample_t) -> list[float]:
-    """One telemetry row, in :data:`TELEMETRY_COLUMNS` order.
+    surf, t_lat, t_lon, t_inner, sensor_values) -> list[float]:
+    """One telemetry row, in :func:`columns` order.
 
     ``io`` is the run's JSBSim adapter (surface positions, height above terrain), ``lon_law``
     whether the law commands the longitudinal axis (then ``s2`` is its own, else the lateral
@@ -88,5 +99,5 @@ def row(io, lon_law, tr, nav, err, engaged, cmd_lat, cmd_lon, phi_ref, theta_ref
         io.alt_agl_m(), tr.nz_g, tr.qbar_pa,
         *nv,
         t_lat, t_lon, t_inner,
-        sample_t["ahrs"], sample_t["gps"], sample_t["altimeter"], sample_t["airspeed"],
+        *sensor_values,
     ]

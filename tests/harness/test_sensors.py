@@ -173,6 +173,13 @@ def test_gps_gauss_markov_correlation():
     # N_eff = N (1 - r)/(1 + r); accept 5 of those.
     n_eff = len(north) * (1 - expected) / (1 + expected)
     assert abs(r - expected) < 5 * (1 - expected ** 2) / math.sqrt(n_eff)
+    # Stationary spread: the configured 1 m. For an AR(1) sequence with lag-1 correlation a the
+    # sample variance has relative standard error sqrt(2 (1 + a²) / (N (1 − a²))), half that
+    # for the standard deviation; accept 5 of those (about 7 % here), so that a driving noise
+    # of the wrong size (e.g. sqrt(1 − a²) left out: 2.1x) fails, not only a wrong correlation.
+    a = expected
+    rel_se = 0.5 * math.sqrt(2 * (1 + a * a) / (len(north) * (1 - a * a)))
+    assert abs(north.std() / 1.0 - 1.0) < 5 * rel_se
 
 
 def test_outage_invalidates_gps_and_ahrs_velocity_but_keeps_noise_stream():
