@@ -496,6 +496,7 @@ class Scenario:
                 err(where, f"a rate that divides the base rate 1/dt_s = {base_hz:g} Hz",
                     f"{rate:g} Hz")
         _validate_aircraft(self, err)
+        _validate_law(self, err)
         _validate_run(self, err)
 
 
@@ -534,7 +535,6 @@ def _validate_run(sc: Scenario, err) -> None:
     if lo is not None and not lo.alt_msl_m > floor:
         err("mission.loiter.alt_msl_m", f"a loiter above the terrain + limits.alt_min_agl_m "
             f"= {floor:g} m MSL", f"{lo.alt_msl_m:g} m MSL")
-        _validate_law(self, err)
 
 
 def aircraft_folder(sc: Scenario) -> Path:
