@@ -45,7 +45,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from guidance.units import DEG2RAD, G0_M_S2, RAD2DEG
+from guidance.units import DEG2RAD, RAD2DEG
 from harness.fcc.filters import ContinuousTF, DiscreteFilter
 from harness.messages import AutopilotReference, NavState, SurfaceCommand
 
@@ -252,6 +252,12 @@ class InnerLoopParams:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
                 raise ValueError(f"InnerLoopParams.{name} must be a finite angle > 0 rad, "
                                  f"got {v!r}")
+        for name, lo, hi in (("theta_ref_min_rad", -THETA_REF_LIMIT_RAD, 0.0),
+                             ("theta_ref_max_rad", 0.0, THETA_REF_LIMIT_RAD)):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and lo <= v <= hi):
+                raise ValueError(f"InnerLoopParams.{name} must be within [{lo * RAD2DEG:g}, "
+                                 f"{hi * RAD2DEG:g}] deg, got {v * RAD2DEG:.6g} deg")
         if not (self.theta_ref_min_rad < self.theta_ref_max_rad):
             raise ValueError("InnerLoopParams: theta_ref_min_rad must be < theta_ref_max_rad")
 
@@ -324,12 +330,6 @@ class Autopilot:
         self._consts = (p.phi_ref_max_rad, p.aileron_limit_rad, p.elevator_limit_rad,
                         p.rudder_limit_rad, p.roll.surface_sign, p.pitch.surface_sign,
                         p.yaw.yaw_damper_gain_rad_per_rad_s, p.yaw.aileron_to_rudder)
-        for name, lo, hi in (("theta_ref_min_rad", -THETA_REF_LIMIT_RAD, 0.0),
-                             ("theta_ref_max_rad", 0.0, THETA_REF_LIMIT_RAD)):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and lo <= v <= hi):
-                raise ValueError(f"InnerLoopParams.{name} must be within [{lo * RAD2DEG:g}, "
-                                 f"{hi * RAD2DEG:g}] deg, got {v * RAD2DEG:.6g} deg")
         self.theta_ref_rad = self.trim_theta_rad
         self.last_command = SurfaceCommand(self.trim_aileron_rad, self.trim_elevator_rad,
                                            self.trim_rudder_rad, self.trim_throttle)
