@@ -9,6 +9,7 @@ import argparse
 import math
 import sys
 
+from harness import log
 from harness.config.scenario import ScenarioError, list_scenarios, parse_override
 
 #: Metrics shown in the one-screen summary, with their display format.
@@ -40,6 +41,7 @@ def _parser() -> argparse.ArgumentParser:
                    "value in TOML syntax (repeatable), e.g. --set guidance.params.k=0.3")
     p.add_argument("--no-plots", action="store_true", help="do not write the figures")
     p.add_argument("--list", action="store_true", help="list the scenarios and exit")
+    log.add_log_level_option(p)
     return p
 
 
@@ -55,6 +57,7 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
     0: completed; 1: terminated (the reason is printed); 2: bad input; 130: interrupted.
     """
     args = _parser().parse_args(argv)
+    log.configure(args.log_level)
     if args.list:
         rows = list_scenarios()
         width = max((len(n) for n, _ in rows), default=0)

@@ -15,7 +15,7 @@ import pytest
 from nbclient import NotebookClient
 
 from harness.api import run_scenario
-from harness.batch.sweep import run_sweep, sweep_from_dict
+from harness.batch import run_sweep, sweep_from_dict
 
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "analysis.ipynb"
 #: Per-cell limit, s: the notebook only loads and plots here (runs are made by the test).

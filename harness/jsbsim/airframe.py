@@ -206,10 +206,12 @@ class TrimResult:
 
 
 def quiet_jsbsim() -> None:
-    """Silence JSBSim's console output below ERROR level (banner included)."""
+    """Send JSBSim's console output (banner included) to the logger ``harness.jsbsim``, quiet
+    below ERROR unless configured (:mod:`harness.log`, :mod:`harness.jsbsim.console`)."""
     global _quiet
     if not _quiet:
-        jsbsim.set_logger(jsbsim.DefaultLogger(jsbsim.LogLevel.ERROR))
+        from harness.jsbsim.console import forward_jsbsim_messages
+        forward_jsbsim_messages()
         _quiet = True
 
 

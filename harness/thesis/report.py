@@ -613,7 +613,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--only", nargs="+", metavar="NAME", help="fly only these runs")
     p.add_argument("--publish", metavar="DIR", help="also copy the report and a small "
                    "figure set to DIR (e.g. docs/thesis-report)")
+    from harness import log
+    log.add_log_level_option(p)
     a = p.parse_args(argv)
+    log.configure(a.log_level)
     if a.workers is not None and a.workers < 1:
         print("thesis-report: error: --workers must be >= 1", file=sys.stderr)
         return 2

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from harness import resources
+from harness import log, resources
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -16,7 +16,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="aircraft folder holding <folder name>.xml (default: the YAK-54)")
     parser.add_argument("--no-figures", action="store_true",
                         help="print the tables only; write nothing")
+    log.add_log_level_option(parser)
     args = parser.parse_args(argv)
+    log.configure(args.log_level)
     from harness.jsbsim.validation.report import build_report
     fig_dir = None if args.no_figures else args.out
     if args.aircraft is not None:
