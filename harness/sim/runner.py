@@ -33,7 +33,7 @@ from harness.fcc.navigation import Navigator
 from harness.fcc.sensors import SensorSuite
 from harness.jsbsim.adapter import JSBSimIO
 from harness.jsbsim.airframe import TrimError, airframe_constants, new_fdm, trim_level
-from harness.kpi import compute_metrics
+from harness.kpi import metrics_of_telemetry_file
 from harness.messages import AutopilotReference, NavState, SurfaceCommand
 from harness.sim import disturbances, logs
 from harness.sim.initial import InitialPose, build_mission, initial_pose  # noqa: F401
@@ -214,12 +214,12 @@ class Runner:
             wall = time.perf_counter() - wall0
             metrics: dict[str, float] = {}
             if writer.rows:
-                import pandas as pd
-                df = pd.read_parquet(self.out_dir / logs.TELEMETRY_FILE)
-                metrics = compute_metrics(
-                    df, settle_threshold_m=sc.metrics.settle_threshold_m,
+                # every registered KPI (harness.kpi), reading only the columns they declare
+                metrics = metrics_of_telemetry_file(
+                    self.out_dir / logs.TELEMETRY_FILE,
+                    settle_threshold_m=sc.metrics.settle_threshold_m,
                     steady_window_s=sc.metrics.steady_window_s,
-                    vertical=self.lon_law or None)
+                    vertical=self.lon_law or None, meta=info)
             metrics["status"] = status
             logs.write_json(self.out_dir / logs.METRICS_FILE, metrics)
             info.update(status=status, reason=reason, wall_time_s=wall, sim_time_s=t_end,

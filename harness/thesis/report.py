@@ -1,20 +1,18 @@
 """``thesis-report``: fly the thesis's flight-test programme and compare it with the thesis.
 
     thesis-report [--out DIR] [--workers N] [--only NAME ...] [--publish DIR]
+                  [--run-timeout S] [--kpi-module MOD ...]
 
-Every scenario in ``scenarios/`` (chapters 4, 6 and 7) is flown, plus the variants the
-comparison needs (:data:`VARIANTS`: ``sim_vs_flight_straight`` again with Cy0 = 0), each in
-its own worker process (an ``FGFDMExec`` cannot be pickled, so each process builds its own).
-For each run the numbers the thesis states (:mod:`harness.thesis.targets`, the one place that
-holds them and their tolerances) are put beside ours with the tolerance, the verdict and the
-known cause of a difference, and the run's figures are linked. ``DIR`` receives
-``report.md``, ``report.html``, ``summary.json``, ``figures/`` (a small copy of each run's
-figure set) and ``runs/<label>/`` (each run's directory). ``--publish`` copies the report and
-its figures (not the telemetry) to another folder, e.g. ``docs/thesis-report``.
-
-Metrics that ``metrics.json`` does not carry are computed here from the telemetry by
-:func:`programme_metrics` (reach points of the chapter-4 runs, the circles' standing offset,
-the 3-D runs' manoeuvre, steady and recovery figures).
+The runs (:mod:`harness.thesis.programme`: every scenario in ``scenarios/``, chapters 4, 6
+and 7, plus the variants the comparison needs) fly through the project's one executor
+(:mod:`harness.batch.executor`), each on a worker process. For each run the numbers the thesis
+states (:mod:`harness.thesis.targets`, the one place that holds them and their tolerances)
+are put beside ours (the run's ``metrics.json``: every KPI of :mod:`harness.kpi`) with the
+tolerance, the verdict and the known cause of a difference, and the run's figures are
+linked. ``DIR`` receives ``report.md``, ``report.html``, ``summary.json``, ``figures/`` (a
+small copy of each run's figure set) and ``runs/<label>/`` (each run's directory).
+``--publish`` copies the report and its figures (not the telemetry) to another folder, e.g.
+``docs/thesis-report``.
 """
 from __future__ import annotations
 
@@ -22,295 +20,24 @@ import argparse
 import html
 import json
 import math
-import multiprocessing as mp
-import os
 import shutil
 import sys
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from harness.thesis import targets as tt
-from harness.config.scenario import list_scenarios
-from guidance.units import RAD2DEG
+from harness.thesis.programme import programme, run_programme
 
-#: Extra runs the comparison needs: (label, scenario, overrides, why).
-VARIANTS: tuple[tuple[str, str, dict, str], ...] = (
-    ("sim_vs_flight_straight_cy0_0", "sim_vs_flight_straight", {"faults.cy0": 0.0},
-     "section 6.5 without its Cy0 = -0.013, to show what the coefficient changes"),
-)
 #: Figures of each run copied into the report (the thesis's figure set for that scenario).
 REPORT_FIGURES = ("ground_track.png", "errors.png", "phase_portrait.png", "roll.png",
                   "vertical.png")
 #: Figures kept per run when the report is published (keeps the committed set small).
 PUBLISH_FIGURES = ("ground_track.png", "errors.png", "vertical.png")
-#: Band of the ``converged`` outcome: |ye| at the end of the run below this, m (the 10 m band
-#: of the thesis's straight-path flights, section 6.4.1).
-CONVERGED_BAND_M = 10.0
-
-
-@dataclass(frozen=True)
-class ProgrammeRun:
-    """One run of the programme: a label (unique), its scenario and overrides."""
-
-    label: str
-    scenario: str
-    overrides: Mapping[str, Any] = field(default_factory=dict)
-    note: str = ""
-
-
-def programme(only: Sequence[str] | None = None) -> list[ProgrammeRun]:
-    """Every scenario file, then the variants; ``only`` keeps the labels (or scenarios) named."""
-    runs = [ProgrammeRun(name, name, {}, desc) for name, desc in list_scenarios()]
-    runs += [ProgrammeRun(lbl, sc, dict(ov), why) for lbl, sc, ov, why in VARIANTS]
-    if only:
-        want = set(only)
-        unknown = want - {r.label for r in runs} - {r.scenario for r in runs}
-        if unknown:
-            raise ValueError(f"thesis-report --only: no run named {sorted(unknown)}; "
-                             f"expected some of {[r.label for r in runs]}")
-        runs = [r for r in runs if r.label in want or r.scenario in want]
-    return runs
-
-
-# --------------------------------------------------------------------------------------------
-# Metrics from the telemetry
-# --------------------------------------------------------------------------------------------
-
-def _finite_max(a) -> float:
-    a = np.asarray(a, dtype=float)
-    a = a[np.isfinite(a)]
-    return float(a.max()) if len(a) else math.nan
-
-
-def _finite_min(a) -> float:
-    a = np.asarray(a, dtype=float)
-    a = a[np.isfinite(a)]
-    return float(a.min()) if len(a) else math.nan
-
-
-def _leg_change_times(e: pd.DataFrame) -> np.ndarray:
-    """Run times at which the active segment changed (engaged rows), s."""
-    leg = e["leg"].to_numpy()
-    idx = np.flatnonzero(np.diff(leg) != 0) + 1
-    return e["t_s"].to_numpy()[idx]
-
-
-def reach_point(t_s, ye_m, chie_rad, lam_per_m: float, s1_max: float = tt.REACH_S1):
-    """First sample where the linear surface |χe + λ ye| <= ``s1_max`` (χe unwrapped), or None.
-
-    χe is unwrapped along the run so that a course error beyond 180° stays beyond it, as
-    the thesis's phase portraits show it (Fig. 4.8: 209°). Returns (t_s, ye_m, chie_deg).
-    """
-    chi = np.unwrap(np.asarray(chie_rad, dtype=float))
-    ye = np.asarray(ye_m, dtype=float)
-    hit = np.flatnonzero(np.abs(chi + lam_per_m * ye) <= s1_max)
-    if not len(hit):
-        return None
-    i = int(hit[0])
-    return float(t_s[i]), float(ye[i]), float(chi[i] * RAD2DEG)
-
-
-def programme_metrics(df: pd.DataFrame, meta: Mapping[str, Any],
-                      base: Mapping[str, Any] | None = None) -> dict[str, float]:
-    """The programme's metrics of one run: ``metrics.json`` plus what the targets need.
-
-    Parameters
-    ----------
-    df : DataFrame
-        Telemetry of the run (:mod:`harness.sim.runner` columns).
-    meta : mapping
-        run.json (the scenario as run).
-    base : mapping, optional
-        metrics.json of the run (copied into the result).
-
-    Returns
-    -------
-    dict
-        ``base`` plus: ``vg_min_m_s``/``vg_max_m_s`` (truth ground speed), ``max_chie_deg``
-        (largest |χe| along the unwrapped course error), ``converged`` (1 if the final |ye| is
-        below :data:`CONVERGED_BAND_M`), ``steady_ye_mean_abs_m`` (|mean ye| over the steady
-        window), ``last_leg_ye_max_m``; for the linear law ``reach_time_s``, ``reach_ye_m``,
-        ``reach_chie_deg``; for the piece-wise law ``chie_at_ye_m400_deg``; for the 3-D law
-        ``manoeuvre_peak_err_m``, ``steady_pos_err_m``, ``steady_angle_err_deg``,
-        ``steady_s_max``, ``max/min_theta_ref_deg``, ``max/min_phi_ref_deg`` and, with a GPS
-        outage, ``gps_return_ye_m``, ``gps_return_ze_m``, ``ze_recovery_s``, ``ye_recovery_s``.
-    """
-    from harness.kpi import engage_time_s, steady_window
-    out: dict[str, float] = dict(base or {})
-    sc = meta.get("scenario", {})
-    law = sc.get("guidance", {}).get("law", "")
-    params = sc.get("guidance", {}).get("params", {})
-    e = df[df["guidance_engaged"]] if "guidance_engaged" in df.columns else df
-    nan = math.nan
-    if not len(e):
-        return out
-    t = e["t_s"].to_numpy(dtype=float)
-    t0 = engage_time_s(df)
-    ye = e["ye_m"].to_numpy(dtype=float)
-    chi_u = np.unwrap(e["chie_rad"].to_numpy(dtype=float))
-    out["vg_min_m_s"] = _finite_min(e["vg_m_s"])
-    out["vg_max_m_s"] = _finite_max(e["vg_m_s"])
-    out["max_chie_deg"] = _finite_max(np.abs(chi_u)) * RAD2DEG
-    out["converged"] = 1.0 if abs(ye[-1]) < CONVERGED_BAND_M else 0.0
-    win = sc.get("metrics", {}).get("steady_window_s")
-    st = steady_window(df, win)
-    out["steady_ye_mean_abs_m"] = abs(float(st["ye_m"].mean())) if len(st) else nan
-    legs = _leg_change_times(e)
-    last = legs[-1] if len(legs) else t[0]
-    sel = (e["leg"].to_numpy() == e["leg"].to_numpy()[-1]) & (t >= last + tt.STEADY_AFTER_LEG_S)
-    out["last_leg_ye_max_m"] = _finite_max(np.abs(ye[sel])) if sel.any() else nan
-    if law == "smc_linear":
-        lam = float(params.get("lam_per_m", 0.003))
-        rp = reach_point(t, ye, e["chie_rad"].to_numpy(dtype=float), lam)
-        out["reach_time_s"], out["reach_ye_m"], out["reach_chie_deg"] = (
-            (rp[0] - t0, rp[1], rp[2]) if rp is not None else (nan, nan, nan))
-    if law == "smc_piecewise":
-        lim = float(params.get("ye_lim_m", 400.0))
-        cross = np.flatnonzero(ye >= -lim)
-        out["chie_at_ye_m400_deg"] = (float(chi_u[cross[0]] * RAD2DEG)
-                                      if ye[0] < -lim and len(cross) else nan)
-    if law == "smc_3d":
-        out.update(_metrics_3d(e, t, legs, sc))
-    return out
-
-
-def _metrics_3d(e: pd.DataFrame, t: np.ndarray, legs: np.ndarray,
-                sc: Mapping[str, Any]) -> dict[str, float]:
-    ye = e["ye_m"].to_numpy(dtype=float)
-    ze = e["ze_m"].to_numpy(dtype=float)
-    pos = np.maximum(np.abs(ye), np.abs(ze))
-    ang = np.maximum(np.abs(e["chie_rad"].to_numpy(dtype=float)),
-                     np.abs(e["gammae_rad"].to_numpy(dtype=float))) * RAD2DEG
-    sm = np.maximum(np.abs(e["s1"].to_numpy(dtype=float)), np.abs(e["s2"].to_numpy(dtype=float)))
-    out: dict[str, float] = {}
-    outages = sc.get("sensors", {}).get("gps", {}).get("outages_s", [])
-    t_ret = max((w[1] for w in outages), default=math.nan)
-    # peaks in the window after each leg change (a manoeuvre start), outside the GPS event
-    peaks = []
-    for tk in legs:
-        w = (t >= tk) & (t < tk + tt.STEADY_AFTER_LEG_S)
-        if math.isfinite(t_ret) and tk + tt.STEADY_AFTER_LEG_S > t_ret - 5.0:
-            continue
-        if w.any():
-            peaks.append(_finite_max(pos[w]))
-    out["manoeuvre_peak_err_m"] = max(peaks) if peaks else math.nan
-    since = np.full_like(t, np.inf)
-    for tk in legs:
-        since = np.where(t >= tk, t - tk, since)
-    since = np.where(np.isinf(since), t - t[0], since)
-    steady = since >= tt.STEADY_AFTER_LEG_S
-    if math.isfinite(t_ret):
-        i_ret = np.flatnonzero(t >= t_ret)
-        if len(i_ret):
-            j = (t >= t_ret) & (t < t_ret + 2.0)      # the first fix and the step after it
-            ky = int(np.nanargmax(np.abs(np.where(j, ye, np.nan))))
-            kz = int(np.nanargmax(np.abs(np.where(j, ze, np.nan))))
-            out["gps_return_ye_m"], out["gps_return_ze_m"] = float(ye[ky]), float(ze[kz])
-            rec = {}
-            for name, err, k in (("ye", ye, ky), ("ze", ze, kz)):
-                ok = np.flatnonzero((t > t[k]) &
-                                    (np.abs(err) <= tt.RECOVERY_FRACTION * abs(err[k])))
-                rec[name] = float(t[ok[0]] - t_ret) if len(ok) else math.nan
-            out["ye_recovery_s"], out["ze_recovery_s"] = rec["ye"], rec["ze"]
-            both = max(rec.values())
-            steady &= t >= t_ret + (both if math.isfinite(both) else np.inf)
-    out["steady_pos_err_m"] = _finite_max(pos[steady]) if steady.any() else math.nan
-    out["steady_angle_err_deg"] = _finite_max(ang[steady]) if steady.any() else math.nan
-    out["steady_s_max"] = _finite_max(sm[steady]) if steady.any() else math.nan
-    th = e["theta_ref_rad"].to_numpy(dtype=float) * RAD2DEG
-    ph = e["phi_ref_rad"].to_numpy(dtype=float) * RAD2DEG
-    out["max_theta_ref_deg"], out["min_theta_ref_deg"] = _finite_max(th), _finite_min(th)
-    out["max_phi_ref_deg"], out["min_phi_ref_deg"] = _finite_max(ph), _finite_min(ph)
-    return out
-
-
-# --------------------------------------------------------------------------------------------
-# Running the programme
-# --------------------------------------------------------------------------------------------
-
-def fly(run: ProgrammeRun, out_dir: str | Path, plots: bool = True) -> dict[str, Any]:
-    """Fly one programme run into ``out_dir`` and return its record (status, metrics, figures).
-
-    A run that raises is recorded with status ``error`` and the exception as its reason.
-    """
-    from harness.api import load_run, run_scenario
-    rec: dict[str, Any] = {"label": run.label, "scenario": run.scenario,
-                           "overrides": dict(run.overrides), "note": run.note,
-                           "out_dir": str(out_dir)}
-    t0 = time.perf_counter()
-    try:
-        res = run_scenario(run.scenario, out_dir=out_dir, overrides=dict(run.overrides),
-                           plots=plots)
-        loaded = load_run(res.out_dir)
-        rec.update(status=res.status, reason=res.reason,
-                   description=res.scenario.description,
-                   thesis_section=res.scenario.thesis_section,
-                   metrics=_plain(programme_metrics(loaded.telemetry, loaded.meta,
-                                                    res.metrics)),
-                   figures=[p.name for p in res.plots])
-    except Exception as exc:    # recorded, the programme goes on
-        rec.update(status="error", reason=f"{type(exc).__name__}: {exc}", metrics={},
-                   figures=[], description="", thesis_section="")
-    rec["wall_time_s"] = time.perf_counter() - t0
-    return rec
-
-
-def _plain(d: Mapping[str, Any]) -> dict[str, Any]:
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, (np.floating, np.integer)):
-            v = v.item()
-        out[k] = v
-    return out
-
-
-def _fly_star(args) -> dict[str, Any]:
-    run, out_dir, plots = args
-    return fly(run, out_dir, plots)
-
-
-def run_programme(runs: Sequence[ProgrammeRun], out_dir: str | Path, workers: int | None = None,
-                  plots: bool = True, progress=None) -> list[dict[str, Any]]:
-    """Fly the runs in parallel, one fresh process per run; records in programme order.
-
-    Parameters
-    ----------
-    workers : int, optional
-        Worker processes (default: the machine's cores).
-    progress : callable, optional
-        ``progress(done, total, record)`` after each run.
-    """
-    out = Path(out_dir)
-    (out / "runs").mkdir(parents=True, exist_ok=True)
-    jobs = [(r, out / "runs" / r.label, plots) for r in runs]
-    for _, d, _ in jobs:
-        if d.exists():
-            shutil.rmtree(d)
-    workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
-    by_label: dict[str, dict] = {}
-    ctx = mp.get_context("spawn")     # a clean interpreter per worker: no JSBSim state shared
-    with ctx.Pool(workers, maxtasksperchild=1) as pool:
-        # longest first, so that the long 3-D and circle runs do not finish last
-        order = sorted(jobs, key=lambda j: -_expected_cost(j[0]))
-        for rec in pool.imap_unordered(_fly_star, order):
-            by_label[rec["label"]] = rec
-            if progress is not None:
-                progress(len(by_label), len(jobs), rec)
-    return [by_label[r.label] for r in runs]
-
-
-def _expected_cost(run: ProgrammeRun) -> float:
-    try:
-        from harness.api import prepare_scenario
-        return prepare_scenario(run.scenario, overrides=dict(run.overrides)).sim.duration_s
-    except ValueError:
-        return 0.0
 
 
 # --------------------------------------------------------------------------------------------
@@ -613,6 +340,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--only", nargs="+", metavar="NAME", help="fly only these runs")
     p.add_argument("--publish", metavar="DIR", help="also copy the report and a small "
                    "figure set to DIR (e.g. docs/thesis-report)")
+    p.add_argument("--run-timeout", type=float, default=None, metavar="S",
+                   help="wall-clock limit of one run, s (a run over it is recorded 'timeout')")
+    p.add_argument("--kpi-module", nargs="+", default=[], metavar="MOD",
+                   help="modules of your own KPIs (harness.kpi.kpi), loaded in every worker")
     from harness import log
     log.add_log_level_option(p)
     a = p.parse_args(argv)
@@ -620,8 +351,13 @@ def main(argv: list[str] | None = None) -> int:
     if a.workers is not None and a.workers < 1:
         print("thesis-report: error: --workers must be >= 1", file=sys.stderr)
         return 2
+    if a.run_timeout is not None and not a.run_timeout > 0:
+        print("thesis-report: error: --run-timeout must be > 0 s", file=sys.stderr)
+        return 2
     try:
         runs = programme(a.only)
+        from harness.kpi import load_kpi_modules
+        load_kpi_modules(a.kpi_module)
     except ValueError as exc:
         print(f"thesis-report: error: {exc}", file=sys.stderr)
         return 2
@@ -630,7 +366,8 @@ def main(argv: list[str] | None = None) -> int:
     def progress(done, total, rec):
         print(f"[{done:>2}/{total}] {rec['label']:<30} {rec['status']:<10} "
               f"{rec['wall_time_s']:6.1f} s", flush=True)
-    records = run_programme(runs, a.out, a.workers, progress=progress)
+    records = run_programme(runs, a.out, a.workers, progress=progress,
+                            run_timeout_s=a.run_timeout, kpi_modules=a.kpi_module)
     md, htm = write_report(records, a.out, wall_time_s=time.perf_counter() - t0)
     if a.publish:
         publish(a.out, a.publish)

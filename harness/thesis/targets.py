@@ -7,55 +7,19 @@ thesis and we know why, the target says so (``reproduced=False``), gives the cau
 independent value that our result is checked against instead; the thesis number is still
 reported beside ours.
 
-The independent values of the straight-path law come from (6.34) evaluated on its own sliding
-surface, χe = −c1 atan(c2 ye): the equivalent control there is
-u(ye) = c1 c2 / (1 + c2² ye²) · Vg²/g · sin(c1 atan(c2 ye)), largest at ye ≈ 59.8 m with
-φ = atan(u) = 25.3° for Vg = 35 m/s; the thesis's Fig. 6.10 is this curve. It is within 2 % of
-its maximum from ye ≈ 50 m to 71 m (:func:`on_surface_roll_peak` computes all of it).
+The independent values come from :mod:`harness.thesis.oracles` (the laws on their own
+sliding surfaces and equilibria); the constants the KPIs share (``REACH_S1``,
+``STEADY_AFTER_LEG_S``, ``RECOVERY_FRACTION``) from :mod:`harness.kpi`.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
-from guidance.units import G0_M_S2
-
-
-#: |s1| the thesis designs the straight law to keep near the origin (section 6.3.3, "sliding
-#: accuracy of 0.1"); used to bound how far a real run's φ_ref can sit above the on-surface one.
-S1_ACCURACY = 0.1
-
-
-def on_surface_roll_peak(c1: float, c2_per_m: float, k: float, eps: float, vg_m_s: float,
-                         s1_dev: float = 0.0) -> tuple[float, float, float, float]:
-    """Peak roll reference of law (6.34) along the sliding surface, shifted by ``s1_dev``.
-
-    Parameters
-    ----------
-    c1, c2_per_m, k, eps : float
-        Law parameters of (6.34).
-    vg_m_s : float
-        Ground speed, m/s.
-    s1_dev : float
-        Distance from the surface, χe = −c1 atan(c2 ye) − s1_dev (0: on it). A negative s1
-        (course turned further towards the path, as in our runs) raises the roll command.
-
-    Returns
-    -------
-    (phi_peak_deg, ye_at_peak_m, ye_lo_m, ye_hi_m)
-        The largest φ_ref = atan(u), deg, the ye where it occurs, m, and the ye band, m,
-        where u is within 2 % of its maximum.
-    """
-    y = np.linspace(0.5, 1000.0, 200_000)
-    chie = -c1 * np.arctan(c2_per_m * y) - s1_dev
-    s1 = chie + c1 * np.arctan(c2_per_m * y)
-    u = (-c1 * c2_per_m / (1.0 + (c2_per_m * y) ** 2) * vg_m_s ** 2 / G0_M_S2 * np.sin(chie)
-         - k * s1 / (np.abs(s1) + eps))
-    i = int(np.argmax(u))
-    band = y[u >= 0.98 * u[i]]
-    return math.degrees(math.atan(u[i])), float(y[i]), float(band.min()), float(band.max())
+from harness.kpi import (RECOVERY_FRACTION, REACH_S1, S1_ACCURACY,  # noqa: F401 (re-exported)
+                         STEADY_AFTER_LEG_S)
+from harness.thesis.oracles import (circle_offset_no_ff_m, on_surface_roll_peak,  # noqa: F401
+                                    on_surface_time_s)
 
 
 @dataclass(frozen=True)
@@ -198,8 +162,8 @@ TARGETS: tuple[Target, ...] = (
 
 # ============================================================================================
 # The whole flight-test programme (chapters 4, 6 and 7): numbers, tolerances, reasons.
-# Metrics that metrics.json does not carry (reach points, recovery times, ...) are computed by
-# harness.thesis.report.programme_metrics from the telemetry; their names are defined there.
+# Every metric named here is a KPI of the harness.kpi registry (in metrics.json of each run;
+# the programme's own are in harness/kpi/programme_kpis.py), so sweeps can gate them too.
 # ============================================================================================
 
 #: Reading precision of a time the thesis gives as "~X s" off a figure, s.
@@ -208,53 +172,14 @@ READ_S = 0.5
 #: sliding scales with 1/V, so a time at the thesis's unknown speed lies within
 #: 35/30 - 1 = +16.7 % (and 1 - 35/40 = -12.5 %) of ours at 35 m/s; the larger side is used.
 SPEED_REL = 35.0 / 30.0 - 1.0
-#: A run "reaches" the surface when |s1| <= 0.1, the thesis's sliding accuracy (section 6.3.3).
-REACH_S1 = S1_ACCURACY
 #: Half the rounding of a distance the text gives to tens of metres ("~450 m"), m.
 ROUND_M = 25.0
 #: Half the rounding of an angle the text gives to whole degrees, deg.
 ROUND_DEG = 0.5
-#: A recovery "to zero" read off a plot scaled by the initial error: within 10 % of it.
-RECOVERY_FRACTION = 0.10
-#: Where a run settles after each manoeuvre start in the 3-D runs, s: errors are "steady"
-#: this long after the latest leg change (the 3-D path changes "every few seconds").
-STEADY_AFTER_LEG_S = 20.0
 #: 3d_disturbance: time of the GPS return, s (section 7.5.3).
 GPS_RETURN_S = 200.0
 #: Windless dead-reckoning drift in 3d_disturbance's 5 s outage: 4 m/s x 5 s, m.
 OUTAGE_DRIFT_M = 20.0
-
-
-def on_surface_time_s(y_from_m: float, y_to_m: float, c1: float, c2_per_m: float,
-                      vg_m_s: float) -> float:
-    """Time to slide on s1 = χe + c1 atan(c2 ye) = 0 from |ye| = y_from to y_to, s.
-
-    On the surface ẏe = −Vg sin(c1 atan(c2 ye)) (3.16 with (5.1)), so
-    T = ∫ dy / (Vg sin(c1 atan(c2 y))) from y_to to y_from.
-    """
-    from scipy.integrate import quad
-    return float(quad(lambda y: 1.0 / (vg_m_s * math.sin(c1 * math.atan(c2_per_m * y))),
-                      y_to_m, y_from_m)[0])
-
-
-def circle_offset_no_ff_m(radius_m: float, vg_m_s: float, c1: float, c2_per_m: float,
-                          k: float, eps: float) -> float:
-    """Standing offset outside a circle of law (6.6) without its feed-forward term, m.
-
-    Flying a concentric circle at |ye| outside (χe = 0, still air) needs
-    u = Vg² / (g (R + |ye|)); the law gives u = k sat(c1 atan(c2 |ye|)). Returns the |ye|
-    where they balance, or NaN if the law's largest u, k·(c1 π/2)/(c1 π/2 + ε), is short of
-    even the outermost need (no equilibrium: the law cannot hold the circle).
-    """
-    from scipy.optimize import brentq
-
-    def gap(y):
-        s = c1 * math.atan(c2_per_m * y)
-        return k * s / (s + eps) - vg_m_s ** 2 / (G0_M_S2 * (radius_m + y))
-    hi = 20.0 * radius_m
-    if gap(hi) < 0.0:
-        return math.nan
-    return float(brentq(gap, 1e-6, hi))
 
 
 _L4_SETTLE = (f"time read off Fig. 4.4 (+/-{READ_S} s) at a speed chapter 4 does not give: "

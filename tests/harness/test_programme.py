@@ -15,29 +15,34 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from harness.thesis import report as rp
+from harness import kpi
+from harness.thesis import oracles
+from harness.thesis import programme as pg
 from harness.thesis import targets as tt
 from harness.api import prepare_scenario
 from harness.config.scenario import SCENARIO_DIR, list_scenarios
 
 G = 9.80665
-#: Metrics programme_metrics adds to metrics.json (the names targets may use).
+#: KPIs the programme's targets use that are not KPIs of every run (harness/kpi/programme_kpis.py).
 PROGRAMME_KEYS = {
     "vg_min_m_s", "vg_max_m_s", "max_chie_deg", "converged", "steady_ye_mean_abs_m",
     "last_leg_ye_max_m", "reach_time_s", "reach_ye_m", "reach_chie_deg",
     "chie_at_ye_m400_deg", "manoeuvre_peak_err_m", "steady_pos_err_m", "steady_angle_err_deg",
     "steady_s_max", "max_theta_ref_deg", "min_theta_ref_deg", "max_phi_ref_deg",
     "min_phi_ref_deg", "gps_return_ye_m", "gps_return_ze_m", "ze_recovery_s", "ye_recovery_s"}
-METRICS_JSON_KEYS = {
-    "settle_time_10m_s", "max_abs_phi_ref_deg", "ye_at_max_phi_ref_m", "overshoot_m",
-    "steady_ye_rms_m", "steady_ye_max_m", "max_abs_s1", "settle_time_ze_s", "max_abs_ze_m",
-    "steady_ze_rms_m", "max_abs_s2", "max_abs_theta_ref_deg"}
 
 
 # ------------------------------------------------------------------------------- fast tests
 
+def test_programme_kpis_are_in_the_one_registry():
+    # the report reads metrics.json only: every programme KPI is registered, so it is in
+    # every run's metrics.json and a sweep can gate it
+    from harness.batch import known_metrics
+    assert PROGRAMME_KEYS <= set(kpi.names()) <= known_metrics()
+
+
 def test_programme_flies_every_scenario_once_plus_variants():
-    runs = rp.programme()
+    runs = pg.programme()
     labels = [r.label for r in runs]
     assert len(labels) == len(set(labels))
     files = {p.stem for p in SCENARIO_DIR.glob("*.toml")}
@@ -64,7 +69,7 @@ def test_every_target_names_a_scenario_and_a_metric_that_exist():
     files = {p.stem for p in SCENARIO_DIR.glob("*.toml")}
     for t in tt.ALL_TARGETS:
         assert t.scenario in files, t
-        assert t.metric in PROGRAMME_KEYS | METRICS_JSON_KEYS, t
+        assert t.metric in kpi.names(), t          # one registry: gateable in sweeps too
         assert t.comparison in ("abs", "le", "ge") and t.kind in ("compare", "report")
         assert t.tolerance >= 0.0 and (t.reason or t.kind == "report"), t
         if not t.reproduced or t.kind == "report":
@@ -121,17 +126,17 @@ def test_sharp_turn_heading_change_is_135_deg():
 def test_on_surface_time_matches_the_small_angle_solution():
     # for c2 |y| << 1, sin(c1 atan(c2 y)) ~ c1 c2 y, so T = ln(y1/y0) / (V c1 c2) (4.2)
     c1, c2, v = 0.7, 1e-6, 35.0
-    assert tt.on_surface_time_s(500.0, 50.0, c1, c2, v) == pytest.approx(
+    assert oracles.on_surface_time_s(500.0, 50.0, c1, c2, v) == pytest.approx(
         math.log(10.0) / (v * c1 * c2), rel=1e-6)
 
 
 def test_circle_offset_balances_the_law():
-    y = tt.circle_offset_no_ff_m(800.0, 35.0, 0.9, 0.012, 0.24, 0.7)
+    y = oracles.circle_offset_no_ff_m(800.0, 35.0, 0.9, 0.012, 0.24, 0.7)
     s = 0.9 * math.atan(0.012 * y)
     assert 0.24 * s / (s + 0.7) == pytest.approx(35.0 ** 2 / (G * (800.0 + y)), rel=1e-9)
     # more speed, more offset; a law too weak for the circle has no equilibrium
-    assert tt.circle_offset_no_ff_m(800.0, 30.0, 0.9, 0.012, 0.24, 0.7) < y
-    assert math.isnan(tt.circle_offset_no_ff_m(100.0, 40.0, 0.9, 0.012, 0.05, 0.7))
+    assert oracles.circle_offset_no_ff_m(800.0, 30.0, 0.9, 0.012, 0.24, 0.7) < y
+    assert math.isnan(oracles.circle_offset_no_ff_m(100.0, 40.0, 0.9, 0.012, 0.05, 0.7))
 
 
 def test_reach_point_unwraps_the_course_error():
@@ -140,7 +145,7 @@ def test_reach_point_unwraps_the_course_error():
     wrapped = np.angle(np.exp(1j * chi))
     lam = 0.0035
     ye = -np.radians(200.0) / lam * np.ones_like(chi)      # on the surface at 200 deg
-    t, y, c = rp.reach_point(np.arange(101.0), ye, wrapped, lam, s1_max=0.01)
+    t, y, c = kpi.reach_point(np.arange(101.0), ye, wrapped, lam, s1_max=0.01)
     assert c == pytest.approx(200.0, abs=1.0) and y == pytest.approx(ye[0])
 
 
@@ -183,9 +188,9 @@ def test_3d_gps_return_metrics_on_a_hand_made_log():
     ye = np.where(on, 500.0 * np.exp(-after / 20.0), 0.0)
     ze = np.where(on, -80.0 * np.exp(-after / 5.0), 0.0)
     df = _frame(t, ye_m=ye, ze_m=ze)
-    meta = {"scenario": {"guidance": {"law": "smc_3d", "params": {}},
-                         "sensors": {"gps": {"outages_s": [[195.0, 200.0]]}}, "metrics": {}}}
-    m = rp.programme_metrics(df, meta)
+    # no law name: vertical from the finite s2, the GPS return from the scenario's outage
+    meta = {"scenario": {"sensors": {"gps": {"outages_s": [[195.0, 200.0]]}}, "metrics": {}}}
+    m = kpi.compute_metrics(df, meta=meta)
     assert m["gps_return_ye_m"] == pytest.approx(500.0)
     assert m["gps_return_ze_m"] == pytest.approx(-80.0)
     assert m["ye_recovery_s"] == pytest.approx(20.0 * math.log(10.0), abs=0.11)
@@ -198,12 +203,29 @@ def test_piecewise_crossing_metric_on_a_hand_made_log():
     t = np.arange(0.0, 100.0, 0.5)
     ye = -1000.0 + 10.0 * t                       # crosses -400 m at t = 60 s
     chi = np.where(t < 60.0, 1.4, 1.4 - 0.01 * (t - 60.0))
-    meta = {"scenario": {"guidance": {"law": "smc_piecewise", "params": {"ye_lim_m": 400.0}},
-                         "metrics": {}}}
-    m = rp.programme_metrics(_frame(t, ye_m=ye, chie_rad=chi), meta)
+    meta = {"scenario": {"metrics": {}}, "law_params": {"lam_per_m": 0.0035, "ye_lim_m": 400.0}}
+    m = kpi.compute_metrics(_frame(t, ye_m=ye, chie_rad=chi), meta=meta)
     assert m["chie_at_ye_m400_deg"] == pytest.approx(math.degrees(1.4))
     assert m["max_chie_deg"] == pytest.approx(math.degrees(1.4))
     assert m["converged"] == 1.0                  # ends at -5 m, inside the 10 m band
+    assert "reach_time_s" not in m                # not the linear surface everywhere
+
+
+def test_linear_reach_point_on_a_hand_made_log():
+    # chi_e = 90 deg flying at the line from -800 m at 35 m/s: s1 = pi/2 + lam ye climbs
+    # from -1.23 and enters |s1| <= 0.1 at s1 = -0.1, ye = -(pi/2 + 0.1) / lam = -477 m,
+    # i.e. t = (800 + ye) / 35 s after the start
+    lam, v = 0.0035, 35.0
+    t = np.arange(0.0, 40.0, 0.1)
+    ye = -800.0 + v * t
+    meta = {"scenario": {"metrics": {}}, "law_params": {"lam_per_m": lam, "k": 0.7}}
+    m = kpi.compute_metrics(_frame(t, ye_m=ye, chie_rad=np.full_like(t, math.pi / 2)),
+                            meta=meta)
+    y_reach = -(math.pi / 2 + kpi.REACH_S1) / lam
+    assert m["reach_ye_m"] == pytest.approx(y_reach, abs=v * 0.1)
+    assert m["reach_time_s"] == pytest.approx((800.0 + y_reach) / v, abs=0.1)
+    assert m["reach_chie_deg"] == pytest.approx(90.0)
+    assert "chie_at_ye_m400_deg" not in m          # no outer parts
 
 
 # ------------------------------------------------------------------------------- the flights
@@ -212,7 +234,7 @@ def test_piecewise_crossing_metric_on_a_hand_made_log():
 def flown(tmp_path_factory):
     """The whole programme, flown once on the machine's cores (as thesis-report does)."""
     out = tmp_path_factory.mktemp("programme")
-    records = rp.run_programme(rp.programme(), out, workers=os.cpu_count(), plots=False)
+    records = pg.run_programme(pg.programme(), out, workers=os.cpu_count(), plots=False)
     return {r["label"]: r for r in records}
 
 
@@ -299,7 +321,7 @@ def test_linear_1500m_slides_unstably_to_where_4_5_stops_it(flown, tmp_path):
     # a full circle and converges, in our flight and in the independent integration
     wrapped = _fly("linear_l00035_m1500m", tmp_path, {"mission.continuous_course_error": False})
     w = wrapped.telemetry[wrapped.telemetry["guidance_engaged"]]
-    assert abs(w["ye_m"].iloc[-1]) < rp.CONVERGED_BAND_M
+    assert abs(w["ye_m"].iloc[-1]) < kpi.CONVERGED_BAND_M
     assert np.degrees(np.abs(np.unwrap(w["chie_rad"].to_numpy()))).max() > 360.0
     assert abs(_continuous_linear_run(-1500.0, math.pi / 2, wrap=True)[0]) < 1.0
     # for -800 / -1250 m, where chi_e never passes 180 deg, the integration converges

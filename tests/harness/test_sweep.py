@@ -1,4 +1,4 @@
-"""Sweep files, grid expansion, failure recording and KPI gates (harness/batch/sweep.py).
+"""Sweep files, grid expansion, failure recording and KPI gates (harness/batch/).
 
 The machinery tests use stand-in jobs (module-level functions, so ``spawn`` workers can import
 them) that return, raise, kill their process or hang; one small real sweep on JSBSim checks
@@ -15,7 +15,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from harness.batch import sweep as sw
+from harness import batch as sw
 from harness.thesis.targets import TARGETS
 
 #: Wall-clock limit of the stand-in "hang" job in the timeout test, s: long enough that
@@ -121,6 +121,30 @@ def test_bad_override_names_sweep_grid_run_and_scenario_field():
                        "params": {"wind.speed_m_s": [5.0]}}])
     with pytest.raises(ValueError, match=r"no such scenario file"):
         _sweep(scenarios=["no_such_scenario"])
+
+
+def test_zip_grid_switches_law_and_its_parameter_table_together():
+    # a table value replaces the whole table: park_l1 gets only l1_m (the c1, c2, k, eps,
+    # feedforward of circle_800m_6_35's (6.35) would be unknown keys to it and fail the load)
+    from harness.api import prepare_scenario
+    s = _sweep(scenarios=[], grids=[{
+        "name": "laws", "scenarios": ["circle_800m_6_35"], "mode": "zip",
+        "params": {"guidance.law": ["smc_lateral", "park_l1"],
+                   "guidance.params": [{"c1": 0.9, "c2": 0.012, "k": 0.24, "eps": 0.7},
+                                       {"l1_m": 100.0}]}}])
+    runs = s.runs()
+    assert [r.overrides["guidance.law"] for r in runs] == ["smc_lateral", "park_l1"]
+    got = [prepare_scenario(r.scenario, overrides=r.scenario_overrides).guidance for r in runs]
+    assert (got[0].law, dict(got[0].params)) == ("smc_lateral", {"c1": 0.9, "c2": 0.012,
+                                                                 "k": 0.24, "eps": 0.7})
+    assert (got[1].law, dict(got[1].params)) == ("park_l1", {"l1_m": 100.0})
+    df, keys = sw.metrics_table(runs, [job_ok("", {}, "")] * 2, Path("."))
+    assert df["guidance.params"].tolist() == ['{"c1": 0.9, "c2": 0.012, "k": 0.24, "eps": 0.7}',
+                                              '{"l1_m": 100.0}']
+    with pytest.raises(ValueError, match=r"field 'grids\.0\.params\.guidance\.params\.0\.c1': "
+                       r"expected a finite number"):
+        _sweep(grids=[{"name": "g", "scenarios": ["straight_108m"],
+                       "params": {"guidance.params": [{"c1": math.nan}]}}])
 
 
 def test_load_sweep_from_file_and_bad_toml(tmp_path):

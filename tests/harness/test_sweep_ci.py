@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from harness.batch import sweep as sw
+from harness import batch as sw
 from harness.api import prepare_scenario
 from harness.config.scenario import (SCENARIO_DIR, initial_course_error_rad, law_params,
                                      law_surface)

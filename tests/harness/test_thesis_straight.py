@@ -9,7 +9,8 @@ import pytest
 from scipy.optimize import brentq
 
 from guidance.units import G0_M_S2 as G_M_S2
-from harness.thesis.targets import TARGETS, on_surface_roll_peak, targets_for
+from harness.thesis.oracles import on_surface_roll_peak
+from harness.thesis.targets import TARGETS, targets_for
 from tests.harness.run_helpers import fly
 
 

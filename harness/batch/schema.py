@@ -1,0 +1,451 @@
+"""Sweep files: the schema (:class:`Sweep`, :class:`Grid`, :class:`Gate`, :class:`RunSpec`)
+and the loader.
+
+A sweep file (TOML, documented in ``docs/sweeps.md``) lists scenarios flown as their files
+say, parameter grids over any scenario field by dotted path (full-factorial ``grid`` or paired
+``zip``), and KPI gates. :func:`load_sweep` validates it with the engine scenarios use
+(:mod:`harness.config.engine`): unknown keys and bad values raise :class:`SweepError` (a
+:class:`~harness.config.engine.ConfigError`) in the one format
+``FILE: field 'X': expected Y, got Z``, and every expanded run is loaded through
+:func:`harness.api.prepare_scenario` before anything flies, so a bad override names the sweep
+file, the grid and the run.
+
+A grid value may be an inline table: it replaces the whole table at that key, so one ``zip``
+grid can switch law and parameters together::
+
+    [[grids]]
+    name = "laws"
+    scenarios = ["circle_800m_6_35"]
+    mode = "zip"
+    params."guidance.law" = ["smc_lateral", "park_l1"]
+    params."guidance.params" = [{c1 = 0.7, c2 = 0.002, k = 0.21, eps = 0.7}, {l1_m = 150.0}]
+
+Extra keys a grid may sweep besides scenario fields (:data:`DERIVED_KEYS`):
+``wind.speed_m_s`` and ``wind.from_deg`` give a steady horizontal wind by speed and the
+meteorological direction it blows *from* (deg clockwise from north), turned into
+``disturbances.wind_n_m_s = -speed cos(from)`` and ``disturbances.wind_e_m_s = -speed sin(from)``.
+
+``kpi_modules = ["mypkg.mykpis"]`` imports the user's KPI modules (see ``docs/extending.md``),
+so that their KPIs can be gated.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from harness.config.engine import ConfigError, Ctx, read_toml
+from harness.kpi import load_kpi_modules
+from harness.kpi import names as kpi_names
+
+from .gates import Gate
+
+from harness import resources
+
+#: Folder of the sweep files shipped with the project (see harness.resources).
+SWEEP_DIR = resources.sweep_dir()
+
+#: Statuses a run can end with: the runner's own, plus the sweep's for a run it had to stop.
+RUN_STATUSES = ("completed", "terminated", "interrupted", "error", "crashed", "timeout")
+
+#: Sweep-only keys that expand to scenario fields (see the module docstring).
+DERIVED_KEYS = ("wind.speed_m_s", "wind.from_deg")
+
+_GRID_MODES = ("grid", "zip")
+
+
+class SweepError(ConfigError):
+    """A sweep file is invalid; the message names the file, the field and what was expected."""
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A block of runs: each scenario × each combination of parameter values.
+
+    Attributes
+    ----------
+    name : str
+        Group name of the block's runs (gates select by it).
+    scenarios : tuple of str
+        Scenario names (or paths) the block flies.
+    mode : {"grid", "zip"}
+        ``grid``: full factorial over ``params``; ``zip``: the i-th values of every list
+        together (all lists the same length).
+    params : tuple of (dotted key, tuple of values)
+        Swept fields in file order.
+    fixed : tuple of (dotted key, value)
+        Overrides applied to every run of the block (the ``set`` table).
+    """
+
+    name: str
+    scenarios: tuple[str, ...]
+    mode: str = "grid"
+    params: tuple[tuple[str, tuple[Any, ...]], ...] = ()
+    fixed: tuple[tuple[str, Any], ...] = ()
+
+    def combinations(self) -> list[dict[str, Any]]:
+        """The swept values of each run, in order (one empty dict when nothing is swept)."""
+        keys = [k for k, _ in self.params]
+        lists = [v for _, v in self.params]
+        if not keys:
+            return [{}]
+        rows = itertools.product(*lists) if self.mode == "grid" else zip(*lists)
+        return [dict(zip(keys, r)) for r in rows]
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a sweep: what to fly and where its directory goes."""
+
+    run_id: str
+    group: str
+    scenario: str
+    overrides: Mapping[str, Any]          # as written in the sweep file (derived keys kept)
+    scenario_overrides: Mapping[str, Any]  # what the scenario loader gets
+
+    def to_json(self) -> dict:
+        return {"run_id": self.run_id, "group": self.group, "scenario": self.scenario,
+                "overrides": dict(self.overrides),
+                "scenario_overrides": dict(self.scenario_overrides)}
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep file.
+
+    Attributes
+    ----------
+    name, description : str
+    scenarios : tuple of str
+        Flown once each as their files say (group ``"scenarios"``), with ``defaults``.
+    grids : tuple of Grid
+    gates : tuple of Gate
+    defaults : tuple of (dotted key, value)
+        Overrides applied to every run first (a grid's ``set`` and values come after).
+    run_timeout_s : float or None
+        Wall-clock limit of one run, s; a run over it is stopped and recorded ``timeout``.
+    source : str
+        The file it came from.
+    kpi_modules : tuple of str
+        Modules of the user's own KPIs (:func:`harness.kpi.kpi`), imported here and in every
+        worker before its runs, so that their KPIs are in each run's metrics and gateable.
+    """
+
+    name: str
+    description: str = ""
+    scenarios: tuple[str, ...] = ()
+    grids: tuple[Grid, ...] = ()
+    gates: tuple[Gate, ...] = ()
+    defaults: tuple[tuple[str, Any], ...] = ()
+    run_timeout_s: float | None = None
+    source: str = ""
+    kpi_modules: tuple[str, ...] = ()
+
+    def runs(self) -> list[RunSpec]:
+        """Every run, in order: the listed scenarios, then each grid's runs."""
+        out: list[RunSpec] = []
+        blocks = [("scenarios", self.scenarios, [{}], ())]
+        blocks += [(g.name, g.scenarios, g.combinations(), g.fixed) for g in self.grids]
+        for group, scenarios, combos, fixed in blocks:
+            for sc in scenarios:
+                for combo in combos:
+                    ov = {**dict(self.defaults), **dict(fixed), **combo}
+                    rid = f"{len(out):04d}-{group}-{Path(sc).stem}"
+                    out.append(RunSpec(rid, group, sc, ov, expand_derived(ov)))
+        return out
+
+
+def expand_derived(overrides: Mapping[str, Any]) -> dict[str, Any]:
+    """Overrides for the scenario loader: the :data:`DERIVED_KEYS` turned into scenario fields.
+
+    ``wind.speed_m_s`` (m/s, ≥ 0) and ``wind.from_deg`` (deg clockwise from north, the
+    direction the wind blows from) must come together; they set
+    ``disturbances.wind_n_m_s = −speed·cos(from)`` and ``disturbances.wind_e_m_s =
+    −speed·sin(from)`` (the air moves away from where it comes from).
+    """
+    out = {k: v for k, v in overrides.items() if k not in DERIVED_KEYS}
+    has = [k in overrides for k in DERIVED_KEYS]
+    if any(has):
+        if not all(has):
+            missing = [k for k, h in zip(DERIVED_KEYS, has) if not h]
+            raise SweepError(f"'{missing[0]}': expected it together with "
+                             f"{', '.join(DERIVED_KEYS)}")
+        for k in ("disturbances.wind_n_m_s", "disturbances.wind_e_m_s"):
+            if k in out:
+                raise SweepError(f"'{k}': expected either wind.speed_m_s/wind.from_deg or "
+                                 f"{k}, not both")
+        spd, frm = overrides["wind.speed_m_s"], overrides["wind.from_deg"]
+        for k, v in (("wind.speed_m_s", spd), ("wind.from_deg", frm)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise SweepError(f"'{k}': expected a finite number, got {v!r}")
+        if spd < 0:
+            raise SweepError(f"'wind.speed_m_s': expected a speed >= 0 m/s, got {spd!r}")
+        a = math.radians(frm)
+        out["disturbances.wind_n_m_s"] = -spd * math.cos(a)
+        out["disturbances.wind_e_m_s"] = -spd * math.sin(a)
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Loader
+# --------------------------------------------------------------------------------------------
+
+def _desc(v: Any) -> str:
+    return f"{type(v).__name__} {v!r}"
+
+
+def _keys(tab: Mapping, allowed: Sequence[str], required: Sequence[str], where: str,
+          ctx: Ctx) -> None:
+    for k in tab:
+        if k not in allowed:
+            ctx.fail(f"{where}{k}", f"a known key (one of {', '.join(allowed)})",
+                     f"unknown key {k!r}")
+    for k in required:
+        if k not in tab:
+            ctx.fail(f"{where}{k}", "a value (this field is required)", "nothing")
+
+
+def _str(v: Any, where: str, ctx: Ctx, *, nonempty: bool = True) -> str:
+    if not isinstance(v, str) or (nonempty and not v.strip()):
+        ctx.fail(where, "a non-empty string" if nonempty else "a string", _desc(v))
+    return v
+
+
+def _str_list(v: Any, where: str, ctx: Ctx) -> tuple[str, ...]:
+    if not isinstance(v, list):
+        ctx.fail(where, "an array of strings", _desc(v))
+    return tuple(_str(x, f"{where}.{i}", ctx) for i, x in enumerate(v))
+
+
+def _number(v: Any, where: str, ctx: Ctx) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        ctx.fail(where, "a finite number", _desc(v))
+    return float(v)
+
+
+def _dotted(k: str, where: str, ctx: Ctx) -> str:
+    if not k or any(not p for p in k.split(".")):
+        ctx.fail(where, "a dotted scenario field such as initial.ye_m", repr(k))
+    return k
+
+
+def _value(v: Any, where: str, ctx: Ctx) -> Any:
+    """A value of a scenario field: number, boolean, string, array, or an inline table that
+    replaces the whole table at that key (e.g. ``"guidance.params" = {c1 = 0.9}``)."""
+    if isinstance(v, dict):
+        for k, x in v.items():
+            _value(x, f"{where}.{k}", ctx)
+    elif isinstance(v, list):
+        for j, x in enumerate(v):
+            _value(x, f"{where}.{j}", ctx)
+    elif isinstance(v, float) and not math.isfinite(v):
+        ctx.fail(where, "a finite number", repr(v))
+    return v
+
+
+def _overrides(tab: Any, where: str, ctx: Ctx) -> tuple[tuple[str, Any], ...]:
+    if not isinstance(tab, dict):
+        ctx.fail(where, "a table of dotted key = value", _desc(tab))
+    return tuple((_dotted(k, f"{where}.{k}", ctx), _value(v, f"{where}.{k}", ctx))
+                 for k, v in tab.items())
+
+
+def _grid(tab: Any, i: int, ctx: Ctx) -> Grid:
+    w = f"grids.{i}"
+    if not isinstance(tab, dict):
+        ctx.fail(w, "a table ([[grids]])", _desc(tab))
+    _keys(tab, ("name", "scenarios", "mode", "params", "set"), ("name", "scenarios"),
+          f"{w}.", ctx)
+    name = _str(tab["name"], f"{w}.name", ctx)
+    if not name.replace("_", "").replace("-", "").isalnum():
+        ctx.fail(f"{w}.name", "a name of letters, digits, '_' and '-'", repr(name))
+    scen = _str_list(tab["scenarios"], f"{w}.scenarios", ctx)
+    if not scen:
+        ctx.fail(f"{w}.scenarios", "at least one scenario", "an empty array")
+    mode = tab.get("mode", "grid")
+    if mode not in _GRID_MODES:
+        ctx.fail(f"{w}.mode", f"one of {', '.join(map(repr, _GRID_MODES))}", _desc(mode))
+    params_raw = tab.get("params", {})
+    if not isinstance(params_raw, dict):
+        ctx.fail(f"{w}.params", "a table of dotted key = [values]", _desc(params_raw))
+    params = []
+    for k, vals in params_raw.items():
+        pw = f"{w}.params.{k}"
+        _dotted(k, pw, ctx)
+        if not isinstance(vals, list) or not vals:
+            ctx.fail(pw, "a non-empty array of values", _desc(vals))
+        params.append((k, tuple(_value(v, f"{pw}.{j}", ctx) for j, v in enumerate(vals))))
+    if mode == "zip" and params:
+        n = {len(v) for _, v in params}
+        if len(n) > 1:
+            lens = ", ".join(f"{k}: {len(v)}" for k, v in params)
+            ctx.fail(f"{w}.params", "arrays of one length in mode 'zip'", f"lengths {lens}")
+    fixed = _overrides(tab.get("set", {}), f"{w}.set", ctx)
+    clash = sorted(set(dict(fixed)) & {k for k, _ in params})
+    if clash:
+        ctx.fail(f"{w}.set.{clash[0]}", "a key in either set or params, not both", "both")
+    return Grid(name, scen, mode, tuple(params), fixed)
+
+
+def _targets_bound(tab: Mapping, w: str, ctx: Ctx, metric: str) -> float:
+    """``max_from_target``: reference + tolerance of a :mod:`harness.thesis.targets` target."""
+    from harness.thesis.targets import TARGETS
+    sc = _str(tab["max_from_target"], f"{w}.max_from_target", ctx)
+    for t in TARGETS:
+        if t.scenario == sc and t.metric == metric:
+            return t.reference() + t.tolerance
+    have = sorted({f"{t.scenario}:{t.metric}" for t in TARGETS})
+    ctx.fail(f"{w}.max_from_target", f"a scenario with a target for {metric!r} in "
+             f"harness/thesis/targets.py (have {', '.join(have)})", repr(sc))
+
+
+def _gate(tab: Any, i: int, ctx: Ctx, metrics_known: set[str] | None) -> Gate:
+    w = f"gates.{i}"
+    if not isinstance(tab, dict):
+        ctx.fail(w, "a table ([[gates]])", _desc(tab))
+    _keys(tab, ("name", "metric", "reason", "max", "min", "max_from_target", "allowed",
+                "groups", "scenarios", "except_scenarios", "use_abs"), ("name", "metric", "reason"),
+          f"{w}.", ctx)
+    name = _str(tab["name"], f"{w}.name", ctx)
+    metric = _str(tab["metric"], f"{w}.metric", ctx)
+    if metrics_known is not None and metric != "status" and metric not in metrics_known:
+        ctx.fail(f"{w}.metric", f"'status' or a metric of harness.kpi "
+                 f"({', '.join(sorted(metrics_known))})", repr(metric))
+    reason = _str(tab["reason"], f"{w}.reason", ctx)
+    use_abs = tab.get("use_abs", False)
+    if not isinstance(use_abs, bool):
+        ctx.fail(f"{w}.use_abs", "true or false", _desc(use_abs))
+    groups = _str_list(tab.get("groups", []), f"{w}.groups", ctx)
+    scen = tuple(Path(s).stem for s in _str_list(tab.get("scenarios", []), f"{w}.scenarios",
+                                                 ctx))
+    exc = tuple(Path(s).stem for s in _str_list(tab.get("except_scenarios", []),
+                                                f"{w}.except_scenarios", ctx))
+    if metric == "status":
+        for k in ("max", "min", "max_from_target", "use_abs"):
+            if k in tab:
+                ctx.fail(f"{w}.{k}", "no numeric bound on 'status' (use allowed)", "a bound")
+        if "allowed" not in tab:
+            ctx.fail(f"{w}.allowed", "the statuses that pass, e.g. [\"completed\"]", "nothing")
+        allowed = _str_list(tab["allowed"], f"{w}.allowed", ctx)
+        bad = [s for s in allowed if s not in RUN_STATUSES]
+        if bad or not allowed:
+            ctx.fail(f"{w}.allowed", f"statuses among {', '.join(RUN_STATUSES)}",
+                     repr(list(allowed)))
+        return Gate(name, metric, reason, allowed=allowed, groups=groups, scenarios=scen,
+                    except_scenarios=exc)
+    if "allowed" in tab:
+        ctx.fail(f"{w}.allowed", "allowed only with metric = 'status'", "allowed")
+    if "max" in tab and "max_from_target" in tab:
+        ctx.fail(f"{w}.max", "either max or max_from_target, not both", "both")
+    hi = _number(tab["max"], f"{w}.max", ctx) if "max" in tab else None
+    if "max_from_target" in tab:
+        hi = _targets_bound(tab, w, ctx, metric)
+    lo = _number(tab["min"], f"{w}.min", ctx) if "min" in tab else None
+    if hi is None and lo is None:
+        ctx.fail(f"{w}.max", "a bound: max, min or max_from_target", "none")
+    if hi is not None and lo is not None and lo > hi:
+        ctx.fail(f"{w}.min", f"min <= max ({hi:g})", repr(lo))
+    return Gate(name, metric, reason, max=hi, min=lo, groups=groups, scenarios=scen,
+                use_abs=use_abs, except_scenarios=exc)
+
+
+def known_metrics() -> set[str]:
+    """Every gateable metric: each KPI of the :mod:`harness.kpi` registry (the user's
+    modules already loaded) and the sweep's own ``wall_time_s``."""
+    return set(kpi_names()) | {"wall_time_s"}
+
+
+def sweep_from_dict(raw: Mapping[str, Any], *, file: str = "<dict>",
+                    check_runs: bool = True) -> Sweep:
+    """Validate a raw table (as parsed from TOML) into a :class:`Sweep`.
+
+    With ``check_runs`` every expanded run is loaded through the scenario loader, so a bad
+    scenario name, field or value fails here, before anything flies.
+    """
+    ctx = Ctx(file, SweepError)
+    _keys(raw, ("name", "description", "scenarios", "grids", "gates", "defaults",
+                "run_timeout_s", "kpi_modules"), ("name",), "", ctx)
+    kpi_modules = _str_list(raw.get("kpi_modules", []), "kpi_modules", ctx)
+    try:
+        load_kpi_modules(kpi_modules)      # before the gates: their KPIs become metrics
+    except ValueError as exc:
+        ctx.fail("kpi_modules", "importable modules (on sys.path / PYTHONPATH)", str(exc))
+    name = _str(raw["name"], "name", ctx)
+    desc = _str(raw.get("description", ""), "description", ctx, nonempty=False)
+    scen = _str_list(raw.get("scenarios", []), "scenarios", ctx)
+    grids_raw = raw.get("grids", [])
+    if not isinstance(grids_raw, list):
+        ctx.fail("grids", "an array of tables ([[grids]])", _desc(grids_raw))
+    grids = tuple(_grid(g, i, ctx) for i, g in enumerate(grids_raw))
+    names = [g.name for g in grids]
+    for i, n in enumerate(names):
+        if n == "scenarios" or n in names[:i]:
+            ctx.fail(f"grids.{i}.name", "a grid name used once (and not 'scenarios')", repr(n))
+    gates_raw = raw.get("gates", [])
+    if not isinstance(gates_raw, list):
+        ctx.fail("gates", "an array of tables ([[gates]])", _desc(gates_raw))
+    km = known_metrics()
+    gates = tuple(_gate(g, i, ctx, km) for i, g in enumerate(gates_raw))
+    gnames = [g.name for g in gates]
+    for i, n in enumerate(gnames):
+        if n in gnames[:i]:
+            ctx.fail(f"gates.{i}.name", "a gate name used once", repr(n))
+    all_groups = {"scenarios", *names}
+    all_scen = {Path(s).stem for s in scen} | {Path(s).stem for g in grids for s in g.scenarios}
+    for i, g in enumerate(gates):
+        for j, gr in enumerate(g.groups):
+            if gr not in all_groups:
+                ctx.fail(f"gates.{i}.groups.{j}", f"a group of this sweep "
+                         f"({', '.join(sorted(all_groups))})", repr(gr))
+        for key, names_ in (("scenarios", g.scenarios), ("except_scenarios", g.except_scenarios)):
+            for j, s in enumerate(names_):
+                if s not in all_scen:
+                    ctx.fail(f"gates.{i}.{key}.{j}", f"a scenario of this sweep "
+                             f"({', '.join(sorted(all_scen))})", repr(s))
+    defaults = _overrides(raw.get("defaults", {}), "defaults", ctx)
+    timeout = raw.get("run_timeout_s")
+    if timeout is not None and (_number(timeout, "run_timeout_s", ctx) <= 0):
+        ctx.fail("run_timeout_s", "a wall-clock limit > 0 s", repr(timeout))
+    sw = Sweep(name, desc, scen, grids, gates, defaults,
+               None if timeout is None else float(timeout), file, kpi_modules)
+    runs = sw.runs()
+    if not runs:
+        ctx.fail("scenarios", "at least one run (scenarios or grids)", "none")
+    if check_runs:
+        _check_runs(sw, runs)
+    return sw
+
+
+def _check_runs(sw: Sweep, runs: Sequence[RunSpec]) -> None:
+    """Load every run's scenario with its overrides; fail naming the sweep file and the run."""
+    from harness.api import prepare_scenario
+    where = {"scenarios": "scenarios"}
+    where.update({g.name: f"grids.{i} ({g.name})" for i, g in enumerate(sw.grids)})
+    for r in runs:
+        try:
+            prepare_scenario(r.scenario, overrides=expand_derived(r.overrides))
+        except ValueError as exc:
+            ov = ", ".join(f"{k}={v!r}" for k, v in r.overrides.items()) or "no overrides"
+            raise SweepError(f"{sw.source}: field '{where[r.group]}': run {r.run_id} "
+                             f"({r.scenario}; {ov}): {exc}") from None
+
+
+def resolve_sweep_path(name_or_path: str | Path) -> Path:
+    """An existing file, or a name in ``scenarios/sweeps/`` (``.toml`` optional)."""
+    p = Path(name_or_path)
+    if p.is_file():
+        return p
+    cand = SWEEP_DIR / (p.name if p.suffix == ".toml" else f"{p.name}.toml")
+    if cand.is_file():
+        return cand
+    raise SweepError(f"{name_or_path}: no such sweep file (looked for {p} and {cand})")
+
+
+def load_sweep(name_or_path: str | Path, *, check_runs: bool = True) -> Sweep:
+    """Load and validate a sweep file (see :func:`sweep_from_dict`)."""
+    path = resolve_sweep_path(name_or_path)
+    raw = read_toml(path, SweepError)
+    return sweep_from_dict(raw, file=str(path), check_runs=check_runs)

@@ -1,0 +1,68 @@
+"""The sweep's results table: ``metrics.parquet``, one row per run (run id, group, scenario,
+status, reason, wall time, run folder, every override as a column, every metric)."""
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from .schema import RunSpec
+
+#: Columns every metrics row has before the override and metric columns.
+BASE_COLUMNS = ("run_id", "group", "scenario", "status", "reason", "wall_time_s", "run_dir")
+
+METRICS_FILE = "metrics.parquet"
+PLAN_FILE = "sweep.json"
+GATES_FILE = "gates.json"
+
+
+def metrics_table(runs: Sequence[RunSpec], results: Sequence[dict], root: Path):
+    """One row per run: base columns, every override (dotted key as column), every metric."""
+    import pandas as pd
+    ov_keys: list[str] = []
+    for r in runs:
+        for k in r.overrides:
+            if k not in ov_keys:
+                ov_keys.append(k)
+    rows = []
+    for r, res in zip(runs, results):
+        row: dict[str, Any] = {
+            "run_id": r.run_id, "group": r.group, "scenario": r.scenario,
+            "status": res.get("status", "error"), "reason": res.get("reason", ""),
+            "wall_time_s": float(res.get("wall_time_s", math.nan)),
+            "run_dir": str(Path("runs") / r.run_id)}
+        for k in ov_keys:
+            row[k] = r.overrides.get(k)
+        for k, v in (res.get("metrics") or {}).items():
+            if k not in row:
+                row[k] = math.nan if v is None else v
+        rows.append(row)
+    df = pd.DataFrame(rows)
+    for k in ov_keys:     # one Parquet type per override column
+        vals = [v for v in df[k] if v is not None]
+        if vals and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
+            df[k] = pd.array([math.nan if v is None else float(v) for v in df[k]],
+                             dtype="float64")
+        elif vals and all(isinstance(v, bool) for v in vals):
+            df[k] = pd.array(list(df[k]), dtype="boolean")
+        else:
+            df[k] = [None if v is None else (v if isinstance(v, str) else json.dumps(v))
+                     for v in df[k]]
+    metric_cols = [c for c in df.columns if c not in BASE_COLUMNS and c not in ov_keys]
+    for c in metric_cols:
+        df[c] = pd.to_numeric(df[c], errors="coerce")
+    return df, ov_keys
+
+
+def load_sweep_result(out_dir: str | Path):
+    """``metrics.parquet`` of a sweep directory as a DataFrame (``run_dir`` made absolute)."""
+    import pandas as pd
+    p = Path(out_dir)
+    f = p / METRICS_FILE
+    if not f.is_file():
+        raise ValueError(f"{p}: not a sweep directory (no {METRICS_FILE})")
+    df = pd.read_parquet(f)
+    df["run_dir"] = [str(p / d) for d in df["run_dir"]]
+    return df

@@ -1,0 +1,362 @@
+"""The KPI registry: :func:`kpi` registers a function once; :func:`compute_metrics` runs
+every registered KPI (see :mod:`harness.kpi`)."""
+from __future__ import annotations
+
+import importlib
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .measures import _engaged
+
+#: Columns read for every KPI when the log has them (engagement and its instant).
+ALWAYS_READ = ("t_s", "guidance_engaged", "lat_guidance_t_s")
+#: Entry-point group through which an installed package registers its KPI modules.
+ENTRY_POINT_GROUP = "yak54_harness.kpis"
+
+
+# --------------------------------------------------------------------------------------------
+# The registry
+# --------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class KpiSettings:
+    """Settings of the KPIs (the scenario's ``[metrics]`` table).
+
+    Attributes
+    ----------
+    settle_threshold_m : float
+        Band of ``settle_time_10m_s``, m (10 m in the thesis's flights).
+    steady_window_s : (start, end) or None
+        Steady-state window in run time, s; None is the last third of the engaged run.
+    """
+
+    settle_threshold_m: float = 10.0
+    steady_window_s: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    """What a KPI may know about the run besides its telemetry.
+
+    Attributes
+    ----------
+    scenario : mapping
+        The scenario as run, plain data (``run.json``'s ``scenario``; radians as stored).
+    law_params : mapping
+        The guidance law's resolved parameters (``run.json``'s ``law_params``; the
+        scenario's ``guidance.params`` when the run has none recorded).
+    vertical : bool
+        Whether the run had vertical guidance (a law on the longitudinal axis, or a finite
+        ``s2`` in the log).
+    """
+
+    scenario: Mapping[str, Any] = field(default_factory=dict)
+    law_params: Mapping[str, Any] = field(default_factory=dict)
+    vertical: bool = False
+
+
+@dataclass(frozen=True)
+class KpiSpec:
+    """A registered KPI (or a family of KPIs computed together).
+
+    Attributes
+    ----------
+    names : tuple of str
+        Keys it writes to ``metrics.json``.
+    units, docs : tuple of str
+        Unit and one-line description of each name.
+    fn : callable
+        ``fn(df, run, settings)`` -> float (one name) or mapping of name -> float.
+    columns : tuple of str or None
+        Telemetry columns it reads (None: all).
+    when : callable or None
+        ``when(run)``: whether it applies to the run (None: always).
+    module : str
+        Module that registered it.
+    """
+
+    names: tuple[str, ...]
+    units: tuple[str, ...]
+    docs: tuple[str, ...]
+    fn: Callable[[pd.DataFrame, RunInfo, KpiSettings], Any]
+    columns: tuple[str, ...] | None
+    when: Callable[[RunInfo], bool] | None
+    module: str
+
+    def compute(self, df: pd.DataFrame, run: RunInfo, settings: KpiSettings) -> dict[str, float]:
+        """The KPI's values, one float per name (checked: a missing name is an error)."""
+        got = self.fn(df, run, settings)
+        if len(self.names) == 1 and not isinstance(got, Mapping):
+            got = {self.names[0]: got}
+        if not isinstance(got, Mapping) or set(got) != set(self.names):
+            raise ValueError(f"KPI {'/'.join(self.names)} ({self.module}): expected values "
+                             f"for {list(self.names)}, got {got!r}")
+        return {n: _as_float(got[n]) for n in self.names}
+
+
+def _as_float(v: Any) -> float:
+    if v is None:
+        return math.nan
+    if isinstance(v, (np.floating, np.integer)):
+        v = v.item()
+    return float(v)
+
+
+_REGISTRY: dict[str, KpiSpec] = {}        # name -> spec (a family under each of its names)
+_ORDER: list[KpiSpec] = []                 # registration order = metrics.json order
+_LOADED_MODULES: set[str] = set()
+_ENTRY_POINTS_LOADED = False
+
+
+def kpi(name: str | Mapping[str, tuple[str, str]], *, unit: str = "", doc: str = "",
+        columns: Sequence[str] | None = None,
+        when: Callable[[RunInfo], bool] | None = None):
+    """Decorator: register ``fn(df, run, settings)`` as the KPI ``name``.
+
+    Parameters
+    ----------
+    name : str or mapping
+        The KPI's name (a key of ``metrics.json``), or for a family computed together a
+        mapping ``{name: (unit, doc)}`` (the function returns a mapping of those names).
+    unit, doc : str
+        Unit and one-line description (a single KPI; ``doc`` is required).
+    columns : sequence of str, optional
+        Telemetry columns it reads; None reads all of them.
+    when : callable, optional
+        ``when(run: RunInfo) -> bool``: the KPI applies to the run (else its names are left
+        out of ``metrics.json``).
+
+    Registering a name twice raises ValueError, unless it is the same function of the same
+    module registered again (a module imported twice).
+    """
+    if isinstance(name, str):
+        outs = {name: (unit, doc)}
+    elif isinstance(name, Mapping) and name:
+        outs = dict(name)
+    else:
+        raise ValueError(f"kpi: expected a name or a mapping of name -> (unit, doc), "
+                         f"got {name!r}")
+    for n, ud in outs.items():
+        if not isinstance(n, str) or not n.isidentifier():
+            raise ValueError(f"kpi: expected a name of letters, digits and '_', got {n!r}")
+        if not (isinstance(ud, tuple) and len(ud) == 2 and ud[1]):
+            raise ValueError(f"kpi {n!r}: expected a unit and a one-line description")
+
+    def register(fn):
+        spec = KpiSpec(tuple(outs), tuple(u for u, _ in outs.values()),
+                       tuple(d for _, d in outs.values()), fn,
+                       None if columns is None else tuple(columns), when,
+                       getattr(fn, "__module__", "?"))
+        for n in spec.names:
+            old = _REGISTRY.get(n)
+            if old is not None and not (old.module == spec.module
+                                        and old.fn.__qualname__ == fn.__qualname__):
+                raise ValueError(f"kpi {n!r}: already registered by {old.module}")
+        for n in spec.names:
+            old = _REGISTRY.get(n)
+            if old is not None and old in _ORDER:
+                _ORDER.remove(old)
+        for n in spec.names:
+            _REGISTRY[n] = spec
+        _ORDER.append(spec)
+        return fn
+    return register
+
+
+def load_kpi_modules(modules: Sequence[str] = ()) -> None:
+    """Import the named modules (their :func:`kpi` decorators register their KPIs) and the
+    modules of the :data:`ENTRY_POINT_GROUP` entry points; each only once per process.
+
+    A module that cannot be imported raises ValueError naming it.
+    """
+    global _ENTRY_POINTS_LOADED
+    if not _ENTRY_POINTS_LOADED:
+        _ENTRY_POINTS_LOADED = True
+        from importlib.metadata import entry_points
+        for ep in entry_points(group=ENTRY_POINT_GROUP):
+            try:
+                ep.load()
+            except Exception as exc:   # noqa: BLE001 - named, not swallowed
+                raise ValueError(f"KPI entry point {ep.name} = {ep.value!r} "
+                                 f"({ENTRY_POINT_GROUP}): {type(exc).__name__}: {exc}") from None
+    for m in modules:
+        if m in _LOADED_MODULES:
+            continue
+        try:
+            importlib.import_module(m)
+        except Exception as exc:       # noqa: BLE001 - named, not swallowed
+            raise ValueError(f"KPI module {m!r}: cannot import it: "
+                             f"{type(exc).__name__}: {exc}") from None
+        _LOADED_MODULES.add(m)
+
+
+def unregister_kpi(name: str) -> None:
+    """Remove the KPI (family) registered under ``name`` (for tests and notebooks)."""
+    spec = _REGISTRY.get(name)
+    if spec is None:
+        raise ValueError(f"kpi {name!r}: not registered")
+    for n in spec.names:
+        _REGISTRY.pop(n, None)
+    _ORDER.remove(spec)
+    _LOADED_MODULES.discard(spec.module)
+
+
+def check_kpi(spec: KpiSpec) -> None:
+    """The KPI contract every built-in and user KPI must pass; raises AssertionError.
+
+    On a synthetic 60 s run (every declared column present, vertical, a GPS outage) each
+    name gives a float, the same twice and on a copy of the frame (deterministic, the frame
+    unchanged); on an empty log and on a run that never engaged, every name is NaN.
+    """
+    n = 601
+    t = np.arange(n) * 0.1
+    cols = {"t_s": t, "guidance_engaged": t >= 1.0, "lat_guidance_t_s": t,
+            "ye_m": 100.0 * np.exp(-t / 10.0) * np.cos(t), "chie_rad": -0.3 * np.exp(-t / 10.0),
+            "ze_m": 20.0 * np.exp(-t / 5.0), "gammae_rad": 0.05 * np.sin(t),
+            "s1": 0.2 * np.exp(-t / 3.0), "s2": 0.1 * np.sin(t), "leg": (t >= 30.0).astype(int),
+            "vg_m_s": 35.0 + np.sin(t), "phi_ref_rad": 0.4 * np.sin(t / 4.0),
+            "theta_ref_rad": 0.1 * np.cos(t / 4.0)}
+    for c in spec.columns or ():
+        cols.setdefault(c, np.linspace(-1.0, 1.0, n))
+    df = pd.DataFrame(cols)
+    scenario = {"sensors": {"gps": {"outages_s": [[20.0, 25.0]]}},
+                "metrics": {"settle_threshold_m": 10.0, "steady_window_s": None}}
+    # runs of several kinds, so that every KPI's `when` selects at least one
+    metas = [{"scenario": scenario, "law_params": lp}
+             for lp in ({"lam_per_m": 0.0035}, {"lam_per_m": 0.0035, "ye_lim_m": 40.0},
+                        {"c1": 0.7, "c2": 0.002})]
+    st = KpiSettings()
+    who = f"KPI {'/'.join(spec.names)} ({spec.module})"
+    ran = 0
+    for meta in metas:
+        run = run_info(meta, df, True)
+        if spec.when is not None and not spec.when(run):
+            continue
+        ran += 1
+        before = df.copy()
+        a = spec.compute(df, run, st)
+        b = spec.compute(df.copy(), run, st)
+        assert df.equals(before), f"{who}: changed the telemetry frame"
+        for k in spec.names:
+            assert isinstance(a[k], float), f"{who}: {k} is {type(a[k]).__name__}, not a float"
+            assert a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k])), \
+                f"{who}: {k} not deterministic ({a[k]} then {b[k]})"
+        for label, frame in (("an empty log", df.iloc[0:0]),
+                             ("a run that never engaged", df.assign(guidance_engaged=False))):
+            got = spec.compute(frame, run_info(meta, frame, True), st)
+            for k in spec.names:
+                if k in SETTING_ECHOES:
+                    continue
+                assert math.isnan(got[k]), f"{who}: {k} = {got[k]} on {label}, expected NaN"
+    assert ran, f"{who}: its `when` selects none of the contract's runs"
+
+
+#: KPI names that echo a setting rather than measure the run (not NaN on an empty run).
+SETTING_ECHOES = frozenset({"settle_threshold_m"})
+
+
+def all_kpis() -> tuple[KpiSpec, ...]:
+    """Every registered KPI (family), in registration order (entry points loaded)."""
+    load_kpi_modules()
+    return tuple(_ORDER)
+
+
+def names() -> list[str]:
+    """Every KPI name that can appear in ``metrics.json``."""
+    return [n for s in all_kpis() for n in s.names]
+
+
+def describe() -> list[tuple[str, str, str]]:
+    """(name, unit, description) of every KPI, for documentation and ``--list`` output."""
+    return [(n, u, d) for s in all_kpis() for n, u, d in zip(s.names, s.units, s.docs)]
+
+
+def columns_needed(available: Sequence[str] | None = None) -> list[str] | None:
+    """Telemetry columns the registered KPIs read (None: some KPI reads every column).
+
+    With ``available`` (the file's columns), only those are returned.
+    """
+    need: list[str] = list(ALWAYS_READ)
+    for s in all_kpis():
+        if s.columns is None:
+            return None
+        need += [c for c in s.columns if c not in need]
+    if available is not None:
+        have = set(available)
+        need = [c for c in need if c in have]
+    return need
+
+
+def run_info(meta: Mapping[str, Any] | None, df: pd.DataFrame | None = None,
+             vertical: bool | None = None) -> RunInfo:
+    """:class:`RunInfo` from ``run.json`` (``meta``) and, for ``vertical=None``, the log."""
+    meta = meta or {}
+    sc = meta.get("scenario") or {}
+    lp = meta.get("law_params")
+    if not isinstance(lp, Mapping):
+        lp = (sc.get("guidance") or {}).get("params") or {}
+    if vertical is None:
+        e = _engaged(df) if df is not None else None
+        vertical = (e is not None and "s2" in e.columns
+                    and bool(np.isfinite(e["s2"].to_numpy(dtype=float)).any()))
+    return RunInfo(sc, dict(lp), bool(vertical))
+
+
+def compute_metrics(df: pd.DataFrame, *, settle_threshold_m: float = 10.0,
+                    steady_window_s: Sequence[float] | None = None,
+                    vertical: bool | None = None,
+                    meta: Mapping[str, Any] | None = None) -> dict[str, float]:
+    """Every registered KPI of one run.
+
+    Parameters
+    ----------
+    df : DataFrame
+        Telemetry with at least ``t_s``, ``ye_m``, ``phi_ref_rad`` (and the columns each KPI
+        declares; a KPI whose column is missing gives NaN).
+    settle_threshold_m : float
+        Band of ``settle_time_10m_s``, m.
+    steady_window_s : [start, end] or None
+        Steady-state window in run time, s; None is the last third of the engaged run.
+    vertical : bool or None
+        Whether the run had vertical guidance (adds the vertical KPIs); None: when ``s2``
+        has finite values.
+    meta : mapping, optional
+        ``run.json`` of the run (the scenario as run, ``law_params``), for the KPIs that
+        depend on the scenario.
+
+    Returns
+    -------
+    dict
+        name -> float, in registration order (see :func:`describe`).
+    """
+    st = KpiSettings(float(settle_threshold_m),
+                     None if steady_window_s is None else tuple(steady_window_s))
+    run = run_info(meta, df, vertical)
+    out: dict[str, float] = {}
+    for spec in all_kpis():
+        if spec.when is not None and not spec.when(run):
+            continue
+        if spec.columns is not None and any(c not in df.columns for c in spec.columns):
+            out.update({n: math.nan for n in spec.names})
+            continue
+        out.update(spec.compute(df, run, st))
+    return out
+
+
+def metrics_of_telemetry_file(path: str | Path, **kw) -> dict[str, float]:
+    """:func:`compute_metrics` of a ``telemetry.parquet``, reading only the columns needed."""
+    import pyarrow.parquet as pq
+    have = pq.read_schema(path).names
+    df = pd.read_parquet(path, columns=columns_needed(have))
+    return compute_metrics(df, **kw)
+
+
+def is_vertical(run: RunInfo) -> bool:
+    """``when`` of the vertical KPIs: the run had vertical guidance."""
+    return run.vertical

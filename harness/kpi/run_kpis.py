@@ -1,0 +1,117 @@
+"""The built-in KPIs of every run: lateral settle, peak roll reference, overshoot, steady
+window, sliding variables; the vertical ones when the run has vertical guidance.
+
+Registration order is the order of ``metrics.json``."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .measures import (_engaged, _max_abs, _rms, _since_engaged, engage_time_s, overshoot_m,
+                       steady_window)
+from .registry import is_vertical, kpi
+
+
+_NAN1 = math.nan
+
+
+@kpi("engage_time_s", unit="s", doc="run time at which guidance engaged",
+     columns=("t_s",))
+def _engage_time(df, run, st):
+    return engage_time_s(df)
+
+
+@kpi("settle_threshold_m", unit="m", doc="band of settle_time_10m_s (the scenario's "
+     "metrics.settle_threshold_m, echoed)", columns=())
+def _settle_threshold(df, run, st):
+    return st.settle_threshold_m
+
+
+@kpi("settle_time_10m_s", unit="s", doc="time after engagement until |ye| stays inside "
+     "the settle band to the end (NaN: never settled)", columns=("t_s", "ye_m"))
+def _settle_time(df, run, st):
+    e = _engaged(df)
+    return _since_engaged(e, df, "ye_m", st.settle_threshold_m) if len(e) else _NAN1
+
+
+@kpi({"max_abs_phi_ref_deg": ("deg", "largest |phi_ref| after engagement"),
+      "ye_at_max_phi_ref_m": ("m", "signed ye at the first sample of the peak |phi_ref|")},
+     columns=("ye_m", "phi_ref_rad"))
+def _phi_peak(df, run, st):
+    e = _engaged(df)
+    phi_ref = np.abs(e["phi_ref_rad"].to_numpy(dtype=float))
+    if not len(e) or not np.isfinite(phi_ref).any():
+        return {"max_abs_phi_ref_deg": _NAN1, "ye_at_max_phi_ref_m": _NAN1}
+    i = int(np.nanargmax(phi_ref))
+    return {"max_abs_phi_ref_deg": math.degrees(float(phi_ref[i])),
+            "ye_at_max_phi_ref_m": float(e["ye_m"].to_numpy(dtype=float)[i])}
+
+
+@kpi("overshoot_m", unit="m", doc="largest ye on the far side of the path after its first "
+     "crossing (0: never crossed)", columns=("ye_m",))
+def _overshoot(df, run, st):
+    e = _engaged(df)
+    return overshoot_m(e["ye_m"].to_numpy(dtype=float)) if len(e) else _NAN1
+
+
+@kpi({"steady_ye_rms_m": ("m", "rms ye over the steady window"),
+      "steady_ye_max_m": ("m", "largest |ye| over the steady window")},
+     columns=("t_s", "ye_m"))
+def _steady_ye(df, run, st):
+    if not len(_engaged(df)):
+        return {"steady_ye_rms_m": _NAN1, "steady_ye_max_m": _NAN1}
+    w = steady_window(df, st.steady_window_s)
+    return {"steady_ye_rms_m": _rms(w["ye_m"]), "steady_ye_max_m": _max_abs(w["ye_m"])}
+
+
+@kpi("max_abs_s1", unit="", doc="largest |s1| (the lateral sliding variable) after "
+     "engagement", columns=("s1",))
+def _max_s1(df, run, st):
+    e = _engaged(df)
+    return _max_abs(e["s1"]) if len(e) and "s1" in e.columns else _NAN1
+
+
+@kpi("settle_time_ze_s", unit="s", doc="time after engagement until |ze| stays inside the "
+     "settle band to the end", columns=("t_s", "ze_m"), when=is_vertical)
+def _settle_ze(df, run, st):
+    e = _engaged(df)
+    return _since_engaged(e, df, "ze_m", st.settle_threshold_m) if len(e) else _NAN1
+
+
+@kpi("max_abs_ze_m", unit="m", doc="largest |ze| after engagement", columns=("ze_m",),
+     when=is_vertical)
+def _max_ze(df, run, st):
+    return _max_abs(_engaged(df)["ze_m"])
+
+
+@kpi("overshoot_ze_m", unit="m", doc="largest ze on the far side of the path after its "
+     "first crossing", columns=("ze_m",), when=is_vertical)
+def _overshoot_ze(df, run, st):
+    e = _engaged(df)
+    return overshoot_m(e["ze_m"].to_numpy(dtype=float)) if len(e) else _NAN1
+
+
+@kpi({"steady_ze_rms_m": ("m", "rms ze over the steady window"),
+      "steady_ze_max_m": ("m", "largest |ze| over the steady window")},
+     columns=("t_s", "ze_m"), when=is_vertical)
+def _steady_ze(df, run, st):
+    if not len(_engaged(df)):
+        return {"steady_ze_rms_m": _NAN1, "steady_ze_max_m": _NAN1}
+    w = steady_window(df, st.steady_window_s)
+    return {"steady_ze_rms_m": _rms(w["ze_m"]), "steady_ze_max_m": _max_abs(w["ze_m"])}
+
+
+@kpi("max_abs_s2", unit="", doc="largest |s2| (the vertical sliding variable) after "
+     "engagement", columns=("s2",), when=is_vertical)
+def _max_s2(df, run, st):
+    e = _engaged(df)
+    return _max_abs(e["s2"]) if "s2" in e.columns else _NAN1
+
+
+@kpi("max_abs_theta_ref_deg", unit="deg", doc="largest |theta_ref| after engagement",
+     columns=("theta_ref_rad",), when=is_vertical)
+def _max_theta(df, run, st):
+    e = _engaged(df)
+    return (math.degrees(_max_abs(e["theta_ref_rad"])) if "theta_ref_rad" in e.columns
+            else _NAN1)
