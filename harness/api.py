@@ -8,7 +8,8 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Callable, Mapping
+import sys
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -68,12 +69,28 @@ class Run:
     meta : dict
         run.json: scenario as run, seed, status, code commit, versions, wall time.
     path : Path
+    status : str
+        run.json's status (``completed``, ``terminated``, ``interrupted``, ``error``,
+        ``running`` while its process still flies it), or ``cut`` when run.json says
+        ``running`` but its process is gone (SIGKILL, power loss).
+    cut : bool
+        True when the telemetry stops short because the run never closed its files (a cut
+        or a failed run): it was read from the journal, up to its last whole batch.
+    reason : str
+        Why the run stopped ('' when completed); for a cut run, where it was cut.
     """
 
     telemetry: pd.DataFrame
     metrics: dict[str, Any]
     meta: dict[str, Any]
     path: Path
+    status: str = "unknown"
+    cut: bool = False
+    reason: str = ""
+
+
+class TelemetryChecksumError(ValueError):
+    """``telemetry.parquet`` does not have the sha256 its run.json recorded."""
 
 
 def prepare_scenario(name_or_path: str | Path, *, seed: int | None = None,
@@ -88,7 +105,8 @@ def prepare_scenario(name_or_path: str | Path, *, seed: int | None = None,
 def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
                  seed: int | None = None, overrides: Mapping[str, Any] | None = None,
                  plots: bool = True, runs_dir: str | Path | None = None,
-                 on_progress: Callable[[float, float], None] | None = None) -> RunResult:
+                 on_progress: Callable[[float, float], None] | None = None,
+                 command_line: Sequence[str] | None = None) -> RunResult:
     """Fly a scenario and write its run directory.
 
     Parameters
@@ -104,6 +122,8 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
         Dotted key -> value, validated like the file (``{"guidance.params.k": 0.3}``).
     plots : bool
         Write the figure set.
+    command_line : sequence of str, optional
+        Recorded in run.json as ``command_line`` (default: this process's ``sys.argv``).
     """
     from harness.sim.runner import Runner   # heavy imports only when a run is made
     sc = prepare_scenario(name_or_path, seed=seed, overrides=overrides)
@@ -111,7 +131,14 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
         out = logs.new_run_dir(run_label(sc), None if runs_dir is None else Path(runs_dir))
     else:
         out = logs.prepare_out_dir(Path(out_dir))
-    outcome = Runner(sc, out, on_progress=on_progress).run()
+    provenance = {"overrides": {str(k): _plain_value(v) for k, v in (overrides or {}).items()},
+                  "command_line": [str(a) for a in (sys.argv if command_line is None
+                                                    else command_line)]}
+    try:
+        outcome = Runner(sc, out, on_progress=on_progress, provenance=provenance).run()
+    except BaseException:
+        logs.release_out_dir(out)        # a run that never started leaves no claim behind
+        raise
     figs: list[Path] = []
     if plots and outcome.rows:
         from harness.plots import plot_run
@@ -120,12 +147,68 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
                      sc, figs, outcome.wall_time_s)
 
 
-def load_run(run_dir: str | Path) -> Run:
-    """Load a run directory (telemetry, metrics, metadata)."""
+def _plain_value(v: Any) -> Any:
+    """An override's value as JSON can hold it (anything else as its text)."""
+    if v is None or isinstance(v, (bool, int, float, str)):
+        return v
+    if isinstance(v, Mapping):
+        return {str(k): _plain_value(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain_value(x) for x in v]
+    if hasattr(v, "item"):               # numpy scalars
+        return _plain_value(v.item())
+    return str(v)
+
+
+def load_run(run_dir: str | Path, *, verify: bool = True) -> Run:
+    """Load a run directory (telemetry, metrics, metadata).
+
+    Parameters
+    ----------
+    run_dir : path
+    verify : bool
+        Check ``telemetry.parquet`` against the sha256 its run.json recorded and raise
+        :class:`TelemetryChecksumError` if they differ (``False``: read it anyway).
+
+    A run that never closed its files (killed, power loss, a full disk) has no
+    ``telemetry.parquet``: its journal is read up to its last whole batch, ``cut`` is True,
+    and ``status`` is ``cut`` when run.json still says ``running`` for a process that is gone.
+    """
     p = Path(run_dir)
     tel = p / logs.TELEMETRY_FILE
-    if not tel.is_file():
+    partial = p / logs.PARTIAL_TELEMETRY_FILE
+    meta: dict[str, Any] = {}
+    if (p / logs.RUN_FILE).is_file():
+        try:
+            meta = json.loads((p / logs.RUN_FILE).read_text())
+        except (ValueError, UnicodeDecodeError) as exc:
+            raise ValueError(f"{p / logs.RUN_FILE}: not readable JSON ({exc})") from None
+    status, reason, cut = str(meta.get("status", "unknown")), str(meta.get("reason", "")), False
+    if tel.is_file():
+        want = meta.get("telemetry_sha256")
+        if verify and want:
+            got = logs.file_sha256(tel)
+            if got != want:
+                raise TelemetryChecksumError(
+                    f"{tel}: sha256 {got[:16]}... does not match run.json's telemetry_sha256 "
+                    f"{want[:16]}...: the file was changed or damaged after the run "
+                    "(load_run(..., verify=False) reads it anyway)")
+        df = pd.read_parquet(tel)
+    elif partial.is_file():
+        df = logs.read_partial_telemetry(partial).to_pandas()
+        cut = True
+        t_last = float(df["t_s"].iloc[-1]) if len(df) and "t_s" in df else 0.0
+        if status == "running" and logs.process_alive(meta.get("process")) is False:
+            proc = meta.get("process") or {}
+            status = "cut"
+            reason = (f"cut at t = {t_last:.2f} s: run.json says 'running' but its process "
+                      f"(pid {proc.get('pid')} on {proc.get('host')}) is gone (killed, or the "
+                      f"machine stopped); telemetry read from {logs.PARTIAL_TELEMETRY_FILE} up "
+                      f"to its last whole batch ({len(df)} rows)")
+        elif status != "running":
+            reason = (f"{reason}; telemetry read from {logs.PARTIAL_TELEMETRY_FILE} up to its "
+                      f"last whole batch ({len(df)} rows, to t = {t_last:.2f} s)")
+    else:
         raise ValueError(f"{p}: not a run directory (no {logs.TELEMETRY_FILE})")
-    meta = json.loads((p / logs.RUN_FILE).read_text()) if (p / logs.RUN_FILE).is_file() else {}
     met = logs.read_metrics(p)
-    return Run(pd.read_parquet(tel), met, meta, p)
+    return Run(df, met, meta, p, status=status, cut=cut, reason=reason)

@@ -69,12 +69,18 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
         print("run-scenario: error: give a scenario name or path (or --list)", file=sys.stderr)
         return 2
     from harness.api import run_scenario
+    from harness.sim.logs import describe_os_error
     try:
         overrides = dict(parse_override(s) for s in args.overrides)
         res = run_scenario(args.scenario, out_dir=args.out, seed=args.seed,
-                           overrides=overrides, plots=not args.no_plots)
+                           overrides=overrides, plots=not args.no_plots,
+                           command_line=["run-scenario", *(sys.argv[1:] if argv is None
+                                                           else argv)])
     except (ScenarioError, ValueError) as exc:
         print(f"run-scenario: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:      # a path that cannot be written, a full disk: not a flight's end
+        print(f"run-scenario: error: {describe_os_error(exc)}", file=sys.stderr)
         return 2
     sc = res.scenario
     print(f"scenario  {sc.name}  ({sc.description})")

@@ -8,6 +8,7 @@ earlier in the same folder is still there, byte for byte, and readable.
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import subprocess
 import sys
@@ -114,3 +115,164 @@ def test_vertical_wind_is_a_disturbance_after_trim(tmp_path):
     assert np.allclose(df["wind_d_m_s"].iloc[1:], 1.0, rtol=0.0, atol=1e-9)   # ft/s round trip
     # the air sinks at 1 m/s and carries the aircraft with it before the altitude loop acts
     assert df["alt_m"].iloc[10] < df["alt_m"].iloc[0]
+
+
+# ---------------------------------------------------------------------------------------
+# Paths and disks that cannot be written, and smc-design's options. Each builder returns the
+# command (after ``python``) and the strings its one line must contain.
+
+def _mount(target: Path, *opts: str) -> bool:
+    target.mkdir(parents=True, exist_ok=True)
+    try:
+        r = subprocess.run(["mount", "-t", "tmpfs", "-o", ",".join(opts), "tmpfs", str(target)],
+                           capture_output=True, timeout=30)
+    except (OSError, subprocess.SubprocessError):
+        return False
+    return r.returncode == 0
+
+
+@pytest.fixture(scope="module")
+def mounts(tmp_path_factory):
+    """A read-only folder and a 200 kB disk: tmpfs mounts (root only; skipped otherwise,
+    because a root process writes into a chmod'ed read-only folder anyway)."""
+    base = tmp_path_factory.mktemp("mnt")
+    ro, full = base / "ro", base / "full"
+    if os.geteuid() != 0 or not _mount(ro, "size=1m"):
+        pytest.skip("needs root and tmpfs mounts (a chmod'ed folder is writable for root)")
+    made = [ro]
+    try:
+        subprocess.run(["mount", "-o", "remount,ro", str(ro)], check=True, timeout=30)
+        if not _mount(full, "size=200k"):
+            pytest.skip("cannot mount a small tmpfs")
+        made.append(full)
+        yield {"ro": ro, "full": full}
+    finally:
+        for m in made:
+            subprocess.run(["umount", str(m)], timeout=30)
+
+
+def _out_is_a_file(w):
+    (w / "afile").write_text("x")
+    return ["-m", "harness.cli", "straight_108m", "--out", "afile", *SHORT], \
+        ["--out afile", "afile is a file"]
+
+
+def _out_under_a_file(w):
+    (w / "afile").write_text("x")
+    return ["-m", "harness.cli", "straight_108m", "--out", "afile/run", *SHORT], \
+        ["--out afile/run", "afile is a file"]
+
+
+def _out_name_too_long(w):
+    name = "r" * 300
+    return ["-m", "harness.cli", "straight_108m", "--out", name, *SHORT], \
+        [f"--out {name}", "File name too long"]
+
+
+def _smc(*opts):
+    return lambda w: (["-m", "guidance.design.cli", *opts], [opts[1], opts[2]])
+
+
+def _plot_under_a_file(w):
+    (w / "afile").write_text("x")
+    return ["-m", "guidance.design.cli", "tables", "--plot", "afile/figs"], \
+        ["--plot afile/figs"]
+
+
+PATH_CASES = [
+    ("--out is a file", _out_is_a_file),
+    ("--out under a file", _out_under_a_file),
+    ("--out name too long", _out_name_too_long),
+    ("smc-design --y0 0", _smc("lateral", "--y0", "0")),
+    ("smc-design --y0 nan", _smc("lateral", "--y0", "nan")),
+    ("smc-design --v -35", _smc("lateral", "--v", "-35")),
+    ("smc-design --v-bound 0", _smc("gains", "--v-bound", "0")),
+    ("smc-design --plot under a file", _plot_under_a_file),
+]
+
+
+def _check_one_line(r: subprocess.CompletedProcess, code: int, needles) -> str:
+    err = r.stderr.strip()
+    assert r.returncode == code, (r.returncode, err)
+    assert "Traceback" not in r.stderr and "Traceback" not in r.stdout
+    assert len(err.splitlines()) == 1, err
+    for n in needles:
+        assert n in err, (n, err)
+    return err
+
+
+def _earlier_unchanged(work: Path, before: dict[str, str]) -> None:
+    assert _digest(work / "runs" / "earlier") == before
+    from harness.api import load_run
+    assert len(load_run(work / "runs" / "earlier").telemetry) > 0
+
+
+@pytest.mark.parametrize("case", PATH_CASES, ids=[c[0] for c in PATH_CASES])
+def test_path_errors_are_one_line_exit_2(case, earlier):
+    work, before = earlier
+    argv, needles = case[1](work)
+    r = _cli(*argv, cwd=work)
+    _check_one_line(r, 2, needles)
+    assert not (work / "afile").is_dir()
+    _earlier_unchanged(work, before)
+    (work / "afile").unlink(missing_ok=True)
+
+
+def test_out_read_only_is_one_line_exit_2(earlier, mounts):
+    work, before = earlier
+    out = mounts["ro"] / "run"
+    r = _cli("-m", "harness.cli", "straight_108m", "--out", str(out), *SHORT, cwd=work)
+    _check_one_line(r, 2, [f"--out {out}", "Read-only file system"])
+    _earlier_unchanged(work, before)
+
+
+def test_smc_design_plot_to_read_only_folder(earlier, mounts):
+    work, before = earlier
+    r = _cli("-m", "guidance.design.cli", "tables", "--plot", str(mounts["ro"]), cwd=work)
+    _check_one_line(r, 2, [f"--plot {mounts['ro']}", "Read-only file system"])
+    _earlier_unchanged(work, before)
+
+
+def test_disk_full_is_one_line_and_run_json_says_error(earlier, mounts):
+    # 200 kB fill up in about 10 s of telemetry: the run stops with a full disk, run.json says
+    # 'error' (not 'running'), no temporary file is left, and what was written reads back
+    work, before = earlier
+    out = mounts["full"] / "run"
+    r = _cli("-m", "harness.cli", "straight_108m", "--out", str(out), "--set",
+             "sim.duration_s=120", "--no-plots", cwd=work)
+    _check_one_line(r, 2, [str(out), "No space left on device"])
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["status"] == "error" and "No space left on device" in meta["reason"]
+    assert not list(out.glob("*.tmp"))
+    from harness.api import load_run
+    run = load_run(out)
+    assert run.cut and run.status == "error" and len(run.telemetry) >= 250   # >= 5 s kept
+    assert np.all(np.diff(run.telemetry["t_s"]) > 0)
+    _earlier_unchanged(work, before)
+
+
+def test_a_flipped_byte_in_telemetry_is_detected(earlier, tmp_path):
+    # 29 of 30 single-byte flips inside data pages read back without error before the
+    # checksum; now each names the file, and verify=False still reads it
+    import shutil
+    from harness.api import TelemetryChecksumError, load_run
+    work, before = earlier
+    src = work / "runs" / "earlier"
+    good = load_run(src).telemetry
+    data = (src / "telemetry.parquet").read_bytes()
+    footer = int.from_bytes(data[-8:-4], "little")
+    positions = np.linspace(4, len(data) - footer - 9, 30).astype(int)   # the pages, not the footer
+    for i, pos in enumerate(positions):
+        d = tmp_path / f"flip{i}"
+        shutil.copytree(src, d)
+        b = bytearray(data)
+        b[pos] ^= 0x01
+        (d / "telemetry.parquet").write_bytes(bytes(b))
+        with pytest.raises(TelemetryChecksumError, match=str(d / "telemetry.parquet")):
+            load_run(d)
+        try:
+            df = load_run(d, verify=False).telemetry    # may or may not decode: user's choice
+        except Exception:
+            continue
+        assert df.shape == good.shape
+    _earlier_unchanged(work, before)

@@ -68,3 +68,35 @@ def test_notebook_executes_against_runs_made_here(tmp_path, monkeypatch):
                    if o.output_type == "execute_result")
     assert "park_l1" in html and "smc_lateral" in html      # the two laws side by side
     print(f"notebook test: {time.perf_counter() - t0:.1f} s")
+
+
+def test_notebook_on_a_run_that_never_engaged_leaves_no_temp_folder(tmp_path, monkeypatch):
+    # a run with guidance off has no engaged row (the phase-portrait cell raised IndexError);
+    # the comparison is left unset, so the notebook flies it into its own temporary folder,
+    # which must be gone once the kernel has stopped (analysis-nb-* folders were left behind)
+    ne = run_scenario("straight_108m", out_dir=tmp_path / "ne", plots=False,
+                      overrides={"sim.duration_s": 4.0, "guidance.enabled": False})
+    assert ne.status == "completed" and not ne.load().telemetry["guidance_engaged"].any()
+    small = sweep_from_dict({
+        "name": "nbtest", "defaults": {"sim.duration_s": 4.0},
+        "grids": [{"name": "ye", "scenarios": ["straight_108m"],
+                   "params": {"initial.ye_m": [108.0]}}]}, file="nbtest")
+    sw = run_sweep(small, out_dir=tmp_path / "sweep", workers=1, progress=False)
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    monkeypatch.setenv("TMPDIR", str(tmp))                # the kernel's tempfile.gettempdir()
+    monkeypatch.setenv("NB_RUN_DIR", str(ne.out_dir))
+    monkeypatch.setenv("NB_SWEEP_DIR", str(sw.out_dir))
+    monkeypatch.delenv("NB_COMPARE_DIRS", raising=False)
+    monkeypatch.delenv("NB_WORK_DIR", raising=False)
+    monkeypatch.delenv("MPLBACKEND", raising=False)
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    NotebookClient(nb, timeout=CELL_TIMEOUT_S, kernel_name="python3",
+                   resources={"metadata": {"path": str(tmp_path)}}).execute()
+    outs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    errors = [o for o in outs if o.output_type == "error"]
+    assert not errors, errors[0].get("evalue")
+    text = "".join(o.get("text", "") for o in outs if o.output_type == "stream")
+    assert "guidance never engaged" in text
+    assert str(tmp / "analysis-nb-") in text                # the comparison was flown there
+    assert not list(tmp.glob("analysis-nb-*"))              # and removed with the kernel

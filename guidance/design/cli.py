@@ -12,6 +12,8 @@ import json
 import logging
 import math
 import sys
+import tempfile
+from pathlib import Path
 
 from . import gains, lateral, longitudinal, tables
 
@@ -127,6 +129,57 @@ def _print_text(name, res):
         print(json.dumps(res, indent=1))
 
 
+#: Least |y0| and |z0| the path-length maps integrate from, m (their ``y_end_m``, ``z_end_m``).
+MIN_OFFSET_M = 1.0
+
+#: Options that must be finite and > 0 (attribute, option).
+_POSITIVE = (("v", "--v"), ("g", "--g"), ("circle_radius", "--circle-radius"),
+             ("budget", "--budget"), ("n_max", "--n-max"), ("c1", "--c1"), ("c2", "--c2"),
+             ("k", "--k"), ("c1c", "--c1c"), ("c2c", "--c2c"), ("c3", "--c3"), ("c4", "--c4"),
+             ("v_reach", "--v-reach"), ("v_bound", "--v-bound"), ("v_min", "--v-min"),
+             ("v_max", "--v-max"), ("phi_max_deg", "--phi-max-deg"))
+#: Options that must be finite and >= 0.
+_NON_NEGATIVE = (("chipdot", "--chipdot"), ("v_err", "--v-err"))
+
+
+def _bad_option(a) -> str | None:
+    """The first option of ``a`` with a value the design computations cannot use, as one
+    line naming it; None when every value is usable."""
+    for attr, opt in (("y0", "--y0"), ("z0", "--z0")):
+        for v in getattr(a, attr, None) or ():
+            if not (math.isfinite(v) and abs(v) > MIN_OFFSET_M):
+                return (f"{opt} {v:g}: expected a finite initial offset with |{opt[2:]}| > "
+                        f"{MIN_OFFSET_M:g} m")
+    for attr, opt in _POSITIVE:
+        v = getattr(a, attr, None)
+        if v is not None and not (math.isfinite(v) and v > 0):
+            return f"{opt} {v:g}: expected a finite value > 0"
+    for attr, opt in _NON_NEGATIVE:
+        v = getattr(a, attr, None)
+        if v is not None and not (math.isfinite(v) and v >= 0):
+            return f"{opt} {v:g}: expected a finite value >= 0"
+    v = getattr(a, "phi_max_deg", None)
+    if v is not None and v >= 90:
+        return f"--phi-max-deg {v:g}: expected a bank limit below 90 deg"
+    v = getattr(a, "gamma_p", None)
+    if v is not None and not (math.isfinite(v) and abs(v) < 90):
+        return f"--gamma-p {v:g}: expected a finite path angle within (-90, 90) deg"
+    if getattr(a, "v_min", None) is not None and a.v_min > a.v_max:
+        return f"--v-min {a.v_min:g}: expected at most --v-max {a.v_max:g}"
+    return None
+
+
+def _plot_dir_error(folder: str) -> str | None:
+    """Why figures cannot be written to ``folder`` (created if needed), or None."""
+    try:
+        Path(folder).mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        return f"--plot {folder}: cannot write figures there: {exc.strerror or exc}"
+    return None
+
+
 #: Levels of ``--log-level`` (the standard ``logging`` names).
 LOG_LEVELS = ("debug", "info", "warning", "error", "critical")
 
@@ -191,7 +244,35 @@ def main(argv=None) -> int:
     sub.add_parser("all", parents=[common], help="everything above with thesis defaults")
     a = ap.parse_args(argv)
     logging.basicConfig(level=a.log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
+    bad = _bad_option(a) or (_plot_dir_error(a.plot) if a.plot else None)
+    if bad:
+        print(f"smc-design: error: {bad}", file=sys.stderr)
+        return 2
+    try:
+        out = _compute(ap, a)
+    except ValueError as exc:       # a combination the design maps cannot use
+        print(f"smc-design: error: {a.cmd}: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"smc-design: error: --plot {exc.filename or a.plot}: cannot write figures: "
+              f"{exc.strerror or exc}", file=sys.stderr)
+        return 2
+    if a.json:
+        json.dump(out, sys.stdout, indent=1)
+        print()
+    else:
+        for k, v in out.items():
+            if k == "lateral_circle":
+                _print_text("lateral", v)
+            elif k == "figures":
+                print("== figures\n" + "\n".join(v))
+            else:
+                _print_text(k, v)
+    return 0
 
+
+def _compute(ap: argparse.ArgumentParser, a) -> dict:
+    """The results of the subcommand ``a.cmd`` (and the figures, with ``--plot``)."""
     out = {}
     if a.cmd in ("lateral", "all"):
         la = a if a.cmd == "lateral" else ap.parse_args(["lateral"])
@@ -208,18 +289,7 @@ def main(argv=None) -> int:
     if a.plot:
         from . import figures
         out["figures"] = [str(p) for p in figures.all_figures(a.plot)]
-    if a.json:
-        json.dump(out, sys.stdout, indent=1)
-        print()
-    else:
-        for k, v in out.items():
-            if k == "lateral_circle":
-                _print_text("lateral", v)
-            elif k == "figures":
-                print("== figures\n" + "\n".join(v))
-            else:
-                _print_text(k, v)
-    return 0
+    return out
 
 
 if __name__ == "__main__":

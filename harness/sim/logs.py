@@ -1,12 +1,16 @@
 """Run directories and their files: ``telemetry.parquet``, ``run.json``, ``metrics.json``.
 
-Telemetry is written incrementally: rows are buffered in a preallocated array and flushed as
-Parquet row groups every :data:`CHUNK_ROWS` rows, and the file is closed (its footer written)
-however the run ends: completed, terminated, interrupted by Ctrl-C or SIGTERM, or an exception
-in the loop. ``run.json`` is written when the run starts (status ``running``) and rewritten
-when it ends, each time atomically (temporary file + rename), so a run directory always says
-how far its run got. Only a hard kill (SIGKILL, power loss) leaves a Parquet file without its
-footer; ``run.json`` then still says ``running``.
+Telemetry is written incrementally: while the run flies, rows go to a journal
+(``telemetry.partial.arrows``, an Arrow IPC stream) one batch every
+:data:`JOURNAL_PERIOD_S` simulated seconds; when the run ends, however it ends (completed,
+terminated, interrupted by Ctrl-C, SIGTERM or SIGHUP, or an exception in the loop), the
+journal becomes ``telemetry.parquet`` and is deleted, and ``run.json`` records the file's
+sha256. ``run.json`` is written when the run starts (status ``running``, with the process that
+flies it), rewritten at every journal batch (``heartbeat``: simulated time and rows written)
+and when the run ends, each time atomically (temporary file + rename), so a run directory
+always says how far its run got. A hard kill (SIGKILL, power loss) leaves the journal, readable
+up to its last whole batch, and a ``run.json`` that says ``running`` for a process that no
+longer exists: :func:`harness.api.load_run` reads that as a run cut at the heartbeat's time.
 
 The same rows give the same bytes: the writer adds no timestamps and fixes the schema, the
 compression, the encoding and the row-group size. Columns are written without dictionary
@@ -16,13 +20,18 @@ made the file larger (a 215 s run: 3.57 MB with dictionaries, 2.87 MB without).
 from __future__ import annotations
 
 import datetime as _dt
+import errno
 import functools
+import hashlib
 import json
 import math
 import os
 import platform
+import re
+import socket
 import subprocess
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -33,56 +42,93 @@ import pyarrow.parquet as pq
 
 from harness import resources
 
-#: Rows per Parquet row group (and per flush): 50 s of 50 Hz telemetry.
+#: Rows per Parquet row group: 50 s of 50 Hz telemetry.
 CHUNK_ROWS = 2500
+#: Simulated time between two journal batches (and run.json heartbeats), s: what a hard
+#: kill can lose at most.
+JOURNAL_PERIOD_S = 5.0
+#: Rows per journal batch when the caller gives none: 5 s of 50 Hz telemetry.
+JOURNAL_ROWS = 250
+#: Least wall time between two fsyncs of the journal, s (a power cut loses at most this).
+FSYNC_MIN_INTERVAL_S = 1.0
 TELEMETRY_FILE = "telemetry.parquet"
+#: The telemetry journal of a run that has not ended (or was cut): an Arrow IPC stream.
+PARTIAL_TELEMETRY_FILE = "telemetry.partial.arrows"
 RUN_FILE = "run.json"
 METRICS_FILE = "metrics.json"
 #: Default parent of run directories (relative to the working directory).
 DEFAULT_RUNS_DIR = Path("runs")
 
 _ARROW_TYPES = {"f8": pa.float64(), "i8": pa.int64(), "b1": pa.bool_()}
+_IPC_OPTIONS = pa.ipc.IpcWriteOptions(compression="zstd")
 
 
 class TelemetryWriter:
-    """Incremental Parquet writer for fixed columns.
+    """Incremental telemetry writer for fixed columns: a journal while the run flies, one
+    Parquet file when it ends.
+
+    Rows are buffered and appended every ``journal_rows`` rows as one record batch of an
+    Arrow IPC stream (:data:`PARTIAL_TELEMETRY_FILE`), flushed to the operating system each
+    time (and to the disk at most every :data:`FSYNC_MIN_INTERVAL_S` of wall time), so that a
+    process killed at any point leaves every batch but the one being written readable
+    (:func:`read_partial_telemetry`). :meth:`close` converts the journal into ``path`` with
+    the fixed Parquet settings (row groups of :data:`CHUNK_ROWS`), through a temporary file
+    and a rename, records its sha256, and deletes the journal.
 
     Parameters
     ----------
     path : Path
-        File to write.
+        Parquet file to write (normally ``<run>/telemetry.parquet``).
     columns : sequence of (name, kind)
         Column names in order and their kind: ``"f8"`` float, ``"i8"`` integer, ``"b1"`` bool.
         Every name must end in a unit suffix or be a known unitless name (checked by the caller).
+    journal_rows : int
+        Rows per journal batch: the most a hard kill can lose.
+    on_flush : callable, optional
+        Called as ``on_flush(rows)`` after each journal batch reached the operating system
+        (the runner's heartbeat in ``run.json``).
     """
 
-    def __init__(self, path: Path, columns: Sequence[tuple[str, str]]):
+    def __init__(self, path: Path, columns: Sequence[tuple[str, str]],
+                 journal_rows: int = JOURNAL_ROWS,
+                 on_flush: Callable[[int], None] | None = None):
         for name, kind in columns:
             if kind not in _ARROW_TYPES:
                 raise ValueError(f"telemetry column {name!r}: kind must be one of "
                                  f"{sorted(_ARROW_TYPES)}, got {kind!r}")
+        if journal_rows < 1:
+            raise ValueError(f"journal_rows must be >= 1, got {journal_rows}")
         self.path = Path(path)
+        self.journal_path = self.path.with_name(PARTIAL_TELEMETRY_FILE)
         self.names = [c[0] for c in columns]
         self.kinds = [c[1] for c in columns]
         self.schema = pa.schema([(n, _ARROW_TYPES[k]) for n, k in columns])
-        self._buf = np.empty((CHUNK_ROWS, len(columns)), dtype=float)
+        self.on_flush = on_flush
+        self._buf = np.empty((journal_rows, len(columns)), dtype=float)
         self._n = 0
         self.rows = 0
-        self._writer = pq.ParquetWriter(str(self.path), self.schema, compression="zstd",
-                                        use_dictionary=False, write_statistics=True)
+        #: sha256 (hex) of the Parquet file once :meth:`close` wrote it, else None.
+        self.sha256: str | None = None
+        #: True once the Parquet file is complete.
+        self.complete = False
+        self._good_bytes = 0         # journal length up to the end of its last whole batch
+        self._last_sync = time.monotonic()
+        try:
+            self._fh = open(self.journal_path, "xb", buffering=0)
+            self._stream = pa.ipc.new_stream(self._fh, self.schema, options=_IPC_OPTIONS)
+            self._good_bytes = self._fh.tell()
+        except (OSError, pa.ArrowException) as exc:
+            self._abandon()
+            raise _path_error(exc, self.journal_path) from None
 
     def append(self, row: Sequence[float]) -> None:
         """Add one row (values in column order; booleans and integers as numbers)."""
         self._buf[self._n] = row
         self._n += 1
-        if self._n == CHUNK_ROWS:
+        if self._n == len(self._buf):
             self.flush()
 
-    def flush(self) -> None:
-        """Write buffered rows as one row group."""
-        if self._n == 0 or self._writer is None:
-            return
-        block = self._buf[: self._n]
+    def _batch(self, block: np.ndarray) -> pa.RecordBatch:
         arrays = []
         for j, kind in enumerate(self.kinds):
             col = block[:, j]
@@ -92,27 +138,163 @@ class TelemetryWriter:
                 arrays.append(pa.array(col.astype(np.int64), type=pa.int64()))
             else:
                 arrays.append(pa.array(col != 0.0, type=pa.bool_()))
-        self._writer.write_table(pa.Table.from_arrays(arrays, schema=self.schema),
-                                 row_group_size=CHUNK_ROWS)
-        self.rows += self._n
-        self._n = 0
+        return pa.RecordBatch.from_arrays(arrays, schema=self.schema)
 
-    def close(self) -> None:
-        """Flush and write the footer (safe to call twice)."""
-        if self._writer is None:
+    def flush(self) -> None:
+        """Append the buffered rows to the journal as one batch."""
+        if self._n == 0 or self._stream is None:
             return
         try:
-            self.flush()
-        finally:
-            self._writer.close()
-            self._writer = None
+            self._stream.write_batch(self._batch(self._buf[: self._n]))
+            if time.monotonic() - self._last_sync >= FSYNC_MIN_INTERVAL_S:
+                os.fsync(self._fh.fileno())   # a power cut loses at most this interval
+                self._last_sync = time.monotonic()
+        except (OSError, pa.ArrowException) as exc:
+            self._abandon()
+            raise _path_error(exc, self.journal_path) from None
+        self._good_bytes = self._fh.tell()
+        self.rows += self._n
+        self._n = 0
+        if self.on_flush is not None:
+            self.on_flush(self.rows)
+
+    def _abandon(self) -> None:
+        """After a failed write: cut the journal back to its last whole batch and close it
+        (truncating needs no free space, so a full disk keeps what was written)."""
+        fh, self._fh, self._stream = getattr(self, "_fh", None), None, None
+        if fh is not None:
+            try:
+                os.ftruncate(fh.fileno(), self._good_bytes)
+            except OSError:
+                pass
+            try:
+                fh.close()
+            except OSError:
+                pass
+
+    def close(self) -> None:
+        """Flush, write ``path`` from the journal and delete the journal (safe to call twice).
+
+        If writing fails (a full disk), the journal is kept as it was, no temporary file is
+        left and the error is raised, naming the file.
+        """
+        if self._stream is None:
+            return
+        self.flush()
+        try:
+            self._stream.close()         # the end-of-stream marker
+            self._fh.close()
+        except (OSError, pa.ArrowException) as exc:
+            self._abandon()
+            raise _path_error(exc, self.journal_path) from None
+        self._stream = self._fh = None
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        try:
+            with pa.memory_map(str(self.journal_path)) as src, \
+                    pq.ParquetWriter(str(tmp), self.schema, compression="zstd",
+                                     use_dictionary=False, write_statistics=True) as pw:
+                pending: list[pa.RecordBatch] = []
+                n_pending = 0
+                for batch in pa.ipc.open_stream(src):
+                    pending.append(batch)
+                    n_pending += batch.num_rows
+                    if n_pending >= CHUNK_ROWS:   # whole row groups of CHUNK_ROWS, as before
+                        table = pa.Table.from_batches(pending, schema=self.schema)
+                        whole = (n_pending // CHUNK_ROWS) * CHUNK_ROWS
+                        pw.write_table(table.slice(0, whole), row_group_size=CHUNK_ROWS)
+                        pending = table.slice(whole).to_batches()
+                        n_pending -= whole
+                if n_pending:
+                    pw.write_table(pa.Table.from_batches(pending, schema=self.schema),
+                                   row_group_size=CHUNK_ROWS)
+            with open(tmp, "rb+") as fh:
+                os.fsync(fh.fileno())
+            sha = file_sha256(tmp)
+            os.replace(tmp, self.path)
+        except (OSError, pa.ArrowException) as exc:
+            _unlink_quietly(tmp)
+            raise _path_error(exc, self.path) from None
+        self.sha256 = sha
+        self.complete = True
+        _unlink_quietly(self.journal_path)
+
+
+def _unlink_quietly(path: Path) -> None:
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
+
+
+def _path_error(exc: BaseException, path: Path) -> OSError:
+    """``exc`` as an :class:`OSError` that names ``path`` and keeps the errno (pyarrow's I/O
+    errors give it only in their text: '... [errno 28] No space left on device')."""
+    if isinstance(exc, OSError) and exc.errno is not None:
+        return OSError(exc.errno, exc.strerror or os.strerror(exc.errno), str(path))
+    m = re.search(r"errno (\d+)", str(exc), flags=re.IGNORECASE)
+    if m:
+        code = int(m.group(1))
+        return OSError(code, os.strerror(code), str(path))
+    return OSError(errno.EIO, f"{type(exc).__name__}: {exc}", str(path))
+
+
+def describe_os_error(exc: OSError) -> str:
+    """One line for a user: the path first, then what went wrong."""
+    if exc.filename is not None:
+        return f"{exc.filename}: {exc.strerror or exc}"
+    return str(exc)
+
+
+def read_partial_telemetry(path: Path) -> pa.Table:
+    """The whole batches of a telemetry journal (:data:`PARTIAL_TELEMETRY_FILE`), as far as
+    they go: a journal cut inside a batch (a hard kill, a full disk) ends before that batch."""
+    batches = []
+    with open(path, "rb") as fh:
+        try:
+            reader = pa.ipc.open_stream(fh)
+        except (pa.ArrowInvalid, OSError) as exc:
+            raise ValueError(f"{path}: not a telemetry journal ({exc})") from None
+        schema = reader.schema
+        while True:
+            try:
+                batches.append(reader.read_next_batch())
+            except StopIteration:
+                break
+            except (pa.ArrowInvalid, OSError):   # the batch being written when it stopped
+                break
+    return pa.Table.from_batches(batches, schema=schema)
+
+
+def file_sha256(path: Path) -> str:
+    """sha256 of a file's bytes (hex)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _dir_error(label: str, path: Path, exc: OSError) -> ValueError:
+    """One line for a run directory that cannot be made or written: the path and why."""
+    why = exc.strerror or str(exc)
+    if exc.errno in (errno.ENOTDIR, errno.EEXIST):
+        # name the file in the way: the path itself or the first of its parents
+        for q in (path, *path.parents):
+            if q.exists() and not q.is_dir():
+                why = (f"{q} is a file, not a directory" if q == path
+                       else f"{q} is a file, so nothing can be created under it")
+                break
+    return ValueError(f"{label} {path}: cannot create the run directory: {why}")
 
 
 def new_run_dir(scenario_name: str, parent: Path | None = None,
                 now: _dt.datetime | None = None) -> Path:
     """Create ``parent/<scenario>-<YYYYmmdd-HHMMSS>[-N]``, never reusing an existing name."""
     parent = Path(DEFAULT_RUNS_DIR if parent is None else parent)
-    parent.mkdir(parents=True, exist_ok=True)
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise _dir_error("runs folder", parent, exc) from None
     stamp = (now or _dt.datetime.now()).strftime("%Y%m%d-%H%M%S")
     base = f"{scenario_name}-{stamp}"
     for n in range(0, 10000):
@@ -122,18 +304,91 @@ def new_run_dir(scenario_name: str, parent: Path | None = None,
             return cand
         except FileExistsError:
             continue
+        except OSError as exc:
+            raise _dir_error("run directory", cand, exc) from None
     raise RuntimeError(f"could not create a new run directory under {parent}")
 
 
 def prepare_out_dir(out_dir: Path) -> Path:
-    """Use ``out_dir`` as given (``--out``): create it; refuse one that already holds a run."""
+    """Use ``out_dir`` as given (``--out``): create it and claim it; refuse one that already
+    holds a run.
+
+    The claim is ``run.json`` created with ``O_EXCL`` (status ``running``, this process), so
+    of two processes given the same folder at once exactly one gets it; the run replaces the
+    claim with its own ``run.json``, and :func:`release_out_dir` removes a claim whose run
+    never started.
+    """
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    for f in (TELEMETRY_FILE, RUN_FILE):
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise _dir_error("--out", out_dir, exc) from None
+    for f in (RUN_FILE, TELEMETRY_FILE, PARTIAL_TELEMETRY_FILE):
         if (out_dir / f).exists():
             raise ValueError(f"--out {out_dir}: already holds {f}; choose a new directory "
                              "(runs are never overwritten)")
+    claim = json.dumps({"status": "running", "reason": "claimed", "process": process_info()})
+    try:
+        fd = os.open(out_dir / RUN_FILE, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+    except FileExistsError:
+        raise ValueError(f"--out {out_dir}: already holds {RUN_FILE} (another run claimed "
+                         "it first); choose a new directory (runs are never overwritten)") \
+            from None
+    except OSError as exc:
+        raise _dir_error("--out", out_dir, exc) from None
+    try:
+        os.write(fd, claim.encode() + b"\n")
+    except OSError as exc:
+        os.close(fd)
+        _unlink_quietly(out_dir / RUN_FILE)
+        raise _dir_error("--out", out_dir, exc) from None
+    os.close(fd)
     return out_dir
+
+
+def release_out_dir(out_dir: Path) -> None:
+    """Remove this process's claim on ``out_dir`` (a run that never started)."""
+    path = Path(out_dir) / RUN_FILE
+    try:
+        meta = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return
+    if meta.get("reason") == "claimed" and (meta.get("process") or {}).get("pid") == os.getpid():
+        _unlink_quietly(path)
+
+
+@functools.lru_cache(maxsize=1)
+def _boot_id() -> str | None:
+    try:
+        return Path("/proc/sys/kernel/random/boot_id").read_text().strip()
+    except OSError:
+        return None
+
+
+def process_info() -> dict[str, Any]:
+    """The process writing a run: pid, host and (Linux) boot id, which tell a run still flying
+    from one whose process was killed or whose machine was switched off."""
+    return {"pid": os.getpid(), "host": socket.gethostname(), "boot_id": _boot_id()}
+
+
+def process_alive(proc: dict[str, Any] | None) -> bool | None:
+    """Whether the process of :func:`process_info` still runs; None when this machine cannot
+    tell (another host, or no pid recorded)."""
+    if not proc or not isinstance(proc.get("pid"), int):
+        return None
+    if proc.get("host") != socket.gethostname():
+        return None
+    if proc.get("boot_id") and _boot_id() and proc["boot_id"] != _boot_id():
+        return False                       # the machine was restarted since
+    try:
+        os.kill(proc["pid"], 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    except OSError:
+        return None
+    return True
 
 
 def _json_safe(obj: Any) -> Any:
@@ -149,13 +404,43 @@ def _json_safe(obj: Any) -> Any:
 
 
 def write_json(path: Path, data: dict) -> None:
-    """Write JSON atomically (NaN/inf become null)."""
+    """Write JSON atomically (NaN/inf become null); on failure no temporary file is left and
+    the file is as it was."""
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w") as fh:
-        json.dump(_json_safe(data), fh, indent=2, sort_keys=False, allow_nan=False)
-        fh.write("\n")
-    os.replace(tmp, path)
+    text = json.dumps(_json_safe(data), indent=2, sort_keys=False, allow_nan=False) + "\n"
+    try:
+        with open(tmp, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except OSError:
+        _unlink_quietly(tmp)
+        raise
+
+
+def write_final_json(path: Path, data: dict) -> None:
+    """:func:`write_json`, and on a full disk, overwrite the file in place in compact form.
+
+    The compact text of a run's final record is shorter than the indented one written at its
+    start, so it fits in the blocks the file already holds: a run that stopped because the
+    disk filled up still ends with a ``run.json`` that says so, not ``running``.
+    """
+    try:
+        write_json(path, data)
+        return
+    except OSError as exc:
+        if exc.errno not in (errno.ENOSPC, errno.EDQUOT):
+            raise
+        first = exc
+    text = (json.dumps(_json_safe(data), separators=(",", ":"), allow_nan=False) + "\n").encode()
+    try:
+        if not Path(path).is_file() or len(text) > Path(path).stat().st_size:
+            raise first
+        with open(path, "r+b") as fh:
+            fh.write(text)
+            fh.truncate()
+    except OSError:
+        raise first from None
 
 
 def metric_values(metrics: dict[str, Any]) -> dict[str, Any]:
@@ -196,6 +481,38 @@ def git_commit(repo: Path | None = None) -> str:
     except (OSError, subprocess.SubprocessError):
         return "unknown"
     return out.stdout.strip() if out.returncode == 0 and out.stdout.strip() else "unknown"
+
+
+#: At most this many modified files are listed in run.json (the count is always there).
+MAX_LISTED_CHANGES = 50
+
+
+def code_state(repo: Path | None = None) -> dict[str, Any]:
+    """Whether the code's working tree differs from ``code_commit``: ``code_dirty`` (True,
+    False, or None when it cannot be told), ``code_changes`` (``git status --porcelain``
+    lines: tracked files modified, added or deleted, and untracked files that are not
+    ignored; at most :data:`MAX_LISTED_CHANGES`) and ``code_changes_count``.
+
+    An installed wheel has no checkout: ``code_dirty`` is None and ``code_changes`` says so,
+    as :func:`git_commit` does.
+    """
+    if repo is None:
+        repo = resources.source_checkout()
+        if repo is None:
+            return {"code_dirty": None, "code_changes": (
+                f"installed {resources.DISTRIBUTION} {resources.installed_version()} "
+                "(no git checkout)"), "code_changes_count": None}
+    try:
+        out = subprocess.run(["git", "status", "--porcelain", "--", "."], cwd=repo,
+                             capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        out = None
+    if out is None or out.returncode != 0:
+        return {"code_dirty": None, "code_changes": "unknown (git status failed)",
+                "code_changes_count": None}
+    lines = [ln for ln in out.stdout.splitlines() if ln.strip()]
+    return {"code_dirty": bool(lines), "code_changes": lines[:MAX_LISTED_CHANGES],
+            "code_changes_count": len(lines)}
 
 
 def versions() -> dict[str, str]:

@@ -48,7 +48,12 @@ NAN = math.nan
 
 
 class RunInterrupted(Exception):
-    """Raised inside the loop by SIGTERM (Ctrl-C raises KeyboardInterrupt)."""
+    """Raised inside the loop by SIGTERM or SIGHUP (Ctrl-C raises KeyboardInterrupt)."""
+
+
+#: Signals that stop a run the way Ctrl-C does (files complete, status ``interrupted``):
+#: SIGTERM (kill, a scheduler), SIGHUP (the terminal closed, an SSH session dropped).
+STOP_SIGNALS = tuple(getattr(signal, n) for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n))
 
 
 @dataclass
@@ -98,13 +103,18 @@ class Runner:
         Existing, empty directory for the run's files.
     on_progress : callable, optional
         Called as ``on_progress(t_s, duration_s)`` about once per simulated second.
+    provenance : mapping, optional
+        Recorded in run.json as given: how the run was asked for (``overrides``,
+        ``command_line``).
     """
 
     def __init__(self, scenario: Scenario, out_dir: Path,
-                 on_progress: Callable[[float, float], None] | None = None):
+                 on_progress: Callable[[float, float], None] | None = None,
+                 provenance: dict[str, Any] | None = None):
         self.sc = sc = scenario
         self.out_dir = Path(out_dir)
         self.on_progress = on_progress
+        self.provenance = dict(provenance or {})
         dt = sc.sim.dt_s
         r = sc.rates
         rates = sc.sensors.rates_hz()        # every sensor of the run, registry order first
@@ -177,7 +187,8 @@ class Runner:
         info: dict[str, Any] = {
             "scenario": to_plain(sc), "scenario_name": sc.name, "seed": sc.sim.seed,
             "status": "running", "reason": "", "started_at": started,
-            "code_commit": logs.git_commit(), "versions": logs.versions(),
+            "code_commit": logs.git_commit(), **logs.code_state(), **self.provenance,
+            "process": logs.process_info(), "versions": logs.versions(),
             "base_dt_s": sc.sim.dt_s, "block_periods_ticks": dict(self.sched.periods),
             "telemetry_columns": [c[0] for c in self.columns],
             "law_params": to_plain(self.law_params),
@@ -186,13 +197,32 @@ class Runner:
             "aircraft": to_plain(airframe_constants(self.aircraft_dir)),
         }
         logs.write_json(self.out_dir / logs.RUN_FILE, info)
-        writer = logs.TelemetryWriter(self.out_dir / logs.TELEMETRY_FILE, self.columns)
+
+        def heartbeat(rows: int) -> None:
+            # a hard kill leaves this: the run was flying, and had got this far
+            info["heartbeat"] = {"sim_time_s": self._t_last, "telemetry_rows": rows,
+                                 "at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+            logs.write_json(self.out_dir / logs.RUN_FILE, info)
+        journal_rows = max(1, round(logs.JOURNAL_PERIOD_S * sc.rates.telemetry_hz))
+        self._t_last = 0.0
+        try:
+            writer = logs.TelemetryWriter(self.out_dir / logs.TELEMETRY_FILE, self.columns,
+                                          journal_rows=journal_rows, on_flush=heartbeat)
+        except OSError as exc:      # not even the journal: say so instead of 'running'
+            info.update(status="error", reason=f"OSError: {logs.describe_os_error(exc)}",
+                        telemetry_rows=0, finished_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
+            logs.write_final_json(self.out_dir / logs.RUN_FILE, info)
+            raise
         status, reason, t_end = "completed", "", 0.0
-        old_term = None
+        old_handlers: dict[int, Any] = {}
         if threading.current_thread() is threading.main_thread():
-            def _on_term(signum, frame):
-                raise RunInterrupted("SIGTERM")
-            old_term = signal.signal(signal.SIGTERM, _on_term)
+            def _on_stop(signum, frame):
+                name = signal.Signals(signum).name
+                raise RunInterrupted(name + (" (hangup: the terminal closed)"
+                                             if name == "SIGHUP" else ""))
+            for sig in STOP_SIGNALS:
+                old_handlers[sig] = signal.signal(sig, _on_stop)
+        write_error: OSError | None = None
         try:
             self._setup()
             info["trim"] = {f.name: getattr(self.trim, f.name) for f in fields(self.trim)} \
@@ -207,13 +237,19 @@ class Runner:
             status, reason = "error", f"{type(exc).__name__}: {exc}"
             raise
         finally:
-            if old_term is not None:
-                signal.signal(signal.SIGTERM, old_term)
-            writer.close()
+            # a second stop signal must not cut the files being closed
+            for sig in old_handlers:
+                signal.signal(sig, signal.SIG_IGN)
+            try:
+                writer.close()
+            except OSError as exc:     # a full disk: the journal keeps what was written
+                write_error = exc
+                if status != "error":
+                    status, reason = "error", f"OSError: {logs.describe_os_error(exc)}"
             t_end = getattr(self, "_t_last", t_end)
             wall = time.perf_counter() - wall0
             metrics: dict[str, float] = {}
-            if writer.rows:
+            if writer.complete and writer.rows:
                 # every registered KPI (harness.kpi), reading only the columns they declare
                 metrics = metrics_of_telemetry_file(
                     self.out_dir / logs.TELEMETRY_FILE,
@@ -221,11 +257,26 @@ class Runner:
                     steady_window_s=sc.metrics.steady_window_s,
                     vertical=self.lon_law or None, meta=info)
             metrics["status"] = status
-            logs.write_json(self.out_dir / logs.METRICS_FILE, metrics)
+            try:
+                logs.write_json(self.out_dir / logs.METRICS_FILE, metrics)
+            except OSError as exc:
+                write_error = write_error or exc
+                if status != "error":
+                    status, reason = "error", f"OSError: {logs.describe_os_error(exc)}"
+            info.pop("heartbeat", None)
             info.update(status=status, reason=reason, wall_time_s=wall, sim_time_s=t_end,
                         telemetry_rows=writer.rows,
+                        telemetry_file=(logs.TELEMETRY_FILE if writer.complete
+                                        else logs.PARTIAL_TELEMETRY_FILE),
+                        telemetry_sha256=writer.sha256,
                         finished_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
-            logs.write_json(self.out_dir / logs.RUN_FILE, info)
+            try:
+                logs.write_final_json(self.out_dir / logs.RUN_FILE, info)
+            finally:
+                for sig, old in old_handlers.items():
+                    signal.signal(sig, old)
+        if write_error is not None:
+            raise write_error
         return RunOutcome(self.out_dir, status, reason, metrics, writer.rows, wall, t_end, info)
 
     @staticmethod

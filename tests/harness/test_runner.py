@@ -25,7 +25,7 @@ REQUIRED = ("t_s north_m east_m alt_m lat_deg lon_deg phi_rad theta_rad psi_rad 
             "wind_e_m_s wind_d_m_s ye_m chie_rad ze_m gammae_rad s1 s2 leg phi_ref_rad "
             "theta_ref_rad aileron_cmd_rad elevator_cmd_rad rudder_cmd_rad throttle_cmd "
             "aileron_rad elevator_rad rudder_rad").split()
-UNITS = ("_s", "_m", "_deg", "_rad", "_rad_s", "_m_s", "_m_s2", "_g", "_pa")
+UNITS = ("_s", "_m", "_deg", "_rad", "_rad_s", "_m_s", "_g", "_pa")
 UNITLESS = {"s1", "s2", "leg", "throttle_cmd", "guidance_engaged", "nav_gps_valid"}
 
 
@@ -135,8 +135,8 @@ def test_ctrl_c_interrupts_and_keeps_telemetry(tmp_path):
         while time.time() < deadline:              # wait until the loop is flying
             time.sleep(0.5)
             rj = out / "run.json"
-            if rj.is_file() and "trim" not in json.loads(rj.read_text()):
-                time.sleep(1.5)
+            if rj.is_file() and "heartbeat" in json.loads(rj.read_text()):
+                time.sleep(1.0)                    # the first journal batch is written
                 break
         proc.send_signal(signal.SIGINT)
         rc = proc.wait(timeout=60)
