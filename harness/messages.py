@@ -43,6 +43,11 @@ class Truth:
     rho_kg_m3: float
     qbar_pa: float
     nz_g: float             # load factor along −z body, g
+    #: Body-axis specific force at the CG (what an accelerometer there measures), m/s²,
+    #: x forward, y right, z down (level flight: az ≈ −g).
+    ax_m_s2: float = NAN
+    ay_m_s2: float = NAN
+    az_m_s2: float = NAN
 
 
 @dataclass(frozen=True, slots=True)
@@ -60,6 +65,18 @@ class AhrsSample:
     v_east_m_s: float
     v_down_m_s: float
     velocity_valid: bool = True   # False while the GPS that aids the NED velocity is out (NaN)
+
+
+@dataclass(frozen=True, slots=True)
+class AccelSample:
+    """IMU accelerometer: body-axis specific force, m/s² (x forward, y right, z down; level
+    flight az ≈ −g), 100 Hz. ``valid`` is False (and the values NaN) in an outage."""
+
+    t_s: float
+    ax_m_s2: float
+    ay_m_s2: float
+    az_m_s2: float
+    valid: bool = True
 
 
 @dataclass(frozen=True, slots=True)
@@ -113,6 +130,13 @@ class NavState:
     climb_rate_m_s: float
     tas_m_s: float
     gps_valid: bool = True
+    #: Body-axis specific force (accelerometer, gravity not included), m/s², x forward,
+    #: y right, z down; NaN without an accelerometer sample. In level flight az ≈ −g.
+    ax_m_s2: float = NAN
+    ay_m_s2: float = NAN
+    az_m_s2: float = NAN
+    #: Load factor along −z body, g (−az / g0).
+    nz_g: float = NAN
 
 
 @dataclass(frozen=True, slots=True)

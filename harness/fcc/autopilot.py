@@ -43,9 +43,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Literal, Protocol
 
-from guidance.units import DEG2RAD, RAD2DEG
+from guidance.units import DEG2RAD, G0_M_S2, RAD2DEG
 from harness.fcc.filters import ContinuousTF, DiscreteFilter
 from harness.messages import AutopilotReference, NavState, SurfaceCommand
 
@@ -154,32 +154,104 @@ class AltitudeLoopParams:
         return DEG2RAD / self.error_unit_m
 
 
+#: Airspeeds of the yaw channel's gain schedule, m/s (the cruise range of section 6.3).
+YAW_SCHEDULE_TAS_M_S = (30.0, 35.0, 40.0)
+
+
 @dataclass(frozen=True, slots=True)
 class YawLoopParams:
-    """Rudder channel: δr = δr_trim + sign·k_r·washout(r) + k_ari·(δa − δa_trim).
+    """Rudder channel (the thesis gives no rudder law; section 3.4 says the lateral inner loop
+    "also issues commands to the vertical rudder"; design in ``docs/inner_loops.md``).
+
+    ``mode = "coordinated"`` (default)::
+
+        δr = δr_trim + K_ff(V)·r_turn + k_r(V)·washout(r) + k_ay(V)·∫a_y dt + k_ari·(δa − δa_trim)
+
+    with r_turn = g sin φ_ref / V the body yaw rate of the commanded level turn
+    (ψ̇ = g tan φ_ref / V resolved on body z), V the measured airspeed, and a_y the measured
+    lateral specific force (IMU accelerometer). The feed-forward is the rudder of a steady
+    turn with a_y = 0 (not β = 0: CYδr ≈ CYβ on this airframe, so β = 0 leaves most of the
+    side force), from the linearised JSBSim model; the slow integrator trims what the model
+    misses; the washed-out yaw damper damps the Dutch roll. Gains are interpolated linearly in
+    V over ``schedule_tas_m_s`` (held at the ends).
+
+    ``mode = "damper"``: washed-out yaw damper and interconnect only (the previous law).
+    ``mode = "off"``: rudder at trim (the thesis's inner loops; the harness's behaviour before
+    the yaw channel).
 
     Attributes
     ----------
-    yaw_damper_gain_rad_per_rad_s : float
-        Rudder per unit of washed-out yaw rate, rad/(rad/s), applied with the sign that
-        opposes the yaw rate (positive rudder yaws nose left on this model).
+    mode : {"coordinated", "damper", "off"}
+    schedule_tas_m_s : tuple of float
+        Airspeeds of the gain tables, m/s, increasing.
+    yaw_damper_gain_rad_per_rad_s : tuple of float
+        k_r per schedule point, rudder per unit of washed-out yaw rate, rad/(rad/s), applied
+        with the sign that opposes the yaw rate (positive rudder yaws nose left on this model).
     washout_time_constant_s : float
         τ of the washout τs/(τs+1), s: steady turn rates pass without rudder.
+    turn_feedforward_rad_per_rad_s : tuple of float
+        K_ff per schedule point, rad of rudder per rad/s of body yaw rate in a steady
+        coordinated turn (``harness.fcc.loop_analysis.turn_feedforward`` on the linear model).
+    ay_integral_gain_rad_per_m_s : tuple of float
+        k_ay per schedule point, rad of rudder per (m/s² · s) of lateral specific force.
+    ay_integral_limit_rad : float
+        Clamp of the integrator's rudder, rad.
     aileron_to_rudder : float
         Aileron-rudder interconnect, rad of rudder per rad of aileron (adverse-yaw
         compensation), 0 to disable.
     """
 
-    yaw_damper_gain_rad_per_rad_s: float = 0.0
-    washout_time_constant_s: float = 1.0
+    mode: Literal["coordinated", "damper", "off"] = "coordinated"
+    schedule_tas_m_s: tuple[float, ...] = YAW_SCHEDULE_TAS_M_S
+    yaw_damper_gain_rad_per_rad_s: tuple[float, ...] = (0.09, 0.09, 0.07)
+    washout_time_constant_s: float = 0.5
+    turn_feedforward_rad_per_rad_s: tuple[float, ...] = (-0.291, -0.253, -0.223)
+    ay_integral_gain_rad_per_m_s: tuple[float, ...] = (0.02, 0.02, 0.02)
+    ay_integral_limit_rad: float = 5.0 * DEG2RAD
     aileron_to_rudder: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("yaw_damper_gain_rad_per_rad_s", "aileron_to_rudder"):
-            if not math.isfinite(getattr(self, name)):
-                raise ValueError(f"YawLoopParams.{name} must be finite")
+        if self.mode not in ("coordinated", "damper", "off"):
+            raise ValueError(f"YawLoopParams.mode must be 'coordinated', 'damper' or 'off', "
+                             f"got {self.mode!r}")
+        v = self.schedule_tas_m_s
+        if not (len(v) >= 1 and all(math.isfinite(x) and x > 0 for x in v)
+                and all(a < b for a, b in zip(v, v[1:]))):
+            raise ValueError("YawLoopParams.schedule_tas_m_s must be increasing airspeeds > 0")
+        for name in ("yaw_damper_gain_rad_per_rad_s", "turn_feedforward_rad_per_rad_s",
+                     "ay_integral_gain_rad_per_m_s"):
+            g = getattr(self, name)
+            if isinstance(g, (int, float)):          # one number: the same at every point
+                object.__setattr__(self, name, (float(g),) * len(v))
+                g = getattr(self, name)
+            if len(g) != len(v) or not all(math.isfinite(x) for x in g):
+                raise ValueError(f"YawLoopParams.{name} must have one finite value per "
+                                 f"schedule airspeed ({len(v)}), got {g!r}")
+        if not math.isfinite(self.aileron_to_rudder):
+            raise ValueError("YawLoopParams.aileron_to_rudder must be finite")
         if not (math.isfinite(self.washout_time_constant_s) and self.washout_time_constant_s > 0):
             raise ValueError("YawLoopParams.washout_time_constant_s must be > 0 s")
+        if not (math.isfinite(self.ay_integral_limit_rad) and self.ay_integral_limit_rad >= 0):
+            raise ValueError("YawLoopParams.ay_integral_limit_rad must be >= 0 rad")
+
+    def gains(self, tas_m_s: float) -> tuple[float, float, float]:
+        """(k_r, K_ff, k_ay) at airspeed ``tas_m_s`` (linear in V, held at the ends)."""
+        v = self.schedule_tas_m_s
+        return tuple(_interp(tas_m_s, v, g) for g in (
+            self.yaw_damper_gain_rad_per_rad_s, self.turn_feedforward_rad_per_rad_s,
+            self.ay_integral_gain_rad_per_m_s))
+
+
+def _interp(x: float, xs: tuple[float, ...], ys: tuple[float, ...]) -> float:
+    """Piecewise-linear table look-up, held constant outside ``xs`` (NaN x: the middle)."""
+    if not math.isfinite(x):
+        x = xs[len(xs) // 2]
+    if x <= xs[0]:
+        return ys[0]
+    for x0, x1, y0, y1 in zip(xs, xs[1:], ys, ys[1:]):
+        if x <= x1:
+            return y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+    return ys[-1]
 
 
 @dataclass(frozen=True, slots=True)
@@ -325,11 +397,13 @@ class Autopilot:
         self._alt_lag = d(p.altitude.lag, outer_dt_s)
         tau = p.yaw.washout_time_constant_s
         self._washout = d(ContinuousTF((tau, 0.0), (tau, 1.0)), inner_dt_s)
+        self._yaw_mode = p.yaw.mode
+        self._ay_integral_rad = 0.0          # rudder from the a_y integrator, rad
         self._airspeed_integral = 0.0
         self._alt_loop_active = False
         self._consts = (p.phi_ref_max_rad, p.aileron_limit_rad, p.elevator_limit_rad,
                         p.rudder_limit_rad, p.roll.surface_sign, p.pitch.surface_sign,
-                        p.yaw.yaw_damper_gain_rad_per_rad_s, p.yaw.aileron_to_rudder)
+                        p.yaw.aileron_to_rudder)
         self.theta_ref_rad = self.trim_theta_rad
         self.last_command = SurfaceCommand(self.trim_aileron_rad, self.trim_elevator_rad,
                                            self.trim_rudder_rad, self.trim_throttle)
@@ -345,6 +419,7 @@ class Autopilot:
         self._alt_filter.reset(0.0)
         self._alt_lag.reset(0.0)
         self._washout.reset(0.0)
+        self._ay_integral_rad = 0.0
         self._airspeed_integral = 0.0
         self.theta_ref_rad = theta_rad
 
@@ -386,7 +461,7 @@ class Autopilot:
         if not (math.isfinite(phi) and math.isfinite(theta) and math.isfinite(r)):
             return self.last_command
         # limits, signs and gains unpacked once in __init__ (same values as self.params)
-        phi_max, ail_max, elev_max, rud_max, roll_sign, pitch_sign, k_r, k_ari = self._consts
+        phi_max, ail_max, elev_max, rud_max, roll_sign, pitch_sign, k_ari = self._consts
         x = ref.phi_ref_rad
         phi_ref = -phi_max if x < -phi_max else phi_max if x > phi_max else x
 
@@ -403,9 +478,7 @@ class Autopilot:
         de = -elev_max if de < -elev_max else elev_max if de > elev_max else de
 
         # Yaw: positive rudder yaws nose left here, so +k·r opposes the yaw rate.
-        dr = (self.trim_rudder_rad + k_r * self._washout.step(r)
-              + k_ari * (da - self.trim_aileron_rad))
-        dr = -rud_max if dr < -rud_max else rud_max if dr > rud_max else dr
+        dr = self._rudder(phi_ref, r, da, nav, k_ari, rud_max)
 
         # Throttle: fixed, or PI on airspeed with a clamped (conditional) integrator.
         if not math.isnan(ref.throttle_fixed):
@@ -424,3 +497,30 @@ class Autopilot:
             thr = self.last_command.throttle_norm
         self.last_command = SurfaceCommand(da, de, dr, thr)
         return self.last_command
+
+    def _rudder(self, phi_ref: float, r: float, da: float, nav: NavState, k_ari: float,
+                rud_max: float) -> float:
+        """Rudder command, rad (:class:`YawLoopParams`)."""
+        mode = self._yaw_mode
+        if mode == "off":
+            return self.trim_rudder_rad
+        washed = self._washout.step(r)
+        ari = k_ari * (da - self.trim_aileron_rad)
+        if mode == "damper":
+            dr = self.trim_rudder_rad + self.params.yaw.gains(nav.tas_m_s)[0] * washed + ari
+        else:
+            tas = nav.tas_m_s
+            k_r_v, k_ff, k_ay = self.params.yaw.gains(tas)
+            v = tas if math.isfinite(tas) and tas > 1.0 else self.params.yaw.schedule_tas_m_s[
+                len(self.params.yaw.schedule_tas_m_s) // 2]
+            r_turn = G0_M_S2 * math.sin(phi_ref) / v
+            ay = nav.ay_m_s2
+            if math.isfinite(ay):
+                # Slow a_y integrator: a_y responds to rudder first with the fin's own side
+                # force (same sign) and then, through β, the other way (a non-minimum-phase
+                # zero); the integrator acts on the second, steady part. Clamped.
+                lim = self.params.yaw.ay_integral_limit_rad
+                self._ay_integral_rad = _clip(self._ay_integral_rad + k_ay * ay * self.inner_dt_s,
+                                              -lim, lim)
+            dr = self.trim_rudder_rad + k_ff * r_turn + k_r_v * washed + self._ay_integral_rad + ari
+        return -rud_max if dr < -rud_max else rud_max if dr > rud_max else dr

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg, optimize
 
-from guidance.units import DEG2RAD, RAD2DEG
+from guidance.units import DEG2RAD, G0_M_S2, RAD2DEG
 from harness import resources
 from harness.fcc.sensors import AhrsParams, AirspeedParams, AltimeterParams
 from harness.jsbsim import airframe
@@ -239,6 +239,133 @@ def airspeed_loop(model: LinearModel, params, dt_s: float,
     return L
 
 
+def ay_response(model: LinearModel, omega: np.ndarray, inp: str) -> np.ndarray:
+    """Lateral specific force a_y (body y, m/s²) per unit of input ``inp``:
+    a_y = V (β̇ + r cos α − p sin α) − g cos θ sin φ, linearised about the trim."""
+    tr = model.trim
+    v, al, th = tr.tas_m_s, tr.alpha_rad, tr.theta_rad
+    G = {n: plant_response(model, omega, n, inp) for n in ("beta_rad", "p_rad_s", "r_rad_s",
+                                                            "phi_rad")}
+    return (v * (1j * omega * G["beta_rad"] + math.cos(al) * G["r_rad_s"]
+                 - math.sin(al) * G["p_rad_s"]) - G0_M_S2 * math.cos(th) * G["phi_rad"])
+
+
+def turn_feedforward(model: LinearModel) -> float:
+    """Rudder of a steady level turn with a_y = 0, rad per rad/s of body yaw rate.
+
+    Solves ṗ = ṙ = 0 and a_y = 0 for (β, δa, δr) at r = 1 rad/s, p = 0 and φ = V r / g (the
+    small-angle coordinated bank); other states at trim.
+    """
+    A, B = model.A, model.B
+    i = {n: STATE_NAMES.index(n) for n in ("beta_rad", "phi_rad", "p_rad_s", "r_rad_s")}
+    ja, jr = INPUT_NAMES.index("aileron_rad"), INPUT_NAMES.index("rudder_rad")
+    tr = model.trim
+    v, al, th = tr.tas_m_s, tr.alpha_rad, tr.theta_rad
+    r0, phi0 = 1.0, tr.tas_m_s / G0_M_S2
+    b, f, p_, r = i["beta_rad"], i["phi_rad"], i["p_rad_s"], i["r_rad_s"]
+    # a_y = V (Ȧβ row) + V cos α r − g cos θ φ, in the unknowns and the given states
+    ay_x = v * A[b] + np.eye(A.shape[0])[r] * v * math.cos(al) - np.eye(A.shape[0])[f] * G0_M_S2 * math.cos(th)
+    ay_u = v * B[b]
+    M = np.array([[A[p_, b], B[p_, ja], B[p_, jr]],
+                  [A[r, b], B[r, ja], B[r, jr]],
+                  [ay_x[b], ay_u[ja], ay_u[jr]]])
+    rhs = -np.array([A[p_, f] * phi0 + A[p_, r] * r0,
+                     A[r, f] * phi0 + A[r, r] * r0,
+                     ay_x[f] * phi0 + ay_x[r] * r0])
+    return float(np.linalg.solve(M, rhs)[2])
+
+
+def yaw_loop(model: LinearModel, params, dt_s: float, sensor_delay_s: float = AHRS_LATENCY_S,
+             accel_delay_s: float | None = None):
+    """Loop transfer of the coordinated yaw channel, broken at the rudder command, with the
+    roll loop closed (aileron from ``params.roll``); gains at the model's trim airspeed.
+
+    δr_cmd = k_r·W(r) + k_ay/s·a_y (sampled at ``dt_s``, hold, servo with its delay line);
+    returned with the negative-feedback sign, L = −(k_r W G_r + k_ay I G_ay).
+    """
+    from harness.fcc.filters import DiscreteFilter
+    accel_delay_s = sensor_delay_s if accel_delay_s is None else accel_delay_s
+    y = params.yaw
+    k_r, _, k_ay = y.gains(model.trim.tas_m_s)
+    if y.mode != "coordinated":
+        k_ay = 0.0
+    tau = y.washout_time_constant_s
+    from harness.fcc.filters import ContinuousTF
+    wo = DiscreteFilter.from_continuous(ContinuousTF((tau, 0.0), (tau, 1.0)), dt_s)
+    roll_L, _, _ = attitude_loop(model, params.roll, "phi_rad", "aileron_rad", dt_s,
+                                 sensor_delay_s)
+
+    def L(w):
+        w = np.asarray(w, dtype=float)
+        act = zoh_response(w, dt_s) * servo_response(w)
+        # roll loop closed: δa = K_phi φ, with K_phi = roll_L / G_phi_da
+        g_phi_da = plant_response(model, w, "phi_rad", "aileron_rad")
+        k_phi = -roll_L(w) / g_phi_da
+        g_phi_dr = plant_response(model, w, "phi_rad", "rudder_rad")
+        phi = act * g_phi_dr / (1.0 - g_phi_da * k_phi)
+        r = (plant_response(model, w, "r_rad_s", "aileron_rad") * k_phi * phi
+             + plant_response(model, w, "r_rad_s", "rudder_rad") * act)
+        ay = ay_response(model, w, "aileron_rad") * k_phi * phi + ay_response(model, w, "rudder_rad") * act
+        z = np.exp(1j * w * dt_s)
+        integ = dt_s * z / (z - 1.0)      # forward accumulation, as Autopilot
+        return -(k_r * wo.response(w, dt_s) * r * np.exp(-1j * w * sensor_delay_s)
+                 + k_ay * integ * ay * np.exp(-1j * w * accel_delay_s))
+    return L
+
+
+def dutch_roll(model: LinearModel, params, dt_s: float = 0.02,
+               sensor_delay_s: float = AHRS_LATENCY_S, n_pade: int = 2) -> tuple[float, float]:
+    """Dutch-roll ωn (rad/s) and ζ of the lateral dynamics with the roll loop and the yaw
+    channel of ``params`` closed (continuous approximation: each loop's servo, its delay
+    line, the sensor latency and half a sample of hold as an ``n_pade`` Padé delay; the
+    feed-forward does not act, φ_ref = 0). Needs python-control (the ``test`` extra).
+    """
+    import control as ct
+    lat = [STATE_NAMES.index(n) for n in ("beta_rad", "phi_rad", "p_rad_s", "r_rad_s")]
+    ja, jr = INPUT_NAMES.index("aileron_rad"), INPUT_NAMES.index("rudder_rad")
+    tr = model.trim
+    v, al, th = tr.tas_m_s, tr.alpha_rad, tr.theta_rad
+    A = model.A[np.ix_(lat, lat)]
+    B = model.B[np.ix_(lat, [ja, jr])]
+    c_ay = v * A[0] + np.array([0.0, -G0_M_S2 * math.cos(th), -v * math.sin(al), v * math.cos(al)])
+    C = np.vstack([[0, 1, 0, 0], [0, 0, 0, 1], c_ay])
+    D = np.vstack([[0, 0], [0, 0], v * B[0]])
+    plant = ct.ss(A, B, C, D, inputs=["da", "dr"], outputs=["phi", "r", "ay"], name="plant")
+    delay = SERVO_DELAY_S + sensor_delay_s + 0.5 * dt_s
+    n, d = ct.pade(delay, n_pade)
+
+    def act(name):
+        return ct.ss(ct.tf(n, d) * ct.tf(SERVO_NUM, SERVO_DEN), inputs=name + "_cmd",
+                     outputs=name, name="act_" + name)
+    rl = params.roll
+    roll = ct.ss(-rl.surface_sign * ct.tf(rl.lag.num, rl.lag.den) * ct.tf(rl.filter.num, rl.filter.den)
+                 * ct.tf(rl.lead.num, rl.lead.den), inputs="phi", outputs="da_cmd", name="roll")
+    blocks = [plant, act("da"), act("dr"), roll]
+    y = params.yaw
+    if y.mode == "off":
+        blocks.append(ct.ss([], [], [], [[0.0]], inputs="r", outputs="dr_cmd", name="yaw"))
+    else:
+        k_r, _, k_ay = y.gains(v)
+        tau = y.washout_time_constant_s
+        yd = ct.tf([k_r * tau, 0.0], [tau, 1.0])
+        yi = ct.tf([k_ay if y.mode == "coordinated" else 0.0], [1.0, 0.0])
+        blocks += [ct.ss(yd, inputs="r", outputs="u_r", name="yd"),
+                   ct.ss(yi, inputs="ay", outputs="u_ay", name="yi"),
+                   ct.summing_junction(inputs=["u_r", "u_ay"], output="dr_cmd", name="sum")]
+    cl = ct.interconnect(blocks, inputs=[], outputs=["phi", "r", "ay"])
+    ev, vec = np.linalg.eig(cl.A)
+    # The Dutch roll: of the modes oscillating at 4-20 rad/s (open loop 5.7-7.7 here; the
+    # washout and roll-loop modes are slower, the servos faster), the one whose eigenvector
+    # is most sideslip (the airframe's states come first; β is state 0).
+    best, pair = -1.0, None
+    for e, x in zip(ev, vec.T):
+        if 4.0 < e.imag < 20.0:
+            share = abs(x[0]) / np.linalg.norm(x[:4] * np.array([1.0, 1.0, 0.1, 1.0]))
+            if share > best:
+                best, pair = share, e
+    return float(abs(pair)), float(-pair.real / abs(pair))
+
+
 def all_margins(model: LinearModel, params, inner_dt_s: float = 0.02,
                 outer_dt_s: float = 0.1) -> dict[str, Margins]:
     """Margins of the roll, pitch, altitude and airspeed loops of ``params`` on ``model``."""
@@ -334,6 +461,116 @@ def nonlinear_step(params, channel: str, step: float, duration_s: float = 8.0,
         if k < n_steps:
             fdm.run()
     return StepRun(t_s=np.array(ts), y=np.array(ys), command=np.array(us), y0=y0, step=step)
+
+
+@dataclass(frozen=True)
+class LateralRun:
+    """Time history of a lateral flight on JSBSim at the inner-loop rate (SI; angles rad).
+
+    ``ay_m_s2`` is the true body lateral specific force, ``chi_rad`` the course over ground
+    (unwrapped), ``vg_m_s`` the ground speed.
+    """
+
+    t_s: np.ndarray
+    phi_rad: np.ndarray
+    beta_rad: np.ndarray
+    r_rad_s: np.ndarray
+    ay_m_s2: np.ndarray
+    chi_rad: np.ndarray
+    vg_m_s: np.ndarray
+    tas_m_s: np.ndarray
+    rudder_rad: np.ndarray
+
+
+def fly_lateral(params, duration_s: float, phi_ref_rad: float = 0.0,
+                doublet: tuple[float, float, float] | None = None, tas_m_s: float = 35.0,
+                alt_msl_m: float = airframe.DEFAULT_ALT_MSL_M, base_dt_s: float = 0.005,
+                inner_dt_s: float = 0.02, outer_dt_s: float = 0.1,
+                sensor_delay_s: float = AHRS_LATENCY_S) -> LateralRun:
+    """Fly the :class:`~harness.fcc.autopilot.Autopilot` on JSBSim with a constant roll
+    reference (altitude and airspeed held by their loops) and, optionally, a rudder doublet
+    ``(start_s, half_width_s, amplitude_rad)`` added to the rudder command.
+
+    The autopilot reads the truth (attitude, rates, airspeed and the body specific force)
+    delayed by ``sensor_delay_s``, no noise: the run shows the loops, the servos and the
+    airframe.
+    """
+    from harness.fcc.autopilot import Autopilot
+    from harness.jsbsim.adapter import JSBSimIO
+    from harness.messages import AutopilotReference, NavState, SurfaceCommand
+
+    fdm = airframe.new_fdm(base_dt_s)
+    trim = airframe.trim_level(fdm, tas_m_s, alt_msl_m)
+    io = JSBSimIO(fdm, airframe.DEFAULT_LAT_DEG, airframe.DEFAULT_LON_DEG, alt_msl_m)
+    ap = Autopilot(params, trim, inner_dt_s=inner_dt_s, outer_dt_s=outer_dt_s)
+    n_in = round(inner_dt_s / base_dt_s)
+    n_out = round(outer_dt_s / base_dt_s)
+    ref = AutopilotReference(phi_ref_rad=phi_ref_rad, alt_ref_m=trim.alt_msl_m,
+                             tas_ref_m_s=trim.tas_m_s)
+    n_steps = round(duration_s / base_dt_s)
+    n_delay = round(sensor_delay_s / base_dt_s)
+    history = [io.truth(0.0)] * (n_delay + 1)
+    rows = []
+    for k in range(n_steps + 1):
+        t = k * base_dt_s
+        history.append(io.truth(t))
+        history.pop(0)
+        tr = history[0]
+        if k % n_in == 0:
+            nav = NavState(t_s=t, lat_deg=tr.lat_deg, lon_deg=tr.lon_deg,
+                           alt_msl_m=tr.alt_msl_m, phi_rad=tr.phi_rad, theta_rad=tr.theta_rad,
+                           psi_rad=tr.psi_rad, p_rad_s=tr.p_rad_s, q_rad_s=tr.q_rad_s,
+                           r_rad_s=tr.r_rad_s, v_north_m_s=tr.v_north_m_s,
+                           v_east_m_s=tr.v_east_m_s, v_down_m_s=tr.v_down_m_s,
+                           vg_m_s=tr.vg_m_s, chi_rad=tr.chi_rad, gamma_rad=tr.gamma_rad,
+                           climb_rate_m_s=tr.climb_rate_m_s, tas_m_s=tr.tas_m_s,
+                           ax_m_s2=tr.ax_m_s2, ay_m_s2=tr.ay_m_s2, az_m_s2=tr.az_m_s2,
+                           nz_g=-tr.az_m_s2 / G0_M_S2)
+            if k % n_out == 0:
+                ap.update_outer(ref, nav)
+            cmd = ap.update_inner(ref, nav)
+            if doublet is not None:
+                t0, half, amp = doublet
+                extra = amp if t0 <= t < t0 + half else -amp if t0 + half <= t < t0 + 2 * half else 0.0
+                cmd = SurfaceCommand(cmd.aileron_rad, cmd.elevator_rad, cmd.rudder_rad + extra,
+                                     cmd.throttle_norm)
+            io.write_surfaces(cmd)
+            now = history[-1]
+            rows.append((t, now.phi_rad, now.beta_rad, now.r_rad_s, now.ay_m_s2, now.chi_rad,
+                         now.vg_m_s, now.tas_m_s, cmd.rudder_rad))
+        if k < n_steps:
+            fdm.run()
+    a = np.array(rows)
+    return LateralRun(t_s=a[:, 0], phi_rad=a[:, 1], beta_rad=a[:, 2], r_rad_s=a[:, 3],
+                      ay_m_s2=a[:, 4], chi_rad=np.unwrap(a[:, 5]), vg_m_s=a[:, 6],
+                      tas_m_s=a[:, 7], rudder_rad=a[:, 8])
+
+
+def damping_from_free_response(t_s: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+    """ωn (rad/s) and ζ of a damped oscillation fitted to a free response
+    ``y = c + A e^{−ζ ωn t} sin(ωn √(1−ζ²) t + ϕ) + b t`` (least squares, scipy)."""
+    t = np.asarray(t_s) - t_s[0]
+    y = np.asarray(y)
+
+    def model(t, c, b, amp, zeta, wn, ph):
+        wd = wn * math.sqrt(max(1.0 - zeta * zeta, 1e-9))
+        return c + b * t + amp * np.exp(-zeta * wn * t) * np.sin(wd * t + ph)
+    best = None
+    for wn0 in (5.0, 7.0, 9.0, 11.0):
+        for z0 in (0.3, 0.5, 0.7):
+            try:
+                p, _ = optimize.curve_fit(model, t, y, p0=(y[-1], 0.0, np.ptp(y), z0, wn0, 0.0),
+                                          bounds=([-np.inf, -np.inf, -np.inf, 0.01, 1.0, -10],
+                                                  [np.inf, np.inf, np.inf, 0.99, 30.0, 10]),
+                                          maxfev=20000)
+            except RuntimeError:
+                continue
+            res = float(np.sum((model(t, *p) - y) ** 2))
+            if best is None or res < best[0]:
+                best = (res, p)
+    if best is None:
+        raise ValueError("damping_from_free_response: no fit")
+    return float(best[1][4]), float(best[1][3])
 
 
 # ---------------------------------------------------------------------------------------

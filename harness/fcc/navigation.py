@@ -37,7 +37,7 @@ from collections import deque
 from dataclasses import dataclass
 
 from harness.messages import NavState
-from guidance.units import DEG2RAD
+from guidance.units import DEG2RAD, G0_M_S2
 from harness.fcc.sensors import TIME_EPS_S, SensorSuite, latlon_scale_m
 
 ALTITUDE_SOURCES = ("altimeter", "gps")
@@ -111,6 +111,7 @@ class Navigator:
         self._gps_alt = params.altitude_source == "gps"
         self._fix_t: float | None = None                # t_s of the fix in the anchor
         self._last_valid_fix_t = -math.inf
+        self._has_accel = "accel" in sensors.sensors   # the IMU accelerometer, if in the run
 
     def ready(self, t_s: float) -> bool:
         """True once attitude, a position fix and (per altitude source) altitude exist."""
@@ -215,7 +216,14 @@ class Navigator:
         else:
             phi = theta = psi = p = q = r = nan
         # positional, in NavState's field order (cheaper than keywords at 50 Hz)
+        # body specific force from the IMU accelerometer (NaN without one, or in an outage)
+        acc = latest("accel", t_s) if self._has_accel else None
+        if acc is not None:
+            ax, ay, az = acc.ax_m_s2, acc.ay_m_s2, acc.az_m_s2
+        else:
+            ax = ay = az = nan
         return NavState(
             t_s, lat, lon, alt, phi, theta, psi, p, q, r, vn, ve, vd,
             vg, math.atan2(ve, vn), math.atan2(-vd, vg), climb, tas,
-            (t_s - self._last_valid_fix_t) <= self.params.gps_timeout_s + TIME_EPS_S)
+            (t_s - self._last_valid_fix_t) <= self.params.gps_timeout_s + TIME_EPS_S,
+            ax, ay, az, -az / G0_M_S2)

@@ -13,7 +13,7 @@ import math
 import jsbsim
 
 from guidance.geodesy import enu_basis, geodetic_to_ecef
-from guidance.units import DEG2RAD, FT_M, IN_M, LB_KG, PSF_PA, SLUG_FT3_KG_M3
+from guidance.units import DEG2RAD, FT_M, G0_M_S2, IN_M, LB_KG, PSF_PA, SLUG_FT3_KG_M3
 from harness.messages import SurfaceCommand, Truth
 
 
@@ -74,6 +74,8 @@ class JSBSimIO:
         self._rho = n("atmosphere/rho-slugs_ft3").get_double_value
         self._qbar = n("aero/qbar-psf").get_double_value
         self._nz = n("accelerations/Nz").get_double_value
+        self._nx = n("accelerations/Nx").get_double_value   # body specific force / g0
+        self._ny = n("accelerations/Ny").get_double_value
         self._t = n("simulation/sim-time-sec").get_double_value
         # writes at the inner-loop rate
         self._cmd_set = tuple(n(f"fcs/{s}-cmd-rad").set_double_value for s in SURFACES)
@@ -132,7 +134,14 @@ class JSBSimIO:
             self._wn() * FT_M, self._we() * FT_M, self._wd() * FT_M,
             vg, math.atan2(ve, vn), math.atan2(-vd, vg),
             -vd, self._rho() * SLUG_FT3_KG_M3,
-            self._qbar() * PSF_PA, self._nz())
+            self._qbar() * PSF_PA, self._nz(),
+            *self.specific_force_body_m_s2())
+
+    def specific_force_body_m_s2(self) -> tuple[float, float, float]:
+        """Body-axis specific force at the CG, m/s² (x forward, y right, z down): JSBSim's
+        ``accelerations/N{x,y,z}`` (total non-gravitational force over weight, Nz along −z)
+        times g0. Checked: Nx, Ny = ``forces/fb{x,y}-total-lbs`` / weight, Nz = −fbz / weight."""
+        return self._nx() * G0_M_S2, self._ny() * G0_M_S2, -self._nz() * G0_M_S2
 
     def ahrs_truth(self) -> tuple[float, float, float, float, float, float, float, float, float]:
         """What the AHRS measures, now: the fields of :meth:`truth` it reads, nothing else.

@@ -21,10 +21,12 @@ CRAB_TOL_RAD = math.radians(5.0)
 @pytest.fixture(scope="module")
 def straight(tmp_path_factory):
     # straight_108m flies north (χp = 0) from the right of the path, so its heading
-    # crosses 0: JSBSim's ψ reads just under 2π there, χ just under 0
+    # crosses 0: JSBSim's ψ reads just under 2π there, χ just under 0. Flown without the
+    # yaw channel: coordinated, the course closes on 0 from one side (max χ −0.002 rad) and
+    # only the heading would cross.
     out = tmp_path_factory.mktemp("conv") / "run"
     return run_scenario("straight_108m", out_dir=out, plots=False,
-                        overrides={"sim.duration_s": 20.0})
+                        overrides={"sim.duration_s": 20.0, "autopilot.loops.yaw.mode": "off"})
 
 
 def test_heading_and_course_angles_share_one_range(straight):

@@ -98,7 +98,8 @@ def nav(**kw):
 
 def test_bumpless_start_outputs_equal_trim():
     trim = FakeTrim()
-    ap = Autopilot(InnerLoopParams(yaw=YawLoopParams(0.2, 1.0, 0.1)), trim)
+    ap = Autopilot(InnerLoopParams(yaw=YawLoopParams(mode="damper", yaw_damper_gain_rad_per_rad_s=0.2,
+                                                     aileron_to_rudder=0.1)), trim)
     ref = AutopilotReference(phi_ref_rad=0.0, tas_ref_m_s=35.0)
     for k in range(100):
         if k % 5 == 0:
@@ -179,11 +180,49 @@ def test_airspeed_integrator_does_not_wind_up_at_full_throttle():
 def test_yaw_damper_opposes_yaw_rate_and_washes_out():
     # Positive rudder yaws nose left on this model (Cnδr < 0): a positive r gets +δr.
     trim = FakeTrim()
-    ap = Autopilot(InnerLoopParams(yaw=YawLoopParams(0.3, 1.0, 0.0)), trim)
-    rud = [ap.update_inner(AutopilotReference(), nav(r_rad_s=0.1)).rudder_rad - trim.rudder_rad
-           for _ in range(500)]
-    assert rud[0] > 0.0
-    assert abs(rud[-1]) < 1e-3 * rud[0]        # a steady turn rate passes after 10 τ
+    for mode in ("damper", "coordinated"):
+        ap = Autopilot(InnerLoopParams(yaw=YawLoopParams(mode=mode,
+                                                         yaw_damper_gain_rad_per_rad_s=0.3)), trim)
+        rud = [ap.update_inner(AutopilotReference(), nav(r_rad_s=0.1, ay_m_s2=0.0)).rudder_rad
+               - trim.rudder_rad for _ in range(500)]
+        assert rud[0] > 0.0
+        assert abs(rud[-1]) < 1e-3 * rud[0]        # a steady turn rate passes after 10 τ
+
+
+def test_yaw_off_holds_trim_rudder():
+    trim = FakeTrim()
+    ap = Autopilot(InnerLoopParams(yaw=YawLoopParams(mode="off")), trim)
+    for _ in range(50):
+        c = ap.update_inner(AutopilotReference(phi_ref_rad=0.5), nav(r_rad_s=0.2, ay_m_s2=1.0))
+        assert c.rudder_rad == trim.rudder_rad
+
+
+def test_coordinated_rudder_feedforward_and_ay_integrator():
+    # A commanded right turn (r > 0) needs negative rudder (nose right: K_ff < 0); a positive
+    # lateral specific force winds the integrator towards positive rudder (through β, the
+    # steady effect of +δr on a_y is negative), clamped at its limit.
+    trim = FakeTrim()
+    yaw = YawLoopParams(yaw_damper_gain_rad_per_rad_s=0.0)
+    phi_ref = 30.0 * DEG
+    ap = Autopilot(InnerLoopParams(yaw=yaw), trim)
+    c = ap.update_inner(AutopilotReference(phi_ref_rad=phi_ref), nav(tas_m_s=35.0, ay_m_s2=0.0))
+    k_ff = yaw.gains(35.0)[1]
+    assert c.rudder_rad - trim.rudder_rad == pytest.approx(k_ff * 9.80665 * math.sin(phi_ref) / 35.0)
+    assert yaw.gains(32.5)[1] == pytest.approx(0.5 * (yaw.turn_feedforward_rad_per_rad_s[0]
+                                                      + yaw.turn_feedforward_rad_per_rad_s[1]))
+    ap = Autopilot(InnerLoopParams(yaw=yaw), trim)
+    out = [ap.update_inner(AutopilotReference(), nav(tas_m_s=35.0, ay_m_s2=0.5)).rudder_rad
+           - trim.rudder_rad for _ in range(2000)]
+    assert out[1] > out[0] > 0.0
+    assert out[1] - out[0] == pytest.approx(yaw.gains(35.0)[2] * 0.5 * 0.02)
+    assert out[-1] == pytest.approx(yaw.ay_integral_limit_rad)
+
+
+def test_yaw_schedule_validated():
+    with pytest.raises(ValueError, match="turn_feedforward_rad_per_rad_s"):
+        YawLoopParams(turn_feedforward_rad_per_rad_s=(0.1, 0.2))
+    with pytest.raises(ValueError, match="mode"):
+        YawLoopParams(mode="on")
 
 
 def test_nan_navigation_holds_last_command():

@@ -25,7 +25,7 @@ REQUIRED = ("t_s north_m east_m alt_m lat_deg lon_deg phi_rad theta_rad psi_rad 
             "wind_e_m_s wind_d_m_s ye_m chie_rad ze_m gammae_rad s1 s2 leg phi_ref_rad "
             "theta_ref_rad aileron_cmd_rad elevator_cmd_rad rudder_cmd_rad throttle_cmd "
             "aileron_rad elevator_rad rudder_rad").split()
-UNITS = ("_s", "_m", "_deg", "_rad", "_rad_s", "_m_s", "_g", "_pa")
+UNITS = ("_s", "_m", "_deg", "_rad", "_rad_s", "_m_s", "_m_s2", "_g", "_pa")
 UNITLESS = {"s1", "s2", "leg", "throttle_cmd", "guidance_engaged", "nav_gps_valid"}
 
 

@@ -121,8 +121,11 @@ def test_overrides_apply_and_are_validated_like_the_file():
 
 
 def test_nested_table_changes_only_given_keys():
-    sc = load_scenario("straight_108m", {"autopilot.loops.yaw.yaw_damper_gain_rad_per_rad_s": 0.2})
-    assert sc.autopilot.loops.yaw.yaw_damper_gain_rad_per_rad_s == 0.2
+    sc = load_scenario("straight_108m", {"autopilot.loops.yaw.yaw_damper_gain_rad_per_rad_s":
+                                         [0.2, 0.2, 0.2]})
+    assert sc.autopilot.loops.yaw.yaw_damper_gain_rad_per_rad_s == (0.2, 0.2, 0.2)
+    base = load_scenario("straight_108m")
+    assert sc.autopilot.loops.yaw.mode == base.autopilot.loops.yaw.mode == "coordinated"
     base = load_scenario("straight_108m")
     assert sc.autopilot.loops.roll == base.autopilot.loops.roll
 

@@ -27,7 +27,8 @@ def make_truth(t_s=0.0, **kw):
                 r_rad_s=0.03, v_north_m_s=20.0, v_east_m_s=28.0, v_down_m_s=-1.0, tas_m_s=35.0,
                 alpha_rad=0.02, beta_rad=0.0, wind_n_m_s=0.0, wind_e_m_s=0.0, wind_d_m_s=0.0,
                 vg_m_s=math.hypot(20.0, 28.0), chi_rad=math.atan2(28.0, 20.0),
-                gamma_rad=0.03, climb_rate_m_s=1.0, rho_kg_m3=1.167, qbar_pa=715.0, nz_g=1.0)
+                gamma_rad=0.03, climb_rate_m_s=1.0, rho_kg_m3=1.167, qbar_pa=715.0, nz_g=1.0,
+                ax_m_s2=0.3, ay_m_s2=-0.2, az_m_s2=-9.8)
     base.update(kw)
     return Truth(**base)
 
@@ -53,7 +54,8 @@ def test_rates_default_to_appendix_a():
     assert s.rates_hz["ahrs"] == 100.0
     assert s.rates_hz["gps"] == 4.0
     assert s.rates_hz["altimeter"] == 10.0
-    assert set(s.rates_hz) == {"ahrs", "gps", "altimeter", "airspeed"}
+    assert s.rates_hz["accel"] == 100.0      # the AHRS packet rate (Table 6)
+    assert set(s.rates_hz) == {"ahrs", "gps", "altimeter", "airspeed", "accel"}
 
 
 def test_ideal_sensors_return_truth():

@@ -9,8 +9,8 @@ One room per sensor, one protocol, one registry:
 
 * :mod:`~harness.fcc.sensors.base` — the protocol (:class:`Sensor`) and shared helpers
   (:func:`quantise`, :class:`NoiseBlocks`, :data:`TIME_EPS_S`, tangent-plane lat/lon);
-* :mod:`~harness.fcc.sensors.ahrs`, :mod:`~.gps`, :mod:`~.altimeter`, :mod:`~.airspeed` — one
-  model each, with its parameter dataclass;
+* :mod:`~harness.fcc.sensors.ahrs`, :mod:`~.gps`, :mod:`~.altimeter`, :mod:`~.airspeed`,
+  :mod:`~.accelerometer` (the AHRS's accelerometer triad, body specific force) — one model each, with its parameter dataclass;
 * :mod:`~harness.fcc.sensors.registry` — :func:`register_sensor`, the built-ins in seed order;
 * :mod:`~harness.fcc.sensors.suite` — :class:`SensorParams`, :class:`BiasStep`,
   :class:`SensorSuite`.
@@ -20,6 +20,7 @@ latencies are not in the thesis; the defaults are documented engineering values.
 :meth:`SensorParams.ideal` gives a suite with no error at all. A user sensor:
 ``docs/extending.md``, "Your own sensor".
 """
+from harness.fcc.sensors.accelerometer import Accelerometer, AccelerometerParams
 from harness.fcc.sensors.ahrs import Ahrs, AhrsParams
 from harness.fcc.sensors.airspeed import Airspeed, AirspeedParams
 from harness.fcc.sensors.altimeter import Altimeter, AltimeterParams
@@ -34,7 +35,7 @@ from harness.fcc.sensors.registry import (BUILTIN_SENSORS, ENTRY_POINT_GROUP, lo
 from harness.fcc.sensors.suite import BiasStep, SensorParams, SensorSuite, with_rates
 
 __all__ = [
-    "Ahrs", "AhrsParams", "Airspeed", "AirspeedParams", "Altimeter", "AltimeterParams",
+    "Accelerometer", "AccelerometerParams", "Ahrs", "AhrsParams", "Airspeed", "AirspeedParams", "Altimeter", "AltimeterParams",
     "BUILTIN_SENSORS", "BiasStep", "ENTRY_POINT_GROUP", "Gps", "GpsParams", "NOISE_BLOCK_ROWS",
     "NoiseBlocks", "Sensor", "SensorParams", "SensorSuite", "TIME_EPS_S", "check_finite",
     "check_nonneg", "check_rate", "check_triple", "check_windows", "in_windows",

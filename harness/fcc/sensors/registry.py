@@ -12,6 +12,7 @@ from __future__ import annotations
 import importlib
 from importlib import metadata
 
+from harness.fcc.sensors.accelerometer import Accelerometer
 from harness.fcc.sensors.ahrs import Ahrs
 from harness.fcc.sensors.airspeed import Airspeed
 from harness.fcc.sensors.altimeter import Altimeter
@@ -120,7 +121,7 @@ def load_plugin(spec: str) -> tuple[str, ...]:
 
 
 # -- the built-ins, in seed-stream order (never reorder) ---------------------------------------
-_BUILTINS = (Ahrs, Gps, Altimeter, Airspeed)
+_BUILTINS = (Ahrs, Gps, Altimeter, Airspeed, Accelerometer)   # accelerometer added last
 for _cls in _BUILTINS:
     register_sensor(_cls)
 #: Names of the built-in sensors, in the order their seed streams are spawned.

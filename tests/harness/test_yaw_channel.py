@@ -1,0 +1,71 @@
+"""The coordinated yaw channel on the linearised and the nonlinear JSBSim YAK-54, and the
+IMU accelerometer it reads (docs/inner_loops.md, "Yaw channel")."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from guidance.units import DEG2RAD, G0_M_S2
+from harness.fcc import loop_analysis as la
+from harness.fcc.autopilot import InnerLoopParams, YawLoopParams
+from harness.jsbsim.linear_model import linearise
+
+pytest.importorskip("control")
+
+#: Requirements (issue 10): linearised Dutch-roll ζ, rudder-loop margins (MIL-F-9490D).
+ZETA_MIN = 0.45
+GM_MIN_DB = 6.0
+PM_MIN_DEG = 45.0
+#: Steady 30° bank: lateral specific force and the coordinated-turn relation.
+AY_MAX_G = 0.01
+TURN_REL_TOL = 0.01
+#: A flown 5° rudder doublet against the linearised ζ (the servo's ±0.1° dead zone lowers ζ
+#: for small doublets: 2° gives 0.42 / 0.47 / 0.39 at 30 / 35 / 40 m/s).
+FLOWN_ZETA_TOL = 0.1
+
+
+@pytest.mark.parametrize("tas", [30.0, 35.0, 40.0])
+def test_linearised_dutch_roll_damping_and_rudder_margins(tas):
+    m = linearise(tas)
+    p = InnerLoopParams()
+    _, zeta_open = la.dutch_roll(m, InnerLoopParams(yaw=YawLoopParams(mode="off")))
+    _, zeta = la.dutch_roll(m, p)
+    assert zeta_open < 0.4 < ZETA_MIN <= zeta
+    w_max = 0.999 * math.pi / 0.02
+    for yaw in (p.yaw, YawLoopParams(mode="damper", yaw_damper_gain_rad_per_rad_s=p.yaw.
+                                     yaw_damper_gain_rad_per_rad_s)):
+        mg = la.loop_margins(la.yaw_loop(m, InnerLoopParams(yaw=yaw), 0.02), omega_max=w_max)
+        assert mg.gain_margin_db >= GM_MIN_DB
+        assert mg.phase_margin_deg >= PM_MIN_DEG or math.isinf(mg.phase_margin_deg)
+
+
+def test_turn_feedforward_matches_the_default_schedule():
+    p = YawLoopParams()
+    for tas, k in zip(p.schedule_tas_m_s, p.turn_feedforward_rad_per_rad_s):
+        assert la.turn_feedforward(linearise(tas)) == pytest.approx(k, abs=1e-3)
+
+
+@pytest.mark.parametrize("tas", [35.0, 40.0])
+def test_flown_rudder_doublet_confirms_the_damping(tas):
+    p = InnerLoopParams()
+    _, zeta_lin = la.dutch_roll(linearise(tas), p)
+    run = la.fly_lateral(p, 5.0, doublet=(1.0, 0.15, 5.0 * DEG2RAD), tas_m_s=tas)
+    keep = run.t_s >= 1.35
+    _, zeta = la.damping_from_free_response(run.t_s[keep][:150], run.beta_rad[keep][:150])
+    assert zeta >= ZETA_MIN
+    assert abs(zeta - zeta_lin) <= FLOWN_ZETA_TOL
+
+
+def test_steady_30_deg_bank_is_coordinated():
+    run = la.fly_lateral(InnerLoopParams(), 45.0, phi_ref_rad=30.0 * DEG2RAD)
+    k = run.t_s > 30.0
+    chidot = np.gradient(run.chi_rad, run.t_s)
+    assert np.abs(run.ay_m_s2[k]).max() / G0_M_S2 < AY_MAX_G
+    ratio = np.tan(run.phi_rad[k]).mean() / (run.vg_m_s[k] * chidot[k] / G0_M_S2).mean()
+    assert ratio == pytest.approx(1.0, abs=TURN_REL_TOL)
+    # without the yaw channel the same turn skids: a_y ≈ −0.02 g, tan φ 4 % above Vg χ̇ / g
+    off = la.fly_lateral(InnerLoopParams(yaw=YawLoopParams(mode="off")), 45.0,
+                         phi_ref_rad=30.0 * DEG2RAD)
+    assert np.abs(off.ay_m_s2[off.t_s > 30.0]).mean() / G0_M_S2 > AY_MAX_G
