@@ -57,6 +57,10 @@ def _plain(work: Path, name: str, text: str) -> Path:
 CASES = [
     ("unknown key", lambda w: ["straight_108m", "--set", "sim.sede=3"], 2, ["sim.sede"]),
     ("override not TOML", lambda w: ["straight_108m", "--set", "k=[1,"], 2, ["k=[1,"]),
+    ("law parameter out of range", lambda w: ["straight_108m", "--set", "guidance.params.c1=1.5"],
+     2, ["straight_108m.toml", "field 'guidance.params.c1'", "got 1.5"]),
+    ("unknown law parameter", lambda w: ["straight_108m", "--set", "guidance.params.c9=1"], 2,
+     ["field 'guidance.params.c9'", "known parameter"]),
     ("non-UTF-8 file", _bad_utf8, 2, ["garbage.toml", "UTF-8"]),
     ("missing file", lambda w: [str(w / "nope.toml")], 2, ["nope.toml"]),
     ("deg value echoed in deg", lambda w: ["straight_108m", "--set", "mission.origin_lat_deg=91"],

@@ -76,15 +76,16 @@ PRESETS: dict[str, tuple[str, dict]] = {
 
 
 def make_params(name: str | LawSpec, values: dict | None = None, *,
-                source: str = "<params>") -> Any:
+                source: str = "<params>", table: str = "") -> Any:
     """Build the parameter dataclass of law ``name`` (or of a LawSpec) from a mapping.
 
-    Unknown keys, wrong types and out-of-range values raise ValueError naming ``source``,
-    the field and what was expected. Missing keys take the law's defaults; airframe constants
+    Unknown keys, wrong types and out-of-range values raise ValueError naming ``source`` (the
+    file), the field (``table.field`` when ``table`` is given, e.g. ``guidance.params``) and
+    what was expected, in the format of every other file error. Missing keys take the law's defaults; airframe constants
     (:func:`guidance.laws.params.airframe_param`) have none and must be given.
     """
     spec = name if isinstance(name, LawSpec) else resolve_law(name, source=source)
-    return build(spec.params_type, dict(values or {}), source)
+    return build(spec.params_type, dict(values or {}), source, table)
 
 
 def get_law(name: str, *, source: str = "<law>") -> LawSpec:

@@ -56,42 +56,56 @@ def _range_text(md) -> str:
     return f"{left}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{right}"
 
 
-def validate(obj, source: str) -> None:
-    """Check every field of a parameter dataclass instance; raise ValueError if one is bad."""
+def _fail(source: str, field: str, expected: str, got: str) -> None:
+    """Raise in the one error format of every file the project reads (the harness's config
+    engine writes the same): ``<source>: field '<field>': expected <...>, got <...>``."""
+    raise ValueError(f"{source}: field '{field}': expected {expected}, got {got}")
+
+
+def validate(obj, source: str, table: str = "") -> None:
+    """Check every field of a parameter dataclass instance; raise ValueError if one is bad.
+
+    ``source`` names the file (or caller), ``table`` the dotted table the fields live in (e.g.
+    ``guidance.params``); the message names ``table.field``.
+    """
     name = type(obj).__name__
+    prefix = f"{table}." if table else ""
     for f in dataclasses.fields(obj):
         v = getattr(obj, f.name)
-        where = f"{source}: {name}.{f.name}"
+        where = f"{prefix}{f.name}"
         if isinstance(f.default, bool):
             if not isinstance(v, bool):
-                raise ValueError(f"{where} must be true or false, got {v!r}")
+                _fail(source, where, f"true or false ({name}.{f.name})", repr(v))
             continue
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise ValueError(f"{where} must be a number, got {v!r}")
+            _fail(source, where, f"a number ({name}.{f.name})", f"{type(v).__name__} {v!r}")
         if not math.isfinite(v):
-            raise ValueError(f"{where} must be finite, got {v!r}")
+            _fail(source, where, f"a finite number ({name}.{f.name})", repr(v))
         md = f.metadata
         lo, hi = md.get("lo"), md.get("hi")
         bad_lo = lo is not None and (v <= lo if md.get("lo_open") else v < lo)
         bad_hi = hi is not None and (v >= hi if md.get("hi_open") else v > hi)
         if bad_lo or bad_hi:
-            raise ValueError(f"{where} = {v!r} is out of range; expected a value in {_range_text(md)}")
+            _fail(source, where, f"a value in {_range_text(md)} ({name}.{f.name})", repr(v))
     check = getattr(obj, "check", None)
     if check is not None:
         msg = check()
         if msg:
-            raise ValueError(f"{source}: {name}: {msg}")
+            _fail(source, table or name, f"parameters {name} accepts", msg)
 
 
-def build(params_type: type, values: dict, source: str) -> Any:
-    """Build ``params_type`` from a mapping; unknown keys and bad values raise ValueError."""
+def build(params_type: type, values: dict, source: str, table: str = "") -> Any:
+    """Build ``params_type`` from a mapping; unknown keys and bad values raise ValueError
+    (``source`` the file, ``table`` the dotted table, as in :func:`validate`)."""
+    prefix = f"{table}." if table else ""
     if not isinstance(values, dict):
-        raise ValueError(f"{source}: parameters must be a mapping of name to value, got {type(values).__name__}")
+        _fail(source, table or params_type.__name__, "a mapping of parameter name to value",
+              type(values).__name__)
     names = {f.name: f for f in dataclasses.fields(params_type)}
     unknown = sorted(set(values) - set(names))
     if unknown:
-        raise ValueError(f"{source}: unknown parameter(s) {unknown} for {params_type.__name__}; "
-                         f"expected some of {sorted(names)}")
+        _fail(source, f"{prefix}{unknown[0]}", f"a known parameter of {params_type.__name__} "
+              f"(one of {', '.join(sorted(names))})", f"unknown parameter(s) {unknown}")
     missing = [f.name for f in dataclasses.fields(params_type)
                if f.name not in values and f.default is dataclasses.MISSING
                and f.default_factory is dataclasses.MISSING]
@@ -99,8 +113,8 @@ def build(params_type: type, values: dict, source: str) -> Any:
         air = [m for m in missing if m in airframe_fields(params_type)]
         note = (f"; {', '.join(air)} are airframe constants, filled by the harness from the "
                 "aircraft model (give them when building the parameters directly)" if air else "")
-        raise ValueError(f"{source}: missing parameter(s) {missing} of "
-                         f"{params_type.__name__}{note}")
+        _fail(source, f"{prefix}{missing[0]}", f"a value (a parameter of "
+              f"{params_type.__name__} without a default){note}", f"nothing for {missing}")
     kw = {}
     for k, v in values.items():
         if isinstance(names[k].default, bool):
@@ -113,7 +127,7 @@ def build(params_type: type, values: dict, source: str) -> Any:
     # build without __post_init__ so that the error names the caller's source
     for f in dataclasses.fields(params_type):
         object.__setattr__(obj, f.name, kw.get(f.name, f.default))
-    validate(obj, source)
+    validate(obj, source, table)
     return params_type(**kw)
 
 

@@ -613,7 +613,7 @@ def law_params(sc: Scenario):
                                     "docs/extending.md, 'Your own airframe'); set "
                                     f"guidance.params.{f}")
             values[f] = v
-    return make_params(spec, values, source=src)
+    return make_params(spec, values, source=sc.source or "scenario", table="guidance.params")
 
 
 def law_surface(sc: Scenario):

@@ -111,13 +111,13 @@ def test_registry_and_presets():
 
 
 def test_make_params_rejects_bad_input_naming_source_and_field():
-    with pytest.raises(ValueError, match=r"scn\.toml.*unknown parameter.*'c3'"):
+    with pytest.raises(ValueError, match=r"^scn\.toml: field 'c3': expected a known parameter .*, got unknown parameter"):
         make_params("smc_lateral", {"c3": 1.0}, source="scn.toml")
-    with pytest.raises(ValueError, match=r"scn\.toml.*c1 = 1\.5 is out of range"):
+    with pytest.raises(ValueError, match=r"^scn\.toml: field 'c1': expected a value in .*, got 1\.5$"):
         make_params("smc_lateral", {"c1": 1.5}, source="scn.toml")
-    with pytest.raises(ValueError, match=r"feedforward must be true or false"):
+    with pytest.raises(ValueError, match=r"field 'feedforward': expected true or false"):
         make_params("smc_lateral", {"feedforward": "yes"})
-    with pytest.raises(ValueError, match=r"k must be a number"):
+    with pytest.raises(ValueError, match=r"field 'k': expected a number"):
         make_params("smc_lateral", {"k": "0.2"})
     with pytest.raises(ValueError, match=r"unknown guidance law"):
         make_params("smc_banana", {})
@@ -241,7 +241,7 @@ def test_vertical_laws_need_the_airframe_constants():
     """No vertical law defaults to the YAK-54: without m, S, CLα, CL0 its parameters are
     refused, naming the fields and who fills them."""
     assert set(airframe_fields(LAWS["smc_3d"].params_type)) == set(YAK54_AIRFRAME)
-    with pytest.raises(ValueError, match=r"missing parameter.*mass_kg.*airframe constants"):
+    with pytest.raises(ValueError, match=r"field '\w+': expected a value .*airframe constants.*mass_kg"):
         make_params("smc_longitudinal", {})
 
 
@@ -251,7 +251,7 @@ def test_user_law_by_import_path_by_registration_and_refusals(user_laws, monkeyp
     assert spec.import_path == "mylaw:tanh_smc"
     assert spec.describe(_params(spec))["sliding_surface"]["equation"] == (
         "s1 = chi_e + 0.9 atan(0.012 y_e)")
-    with pytest.raises(ValueError, match=r"c1 = 1\.5 is out of range"):
+    with pytest.raises(ValueError, match=r"field 'c1': expected a value in .*, got 1\.5"):
         make_params(USER_LAW, {"c1": 1.5}, source="scn.toml")
     # registered under a name (one process): same spec, found by name
     monkeypatch.setitem(LAWS, "tanh_smc", LAWS.get("tanh_smc", spec))
