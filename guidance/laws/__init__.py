@@ -12,7 +12,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..design.tables import YAK54_AIRFRAME
-from . import lateral, vertical
+from . import ardupilot, lateral, vertical
 from .params import airframe_fields, build
 from .registry import (ENTRY_POINT_GROUP, LAWS, LawSpec, law, register_law,  # noqa: F401
                        resolve_law)
@@ -46,6 +46,9 @@ for _spec in (
             "Park, Deyst & How 2004 (section 6.4.2)"),
     LawSpec("pd_crosstrack", lateral.PdCrosstrackParams, lateral.pd_crosstrack, _LAT,
             "PD baseline"),
+    LawSpec("ardupilot_l1", ardupilot.ArduPilotL1Params, ardupilot.ardupilot_l1, _LAT,
+            "ArduPilot AP_L1_Control: a = 4 zeta^2 Vg^2/L1 sin(eta), L1 = zeta T Vg/pi; "
+            "loiter: capture / radial PD + centripetal", memory=ardupilot.xtrack_memory),
     LawSpec("smc_longitudinal", vertical.SmcLongitudinalParams, vertical.smc_longitudinal, _LON,
             "(5.5) on s2, vertical line of (7.5)"),
     LawSpec("smc_3d", vertical.Smc3dParams, vertical.smc_3d, _LAT | _LON, "(7.5)",

@@ -53,6 +53,12 @@ class LawSpec:
     surface : callable or None
         ``surface(params) -> SlidingSurface | None``: the lateral sliding surface s1 = 0 of the
         law with these parameters; None for a law without one (PD, Park's L1).
+    memory : callable or None
+        ``memory(errors, motion, params, dt_s) -> params``: for a law with an internal state
+        (ArduPilot's cross-track integrator), the parameter set it flies at this step, the
+        state advanced by the ``dt_s`` since its previous step (0 at the first); the state is
+        a field of the parameter dataclass, so the law itself stays a pure function. None
+        (most laws): the parameters never change in a run.
     """
 
     name: str
@@ -61,6 +67,7 @@ class LawSpec:
     axes: frozenset
     equation: str = ""
     surface: Callable[[Any], SlidingSurface | None] | None = None
+    memory: Callable[..., Any] | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "axes", frozenset(self.axes))
@@ -103,6 +110,8 @@ def _spec_problem(spec: LawSpec) -> str:
         return f"axes must be a non-empty subset of {sorted(AXES)}, got {sorted(spec.axes)}"
     if spec.surface is not None and not callable(spec.surface):
         return f"surface must be callable or None, got {spec.surface!r}"
+    if spec.memory is not None and not callable(spec.memory):
+        return f"memory must be callable or None, got {spec.memory!r}"
     return ""
 
 

@@ -325,6 +325,7 @@ class Runner:
         phi_limit = sc.guidance.phi_ref_limit_rad
         events = list(self.events)
         law_fn, law_p = self.law.fn, self.law_params
+        law_memory, t_law = self.law.memory, NAN    # a law's state in its parameters
         lat_law, lon_law = self.lat_law, self.lon_law
         progress_every = max(1, sched.ticks(1.0) // stride) * stride
 
@@ -381,6 +382,10 @@ class Runner:
                         lat_now = engaged and lat_due and lat_law
                         lon_now = engaged and lon_due and lon_law
                         if lat_now or lon_now:
+                            if law_memory is not None:   # e.g. ArduPilot's cross-track integrator
+                                law_p = law_memory(err, motion, law_p,
+                                                   t - t_law if t_law == t_law else 0.0)
+                                t_law = t
                             cmd = law_fn(err, motion, law_p)
                         if lat_due:
                             t_lat = t

@@ -102,7 +102,7 @@ def test_every_law_finite_bounded_symmetric_deterministic(name, user_laws):
 
 def test_registry_and_presets():
     assert set(BUILTIN_LAWS) == {"smc_linear", "smc_piecewise", "smc_lateral", "park_l1", "pd_crosstrack",
-                         "smc_longitudinal", "smc_3d"}
+                         "ardupilot_l1", "smc_longitudinal", "smc_3d"}
     assert LAWS["smc_3d"].axes == {"lateral", "longitudinal"}
     for preset, (law, values) in PRESETS.items():
         make_params(law, values, source=preset)
