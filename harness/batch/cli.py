@@ -1,6 +1,7 @@
 """``run-sweep``: fly every run of a sweep file in parallel, table the metrics, check the gates.
 
     run-sweep SWEEP_FILE [--workers N] [--out DIR] [--start-method spawn|fork]
+              [--scheduler tcp://HOST:8786 | --cluster local]
 
 :func:`run_sweep` flies the runs through the executor (:mod:`harness.batch.executor`) and
 writes ``DIR/metrics.parquet`` (:mod:`harness.batch.table`), ``DIR/runs/<run_id>/`` (each
@@ -62,7 +63,8 @@ def default_out_dir(sweep: Sweep) -> Path:
 def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
               workers: int | None = None, start_method: str = "spawn",
               progress: bool = True,
-              run_fn: Callable[..., dict] = fly_run) -> SweepResult:
+              run_fn: Callable[..., dict] = fly_run,
+              scheduler: str | None = None, cluster: str | None = None) -> SweepResult:
     """Fly every run of a sweep and evaluate its gates.
 
     Parameters
@@ -80,6 +82,10 @@ def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
     run_fn : callable
         ``(scenario, overrides, out_dir, **options) -> dict``; :func:`fly_run` unless testing
         the sweep machinery itself.
+    scheduler, cluster : str, optional
+        Fly on a Dask cluster instead (:mod:`harness.batch.dask_executor`): a running
+        scheduler's address (``tcp://HOST:8786``), or ``cluster="local"`` to start a
+        ``LocalCluster`` of ``workers`` processes.
     """
     sw = sweep if isinstance(sweep, Sweep) else load_sweep(sweep)
     out = Path(out_dir) if out_dir is not None else default_out_dir(sw)
@@ -95,6 +101,7 @@ def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
             "gates": [asdict(g) for g in sw.gates], "runs": [r.to_json() for r in runs]}
     from harness.sim import logs
     plan["code_commit"] = logs.git_commit()
+    plan["dask"] = {"scheduler": scheduler, "cluster": cluster} if scheduler or cluster else None
     logs.write_json(out / PLAN_FILE, plan)
     opts = {"kpi_modules": list(sw.kpi_modules)} if sw.kpi_modules else {}
     jobs = [(r.scenario, r.scenario_overrides, str(out / "runs" / r.run_id), opts)
@@ -114,8 +121,9 @@ def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
 
     t0 = time.perf_counter()
     try:
-        results = execute(jobs, workers=n, start_method=start_method,
-                          run_timeout_s=sw.run_timeout_s, run_fn=run_fn, on_done=on_done)
+        results = _engine(scheduler, cluster)(jobs, workers=n, start_method=start_method,
+                                              run_timeout_s=sw.run_timeout_s, run_fn=run_fn,
+                                              on_done=on_done)
     finally:
         if bar is not None:
             bar.close()
@@ -129,6 +137,16 @@ def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
     return SweepResult(out, table, failures, wall)
 
 
+def _engine(scheduler: str | None, cluster: str | None) -> Callable[..., list[dict]]:
+    """The local process executor, or the Dask one bound to its scheduler or cluster."""
+    if scheduler is None and cluster is None:
+        return execute
+    from functools import partial
+
+    from .dask_executor import execute as dask_execute
+    return partial(dask_execute, scheduler=scheduler, cluster=cluster)
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="run-sweep", description=(
         "Fly a sweep of scenarios in parallel; write DIR/metrics.parquet (one row per run), "
@@ -140,6 +158,11 @@ def _parser() -> argparse.ArgumentParser:
                    "runs/sweep-<name>-<YYYYmmdd-HHMMSS>)")
     p.add_argument("--start-method", default="spawn", choices=mp.get_all_start_methods(),
                    help="multiprocessing start method of the workers (default: spawn)")
+    dask = p.add_mutually_exclusive_group()
+    dask.add_argument("--scheduler", metavar="ADDRESS", help="fly on a Dask distributed "
+                      "cluster: its scheduler's address, e.g. tcp://HOST:8786 (docs/sweeps.md)")
+    dask.add_argument("--cluster", choices=["local"], help="start a Dask LocalCluster of "
+                      "--workers processes and fly on it")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     from harness import log
     log.add_log_level_option(p)
@@ -162,7 +185,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         sw = load_sweep(args.sweep)
         res = run_sweep(sw, out_dir=args.out, workers=args.workers,
-                        start_method=args.start_method, progress=not args.no_progress)
+                        start_method=args.start_method, progress=not args.no_progress,
+                        scheduler=args.scheduler, cluster=args.cluster)
     except ValueError as exc:
         print(f"run-sweep: error: {exc}", file=sys.stderr)
         return 2

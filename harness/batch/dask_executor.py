@@ -1,0 +1,405 @@
+"""Sweeps on a Dask distributed cluster: ``run-sweep --scheduler tcp://HOST:8786`` and
+``run-sweep --cluster local``, with the jobs and result records of the local process executor
+(:func:`harness.batch.executor.execute`), so :mod:`harness.batch.cli` can use either.
+
+Each job is one Dask task, :func:`fly_on_worker`. It flies its run in a child process of the
+Dask worker (one per worker thread, kept from one task to the next; it builds its own
+``FGFDMExec``, which cannot be pickled), inside a worker-local temporary directory, and returns
+the run's folder as tar bytes beside the result dict. Only the client writes the folder into
+``--out``: no shared filesystem is assumed, and a task that Dask runs twice (the tasks of a
+lost worker are rescheduled on the others) writes nothing twice. The child process is what
+lets the task stop a hung flight at the run's wall-clock limit (SIGTERM, a grace, then
+SIGKILL: ``timeout``) and keeps a crash inside JSBSim from taking the Dask worker with it
+(``crashed``).
+
+Workers import the installed package (the same version as the client): only the job's
+arguments travel, and ``run_fn`` travels by name, so it must be importable on the workers.
+POSIX only (the child's pipes are passed as file descriptors).
+"""
+from __future__ import annotations
+
+import io
+import logging
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tarfile
+import tempfile
+import threading
+import time
+import traceback
+import uuid
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from .executor import fly_run
+
+log = logging.getLogger(__name__)
+
+#: Values of ``cluster`` that start a cluster here (``LocalCluster``, processes).
+CLUSTERS = ("local",)
+#: Dask re-runs a task that raised this many times (a lost worker's tasks are rescheduled
+#: whatever this is, up to ``distributed.scheduler.allowed-failures`` lost workers per task).
+DEFAULT_RETRIES = 2
+#: Seconds to reach the scheduler before giving up with a ValueError.
+CONNECT_TIMEOUT_S = 30.0
+#: After SIGTERM, a timed-out run has this long to write its files before SIGKILL, s.
+TERM_GRACE_S = 5.0
+#: A child process that has not begun its run this long after the job was sent is stopped, s
+#: (its imports take 1-2 s; this only catches a child that hangs before flying).
+CHILD_START_LIMIT_S = 300.0
+#: Name of a run's folder inside the task's temporary directory.
+_RUN_DIR = "run"
+
+_local = threading.local()      # per worker thread: its child process, kept between tasks
+
+
+# ----------------------------------------------------------------------------- child process
+def _watch_parent(parent_pid: int) -> None:
+    """Exit the child when its Dask worker is gone (killed mid-run), so no run outlives it."""
+    while True:
+        time.sleep(0.5)
+        if os.getppid() != parent_pid:
+            os._exit(1)
+
+
+def _error_record(exc: BaseException, t0: float) -> dict[str, Any]:
+    """The local executor's ``error`` record: the exception and where it was raised."""
+    where = traceback.extract_tb(exc.__traceback__)[-1:]
+    at = f" [at {Path(where[0].filename).name}:{where[0].lineno}]" if where else ""
+    return {"status": "error", "reason": f"{type(exc).__name__}: {exc}{at}",
+            "wall_time_s": time.perf_counter() - t0, "metrics": {}}
+
+
+def _child_main(job_fd: int, result_fd: int) -> None:
+    """Child process: receive ``(run_fn, scenario, overrides, out_dir, options, log_level)``
+    jobs until None or EOF; answer ``("start", None)`` then ``("done", result)`` for each."""
+    from multiprocessing.connection import Connection
+
+    from harness.log import ENV_LEVEL, run_log
+    os.environ.setdefault("JSBSIM_DEBUG", "0")
+    threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True).start()
+    jobs = Connection(job_fd, writable=False)
+    results = Connection(result_fd, readable=False)
+    while True:
+        t0 = time.perf_counter()
+        try:
+            job = jobs.recv()
+        except (EOFError, OSError):
+            return
+        except BaseException as exc:   # noqa: BLE001 - e.g. run_fn not importable here
+            results.send(("done", _error_record(exc, t0)))
+            continue
+        if job is None:
+            return
+        run_fn, scenario, overrides, out_dir, options, log_level = job
+        if log_level:
+            os.environ[ENV_LEVEL] = log_level
+        results.send(("start", None))     # the run's wall-clock limit counts from here
+        t0 = time.perf_counter()
+        stop = False
+        try:
+            with run_log(out_dir):           # this run's records, JSBSim's too, in run.log
+                out = run_fn(scenario, overrides, out_dir, **options)
+        except BaseException as exc:   # noqa: BLE001 - recorded, the sweep goes on
+            out = _error_record(exc, t0)
+            stop = isinstance(exc, (KeyboardInterrupt, SystemExit))
+        results.send(("done", out))
+        if stop:
+            return
+
+
+class _Child:
+    """A child process of this Dask worker that flies runs, with its two pipes."""
+
+    def __init__(self) -> None:
+        from multiprocessing.connection import Connection
+        job_r, job_w = os.pipe()
+        res_r, res_w = os.pipe()
+        code = ("from harness.batch.dask_executor import _child_main; "
+                f"_child_main({job_r}, {res_w})")
+        try:
+            # stdout to /dev/null: JSBSim's C++ chatter; stderr stays the worker's log
+            self.proc = subprocess.Popen([sys.executable, "-c", code], pass_fds=(job_r, res_w),
+                                         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
+        finally:
+            os.close(job_r)
+            os.close(res_w)
+        self.jobs = Connection(job_w, readable=False)
+        self.results = Connection(res_r, writable=False)
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self, grace_s: float = TERM_GRACE_S) -> None:
+        """SIGTERM (the runner then writes what it has), ``grace_s``, then SIGKILL."""
+        if self.alive():
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout=grace_s)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        for c in (self.jobs, self.results):
+            try:
+                c.close()
+            except OSError:
+                pass
+
+
+def _exit_text(code: int | None) -> str:
+    if code is None:
+        return "still running"
+    if code < 0:
+        import signal
+        try:
+            return f"killed by signal {signal.Signals(-code).name}"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exit code {code}"
+
+
+def _thread_child() -> _Child:
+    child = getattr(_local, "child", None)
+    if child is None or not child.alive():
+        child = _local.child = _Child()
+    return child
+
+
+def _drop_child(grace_s: float = TERM_GRACE_S) -> None:
+    child = getattr(_local, "child", None)
+    _local.child = None
+    if child is not None:
+        child.stop(grace_s)
+
+
+def run_in_child(run_fn: Callable[..., dict], scenario: str, overrides: Mapping[str, Any],
+                 out_dir: str, options: Mapping[str, Any], run_timeout_s: float | None,
+                 log_level: str | None = None) -> dict[str, Any]:
+    """Fly one run in this thread's child process and return the local executor's record.
+
+    ``run_fn``'s dict, or ``error`` (it raised), ``crashed`` (the child died; the exit code
+    or signal is the reason; a fresh child flies the next run) or ``timeout`` (over
+    ``run_timeout_s`` of wall time counted from when the child begins the run; the child gets
+    SIGTERM, :data:`TERM_GRACE_S`, then SIGKILL).
+    """
+    job = (run_fn, scenario, dict(overrides), out_dir, dict(options), log_level)
+    child = _thread_child()
+    try:
+        child.jobs.send(job)
+    except OSError:                  # it died since the last run: a fresh one
+        _drop_child(0.0)
+        child = _thread_child()
+        child.jobs.send(job)
+    sent = time.monotonic()
+    started: float | None = None
+    while True:
+        got, eof = None, False
+        try:
+            if child.results.poll(0.5):
+                got = child.results.recv()
+        except (EOFError, OSError):
+            eof = True
+        now = time.monotonic()
+        if got is not None:
+            kind, out = got
+            if kind == "start":
+                started = now
+                continue
+            reason = out.get("reason") or ""
+            if "KeyboardInterrupt" in reason or "SystemExit" in reason:
+                _drop_child()
+            return out
+        ran_s = 0.0 if started is None else now - started
+        if eof or not child.alive():
+            try:
+                child.proc.wait(timeout=5.0)
+            except subprocess.TimeoutExpired:
+                pass
+            code = child.proc.poll()
+            _drop_child(0.0)
+            return {"status": "crashed", "reason": (
+                f"worker process {_exit_text(code)} during the run"),
+                "wall_time_s": ran_s, "metrics": {}}
+        if run_timeout_s is not None and started is not None and ran_s > run_timeout_s:
+            _drop_child()
+            return {"status": "timeout", "reason": (
+                f"over the run_timeout_s = {run_timeout_s:g} s wall-clock limit; "
+                "worker killed"), "wall_time_s": ran_s, "metrics": {}}
+        if started is None and now - sent > CHILD_START_LIMIT_S:
+            _drop_child()
+            return {"status": "timeout", "reason": (
+                f"the run did not start within {CHILD_START_LIMIT_S:g} s; worker killed"),
+                "wall_time_s": 0.0, "metrics": {}}
+
+
+# ----------------------------------------------------------------------------- the task
+def pack_folder(folder: Path) -> bytes:
+    """A run's folder as an uncompressed tar (its Parquet files are already compressed)."""
+    buf = io.BytesIO()
+    with tarfile.open(fileobj=buf, mode="w") as tar:
+        if folder.is_dir():
+            for p in sorted(folder.iterdir()):
+                tar.add(p, arcname=p.name)
+    return buf.getvalue()
+
+
+def unpack_folder(blob: bytes, dest: Path) -> None:
+    """Write a packed run folder to ``dest``, replacing any earlier copy as a whole."""
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.incoming-", dir=dest.parent))
+    try:
+        with tarfile.open(fileobj=io.BytesIO(blob), mode="r:") as tar:
+            tar.extractall(tmp, filter="data")
+        if dest.exists():
+            shutil.rmtree(dest)
+        tmp.rename(dest)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def fly_on_worker(run_fn: Callable[..., dict], scenario: str, overrides: Mapping[str, Any],
+                  options: Mapping[str, Any], run_timeout_s: float | None,
+                  log_level: str | None = None) -> dict[str, Any]:
+    """The Dask task of one run: fly it in a worker-local temporary folder (:func:`run_in_child`)
+    and return ``{"result": record, "folder": tar bytes, "worker": address}``.
+
+    Idempotent: it writes nothing outside its own temporary folder, which it removes.
+    """
+    tmp = Path(tempfile.mkdtemp(prefix="yak54-run-"))
+    try:
+        run_dir = tmp / _RUN_DIR
+        out = run_in_child(run_fn, scenario, overrides, str(run_dir), options, run_timeout_s,
+                           log_level)
+        blob = pack_folder(run_dir)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    try:
+        from distributed import get_worker
+        where = get_worker().address
+    except (ImportError, ValueError):
+        where = f"pid {os.getpid()}"
+    return {"result": out, "folder": blob, "worker": where}
+
+
+# ----------------------------------------------------------------------------- the client
+def _client(scheduler: str | None, cluster: str | None, workers: int):
+    """A connected ``distributed.Client`` and the cluster started here (or None)."""
+    from distributed import Client
+    if cluster is not None:
+        from distributed import LocalCluster
+        made = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                            dashboard_address=None, silence_logs=logging.ERROR)
+        try:
+            return Client(made), made
+        except BaseException:
+            made.close()
+            raise
+    try:
+        return Client(scheduler, timeout=CONNECT_TIMEOUT_S), None
+    except (OSError, TimeoutError) as exc:
+        raise ValueError(f"--scheduler {scheduler}: cannot reach the Dask scheduler within "
+                         f"{CONNECT_TIMEOUT_S:g} s ({type(exc).__name__}: {exc})") from exc
+
+
+def execute(jobs: Sequence[tuple], *, workers: int = 1, start_method: str = "spawn",
+            run_timeout_s: float | None = None, run_fn: Callable[..., dict] = fly_run,
+            on_done: Callable[[int, dict], None] | None = None,
+            scheduler: str | None = None, cluster: str | None = None,
+            retries: int = DEFAULT_RETRIES) -> list[dict]:
+    """Run jobs ``(scenario, overrides, out_dir[, options])`` on a Dask cluster.
+
+    The interface of :func:`harness.batch.executor.execute`, plus where to run.
+
+    Parameters
+    ----------
+    jobs, run_timeout_s, run_fn, on_done
+        As the local executor's; ``out_dir`` is on the client, which alone writes it.
+    workers : int
+        Worker processes of the cluster started here (``cluster="local"``); a scheduler's
+        workers are its own.
+    start_method : str
+        Unused (the Dask workers' children are started with :mod:`subprocess`); accepted so
+        that callers pass the same arguments to either executor.
+    scheduler : str, optional
+        Address of a running scheduler, e.g. ``tcp://10.0.0.5:8786``.
+    cluster : {"local"}, optional
+        Start a ``distributed.LocalCluster`` of ``workers`` processes, one thread each.
+    retries : int
+        Dask's ``retries=`` of each task (a task that raised; the tasks of a lost worker are
+        rescheduled by Dask in any case).
+
+    Returns the records in job order, each with ``dask_worker`` (where it ran). A task that
+    Dask gave up on (it lost more workers than ``distributed.scheduler.allowed-failures``)
+    is recorded ``crashed``. Runs whose worker was lost and that ran again elsewhere are
+    logged as a warning.
+    """
+    if (scheduler is None) == (cluster is None):
+        raise ValueError("Dask executor: give exactly one of a scheduler address or "
+                         f"cluster='local' (got scheduler={scheduler!r}, cluster={cluster!r})")
+    if cluster is not None and cluster not in CLUSTERS:
+        raise ValueError(f"--cluster: expected one of {CLUSTERS}, got {cluster!r}")
+    if not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers: expected an integer >= 1, got {workers!r}")
+    try:
+        from distributed import as_completed
+    except ImportError as exc:
+        raise ValueError("--scheduler / --cluster need Dask: pip install "
+                         "'yak54-smc-harness[dask]' (dask[distributed])") from exc
+
+    from harness.log import ENV_LEVEL
+    level = os.environ.get(ENV_LEVEL)
+    client, made = _client(scheduler, cluster, workers)
+    token = uuid.uuid4().hex[:8]
+    futures: dict[Any, int] = {}
+    done: dict[int, dict] = {}
+    try:
+        for idx, (sc, ov, out, *opt) in enumerate(jobs):
+            fut = client.submit(fly_on_worker, run_fn, sc, dict(ov),
+                                dict(opt[0]) if opt else {}, run_timeout_s, level,
+                                key=f"{Path(out).name}-{idx}-{token}", retries=retries,
+                                pure=False)
+            futures[fut] = idx
+        for fut in as_completed(list(futures)):
+            idx = futures[fut]
+            try:
+                got = fut.result()
+            except Exception as exc:   # noqa: BLE001 - recorded, the sweep goes on
+                res = {"status": "crashed", "reason": (
+                    f"Dask gave the run up: {type(exc).__name__}: {exc}"),
+                    "wall_time_s": math.nan, "metrics": {}}
+            else:
+                unpack_folder(got["folder"], Path(jobs[idx][2]))
+                res = dict(got["result"], dask_worker=got["worker"])
+            done[idx] = res
+            if on_done is not None:
+                on_done(idx, res)
+        _log_rescheduled(client, {f.key: futures[f] for f in futures}, jobs)
+    finally:
+        for fut in futures:
+            if not fut.done():
+                fut.cancel()
+        client.close()
+        if made is not None:
+            made.close()
+    return [done[i] for i in range(len(jobs))]
+
+
+def _log_rescheduled(client, keys: Mapping[str, int], jobs: Sequence[tuple]) -> None:
+    """Warn about every run whose worker was lost while it held it (Dask ran it again)."""
+    def lost_workers(dask_scheduler=None, keys=()):    # runs on the scheduler, by value
+        tasks = dask_scheduler.tasks
+        return {k: tasks[k].suspicious for k in keys if k in tasks and tasks[k].suspicious}
+
+    try:
+        lost = client.run_on_scheduler(lost_workers, keys=list(keys))
+    except Exception as exc:   # noqa: BLE001 - informative only
+        log.debug("could not ask the scheduler which runs were rescheduled: %s", exc)
+        return
+    for k, n in sorted(lost.items(), key=lambda kv: keys[kv[0]]):
+        log.warning("run %s: its Dask worker was lost while holding it (%d time(s)); it ran "
+                    "again on another worker", Path(jobs[keys[k]][2]).name, n)
