@@ -280,3 +280,92 @@ def test_a_flipped_byte_in_telemetry_is_detected(earlier, tmp_path):
             continue
         assert df.shape == good.shape
     _earlier_unchanged(work, before)
+
+
+# ---------------------------------------------------------------------------------------
+# thesis-report: --publish and --out never delete what the report did not write. A non-empty
+# folder that is not an earlier report is refused (exit 2, one line, untouched); an earlier
+# report there is replaced -- only the files its manifest lists -- never mixed with the new.
+
+def _user_folder(w: Path, name: str) -> Path:
+    d = w / name
+    (d / "data").mkdir(parents=True, exist_ok=True)
+    (d / "notes.txt").write_text("my notes, not a report\n")
+    (d / "data" / "x.csv").write_text("1,2,3\n")
+    return d
+
+
+def _fake_earlier_report(d: Path, label: str = "old_run") -> Path:
+    """A report folder as thesis-report leaves it: files, a figure, a run, the manifest."""
+    import json
+    (d / "figures").mkdir(parents=True, exist_ok=True)
+    (d / "runs" / label).mkdir(parents=True, exist_ok=True)
+    (d / "report.md").write_text(f"# old report of {label}\n")
+    (d / "summary.json").write_text(json.dumps({"commit": "old", "totals": {},
+                                                "runs": [{"label": label}]}))
+    (d / "figures" / f"{label}__errors.png").write_bytes(b"png")
+    (d / "runs" / label / "run.json").write_text("{}")
+    (d / ".thesis-report-manifest.json").write_text(json.dumps({"entries": [
+        "report.md", "summary.json", f"figures/{label}__errors.png", f"runs/{label}"]}))
+    return d
+
+
+def _a_file(w: Path) -> Path:
+    p = w / "report_here.txt"
+    p.write_text("a file\n")
+    return p
+
+
+#: (id, argv builder, the folder that must be left as it was, strings of the message)
+REPORT_REFUSED = [
+    ("--publish into a user's folder", lambda w: [
+        "--only", "straight_108m", "--out", str(w / "rep_new"),
+        "--publish", str(_user_folder(w, "mine_pub"))], "mine_pub",
+     ["--publish", "mine_pub", "not empty", "no earlier report"]),
+    ("--out into a user's folder", lambda w: [
+        "--only", "straight_108m", "--out", str(_user_folder(w, "mine_out"))], "mine_out",
+     ["--out", "mine_out", "not empty", "no earlier report"]),
+    ("--publish to a file", lambda w: [
+        "--only", "straight_108m", "--out", str(w / "rep_new2"), "--publish",
+        str(_a_file(w))], "report_here.txt", ["--publish", "report_here.txt", "is a file"]),
+]
+
+
+@pytest.mark.parametrize("case", REPORT_REFUSED, ids=[c[0] for c in REPORT_REFUSED])
+def test_thesis_report_refuses_a_folder_it_did_not_write(case, earlier):
+    work, before = earlier
+    _, argv, kept, needles = case
+    args = argv(work)
+    target = work / kept
+    snap = _digest(target) if target.is_dir() else target.read_bytes()
+    r = _cli("-m", "harness.thesis.report", *args, cwd=work)
+    _check_one_line(r, 2, needles)
+    assert (_digest(target) if target.is_dir() else target.read_bytes()) == snap
+    assert not (work / "rep_new" / "runs").exists()          # refused before anything flew
+    _earlier_unchanged(work, before)
+
+
+def test_thesis_report_replaces_only_what_an_earlier_report_wrote(earlier, tmp_path):
+    work, before = earlier
+    out = _fake_earlier_report(tmp_path / "out")
+    pub = _fake_earlier_report(tmp_path / "pub")
+    (out / "mine.txt").write_text("the user's, beside an earlier report\n")
+    (pub / "README.txt").write_text("the user's, beside a published report\n")
+    keep = {p: p.read_bytes() for p in (out / "mine.txt", pub / "README.txt")}
+    r = _cli("-m", "harness.thesis.report", "--only", "straight_108m", "--out", str(out),
+             "--publish", str(pub), "--workers", "1", cwd=work, timeout=300)
+    assert r.returncode in (0, 1), r.stderr                  # 1: a comparison FAILs
+    assert "Traceback" not in r.stderr
+    assert f"replacing the earlier report in {out}" in r.stdout
+    for p, b in keep.items():                                 # the user's files: untouched
+        assert p.read_bytes() == b
+    for d in (out, pub):                                      # the old report: gone, not mixed
+        assert not (d / "figures" / "old_run__errors.png").exists()
+        assert not (d / "runs" / "old_run").exists()
+        text = (d / "report.md").read_text()
+        assert "straight_108m" in text and "old_run" not in text
+        man = (d / ".thesis-report-manifest.json").read_text()
+        assert "report.md" in man and "old_run" not in man
+    assert (out / "runs" / "straight_108m" / "run.json").is_file()
+    assert not (pub / "runs").exists()                        # publish copies no telemetry
+    _earlier_unchanged(work, before)

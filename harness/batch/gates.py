@@ -33,6 +33,10 @@ class Gate:
         Scenarios the gate never applies to (e.g. a run that exists to show an instability).
     use_abs : bool
         Gate |metric| (for signed metrics).
+    allow_status : tuple of str
+        Run statuses a bounded gate accepts (default ``("completed",)``): a run that did not
+        complete fails every bounded gate, whatever its metric says (a crash before the
+        steady window is not a steady band), unless its status is listed here.
     """
 
     name: str
@@ -45,6 +49,7 @@ class Gate:
     scenarios: tuple[str, ...] = ()
     use_abs: bool = False
     except_scenarios: tuple[str, ...] = ()
+    allow_status: tuple[str, ...] = ("completed",)
 
     def applies(self, group: str, scenario: str) -> bool:
         """Whether the gate selects a run of this group and scenario."""
@@ -63,6 +68,7 @@ class Gate:
         parts.append(m)
         if self.max is not None:
             parts.append(f"<= {self.max:g}")
+        parts.append(f"(run {'/'.join(self.allow_status)})")
         return " ".join(parts)
 
     def check(self, row: Mapping[str, Any]) -> tuple[bool, Any]:
@@ -70,6 +76,9 @@ class Gate:
         if self.metric == "status":
             v = row.get("status")
             return v in self.allowed, v
+        status = row.get("status")
+        if status not in self.allow_status:
+            return False, f"run {status}"
         v = row.get(self.metric)
         try:
             x = float(v)

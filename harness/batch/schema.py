@@ -302,12 +302,27 @@ def _targets_bound(tab: Mapping, w: str, ctx: Ctx, metric: str) -> float:
              f"harness/thesis/targets.py (have {', '.join(have)})", repr(sc))
 
 
+def _pins_bound(tab: Mapping, key: str, w: str, ctx: Ctx, metric: str) -> float:
+    """``max_from_pin`` / ``min_from_pin``: the high / low end of our pinned band of a known
+    difference (:mod:`harness.thesis.pins`, ``harness/thesis/pins.json``)."""
+    from harness.thesis.pins import REGENERATE, load_pins
+    sc = Path(_str(tab[key], f"{w}.{key}", ctx)).stem
+    pin = load_pins().get((sc, metric))
+    if pin is None:
+        have = sorted(f"{s}:{m}" for s, m in load_pins())
+        ctx.fail(f"{w}.{key}", f"a scenario with a pin for {metric!r} in "
+                 f"harness/thesis/pins.json (have {', '.join(have) or 'none'}; "
+                 f"regenerate with {REGENERATE})", repr(sc))
+    return pin.high if key == "max_from_pin" else pin.low
+
+
 def _gate(tab: Any, i: int, ctx: Ctx, metrics_known: set[str] | None) -> Gate:
     w = f"gates.{i}"
     if not isinstance(tab, dict):
         ctx.fail(w, "a table ([[gates]])", _desc(tab))
     _keys(tab, ("name", "metric", "reason", "max", "min", "max_from_target", "allowed",
-                "groups", "scenarios", "except_scenarios", "use_abs"), ("name", "metric", "reason"),
+                "groups", "scenarios", "except_scenarios", "use_abs", "max_from_pin",
+                "min_from_pin", "allow_status"), ("name", "metric", "reason"),
           f"{w}.", ctx)
     name = _str(tab["name"], f"{w}.name", ctx)
     metric = _str(tab["metric"], f"{w}.metric", ctx)
@@ -324,7 +339,8 @@ def _gate(tab: Any, i: int, ctx: Ctx, metrics_known: set[str] | None) -> Gate:
     exc = tuple(Path(s).stem for s in _str_list(tab.get("except_scenarios", []),
                                                 f"{w}.except_scenarios", ctx))
     if metric == "status":
-        for k in ("max", "min", "max_from_target", "use_abs"):
+        for k in ("max", "min", "max_from_target", "use_abs", "max_from_pin", "min_from_pin",
+                  "allow_status"):
             if k in tab:
                 ctx.fail(f"{w}.{k}", "no numeric bound on 'status' (use allowed)", "a bound")
         if "allowed" not in tab:
@@ -340,16 +356,32 @@ def _gate(tab: Any, i: int, ctx: Ctx, metrics_known: set[str] | None) -> Gate:
         ctx.fail(f"{w}.allowed", "allowed only with metric = 'status'", "allowed")
     if "max" in tab and "max_from_target" in tab:
         ctx.fail(f"{w}.max", "either max or max_from_target, not both", "both")
+    for a, b in (("max", "max_from_pin"), ("max_from_target", "max_from_pin"),
+                 ("min", "min_from_pin")):
+        if a in tab and b in tab:
+            ctx.fail(f"{w}.{b}", f"either {a} or {b}, not both", "both")
     hi = _number(tab["max"], f"{w}.max", ctx) if "max" in tab else None
     if "max_from_target" in tab:
         hi = _targets_bound(tab, w, ctx, metric)
+    if "max_from_pin" in tab:
+        hi = _pins_bound(tab, "max_from_pin", w, ctx, metric)
     lo = _number(tab["min"], f"{w}.min", ctx) if "min" in tab else None
+    if "min_from_pin" in tab:
+        lo = _pins_bound(tab, "min_from_pin", w, ctx, metric)
     if hi is None and lo is None:
-        ctx.fail(f"{w}.max", "a bound: max, min or max_from_target", "none")
+        ctx.fail(f"{w}.max", "a bound: max, min, max_from_target, max_from_pin or "
+                 "min_from_pin", "none")
+    # a run that did not complete fails a bounded gate unless its status is allowed here
+    extra = _str_list(tab.get("allow_status", []), f"{w}.allow_status", ctx)
+    bad = [s for s in extra if s not in RUN_STATUSES]
+    if bad:
+        ctx.fail(f"{w}.allow_status", f"statuses among {', '.join(RUN_STATUSES)}",
+                 repr(list(extra)))
+    allow_status = ("completed",) + tuple(s for s in extra if s != "completed")
     if hi is not None and lo is not None and lo > hi:
         ctx.fail(f"{w}.min", f"min <= max ({hi:g})", repr(lo))
     return Gate(name, metric, reason, max=hi, min=lo, groups=groups, scenarios=scen,
-                use_abs=use_abs, except_scenarios=exc)
+                use_abs=use_abs, except_scenarios=exc, allow_status=allow_status)
 
 
 def known_metrics() -> set[str]:

@@ -27,6 +27,7 @@ from harness.jsbsim.envelope import GAMMA_TRIM_MAX_RAD, TAS_RANGE_M_S
 from harness.fcc.autopilot import InnerLoopParams
 from harness.fcc.navigation import NavParams
 from harness.fcc.sensors import SensorParams
+from harness.kpi.measures import SETTLE_MIN_S
 
 #: Folder that holds the scenario files shipped with the project (see harness.resources).
 SCENARIO_DIR = resources.scenario_dir()
@@ -451,10 +452,16 @@ class MetricsConfig:
         The |ye| band of ``settle_time_10m_s`` (10 m in the thesis's flights).
     steady_window_s : tuple of two floats or None
         [start, end] of the steady-state window, s of run time; None is the last third.
+    settle_min_s : float
+        A settle time needs the run inside its band for at least this long before its end,
+        s; a run that enters the band later is not settled (NaN, with the reason in
+        ``metrics_notes``). Default :data:`harness.kpi.measures.SETTLE_MIN_S` (20 s: longer
+        than half the period of the phugoid and of the 3-D runs' vertical limit cycle).
     """
 
     settle_threshold_m: float = fpos(10.0)
     steady_window_s: tuple[float, float] | None = None
+    settle_min_s: float = fnonneg(SETTLE_MIN_S)
 
     def _validate(self, err) -> None:
         w = self.steady_window_s

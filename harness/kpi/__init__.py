@@ -32,10 +32,12 @@ engagement unless the name says otherwise.
 """
 from __future__ import annotations
 
-from .measures import (CONVERGED_BAND_M, REACH_S1, RECOVERY_FRACTION, S1_ACCURACY,
-                       STEADY_AFTER_LEG_S, STEADY_FRACTION, engage_time_s, leg_change_times,
-                       overshoot_m, reach_point, settle_time_s, steady_window)
-from .registry import (ALWAYS_READ, ENTRY_POINT_GROUP, SETTING_ECHOES, KpiSettings, KpiSpec,
+from .measures import (COMPLETED, CONVERGED_BAND_M, REACH_S1, RECOVERY_FRACTION, S1_ACCURACY,
+                       SETTLE_MIN_S, STEADY_AFTER_LEG_S, STEADY_FRACTION, engage_time_s,
+                       leg_change_times, overshoot_m, reach_point, settle_time_s,
+                       steady_window, undefined)
+from .registry import (ALWAYS_READ, ENTRY_POINT_GROUP, NOTES_KEY, SETTING_ECHOES, KpiSettings,
+                       KpiSpec,
                        RunInfo, all_kpis, check_kpi, columns_needed, compute_metrics, describe,
                        is_vertical, kpi, load_kpi_modules, metrics_of_telemetry_file, names,
                        run_info, unregister_kpi)
@@ -46,4 +48,5 @@ __all__ = ["kpi", "KpiSpec", "KpiSettings", "RunInfo", "compute_metrics", "names
            "run_info", "is_vertical", "engage_time_s", "settle_time_s", "overshoot_m",
            "steady_window", "reach_point", "leg_change_times", "ALWAYS_READ",
            "ENTRY_POINT_GROUP", "CONVERGED_BAND_M", "REACH_S1", "RECOVERY_FRACTION",
-           "S1_ACCURACY", "STEADY_AFTER_LEG_S", "STEADY_FRACTION"]
+           "S1_ACCURACY", "STEADY_AFTER_LEG_S", "STEADY_FRACTION", "SETTLE_MIN_S", "COMPLETED",
+           "NOTES_KEY", "undefined"]

@@ -25,6 +25,32 @@ CONVERGED_BAND_M = 10.0
 STEADY_AFTER_LEG_S = 20.0
 #: A recovery "to zero" read off a plot scaled by the initial error: within 10 % of it.
 RECOVERY_FRACTION = 0.10
+#: Default of the scenario's ``metrics.settle_min_s``: a run is settled only if it is seen
+#: inside the band for at least this long before its end, s. It is longer than the half
+#: period of the slowest oscillations that can carry an error back out of the band (the
+#: phugoid, Table 9: 0.187 rad/s, 17 s; the 3-D runs' vertical limit cycle) and equal to the
+#: time a leg is given to settle (``STEADY_AFTER_LEG_S``): a run that enters the band in its
+#: last seconds has not shown that it stays there.
+SETTLE_MIN_S = 20.0
+#: Statuses of a run whose end is the end of the scenario; any other (terminated,
+#: interrupted, error, ...) has no steady window and no settle time.
+COMPLETED = "completed"
+
+
+class Undefined(float):
+    """NaN that carries the reason it is undefined (``metrics_notes`` of ``metrics.json``)."""
+
+    reason: str
+
+    def __new__(cls, reason: str) -> "Undefined":
+        v = super().__new__(cls, math.nan)
+        v.reason = reason
+        return v
+
+
+def undefined(reason: str) -> float:
+    """A KPI value that is NaN for a stated reason (recorded in ``metrics_notes``)."""
+    return Undefined(reason)
 
 # --------------------------------------------------------------------------------------------
 # Helpers (pure functions of arrays)
@@ -62,19 +88,29 @@ def engage_time_s(df: pd.DataFrame) -> float:
     return float(e["t_s"].iloc[0])
 
 
-def settle_time_s(t_s: np.ndarray, err: np.ndarray, threshold: float) -> float:
+def settle_time_s(t_s: np.ndarray, err: np.ndarray, threshold: float,
+                  min_inside_s: float = 0.0) -> float:
     """Time from ``t_s[0]`` until ``|err|`` stays below ``threshold`` to the end, s.
 
     It is the time of the first sample after the last one with ``|err| >= threshold``
-    (0 if none is, NaN if the last sample is not below: it never settled).
+    (0 if none is). It is undefined (NaN, with the reason: :func:`undefined`) when the last
+    sample is not below (it never settled) or when the run is inside the band for less than
+    ``min_inside_s`` before its last sample (it entered the band at the end and has not shown
+    that it stays: a limit cycle caught on its way through the band).
     """
     t_s = np.asarray(t_s, dtype=float)
     bad = ~(np.abs(np.asarray(err, dtype=float)) < threshold)   # NaN counts as not settled
-    if len(t_s) == 0 or bad[-1]:
+    if len(t_s) == 0:
         return math.nan
+    if bad[-1]:
+        return undefined(f"outside the {threshold:g} m band at the end of the run")
     if not bad.any():
         return 0.0
     last_bad = int(np.flatnonzero(bad)[-1])
+    inside = float(t_s[-1] - t_s[last_bad + 1])
+    if inside < min_inside_s:
+        return undefined(f"inside the {threshold:g} m band only for the last {inside:.1f} s "
+                         f"of the run (settle_min_s = {min_inside_s:g} s): not settled")
     return float(t_s[last_bad + 1] - t_s[0])
 
 
@@ -156,7 +192,10 @@ def _finite_min(a) -> float:
     return float(a.min()) if len(a) else math.nan
 
 
-def _since_engaged(e: pd.DataFrame, df: pd.DataFrame, col: str, threshold: float) -> float:
-    """Settle time of ``col`` counted from the engagement instant, s."""
+def _since_engaged(e: pd.DataFrame, df: pd.DataFrame, col: str, threshold: float,
+                   min_inside_s: float = 0.0) -> float:
+    """Settle time of ``col`` counted from the engagement instant, s (see
+    :func:`settle_time_s`; an undefined one keeps its reason)."""
     t = e["t_s"].to_numpy(dtype=float)
-    return settle_time_s(t, e[col].to_numpy(dtype=float), threshold) + (t[0] - engage_time_s(df))
+    v = settle_time_s(t, e[col].to_numpy(dtype=float), threshold, min_inside_s)
+    return v if math.isnan(v) else v + (t[0] - engage_time_s(df))

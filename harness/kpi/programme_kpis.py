@@ -38,7 +38,8 @@ def _max_chie(df, run, st):
 
 
 @kpi("converged", unit="", doc=f"1 if |ye| at the end of the run is below "
-     f"{CONVERGED_BAND_M:g} m, else 0", columns=("ye_m",))
+     f"{CONVERGED_BAND_M:g} m, else 0 (NaN: the run did not complete)", columns=("ye_m",),
+     steady=True)
 def _converged(df, run, st):
     e = _engaged_rows(df)
     if not len(e):
@@ -47,7 +48,7 @@ def _converged(df, run, st):
 
 
 @kpi("steady_ye_mean_abs_m", unit="m", doc="|mean ye| over the steady window (a standing "
-     "offset)", columns=("t_s", "ye_m"))
+     "offset)", columns=("t_s", "ye_m"), steady=True)
 def _steady_mean(df, run, st):
     if not len(_engaged_rows(df)):
         return _NAN1
@@ -56,7 +57,8 @@ def _steady_mean(df, run, st):
 
 
 @kpi("last_leg_ye_max_m", unit="m", doc=f"largest |ye| on the last leg from "
-     f"{STEADY_AFTER_LEG_S:g} s after its start", columns=("t_s", "ye_m", "leg"))
+     f"{STEADY_AFTER_LEG_S:g} s after its start", columns=("t_s", "ye_m", "leg"),
+     steady=True)
 def _last_leg(df, run, st):
     e = _engaged_rows(df)
     if not len(e):
@@ -148,7 +150,7 @@ def _gps_return_s(run: RunInfo) -> float:
 
 @kpi({**_3D, **_GPS_RETURN}, columns=("t_s", "leg", "ye_m", "ze_m", "chie_rad", "gammae_rad",
                                       "s1", "s2", "theta_ref_rad", "phi_ref_rad"),
-     when=is_vertical)
+     when=is_vertical, steady=("steady_pos_err_m", "steady_angle_err_deg", "steady_s_max"))
 def _manoeuvres_3d(df, run, st):
     out = {k: _NAN1 for k in (*_3D, *_GPS_RETURN)}
     e = _engaged_rows(df)

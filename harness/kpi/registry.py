@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .measures import _engaged
+from .measures import COMPLETED, SETTLE_MIN_S, Undefined, _engaged
 
 #: Columns read for every KPI when the log has them (engagement and its instant).
 ALWAYS_READ = ("t_s", "guidance_engaged", "lat_guidance_t_s")
@@ -34,10 +34,14 @@ class KpiSettings:
         Band of ``settle_time_10m_s``, m (10 m in the thesis's flights).
     steady_window_s : (start, end) or None
         Steady-state window in run time, s; None is the last third of the engaged run.
+    settle_min_s : float
+        A settle time needs the run inside its band for at least this long before the end, s
+        (:data:`harness.kpi.measures.SETTLE_MIN_S`).
     """
 
     settle_threshold_m: float = 10.0
     steady_window_s: tuple[float, float] | None = None
+    settle_min_s: float = SETTLE_MIN_S
 
 
 @dataclass(frozen=True)
@@ -54,11 +58,14 @@ class RunInfo:
     vertical : bool
         Whether the run had vertical guidance (a law on the longitudinal axis, or a finite
         ``s2`` in the log).
+    status : str
+        How the run ended (``completed``, ``terminated``, ``interrupted``, ``error``...).
     """
 
     scenario: Mapping[str, Any] = field(default_factory=dict)
     law_params: Mapping[str, Any] = field(default_factory=dict)
     vertical: bool = False
+    status: str = COMPLETED
 
 
 @dataclass(frozen=True)
@@ -79,6 +86,9 @@ class KpiSpec:
         ``when(run)``: whether it applies to the run (None: always).
     module : str
         Module that registered it.
+    steady : tuple of str
+        Names that measure the run's steady state or its end (steady window, settle time,
+        final error): NaN for a run that did not complete (a crash has no steady window).
     """
 
     names: tuple[str, ...]
@@ -88,16 +98,35 @@ class KpiSpec:
     columns: tuple[str, ...] | None
     when: Callable[[RunInfo], bool] | None
     module: str
+    steady: tuple[str, ...] = ()
 
     def compute(self, df: pd.DataFrame, run: RunInfo, settings: KpiSettings) -> dict[str, float]:
         """The KPI's values, one float per name (checked: a missing name is an error)."""
+        return self.compute_noted(df, run, settings)[0]
+
+    def compute_noted(self, df: pd.DataFrame, run: RunInfo, settings: KpiSettings
+                      ) -> tuple[dict[str, float], dict[str, str]]:
+        """(values, reasons): the values as :meth:`compute`, and why each undefined one is
+        (a value returned as :func:`harness.kpi.measures.undefined`, or a steady name of a
+        run that did not complete)."""
+        notes: dict[str, str] = {}
+        if run.status != COMPLETED and set(self.steady) == set(self.names):
+            why = f"run {run.status}: no steady state"
+            return {n: math.nan for n in self.names}, {n: why for n in self.names}
         got = self.fn(df, run, settings)
         if len(self.names) == 1 and not isinstance(got, Mapping):
             got = {self.names[0]: got}
         if not isinstance(got, Mapping) or set(got) != set(self.names):
             raise ValueError(f"KPI {'/'.join(self.names)} ({self.module}): expected values "
                              f"for {list(self.names)}, got {got!r}")
-        return {n: _as_float(got[n]) for n in self.names}
+        out = {n: _as_float(got[n]) for n in self.names}
+        for n in self.names:
+            if isinstance(got[n], Undefined):
+                notes[n] = got[n].reason
+            if n in self.steady and run.status != COMPLETED:
+                out[n] = math.nan
+                notes[n] = f"run {run.status}: no steady state"
+        return out, notes
 
 
 def _as_float(v: Any) -> float:
@@ -116,7 +145,8 @@ _ENTRY_POINTS_LOADED = False
 
 def kpi(name: str | Mapping[str, tuple[str, str]], *, unit: str = "", doc: str = "",
         columns: Sequence[str] | None = None,
-        when: Callable[[RunInfo], bool] | None = None):
+        when: Callable[[RunInfo], bool] | None = None,
+        steady: bool | Sequence[str] = False):
     """Decorator: register ``fn(df, run, settings)`` as the KPI ``name``.
 
     Parameters
@@ -131,6 +161,9 @@ def kpi(name: str | Mapping[str, tuple[str, str]], *, unit: str = "", doc: str =
     when : callable, optional
         ``when(run: RunInfo) -> bool``: the KPI applies to the run (else its names are left
         out of ``metrics.json``).
+    steady : bool or sequence of str
+        True (every name) or the names that measure the run's steady state or its end:
+        they are NaN when the run did not complete (terminated, interrupted, error).
 
     Registering a name twice raises ValueError, unless it is the same function of the same
     module registered again (a module imported twice).
@@ -148,11 +181,16 @@ def kpi(name: str | Mapping[str, tuple[str, str]], *, unit: str = "", doc: str =
         if not (isinstance(ud, tuple) and len(ud) == 2 and ud[1]):
             raise ValueError(f"kpi {n!r}: expected a unit and a one-line description")
 
+    st_names = tuple(outs) if steady is True else () if steady is False else tuple(steady)
+    if set(st_names) - set(outs):
+        raise ValueError(f"kpi: steady names {sorted(set(st_names) - set(outs))} are not "
+                         f"among {list(outs)}")
+
     def register(fn):
         spec = KpiSpec(tuple(outs), tuple(u for u, _ in outs.values()),
                        tuple(d for _, d in outs.values()), fn,
                        None if columns is None else tuple(columns), when,
-                       getattr(fn, "__module__", "?"))
+                       getattr(fn, "__module__", "?"), st_names)
         for n in spec.names:
             old = _REGISTRY.get(n)
             if old is not None and not (old.module == spec.module
@@ -294,7 +332,7 @@ def columns_needed(available: Sequence[str] | None = None) -> list[str] | None:
 
 
 def run_info(meta: Mapping[str, Any] | None, df: pd.DataFrame | None = None,
-             vertical: bool | None = None) -> RunInfo:
+             vertical: bool | None = None, status: str = COMPLETED) -> RunInfo:
     """:class:`RunInfo` from ``run.json`` (``meta``) and, for ``vertical=None``, the log."""
     meta = meta or {}
     sc = meta.get("scenario") or {}
@@ -305,13 +343,20 @@ def run_info(meta: Mapping[str, Any] | None, df: pd.DataFrame | None = None,
         e = _engaged(df) if df is not None else None
         vertical = (e is not None and "s2" in e.columns
                     and bool(np.isfinite(e["s2"].to_numpy(dtype=float)).any()))
-    return RunInfo(sc, dict(lp), bool(vertical))
+    return RunInfo(sc, dict(lp), bool(vertical), str(status))
+
+
+#: Key of ``metrics.json`` that says why each undefined KPI is undefined (a string
+#: ``"name: reason; ..."``, present only when some KPI has a reason).
+NOTES_KEY = "metrics_notes"
 
 
 def compute_metrics(df: pd.DataFrame, *, settle_threshold_m: float = 10.0,
                     steady_window_s: Sequence[float] | None = None,
                     vertical: bool | None = None,
-                    meta: Mapping[str, Any] | None = None) -> dict[str, float]:
+                    meta: Mapping[str, Any] | None = None,
+                    status: str = COMPLETED,
+                    settle_min_s: float | None = None) -> dict[str, Any]:
     """Every registered KPI of one run.
 
     Parameters
@@ -329,23 +374,41 @@ def compute_metrics(df: pd.DataFrame, *, settle_threshold_m: float = 10.0,
     meta : mapping, optional
         ``run.json`` of the run (the scenario as run, ``law_params``), for the KPIs that
         depend on the scenario.
+    status : str
+        How the run ended; a run that did not complete (terminated, interrupted, error) has
+        no steady window: its steady KPIs (:func:`kpi` ``steady``) are NaN.
+    settle_min_s : float, optional
+        Least time inside the band before the end for a settle time, s; None: the
+        scenario's ``metrics.settle_min_s`` in ``meta``, else
+        :data:`harness.kpi.measures.SETTLE_MIN_S`.
 
     Returns
     -------
     dict
-        name -> float, in registration order (see :func:`describe`).
+        name -> float, in registration order (see :func:`describe`), and
+        :data:`NOTES_KEY` (a string) when some value is undefined for a stated reason.
     """
+    if settle_min_s is None:
+        sc_metrics = ((meta or {}).get("scenario") or {}).get("metrics") or {}
+        settle_min_s = float(sc_metrics.get("settle_min_s", SETTLE_MIN_S))
     st = KpiSettings(float(settle_threshold_m),
-                     None if steady_window_s is None else tuple(steady_window_s))
-    run = run_info(meta, df, vertical)
-    out: dict[str, float] = {}
+                     None if steady_window_s is None else tuple(steady_window_s),
+                     float(settle_min_s))
+    run = run_info(meta, df, vertical, status)
+    out: dict[str, Any] = {}
+    notes: dict[str, str] = {}
     for spec in all_kpis():
         if spec.when is not None and not spec.when(run):
             continue
         if spec.columns is not None and any(c not in df.columns for c in spec.columns):
             out.update({n: math.nan for n in spec.names})
+            notes.update({n: "a column it reads is not in the log" for n in spec.names})
             continue
-        out.update(spec.compute(df, run, st))
+        vals, why = spec.compute_noted(df, run, st)
+        out.update(vals)
+        notes.update(why)
+    if notes:
+        out[NOTES_KEY] = "; ".join(f"{n}: {r}" for n, r in notes.items())
     return out
 
 

@@ -29,10 +29,12 @@ def _settle_threshold(df, run, st):
 
 
 @kpi("settle_time_10m_s", unit="s", doc="time after engagement until |ye| stays inside "
-     "the settle band to the end (NaN: never settled)", columns=("t_s", "ye_m"))
+     "the settle band to the end, inside it for at least the scenario's metrics.settle_min_s "
+     "(NaN: never settled, with the reason)", columns=("t_s", "ye_m"), steady=True)
 def _settle_time(df, run, st):
     e = _engaged(df)
-    return _since_engaged(e, df, "ye_m", st.settle_threshold_m) if len(e) else _NAN1
+    return (_since_engaged(e, df, "ye_m", st.settle_threshold_m, st.settle_min_s) if len(e)
+            else _NAN1)
 
 
 @kpi({"max_abs_phi_ref_deg": ("deg", "largest |phi_ref| after engagement"),
@@ -57,7 +59,7 @@ def _overshoot(df, run, st):
 
 @kpi({"steady_ye_rms_m": ("m", "rms ye over the steady window"),
       "steady_ye_max_m": ("m", "largest |ye| over the steady window")},
-     columns=("t_s", "ye_m"))
+     columns=("t_s", "ye_m"), steady=True)
 def _steady_ye(df, run, st):
     if not len(_engaged(df)):
         return {"steady_ye_rms_m": _NAN1, "steady_ye_max_m": _NAN1}
@@ -73,10 +75,12 @@ def _max_s1(df, run, st):
 
 
 @kpi("settle_time_ze_s", unit="s", doc="time after engagement until |ze| stays inside the "
-     "settle band to the end", columns=("t_s", "ze_m"), when=is_vertical)
+     "settle band to the end (for at least metrics.settle_min_s)", columns=("t_s", "ze_m"),
+     when=is_vertical, steady=True)
 def _settle_ze(df, run, st):
     e = _engaged(df)
-    return _since_engaged(e, df, "ze_m", st.settle_threshold_m) if len(e) else _NAN1
+    return (_since_engaged(e, df, "ze_m", st.settle_threshold_m, st.settle_min_s) if len(e)
+            else _NAN1)
 
 
 @kpi("max_abs_ze_m", unit="m", doc="largest |ze| after engagement", columns=("ze_m",),
@@ -94,7 +98,7 @@ def _overshoot_ze(df, run, st):
 
 @kpi({"steady_ze_rms_m": ("m", "rms ze over the steady window"),
       "steady_ze_max_m": ("m", "largest |ze| over the steady window")},
-     columns=("t_s", "ze_m"), when=is_vertical)
+     columns=("t_s", "ze_m"), when=is_vertical, steady=True)
 def _steady_ze(df, run, st):
     if not len(_engaged(df)):
         return {"steady_ze_rms_m": _NAN1, "steady_ze_max_m": _NAN1}

@@ -255,7 +255,7 @@ class Runner:
                     self.out_dir / logs.TELEMETRY_FILE,
                     settle_threshold_m=sc.metrics.settle_threshold_m,
                     steady_window_s=sc.metrics.steady_window_s,
-                    vertical=self.lon_law or None, meta=info)
+                    vertical=self.lon_law or None, meta=info, status=status)
             metrics["status"] = status
             try:
                 logs.write_json(self.out_dir / logs.METRICS_FILE, metrics)

@@ -13,6 +13,13 @@ linked. ``DIR`` receives ``report.md``, ``report.html``, ``summary.json``, ``fig
 small copy of each run's figure set) and ``runs/<label>/`` (each run's directory).
 ``--publish`` copies the report and its figures (not the telemetry) to another folder, e.g.
 ``docs/thesis-report``.
+
+Nothing of the user's is deleted. Each report writes a manifest (:data:`MANIFEST`: every file
+and run folder it wrote). ``--out`` or ``--publish`` into a folder that holds an earlier
+report replaces that report: the files its manifest lists are removed first (so old and new
+never mix), nothing else in the folder is touched. A non-empty folder that is not an earlier
+report is refused (one line, exit 2) and left as it was. A report written before manifests
+existed is recognised by its ``summary.json`` and its files are the ones it names.
 """
 from __future__ import annotations
 
@@ -30,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from harness.thesis import pins as tp
 from harness.thesis import targets as tt
 from harness.thesis.programme import programme, run_programme
 
@@ -38,6 +46,23 @@ REPORT_FIGURES = ("ground_track.png", "errors.png", "phase_portrait.png", "roll.
                   "vertical.png")
 #: Figures kept per run when the report is published (keeps the committed set small).
 PUBLISH_FIGURES = ("ground_track.png", "errors.png", "vertical.png")
+#: The manifest a report writes into its folder: what it wrote, so that only that is replaced.
+MANIFEST = ".thesis-report-manifest.json"
+#: Files of a report at the top of its folder.
+REPORT_FILES = ("report.md", "report.html", "summary.json")
+
+
+class ReportFolderError(ValueError):
+    """A folder the report must not write into (not empty and not an earlier report)."""
+
+
+def _pins_sentence() -> str:
+    try:
+        doc = tp.pins_document()
+    except (OSError, ValueError):
+        return f" No pins file: regenerate it with `{tp.REGENERATE}`."
+    return (f" Pins: commit `{doc.get('commit', '?')}`, {doc.get('rule', '')}; regenerate "
+            f"with `{tp.REGENERATE}`.")
 
 
 # --------------------------------------------------------------------------------------------
@@ -56,6 +81,7 @@ class Row:
     reference: str
     verdict: str
     reason: str
+    pinned: str = "-"
 
 
 def _fmt(v: Any, unit: str = "") -> str:
@@ -85,8 +111,37 @@ def _tol_text(t: tt.Target) -> str:
     return f"{sym}{_fmt(float(t.tolerance), _unit(t))}"
 
 
-def compare(records: Sequence[Mapping[str, Any]]) -> dict[str, list[Row]]:
-    """The comparison rows of every run that has targets, by run label."""
+def pinned_verdict(t: tt.Target, ours: float, verdict: str,
+                   pins: Mapping[tuple[str, str], tp.Pin]) -> tuple[str, str]:
+    """(verdict, pinned band text): a known difference also holds our own pinned band.
+
+    A ``differs`` verdict becomes ``FAIL`` when our value leaves the band of
+    :mod:`harness.thesis.pins` (a regression, or an improvement that the pins have not been
+    regenerated for), or when the difference has no pin at all.
+    """
+    if t.reproduced or t.kind != "compare":
+        return verdict, "-"
+    pin = pins.get((t.scenario, t.metric))
+    if pin is None:
+        return (f"FAIL (a known difference without a pinned band; regenerate the pins: "
+                f"{tp.REGENERATE})" if verdict.startswith("differs") else verdict), "none"
+    v = tp.compared_value(t, ours)
+    if verdict.startswith("differs") and not pin.holds(v):
+        side = ("above" if v > pin.high else "below") if math.isfinite(v) else "undefined, not in"
+        return (f"FAIL (a known difference, but ours is {side} our pinned band "
+                f"{pin.text()} of seeds {min(pin.values)}-{max(pin.values)}; if the change is "
+                f"meant, regenerate the pins: {tp.REGENERATE})"), pin.text()
+    return verdict, pin.text()
+
+
+def compare(records: Sequence[Mapping[str, Any]],
+            pins: Mapping[tuple[str, str], tp.Pin] | None = None) -> dict[str, list[Row]]:
+    """The comparison rows of every run that has targets, by run label.
+
+    ``pins`` (default: ``harness/thesis/pins.json``) are our own values of the known
+    differences with their bands (:func:`pinned_verdict`).
+    """
+    pins = tp.load_pins() if pins is None else pins
     rows: dict[str, list[Row]] = {}
     for rec in records:
         targets = tt.targets_for(rec["scenario"]) if rec["label"] == rec["scenario"] else ()
@@ -100,9 +155,11 @@ def compare(records: Sequence[Mapping[str, Any]]) -> dict[str, list[Row]]:
             u = _unit(t)
             ref = ("-" if t.reproduced or t.reference_value is None
                    else _fmt(float(t.reference_value), u))
+            verdict, band = pinned_verdict(t, ours, t.verdict(ours), pins)
             rr.append(Row(t.metric + (" (|.|)" if t.use_abs else ""), t.source,
                           _fmt(t.thesis_value, u), _fmt(ours, u), _tol_text(t), ref,
-                          t.verdict(ours), t.reason))
+                          verdict, t.reason, band if band in ("-", "none") else
+                          f"{band} {u}".strip()))
         rows[rec["label"]] = rr
     return rows
 
@@ -203,8 +260,8 @@ def _html_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     return f"<table><thead><tr>{h}</tr></thead><tbody>\n{body}</tbody></table>"
 
 
-_ROW_HEADER = ("quantity", "thesis", "ours", "tolerance", "independent value", "verdict",
-               "source", "why this tolerance")
+_ROW_HEADER = ("quantity", "thesis", "ours", "tolerance", "independent value",
+               "our pinned band", "verdict", "source", "why this tolerance")
 
 
 def write_report(records: Sequence[Mapping[str, Any]], out_dir: str | Path,
@@ -250,8 +307,10 @@ def write_report(records: Sequence[Mapping[str, Any]], out_dir: str | Path,
              + ". Numbers, tolerances and the causes of known differences are stated once, in "
              "`harness/thesis/targets.py`; a verdict is `pass` (within tolerance of the "
              "thesis), `differs: <cause>` (a known difference: checked against the "
-             "independent value when there is one), `reported` (the thesis's number belongs "
-             "to something our scenario cannot share) or `FAIL`.")
+             "independent value when there is one, and always against our own value pinned "
+             "from seeds 1-5 in `harness/thesis/pins.json`, so that getting worse fails), "
+             "`reported` (the thesis's number belongs to something our scenario cannot share) "
+             "or `FAIL`." + _pins_sentence())
     both(intro + "\n", f"<p>{html.escape(intro)}</p>")
     tot = (f"Totals: {totals['pass']} pass, {totals['differs']} differ with a known cause, "
            f"{totals['FAIL']} FAIL, {totals['reported']} reported.")
@@ -279,8 +338,8 @@ def write_report(records: Sequence[Mapping[str, Any]], out_dir: str | Path,
         if rec["label"] != rec["scenario"]:
             desc = (f"Variant of `{rec['scenario']}` with {rec['overrides']}: "
                     f"{rec.get('note', '')}")
-        table_rows = [(r.quantity, r.thesis, r.ours, r.tolerance, r.reference, r.verdict,
-                       r.source, r.reason) for r in rows[lbl]]
+        table_rows = [(r.quantity, r.thesis, r.ours, r.tolerance, r.reference, r.pinned,
+                       r.verdict, r.source, r.reason) for r in rows[lbl]]
         m = f"## {head}\n\n{desc}\n\n" + _md_table(_ROW_HEADER, table_rows) + "\n"
         h = (f"<h2 id=\"{html.escape(lbl)}\">{html.escape(head)}</h2><p>{html.escape(desc)}</p>"
              + _html_table(_ROW_HEADER, table_rows))
@@ -316,16 +375,127 @@ def _json_default(v):
     return str(v)
 
 
+# --------------------------------------------------------------------------------------------
+# The report's folder: what it wrote (manifest), and only that replaced
+# --------------------------------------------------------------------------------------------
+
+def earlier_report_entries(folder: str | Path) -> list[str] | None:
+    """Paths (relative, POSIX) an earlier report wrote into ``folder``; None if the folder
+    holds no earlier report. From its :data:`MANIFEST`; a report older than manifests is
+    recognised by its ``summary.json`` (commit, totals, runs) and its files are the ones it
+    names (report files, ``figures/<label>__*``, ``runs/<label>``)."""
+    d = Path(folder)
+    man = d / MANIFEST
+    if man.is_file():
+        try:
+            doc = json.loads(man.read_text())
+            entries = [str(e) for e in doc["entries"]]
+        except (OSError, ValueError, KeyError, TypeError):
+            return None
+        return entries + [MANIFEST]
+    try:
+        summary = json.loads((d / "summary.json").read_text())
+        labels = [str(r["label"]) for r in summary["runs"]]
+        if not {"commit", "totals"} <= set(summary):
+            return None
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    out = [f for f in REPORT_FILES if (d / f).is_file()]
+    figs = d / "figures"
+    if figs.is_dir():
+        out += [f"figures/{p.name}" for p in sorted(figs.iterdir())
+                if p.is_file() and p.name.split("__")[0] in labels]
+    out += [f"runs/{lbl}" for lbl in labels if (d / "runs" / lbl).is_dir()]
+    return out
+
+
+def _inside(folder: Path, rel: str) -> Path | None:
+    """``folder / rel`` if it stays inside ``folder`` (a manifest is data, not trusted)."""
+    p = Path(rel)
+    if p.is_absolute() or ".." in p.parts or not p.parts:
+        return None
+    return folder / p
+
+
+def check_report_folder(folder: str | Path, option: str) -> list[str]:
+    """What writing a report into ``folder`` will replace; raises :class:`ReportFolderError`
+    for a non-empty folder that is not an earlier report (nothing is touched)."""
+    d = Path(folder)
+    if d.exists() and not d.is_dir():
+        raise ReportFolderError(f"{option} {d}: is a file, not a folder")
+    if not d.exists() or not any(d.iterdir()):
+        return []
+    entries = earlier_report_entries(d)
+    if entries is None:
+        raise ReportFolderError(
+            f"{option} {d}: the folder is not empty and holds no earlier report (no {MANIFEST} "
+            "or summary.json); nothing was written or deleted -- give an empty or new folder")
+    return entries
+
+
+def clear_earlier_report(folder: str | Path, entries: Sequence[str]) -> int:
+    """Remove what an earlier report wrote (``entries``) from ``folder``; returns how many.
+
+    Only the listed files (and ``runs/<label>`` run folders) go; ``figures/`` and ``runs/``
+    themselves only if nothing else is left in them. Everything else stays.
+    """
+    d = Path(folder)
+    n = 0
+    for rel in entries:
+        p = _inside(d, rel)
+        if p is None:
+            continue
+        if p.is_symlink() or p.is_file():
+            p.unlink()
+            n += 1
+        elif p.is_dir() and len(Path(rel).parts) == 2 and Path(rel).parts[0] == "runs":
+            shutil.rmtree(p)
+            n += 1
+    for sub in ("figures", "runs"):
+        s = d / sub
+        if s.is_dir() and not s.is_symlink() and not any(s.iterdir()):
+            s.rmdir()
+    return n
+
+
+def write_manifest(folder: str | Path, records: Sequence[Mapping[str, Any]],
+                   with_runs: bool) -> Path:
+    """Write :data:`MANIFEST`: the report files, its figures and (``with_runs``) run folders."""
+    d = Path(folder)
+    labels = [str(r["label"]) for r in records]
+    entries = [f for f in REPORT_FILES if (d / f).is_file()]
+    figs = d / "figures"
+    if figs.is_dir():
+        entries += [f"figures/{p.name}" for p in sorted(figs.iterdir())
+                    if p.is_file() and p.name.split("__")[0] in labels]
+    if with_runs:
+        entries += [f"runs/{lbl}" for lbl in labels if (d / "runs" / lbl).is_dir()]
+    from harness.sim.logs import git_commit
+    doc = {"written_by": "thesis-report", "commit": git_commit(),
+           "note": "thesis-report replaces only these entries when it writes here again",
+           "entries": entries}
+    path = d / MANIFEST
+    path.write_text(json.dumps(doc, indent=1) + "\n")
+    return path
+
+
 def publish(out_dir: str | Path, dest: str | Path,
-            figures: Sequence[str] = PUBLISH_FIGURES) -> None:
-    """Copy report.md/html and a small figure set of ``out_dir`` to ``dest`` (no telemetry)."""
+            figures: Sequence[str] = PUBLISH_FIGURES) -> int:
+    """Copy report.md/html and a small figure set of ``out_dir`` to ``dest`` (no telemetry).
+
+    An earlier report in ``dest`` is replaced (only what its manifest lists); a non-empty
+    ``dest`` that is not an earlier report raises :class:`ReportFolderError`, untouched.
+    Returns how many entries of the earlier report were replaced.
+    """
     src, dst = Path(out_dir), Path(dest)
     summary = json.loads((src / "summary.json").read_text())
-    if dst.exists():
-        shutil.rmtree(dst)
-    dst.mkdir(parents=True)
+    entries = check_report_folder(dst, "--publish")
+    n = clear_earlier_report(dst, entries)
+    dst.mkdir(parents=True, exist_ok=True)
     records = summary["runs"]
     write_report(records, dst, figures=figures, wall_time_s=summary.get("wall_time_s") or math.nan)
+    write_manifest(dst, records, with_runs=False)
+    return n
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -361,6 +531,17 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"thesis-report: error: {exc}", file=sys.stderr)
         return 2
+    try:        # both folders checked before anything flies or is deleted
+        out_entries = check_report_folder(a.out, "--out")
+        if a.publish:
+            check_report_folder(a.publish, "--publish")
+    except ReportFolderError as exc:
+        print(f"thesis-report: error: {exc}", file=sys.stderr)
+        return 2
+    if out_entries:
+        n = clear_earlier_report(a.out, out_entries)
+        print(f"replacing the earlier report in {a.out} ({n} entries it wrote; nothing else "
+              "touched)", flush=True)
     t0 = time.perf_counter()
 
     def progress(done, total, rec):
@@ -369,8 +550,13 @@ def main(argv: list[str] | None = None) -> int:
     records = run_programme(runs, a.out, a.workers, progress=progress,
                             run_timeout_s=a.run_timeout, kpi_modules=a.kpi_module)
     md, htm = write_report(records, a.out, wall_time_s=time.perf_counter() - t0)
+    write_manifest(a.out, records, with_runs=True)
     if a.publish:
-        publish(a.out, a.publish)
+        try:
+            publish(a.out, a.publish)
+        except ReportFolderError as exc:     # the folder changed while the runs flew
+            print(f"thesis-report: error: {exc}", file=sys.stderr)
+            return 2
     print(f"report    {md}\n          {htm}")
     fails = sum(_count(r)["FAIL"] for r in compare(records).values())
     fails += _count(compare_orderings(records))["FAIL"]

@@ -339,10 +339,15 @@ PROGRAMME_TARGETS: tuple[Target, ...] = (
            "(section 6.4.1), from 20 s after the last leg change", comparison="le", unit="m"),
     # ---- section 6.4.2: circles (steady band = max |ye| over the scenario's steady window)
     Target("circle_800m_6_34", "steady_ye_mean_abs_m", 55.0, "section 6.4.2, Fig. 6.26",
-           max(_EQ800[35] - _EQ800[30], _EQ800[40] - _EQ800[35]),
-           "the equilibrium moves with Vg; the 5 m/s wind sweeps Vg over 30-40 m/s, so the "
-           f"band is that of the equilibrium over 30-40 m/s ({_EQ800[30]:.0f}-"
-           f"{_EQ800[40]:.0f} m)", reproduced=False, reference_value=_EQ800[35],
+           _EQ800[35] - _EQ800[30],
+           "the equilibrium moves with Vg; the 5 m/s wind sweeps Vg over 30-40 m/s "
+           f"({_EQ800[30]:.0f}-{_EQ800[40]:.0f} m). The tolerance is the smaller side, "
+           f"35 -> 30 m/s ({_EQ800[35] - _EQ800[30]:.0f} m): the larger one "
+           f"({_EQ800[40] - _EQ800[35]:.0f} m) exceeds the value itself and would pass a run "
+           "sitting on the circle. The band keeps the lap mean of the convex equilibrium, at "
+           f"most ({_EQ800[30]:.0f} + {_EQ800[40]:.0f}) / 2 = "
+           f"{(_EQ800[30] + _EQ800[40]) / 2:.0f} m", reproduced=False,
+           reference_value=_EQ800[35],
            difference="(6.34) on a circle balances the missing feed-forward with k sat(s1) "
            "only at a standing offset (thesis-map); the independent value is that "
            f"equilibrium in still air at 35 m/s ({_EQ800[35]:.0f} m); the thesis's 55 m is "

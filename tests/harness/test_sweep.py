@@ -191,7 +191,18 @@ def test_gate_evaluation_bounds_nan_status_and_selection():
     fails = {(f.gate, f.run_id) for f in sw.evaluate_gates(rows, gates)}
     assert fails == {("settle", "slow"), ("settle", "never"),     # NaN = never settled: fails
                      ("band", "other"), ("band", "nometric"),     # missing metric fails
-                     ("done", "term")}                            # "shown" is excepted
+                     ("done", "term"),                            # "shown" is excepted
+                     # a run that did not complete fails every bounded gate, whatever its
+                     # metric says (a crash is not a steady band) ...
+                     ("settle", "term"), ("band", "term"), ("settle", "shown"),
+                     ("band", "shown")}
+    # ... unless the gate says that status is accepted
+    lenient = sw.Gate("band", "ye_at_max_phi_ref_m", "r", min=40.0, max=70.0, use_abs=True,
+                      allow_status=("completed", "terminated"))
+    assert {f.run_id for f in sw.evaluate_gates(rows, [lenient])} == {"other", "nometric"}
+    f = next(f for f in sw.evaluate_gates(rows, gates) if f.run_id == "term"
+             and f.gate == "settle")
+    assert "settle_time_10m_s = 'run terminated'" in f.text()
     f = next(f for f in sw.evaluate_gates(rows, gates) if f.run_id == "slow")
     assert "run slow" in f.text() and "settle_time_10m_s = 10.01" in f.text()
     assert "settle_time_10m_s <= 10" in f.text()
@@ -265,6 +276,7 @@ name = "small"
 scenarios = ["straight_108m"]
 [defaults]
 "sim.duration_s" = 14.0
+"metrics.settle_min_s" = 5.0     # a 14 s run: settled at ~6.5 s, then inside for >= 5 s
 [[grids]]
 name = "worse"
 scenarios = ["straight_108m"]

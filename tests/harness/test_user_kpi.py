@@ -45,7 +45,8 @@ def user_kpi_module(tmp_path, monkeypatch):
 def test_user_kpi_gated_in_a_two_worker_sweep(user_kpi_module, tmp_path):
     assert "time_outside_band_s" not in kpi.names()      # not built in
     raw = {"name": "band", "kpi_modules": [user_kpi_module], "scenarios": ["straight_108m"],
-           "defaults": {"sim.duration_s": 14.0},
+           # a 14 s run: settled at ~7 s, then inside the band for >= 5 s
+           "defaults": {"sim.duration_s": 14.0, "metrics.settle_min_s": 5.0},
            "grids": [{"name": "seed", "scenarios": ["straight_108m"],
                       "params": {"sim.seed": [2]}}],
            "gates": [

@@ -1,0 +1,234 @@
+"""Our own value of every known difference with the thesis, pinned with a band.
+
+A target listed as a difference (``reproduced=False``) has a cause in words; most have no
+independent value, so on their own they could only fail by moving *towards* the thesis. As
+python-control's margin tests pin python-control's own value where MATLAB differs, every such
+target also pins *our* value here: seeds 1-5 of its scenario (default sensors, the scenario
+as its file says, only ``sim.seed`` changed) are flown and the band below is stored in
+``harness/thesis/pins.json`` with the seeds' values and the commit they were flown on.
+Leaving the band is a ``FAIL`` in ``thesis-report`` (:func:`harness.thesis.report.compare`)
+and in the CI sweep (``max_from_pin`` / ``min_from_pin`` gates of ``scenarios/sweeps/ci.toml``).
+
+Band rule (:func:`band`): the seeds' ``[min, max]`` widened on each side by a margin
+``m = max(max - min, floor)``. Five draws of a normal spread have an expected range of
+2.33 sigma, so ``[min - range, max + range]`` is about mean +/- 3.5 sigma: another seed lands
+outside it with a probability well under 1 %, so leaving it is a change of the code, not of
+the seed. The floor (:data:`FLOORS`, by unit) keeps a band open where the seeds happen to
+agree (a metric the sensor noise barely moves); it is the resolution the metric has anyway
+(:func:`floor_for`).
+
+Regenerate (every pinned number moves when the inner loops, the airframe or a law change)::
+
+    python -m harness.thesis.pins            # flies 5 seeds of each pinned scenario, writes
+                                             # harness/thesis/pins.json
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import sys
+import tempfile
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from harness.thesis import targets as tt
+
+#: The file of pins, beside this module.
+PINS_FILE = Path(__file__).with_name("pins.json")
+#: The command that writes :data:`PINS_FILE` (named by every failure that asks for it).
+REGENERATE = "python -m harness.thesis.pins"
+#: Seeds flown for each pinned scenario.
+PIN_SEEDS = (1, 2, 3, 4, 5)
+#: Widening of the seeds' [min, max] on each side, in units of their range.
+RANGE_MARGIN = 1.0
+#: Relative floor of the margin: 5 % of |mean| (the margin never falls below it).
+REL_FLOOR = 0.05
+#: Absolute floor of the margin by unit, with its reason.
+FLOORS: dict[str, tuple[float, str]] = {
+    "m": (2.0, "about the GPS noise (1.7 m 1-sigma): a distance is not resolved below it"),
+    "deg": (0.5, "half a degree: the rounding of the thesis's angles and about the AHRS "
+                 "noise of a course or roll"),
+    "s": (0.5, "two steps of the 4 Hz lateral guidance: an event time is not resolved "
+               "below it"),
+    "": (0.005, "half the thesis's own 0.01 sliding-variable bound (Fig. 7.11)"),
+}
+RULE = (f"band = [min - m, max + m] of seeds {PIN_SEEDS[0]}-{PIN_SEEDS[-1]}, "
+        f"m = max({RANGE_MARGIN:g} x (max - min), {REL_FLOOR:.0%} of |mean|, unit floor); "
+        "about mean +/- 3.5 sigma of the seed spread")
+
+
+def pinned_targets() -> tuple[tt.Target, ...]:
+    """Every known difference with a verdict (``reproduced=False``, ``kind="compare"``)."""
+    return tuple(t for t in tt.ALL_TARGETS if not t.reproduced and t.kind == "compare")
+
+
+def _unit(t: tt.Target) -> str:
+    if t.unit:
+        return t.unit
+    for suffix, unit in (("_m_s", "m/s"), ("_deg", "deg"), ("_s", "s"), ("_m", "m")):
+        if t.metric.endswith(suffix):
+            return unit
+    return ""
+
+
+def floor_for(t: tt.Target) -> float:
+    """Absolute floor of a target's margin (:data:`FLOORS`; 0.5 of the unit otherwise)."""
+    return FLOORS.get(_unit(t), (0.5, ""))[0]
+
+
+def compared_value(t: tt.Target, v: Any) -> float:
+    """The value a target's verdict looks at (|v| for a ``use_abs`` target), NaN if none."""
+    x = math.nan if v is None else float(v)
+    return abs(x) if t.use_abs else x
+
+
+def band(values: Sequence[float], floor: float) -> tuple[float, float, float]:
+    """(low, high, margin) of the pin rule (module docstring) for the seeds' values."""
+    lo, hi = min(values), max(values)
+    mean = sum(values) / len(values)
+    m = max(RANGE_MARGIN * (hi - lo), REL_FLOOR * abs(mean), floor)
+    return lo - m, hi + m, m
+
+
+@dataclass(frozen=True)
+class Pin:
+    """Our pinned value of one known difference.
+
+    Attributes
+    ----------
+    scenario, metric : str
+    values : mapping of int to float
+        The compared value of each seed.
+    low, high : float
+        The band (inclusive), the metric's unit.
+    margin : float
+        The widening of [min, max] on each side.
+    """
+
+    scenario: str
+    metric: str
+    values: Mapping[int, float]
+    low: float
+    high: float
+    margin: float
+
+    def holds(self, ours: float) -> bool:
+        """Whether ``ours`` (the compared value) is inside the band."""
+        return math.isfinite(ours) and self.low <= ours <= self.high
+
+    def text(self) -> str:
+        return f"[{_g(self.low)}, {_g(self.high)}]"
+
+
+def _g(v: float) -> str:
+    return f"{v:.3g}" if abs(v) < 1 else f"{v:.1f}" if abs(v) < 1000 else f"{v:.0f}"
+
+
+def scenario_digest(name: str) -> str:
+    """sha256 of a scenario file (a pinned scenario edited since the pins were flown)."""
+    from harness.config.scenario import SCENARIO_DIR
+    return hashlib.sha256((SCENARIO_DIR / f"{name}.toml").read_bytes()).hexdigest()
+
+
+def load_pins(path: str | Path = PINS_FILE) -> dict[tuple[str, str], Pin]:
+    """The pins of ``pins.json`` by (scenario, metric); {} when there is no file."""
+    p = Path(path)
+    if not p.is_file():
+        return {}
+    raw = json.loads(p.read_text())
+    return {(d["scenario"], d["metric"]): Pin(d["scenario"], d["metric"],
+                                              {int(k): float(v) for k, v in d["values"].items()},
+                                              float(d["low"]), float(d["high"]),
+                                              float(d["margin"]))
+            for d in raw["pins"]}
+
+
+def pins_document(path: str | Path = PINS_FILE) -> dict[str, Any]:
+    """The whole ``pins.json`` (commit, rule, scenario digests, pins)."""
+    return json.loads(Path(path).read_text())
+
+
+def fly_seeds(scenarios: Sequence[str], out_dir: str | Path, workers: int | None = None,
+              seeds: Sequence[int] = PIN_SEEDS, progress=None) -> dict[str, dict[int, dict]]:
+    """Fly every scenario at every seed; the metrics by scenario then seed."""
+    from harness.thesis.programme import ProgrammeRun, run_programme
+    runs = [ProgrammeRun(f"{sc}__seed{s}", sc, {"sim.seed": s}) for sc in scenarios
+            for s in seeds]
+    recs = run_programme(runs, out_dir, workers, plots=False, progress=progress)
+    out: dict[str, dict[int, dict]] = {}
+    for run, rec in zip(runs, recs):
+        if rec["status"] != "completed":
+            raise RuntimeError(f"pins: {run.label} ended {rec['status']} ({rec['reason']}); "
+                               "a pin needs completed runs")
+        out.setdefault(run.scenario, {})[int(run.overrides["sim.seed"])] = rec["metrics"]
+    return out
+
+
+def make_pins(metrics: Mapping[str, Mapping[int, Mapping[str, Any]]]) -> list[dict[str, Any]]:
+    """The pins of every pinned target from the seeds' metrics (raises on a missing value)."""
+    pins = []
+    for t in pinned_targets():
+        vals = {s: compared_value(t, m.get(t.metric)) for s, m in metrics[t.scenario].items()}
+        bad = [s for s, v in vals.items() if not math.isfinite(v)]
+        if bad:
+            raise RuntimeError(f"pins: {t.scenario} {t.metric} is undefined for seeds {bad}")
+        lo, hi, m = band(list(vals.values()), floor_for(t))
+        pins.append({"scenario": t.scenario, "metric": t.metric, "unit": _unit(t),
+                     "values": {str(s): v for s, v in sorted(vals.items())},
+                     "mean": sum(vals.values()) / len(vals), "spread": max(vals.values())
+                     - min(vals.values()), "low": lo, "high": hi, "margin": m,
+                     "floor": floor_for(t)})
+    return pins
+
+
+def write_pins(path: str | Path = PINS_FILE, workers: int | None = None,
+               out_dir: str | Path | None = None, progress=None) -> dict[str, Any]:
+    """Fly the seeds and write ``pins.json``; returns the document."""
+    from harness.sim.logs import code_state, git_commit
+    scen = sorted({t.scenario for t in pinned_targets()})
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="pins-") as tmp:
+        metrics = fly_seeds(scen, out_dir or tmp, workers, progress=progress)
+    state = code_state()
+    doc = {"generated_by": REGENERATE, "commit": git_commit(),
+           "code_dirty": bool(state.get("code_dirty", False)),
+           "seeds": list(PIN_SEEDS), "rule": RULE,
+           "floors": {u: {"value": v, "reason": r} for u, (v, r) in FLOORS.items()},
+           "wall_time_s": round(time.perf_counter() - t0, 1),
+           "scenario_sha256": {s: scenario_digest(s) for s in scen},
+           "pins": make_pins(metrics)}
+    Path(path).write_text(json.dumps(doc, indent=1) + "\n")
+    return doc
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m harness.thesis.pins``: fly seeds 1-5 of each pinned scenario, write pins."""
+    p = argparse.ArgumentParser(prog="python -m harness.thesis.pins", description=(
+        "Fly seeds 1-5 of every scenario with a known difference from the thesis and write "
+        "our values and their bands to harness/thesis/pins.json."))
+    p.add_argument("--out", metavar="FILE", default=str(PINS_FILE),
+                   help="pins file (default harness/thesis/pins.json)")
+    p.add_argument("--workers", type=int, default=None, metavar="N")
+    p.add_argument("--keep-runs", metavar="DIR", default=None,
+                   help="keep the seeds' runs in DIR (default: a temporary folder)")
+    a = p.parse_args(argv)
+
+    def progress(done, total, rec):
+        print(f"[{done:>2}/{total}] {rec['label']:<34} {rec['status']:<10} "
+              f"{rec['wall_time_s']:6.1f} s", flush=True)
+    doc = write_pins(a.out, a.workers, a.keep_runs, progress)
+    for d in doc["pins"]:
+        vals = ", ".join(_g(v) for v in d["values"].values())
+        print(f"{d['scenario']:<22} {d['metric']:<22} seeds [{vals}] -> "
+              f"[{_g(d['low'])}, {_g(d['high'])}] {d['unit']}")
+    print(f"pins      {a.out} (commit {doc['commit']}, {doc['wall_time_s']:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
