@@ -23,6 +23,14 @@ from harness.jsbsim.linear_model import (INPUT_NAMES, SERVO_DELAY_S, SERVO_DEN, 
                                          STATE_NAMES, LinearModel, linearise)
 
 
+#: The rudder doublet the yaw channel is checked with: start 1 s, 0.15 s each side, 10° (5° and
+#: 2° fly less damped than the linear model: the servo's ±0.1° dead zone), and its fit window:
+#: 150 samples of 0.02 s from 1.35 s.
+DOUBLET = (1.0, 0.15, 10.0 * math.pi / 180.0)
+DOUBLET_FIT_FROM_S = 1.35
+DOUBLET_FIT_SAMPLES = 150
+
+
 def plant_response(model: LinearModel, omega: np.ndarray, out: str, inp: str,
                    closed=None) -> np.ndarray:
     """G(jω) from input ``inp`` to state ``out`` of ``A + B K`` (``closed`` = K or None)."""
@@ -313,13 +321,12 @@ def yaw_loop(model: LinearModel, params, dt_s: float, sensor_delay_s: float = AH
     return L
 
 
-def dutch_roll(model: LinearModel, params, dt_s: float = 0.02,
-               sensor_delay_s: float = AHRS_LATENCY_S, n_pade: int = 2) -> tuple[float, float]:
-    """Dutch-roll ωn (rad/s) and ζ of the lateral dynamics with the roll loop and the yaw
-    channel of ``params`` closed (continuous approximation: each loop's servo, its delay
-    line, the sensor latency and half a sample of hold as an ``n_pade`` Padé delay; the
-    feed-forward does not act, φ_ref = 0). Needs python-control (the ``test`` extra).
-    """
+def lateral_closed_loop(model: LinearModel, params, dt_s: float = 0.02,
+                        sensor_delay_s: float = AHRS_LATENCY_S, n_pade: int = 2):
+    """The linearised lateral dynamics with the roll loop and the yaw channel of ``params``
+    closed, as :func:`dutch_roll` describes it, with one input ``dr_ext`` (rad, added to the
+    rudder command: a doublet) and outputs ``phi``, ``r``, ``ay``, ``beta`` (python-control
+    ``InterconnectedSystem``)."""
     import control as ct
     lat = [STATE_NAMES.index(n) for n in ("beta_rad", "phi_rad", "p_rad_s", "r_rad_s")]
     ja, jr = INPUT_NAMES.index("aileron_rad"), INPUT_NAMES.index("rudder_rad")
@@ -328,9 +335,9 @@ def dutch_roll(model: LinearModel, params, dt_s: float = 0.02,
     A = model.A[np.ix_(lat, lat)]
     B = model.B[np.ix_(lat, [ja, jr])]
     c_ay = v * A[0] + np.array([0.0, -G0_M_S2 * math.cos(th), -v * math.sin(al), v * math.cos(al)])
-    C = np.vstack([[0, 1, 0, 0], [0, 0, 0, 1], c_ay])
-    D = np.vstack([[0, 0], [0, 0], v * B[0]])
-    plant = ct.ss(A, B, C, D, inputs=["da", "dr"], outputs=["phi", "r", "ay"], name="plant")
+    C = np.vstack([[0, 1, 0, 0], [0, 0, 0, 1], c_ay, [1, 0, 0, 0]])
+    D = np.vstack([[0, 0], [0, 0], v * B[0], [0, 0]])
+    plant = ct.ss(A, B, C, D, inputs=["da", "dr"], outputs=["phi", "r", "ay", "beta"], name="plant")
     delay = SERVO_DELAY_S + sensor_delay_s + 0.5 * dt_s
     n, d = ct.pade(delay, n_pade)
 
@@ -340,10 +347,12 @@ def dutch_roll(model: LinearModel, params, dt_s: float = 0.02,
     rl = params.roll
     roll = ct.ss(-rl.surface_sign * ct.tf(rl.lag.num, rl.lag.den) * ct.tf(rl.filter.num, rl.filter.den)
                  * ct.tf(rl.lead.num, rl.lead.den), inputs="phi", outputs="da_cmd", name="roll")
-    blocks = [plant, act("da"), act("dr"), roll]
+    blocks = [plant, act("da"), act("dr"), roll,
+              ct.summing_junction(inputs=["dr_law", "dr_ext"], output="dr_cmd",
+                                  name="doublet")]
     y = params.yaw
     if y.mode == "off":
-        blocks.append(ct.ss([], [], [], [[0.0]], inputs="r", outputs="dr_cmd", name="yaw"))
+        blocks.append(ct.ss([], [], [], [[0.0]], inputs="r", outputs="dr_law", name="yaw"))
     else:
         k_r, _, k_ay = y.gains(v)
         tau = y.washout_time_constant_s
@@ -351,8 +360,18 @@ def dutch_roll(model: LinearModel, params, dt_s: float = 0.02,
         yi = ct.tf([k_ay if y.mode == "coordinated" else 0.0], [1.0, 0.0])
         blocks += [ct.ss(yd, inputs="r", outputs="u_r", name="yd"),
                    ct.ss(yi, inputs="ay", outputs="u_ay", name="yi"),
-                   ct.summing_junction(inputs=["u_r", "u_ay"], output="dr_cmd", name="sum")]
-    cl = ct.interconnect(blocks, inputs=[], outputs=["phi", "r", "ay"])
+                   ct.summing_junction(inputs=["u_r", "u_ay"], output="dr_law", name="sum")]
+    return ct.interconnect(blocks, inputs=["dr_ext"], outputs=["phi", "r", "ay", "beta"])
+
+
+def dutch_roll(model: LinearModel, params, dt_s: float = 0.02,
+               sensor_delay_s: float = AHRS_LATENCY_S, n_pade: int = 2) -> tuple[float, float]:
+    """Dutch-roll ωn (rad/s) and ζ of the lateral dynamics with the roll loop and the yaw
+    channel of ``params`` closed (continuous approximation: each loop's servo, its delay
+    line, the sensor latency and half a sample of hold as an ``n_pade`` Padé delay; the
+    feed-forward does not act, φ_ref = 0). Needs python-control (the ``test`` extra).
+    """
+    cl = lateral_closed_loop(model, params, dt_s, sensor_delay_s, n_pade)
     ev, vec = np.linalg.eig(cl.A)
     # The Dutch roll: of the modes oscillating at 4-20 rad/s (open loop 5.7-7.7 here; the
     # washout and roll-loop modes are slower, the servos faster), the one whose eigenvector
@@ -364,6 +383,31 @@ def dutch_roll(model: LinearModel, params, dt_s: float = 0.02,
             if share > best:
                 best, pair = share, e
     return float(abs(pair)), float(-pair.real / abs(pair))
+
+
+def linear_doublet_damping(model: LinearModel, params,
+                           doublet: tuple[float, float, float] = DOUBLET,
+                           fit_from_s: float = DOUBLET_FIT_FROM_S,
+                           fit_samples: int = DOUBLET_FIT_SAMPLES,
+                           dt_s: float = 0.02) -> tuple[float, float]:
+    """ωn (rad/s) and ζ of the β response to a rudder doublet ``(start_s, half_width_s,
+    amplitude_rad)`` on :func:`lateral_closed_loop`, fitted by
+    :func:`damping_from_free_response` over the same window as a flown doublet
+    (``fit_samples`` samples of ``dt_s`` from ``fit_from_s``).
+
+    This is the linearised prediction a flown doublet is compared with: with the yaw channel
+    closed the sideslip response is a sum of several modes (the damped Dutch roll at
+    10-13 rad/s, a washout/sideslip mode near 3.5 rad/s, the roll loop's), so the fitted ζ of
+    one damped sinusoid differs from the ζ of any single eigenvalue of :func:`dutch_roll`.
+    """
+    import control as ct
+    t0, half, amp = doublet
+    t = np.arange(0.0, fit_from_s + (fit_samples + 1) * dt_s, dt_s)
+    u = np.where((t >= t0) & (t < t0 + half), amp,
+                 np.where((t >= t0 + half) & (t < t0 + 2 * half), -amp, 0.0))
+    beta = ct.forced_response(lateral_closed_loop(model, params, dt_s), t, u).outputs[3]
+    keep = t >= fit_from_s - 1e-9
+    return damping_from_free_response(t[keep][:fit_samples], beta[keep][:fit_samples])
 
 
 def all_margins(model: LinearModel, params, inner_dt_s: float = 0.02,

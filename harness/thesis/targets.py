@@ -203,25 +203,22 @@ _L4_UNSTABLE = ("a bound: after the reach, unstable sliding moves ye away from t
                 f"360 deg at ye = {L4_UNSTABLE_END_YE_M:.0f} m, where (4.5) stops it)")
 #: Side-force factor of the checkable cause of the (6.35) circle offset (aero/uncertainty/CY).
 CIRCLE_CAUSE_CY_FACTOR = 0.0
-_CIRCLE_FF = ("a standing offset, not a wind oscillation: the run sits outside the circle by "
-              "about 10 m (800 m) and 13 m (400 m) with +/-3 m at the circle's period. Near the "
-              "path (6.35) corrects with k c1 c2 / eps = 4.2e-4 per m of ye (0.024 deg of bank "
-              "per m), so a steady bank shortfall of ~0.25 deg against the feed-forward costs "
-              "~10 m; the JSBSim airframe turns uncoordinated with 0.24 deg (800 m) / 0.46 deg "
-              "(400 m) of sideslip, and its side force CYbeta beta is that shortfall: with the "
-              "side force removed (faults.aero_factors.CY = 0) the mean offset falls from 10.3 "
-              "to 1.7 m (800 m) and 12.7 to 4.2 m (400 m), the 400 m band (7.3 m) is inside the "
-              "thesis's, the 800 m band (5.4 m) 0.4 m outside it (test_cause_circle_6_35_is_"
-              "the_side_force). The point-mass model (no sideslip) holds < 6 m "
-              "(tests/guidance/test_kinematic.py). The autopilot's yaw channel cannot "
-              "coordinate the turn: its washout passes no steady yaw rate and the aileron "
-              "interconnect sees no steady aileron; rudder on the unwashed yaw rate (gain "
-              "-0.1 rad per rad/s) halves the sideslip and the offset only to 7.9 / 9.6 m, and "
-              "-0.2 destabilises the Dutch roll (the run leaves the circle by 110 m), so no "
-              "coordination is switched on")
+_CIRCLE_FF = ("with the yaw channel on (issue 10: turn coordination to a_y = 0) the standing "
+              "offset of the uncoordinated turn is gone (|mean| 0.29 / 0.65 / 0.50 m, seeds "
+              "1-3) and the band is 3.22 / 5.47 / 3.37 m: seed 2 stays 0.5 m outside. (6.35) "
+              "is soft near the path (k c1 c2 / eps = 4.2e-4 per m of ye, about 42 m per "
+              "degree of roll-tracking error) and the band is read on the measured ye, which "
+              "carries the GPS's 1.7 m (1 sigma, 60 s) error. Without the yaw channel "
+              "(autopilot.loops.yaw.mode = 'off') the run sits outside the circle by about "
+              "10 m (800 m) and 13 m (400 m): the side force CYbeta beta of the skidding turn "
+              "(faults.aero_factors.CY = 0 removes most of it, test_cause_circle_6_35_is_the_"
+              "side_force)")
 _PARK_L1 = ("the thesis does not give the L1 it flew; with L1 = 150 m "
             "(guidance.laws.ParkL1Params) Park's law is far stiffer near the path "
-            "(2 V^2 / (g L1^2) = 0.011 per m) than (6.35) and holds a few metres")
+            "(2 V^2 / (g L1^2) = 0.011 per m) than (6.35) and holds a few metres. The L1 "
+            "reading (docs/inner_loops.md): the 800 m flight's ~3 m is read at L1 = 500 m; "
+            "there the 400 m circle holds 4.9-6.9 m, and no L1 below 2R gives ~20 m "
+            "(11.4 m at 700 m, at the edge of convergence)")
 _VERT_CYCLE = ("the vertical gains of section 7.5.1 (kDelta2/eps2 + k2 = 3.5 /s) need a "
                "load-factor response faster than ~0.1 s (tests/guidance/test_kinematic.py::"
                "test_vertical_gains_need_a_fast_load_factor_loop); the JSBSim YAK-54's pitch "
@@ -367,9 +364,9 @@ PROGRAMME_TARGETS: tuple[Target, ...] = (
            f"{_EQ400[35]:.0f} m in still air at 35 m/s ({_EQ400[30]:.0f} m at 30 m/s); the "
            "flight's 80 m is not what its equations give", unit="m",
            thesis_tolerance=0.25 * 80.0),
+    # closed by the yaw channel (issue 10): 5.33 / 5.93 / 3.81 m on seeds 1-3
     Target("circle_400m_6_35", "steady_ye_max_m", 5.0, "section 6.4.2, Fig. 6.29",
-           3.0, "GPS noise (1.7 m 1-sigma) plus 1 m of reading", reproduced=False,
-           difference=_CIRCLE_FF, unit="m"),
+           3.0, "GPS noise (1.7 m 1-sigma) plus 1 m of reading", unit="m"),
     Target("circle_400m_park", "steady_ye_max_m", 20.0, "section 6.4.2, Fig. 6.29",
            5.0, "a quarter of the value: read off a plot ('~20 m')", reproduced=False,
            difference=_PARK_L1, unit="m"),

@@ -331,13 +331,14 @@ def test_linear_1500m_slides_unstably_to_where_4_5_stops_it(flown, tmp_path):
 
 @pytest.mark.sweep
 def test_cause_circle_6_35_offset_is_standing_not_periodic(flown, tmp_path):
-    """The (6.35) circles' error is a standing offset outside the circle (|mean| larger than
-    half the peak-to-peak), which is what a steady bank shortfall against a weak correction
-    gives, not the periodic error a wind would."""
-    from harness.api import load_run
+    """Without the yaw channel (``autopilot.loops.yaw.mode = "off"``, the rudder at trim) the
+    (6.35) circles' error is a standing offset outside the circle (|mean| larger than half the
+    peak-to-peak), which is what a steady bank shortfall against a weak correction gives, not
+    the periodic error a wind would. With the yaw channel (default) it is gone: |mean| <= 1.5 m
+    (issue 10; tests/harness/test_lateral_targets.py)."""
     from harness.kpi import steady_window
     for name in ("circle_800m_6_35", "circle_400m_6_35"):
-        run = load_run(flown[name]["out_dir"])
+        run = _fly(name, tmp_path, {"autopilot.loops.yaw.mode": "off"})
         st = steady_window(run.telemetry, run.meta["scenario"]["metrics"]["steady_window_s"])
         ye = st["ye_m"].to_numpy()
         assert ye.mean() < 0.0                             # outside a clockwise circle
@@ -372,15 +373,17 @@ def _fly(name, tmp_path, overrides):
 
 @pytest.mark.sweep
 def test_cause_circle_6_35_is_the_side_force(flown, tmp_path):
-    """The (6.35) offset is the side force of the uncoordinated turn: with CY = 0 most of
-    the mean offset goes, and the 400 m circle's band meets the thesis's, which the nominal
-    does not (the 800 m band is left 0.4 m outside; see the target's difference text)."""
+    """The (6.35) offset of the uncoordinated turn (yaw channel off, the rudder at trim) is its
+    side force: with CY = 0 most of the mean offset goes, and the 400 m circle's band meets
+    the thesis's, which the uncoordinated turn does not. The yaw channel (default) removes the
+    same side force by coordinating the turn (a_y = 0)."""
     from harness.kpi import steady_window
+    off = {"autopilot.loops.yaw.mode": "off"}
     for name in ("circle_800m_6_35", "circle_400m_6_35"):
         target = next(t for t in tt.ALL_TARGETS
                       if t.scenario == name and t.metric == "steady_ye_max_m")
-        nominal = load_run_dir(flown[name]["out_dir"])
-        cy0 = _fly(name, tmp_path, {"faults.aero_factors.CY": tt.CIRCLE_CAUSE_CY_FACTOR})
+        nominal = _fly(name, tmp_path / "off", off)
+        cy0 = _fly(name, tmp_path, {**off, "faults.aero_factors.CY": tt.CIRCLE_CAUSE_CY_FACTOR})
         win = nominal.meta["scenario"]["metrics"]["steady_window_s"]
         m_nom = steady_window(nominal.telemetry, win)["ye_m"].mean()
         m_cy0 = steady_window(cy0.telemetry, win)["ye_m"].mean()

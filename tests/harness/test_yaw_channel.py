@@ -69,3 +69,25 @@ def test_steady_30_deg_bank_is_coordinated():
     off = la.fly_lateral(InnerLoopParams(yaw=YawLoopParams(mode="off")), 45.0,
                          phi_ref_rad=30.0 * DEG2RAD)
     assert np.abs(off.ay_m_s2[off.t_s > 30.0]).mean() / G0_M_S2 > AY_MAX_G
+
+
+@pytest.mark.parametrize("tas", [30.0, 35.0, 40.0])
+def test_flown_10_deg_doublet_matches_the_linearised_doublet(tas):
+    """Like for like: the flown β response to the 10° doublet (la.DOUBLET) and the linearised
+    closed loop's response to the same doublet, fitted the same way, within FLOWN_ZETA_TOL.
+
+    The ζ of dutch_roll's eigenvalue (0.76 at 30 m/s) is not what one fitted damped sinusoid
+    of β shows: β is a sum of the 10-13 rad/s Dutch roll, a washout/sideslip mode near 3.5
+    rad/s and the roll loop's modes. Measured: linearised fit 0.636 / 0.612 / 0.557, flown
+    0.560 / 0.556 / 0.482 at 30 / 35 / 40 m/s (ωn 6.4 / 8.2 / 9.2 against 6.5 / 8.3 / 9.5 rad/s).
+    """
+    p = InnerLoopParams()
+    m = linearise(tas)
+    wn_lin, zeta_lin = la.linear_doublet_damping(m, p)
+    run = la.fly_lateral(p, 5.0, doublet=la.DOUBLET, tas_m_s=tas)
+    keep = run.t_s >= la.DOUBLET_FIT_FROM_S
+    wn, zeta = la.damping_from_free_response(run.t_s[keep][:la.DOUBLET_FIT_SAMPLES],
+                                             run.beta_rad[keep][:la.DOUBLET_FIT_SAMPLES])
+    assert zeta >= ZETA_MIN and zeta_lin >= ZETA_MIN
+    assert abs(zeta - zeta_lin) <= FLOWN_ZETA_TOL
+    assert wn == pytest.approx(wn_lin, rel=0.1)

@@ -1,0 +1,74 @@
+"""Issue 10's lateral targets (seeds 1-3, default sensors, the yaw channel on by default), the
+ArduPilot L1 baseline on the circles and the L1 reading of Park's law (docs/inner_loops.md,
+"Lateral targets" and "The L1 reading of Park's law"). Long runs: ``pytest --sweeps``.
+
+A target that is met is asserted as the issue states it. A target that is not met is pinned
+at our own value (a band above it, so that getting worse fails) and asserted still missed, so
+that closing it fails here too and the table in the docs is updated with it.
+"""
+from __future__ import annotations
+
+import pytest
+
+from harness.api import run_scenario
+
+pytestmark = pytest.mark.sweep
+
+#: Band above a pinned, missed value: settle times are read on the 0.05 s telemetry grid with
+#: GPS noise (seed to seed 0.1-0.4 s); steady bands move ~0.3 m with the noise.
+PIN_SETTLE_S = 0.3
+PIN_BAND_M = 0.5
+
+# (scenario, metric, seed, issue target (upper bound), pinned value if missed, or None)
+LATERAL = [
+    ("circle_800m_6_35", "steady_ye_max_m", 1, 5.0, None),        # 3.22 m
+    ("circle_800m_6_35", "steady_ye_max_m", 2, 5.0, 5.47),        # missed: GPS noise on a soft law
+    ("circle_800m_6_35", "steady_ye_max_m", 3, 5.0, None),        # 3.37 m
+    ("circle_800m_6_35", "steady_ye_mean_abs_m", 1, 1.5, None),   # 0.29 m
+    ("circle_800m_6_35", "steady_ye_mean_abs_m", 2, 1.5, None),   # 0.65 m
+    ("circle_800m_6_35", "steady_ye_mean_abs_m", 3, 1.5, None),   # 0.50 m
+    ("circle_400m_6_35", "steady_ye_max_m", 1, 7.0, None),        # 5.33 m
+    ("circle_400m_6_35", "steady_ye_max_m", 2, 7.0, None),        # 5.93 m
+    ("circle_400m_6_35", "steady_ye_max_m", 3, 7.0, None),        # 3.81 m
+    # "must not get worse": 18.85 / 6.51 s (+0.5 s) were flown with the rudder at trim, the
+    # skidding turn lagging (6.34)'s surface; the law's own on-surface time is 19.65 / 7.18 s
+    ("straight_500m", "settle_time_10m_s", 1, 18.85 + 0.5, 19.51),
+    ("straight_500m", "settle_time_10m_s", 2, 18.85 + 0.5, 19.65),
+    ("straight_500m", "settle_time_10m_s", 3, 18.85 + 0.5, 19.45),
+    ("straight_108m", "settle_time_10m_s", 1, 6.51 + 0.5, None),  # 6.95 s
+    ("straight_108m", "settle_time_10m_s", 2, 6.51 + 0.5, 7.25),
+    ("straight_108m", "settle_time_10m_s", 3, 6.51 + 0.5, 7.35),
+]
+
+
+def _metric(tmp_path, scenario, seed, metric, overrides=None):
+    res = run_scenario(scenario, seed=seed, overrides=overrides or {}, plots=False,
+                       out_dir=tmp_path / "run")
+    assert res.status == "completed", res.reason
+    return res.metrics[metric]
+
+
+@pytest.mark.parametrize("scenario,metric,seed,target,pinned", LATERAL,
+                         ids=[f"{s}-{m}-seed{n}" for s, m, n, _, _ in LATERAL])
+def test_lateral_target(tmp_path, scenario, metric, seed, target, pinned):
+    value = _metric(tmp_path, scenario, seed, metric)
+    if pinned is None:
+        assert value <= target
+    else:
+        band = PIN_SETTLE_S if metric.startswith("settle") else PIN_BAND_M
+        assert value <= pinned + band               # not worse than our pinned value
+        assert value > target                       # still missed: update the docs if not
+
+
+@pytest.mark.parametrize("scenario", ["circle_800m_park", "circle_400m_park"])
+def test_ardupilot_l1_holds_the_circles(tmp_path, scenario):
+    """ArduPilot's loiter (defaults: period 17 s, damping 0.75): 1.4-1.7 m on both circles."""
+    over = {"guidance.law": "ardupilot_l1", "guidance.params": {}}
+    assert _metric(tmp_path, scenario, 1, "steady_ye_max_m", over) <= 2.0
+
+
+def test_park_l1_reading_on_the_800_m_circle(tmp_path):
+    """The reading: L1 = 500 m gives the thesis's ~3 m band on the 800 m circle (2.97 m)."""
+    value = _metric(tmp_path, "circle_800m_park", 1, "steady_ye_max_m",
+                    {"guidance.params.l1_m": 500.0})
+    assert value == pytest.approx(3.0, abs=PIN_BAND_M)
