@@ -141,6 +141,11 @@ class GuidanceCommand:
         Required lift, N (3-D law (7.5)), NaN otherwise.
     load_factor_req : float
         Required load factor n = L / (m g), NaN otherwise.
+    nz_ref_g : float
+        Load factor the law asks the inner loops to track, g, along −z body (positive: lift
+        up; 1 in level flight): n = L_req / (m g) of (5.5) and (7.5), the body normal
+        specific force to within cos α. NaN for laws that give no load factor (the harness
+        then flies ``theta_ref_rad`` or its own altitude hold).
     s1 : float
         Lateral sliding variable at this step (NaN for laws without one).
     s2 : float
@@ -151,5 +156,6 @@ class GuidanceCommand:
     theta_ref_rad: float = NAN
     lift_req_n: float = NAN
     load_factor_req: float = NAN
+    nz_ref_g: float = NAN
     s1: float = NAN
     s2: float = NAN

@@ -145,7 +145,9 @@ class AutopilotReference:
 
     NaN means "not given by guidance": θ_ref then comes from the altitude loop on
     ``alt_ref_m``; the throttle is held at ``throttle_fixed`` unless that is NaN, in which
-    case the airspeed loop tracks ``tas_ref_m_s``.
+    case the airspeed loop tracks ``tas_ref_m_s``. ``nz_ref_g`` is the law's required load
+    factor along −z body, g (``GuidanceCommand.nz_ref_g``), flown by the load-factor loop
+    when ``pitch_mode = "nz"``; NaN: none.
     """
 
     phi_ref_rad: float = 0.0
@@ -153,6 +155,7 @@ class AutopilotReference:
     alt_ref_m: float = NAN
     tas_ref_m_s: float = NAN
     throttle_fixed: float = NAN
+    nz_ref_g: float = NAN
 
 
 @dataclass(frozen=True, slots=True)

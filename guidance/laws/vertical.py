@@ -111,7 +111,8 @@ def smc_longitudinal(e: PathErrors, m: MeasuredMotion, p: SmcLongitudinalParams)
     lift = n * p.mass_kg * g
     theta = _theta_ref(lift, m, p.mass_kg, p.s_ref_m2, p.cl_alpha_per_rad, p.cl0,
                        p.theta_min_rad, p.theta_max_rad)
-    return GuidanceCommand(theta_ref_rad=theta, lift_req_n=lift, load_factor_req=n, s2=s2)
+    return GuidanceCommand(theta_ref_rad=theta, lift_req_n=lift, load_factor_req=n, nz_ref_g=n,
+                           s2=s2)
 
 
 # ----------------------------------------------------------------------------- (7.5)
@@ -176,4 +177,4 @@ def smc_3d(e: PathErrors, m: MeasuredMotion, p: Smc3dParams) -> GuidanceCommand:
     theta = _theta_ref(lift, m, p.mass_kg, p.s_ref_m2, p.cl_alpha_per_rad, p.cl0,
                        p.theta_min_rad, p.theta_max_rad)
     return GuidanceCommand(phi_ref_rad=phi, theta_ref_rad=theta, lift_req_n=lift,
-                           load_factor_req=n, s1=s1, s2=s2)
+                           load_factor_req=n, nz_ref_g=n, s1=s1, s2=s2)

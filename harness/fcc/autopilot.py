@@ -6,6 +6,8 @@ Channels, each with its rate (Table 7):
   compensator on the error, to aileron (Appendix B, "Lateral Dynamics", Fig. 12);
 * **pitch** (50 Hz): θ filter and lead in the measured-θ path, lag on the error, to elevator
   (Appendix B, Fig. 6: "Filter_θ and Klead_θ are placed in measured θ path");
+  or, with ``pitch_mode = "nz"`` and a law that gives a load factor (``nz_ref_g``), a
+  pitch-rate damper inside an n_z PI loop with elevator feed-forward (:class:`NzLoopParams`);
 * **altitude** (10 Hz, ``LONGCONT()``): lag controller and filter on the altitude error, to
   θ_ref (Appendix B, "Outer height Controller");
 * **yaw** (50 Hz): washed-out yaw-rate damper plus aileron-to-rudder interconnect for turn
@@ -280,6 +282,88 @@ class AirspeedLoopParams:
             raise ValueError("AirspeedLoopParams needs 0 <= throttle_min < throttle_max <= 1")
 
 
+#: Airspeeds of the load-factor loop's schedule, m/s (the cruise range of section 6.3).
+NZ_SCHEDULE_TAS_M_S = (30.0, 35.0, 40.0)
+
+
+@dataclass(frozen=True, slots=True)
+class NzLoopParams:
+    """Load-factor tracking (``InnerLoopParams.pitch_mode = "nz"``; design in
+    ``docs/inner_loops.md``), 50 Hz, for the laws that give a required load factor
+    (``GuidanceCommand.nz_ref_g``: (5.5), (7.5))::
+
+        n_cmd = n_0 + k_c (n_law − n_0),         n_0 = cos γ / cos φ_ref
+        q_ref = (g/V)(n_cmd − cos θ cos φ) + k_p e + k_i ∫e dt,   e = n_cmd − n_z
+        δe    = δe_trim + K_δe(V)(n_cmd − 1) − k_q (q_ref − q)
+
+    n_z is the navigation's load factor along −z body (IMU accelerometer), q the AHRS pitch
+    rate. The first term of q_ref is the body pitch rate of a steady pull-up or level turn
+    at n_cmd; K_δe(V) is the elevator per g of the lift/moment balance of a steady pull-up on
+    the linear model (``harness.fcc.loop_analysis.elevator_per_g``); the integrator trims what
+    the feed-forward misses. Positive elevator pitches nose down, so K_δe < 0 and the damper
+    subtracts.
+
+    ``command_gain`` k_c scales the law's demand about the weight-balancing load factor n_0:
+    1 flies the law's load factor as it asks; below 1 it lowers the guidance loop's crossover
+    (the analysis in ``docs/inner_loops.md``: the gains of section 7.5.1 put the vertical
+    channel's crossover near 7.5 rad/s, which the servo, the delays, the 10 Hz hold and this
+    loop cannot carry).
+
+    Attributes
+    ----------
+    schedule_tas_m_s : tuple of float
+        Airspeeds of the tables, m/s, increasing.
+    elevator_per_g_rad : tuple of float
+        K_δe per schedule point, rad of elevator per g of load factor above 1.
+    pitch_rate_gain_rad_per_rad_s : float
+        k_q, rad of elevator per rad/s of pitch-rate error.
+    nz_kp_rad_s_per_g : float
+        k_p, rad/s of pitch-rate reference per g of load-factor error.
+    nz_ki_rad_s_per_g_s : float
+        k_i, rad/s of pitch-rate reference per (g · s).
+    integral_limit_rad_s : float
+        Clamp of the integrator's pitch-rate reference, rad/s.
+    command_gain : float
+        k_c, 0 < k_c ≤ 1.
+    nz_min_g, nz_max_g : float
+        Limits of n_cmd, g (the 2 g structural limit of section 7.3.1).
+    """
+
+    schedule_tas_m_s: tuple[float, ...] = NZ_SCHEDULE_TAS_M_S
+    elevator_per_g_rad: tuple[float, ...] = (-0.0634, -0.0466, -0.0357)
+    pitch_rate_gain_rad_per_rad_s: float = 0.08
+    nz_kp_rad_s_per_g: float = 0.1
+    nz_ki_rad_s_per_g_s: float = 2.0
+    integral_limit_rad_s: float = 0.5
+    command_gain: float = 1.0
+    nz_min_g: float = 0.0
+    nz_max_g: float = 2.0
+
+    def __post_init__(self) -> None:
+        v = self.schedule_tas_m_s
+        if not (len(v) >= 1 and all(math.isfinite(x) and x > 0 for x in v)
+                and all(a < b for a, b in zip(v, v[1:]))):
+            raise ValueError("NzLoopParams.schedule_tas_m_s must be increasing airspeeds > 0")
+        g = self.elevator_per_g_rad
+        if isinstance(g, (int, float)):
+            object.__setattr__(self, "elevator_per_g_rad", (float(g),) * len(v))
+            g = self.elevator_per_g_rad
+        if len(g) != len(v) or not all(math.isfinite(x) for x in g):
+            raise ValueError(f"NzLoopParams.elevator_per_g_rad must have one finite value per "
+                             f"schedule airspeed ({len(v)}), got {g!r}")
+        for name in ("pitch_rate_gain_rad_per_rad_s", "nz_kp_rad_s_per_g",
+                     "nz_ki_rad_s_per_g_s", "integral_limit_rad_s"):
+            x = getattr(self, name)
+            if not (isinstance(x, (int, float)) and math.isfinite(x) and x >= 0.0):
+                raise ValueError(f"NzLoopParams.{name} must be a finite number >= 0, got {x!r}")
+        if not (isinstance(self.command_gain, (int, float)) and 0.0 < self.command_gain <= 1.0):
+            raise ValueError(f"NzLoopParams.command_gain must be within (0, 1], "
+                             f"got {self.command_gain!r}")
+        if not (-1.0 <= self.nz_min_g < 1.0 < self.nz_max_g <= 4.0):
+            raise ValueError(f"NzLoopParams needs -1 <= nz_min_g < 1 < nz_max_g <= 4 g, got "
+                             f"[{self.nz_min_g!r}, {self.nz_max_g!r}]")
+
+
 #: Largest |θ_ref| limit accepted, rad: 60° is past any attitude this airframe can hold in
 #: trimmed flight (α_max 20° + the trim's |γ| ≤ 15°) with room for aerobatic references.
 THETA_REF_LIMIT_RAD = 60.0 * DEG2RAD
@@ -297,6 +381,12 @@ class InnerLoopParams:
     altitude : AltitudeLoopParams
     yaw : YawLoopParams
     airspeed : AirspeedLoopParams
+    pitch_mode : {"theta", "nz"}
+        ``"theta"`` (default): the law's θ_ref through the pitch-attitude loop (the thesis's
+        setting, section 7.5: θ_ref = α_req + γ). ``"nz"``: when the law gives a load factor
+        (``nz_ref_g``), the load-factor loop :attr:`nz` flies it; otherwise (and before
+        guidance engages) the pitch-attitude loop.
+    nz : NzLoopParams
     phi_ref_max_rad : float
         Roll-reference limit, rad (35° in the thesis, section 6.3).
     theta_ref_min_rad, theta_ref_max_rad : float
@@ -310,6 +400,8 @@ class InnerLoopParams:
     altitude: AltitudeLoopParams = field(default_factory=AltitudeLoopParams)
     yaw: YawLoopParams = field(default_factory=YawLoopParams)
     airspeed: AirspeedLoopParams = field(default_factory=AirspeedLoopParams)
+    pitch_mode: Literal["theta", "nz"] = "theta"
+    nz: NzLoopParams = field(default_factory=NzLoopParams)
     phi_ref_max_rad: float = 35.0 * DEG2RAD
     theta_ref_min_rad: float = -15.0 * DEG2RAD
     theta_ref_max_rad: float = 20.0 * DEG2RAD
@@ -332,6 +424,9 @@ class InnerLoopParams:
                                  f"{hi * RAD2DEG:g}] deg, got {v * RAD2DEG:.6g} deg")
         if not (self.theta_ref_min_rad < self.theta_ref_max_rad):
             raise ValueError("InnerLoopParams: theta_ref_min_rad must be < theta_ref_max_rad")
+        if self.pitch_mode not in ("theta", "nz"):
+            raise ValueError(f"InnerLoopParams.pitch_mode must be 'theta' or 'nz', "
+                             f"got {self.pitch_mode!r}")
 
 
 class TrimPoint(Protocol):
@@ -398,6 +493,9 @@ class Autopilot:
         tau = p.yaw.washout_time_constant_s
         self._washout = d(ContinuousTF((tau, 0.0), (tau, 1.0)), inner_dt_s)
         self._yaw_mode = p.yaw.mode
+        self._nz_mode = p.pitch_mode == "nz"
+        self.nz_cmd_g = math.nan             # load factor flown by the n_z loop, g (NaN: θ loop)
+        self._nz_integral_rad_s = 0.0
         self._ay_integral_rad = 0.0          # rudder from the a_y integrator, rad
         self._airspeed_integral = 0.0
         self._alt_loop_active = False
@@ -421,6 +519,8 @@ class Autopilot:
         self._washout.reset(0.0)
         self._ay_integral_rad = 0.0
         self._airspeed_integral = 0.0
+        self._nz_integral_rad_s = 0.0
+        self.nz_cmd_g = math.nan
         self.theta_ref_rad = theta_rad
 
     # -- outer (10 Hz) ------------------------------------------------------------------
@@ -430,8 +530,14 @@ class Autopilot:
         The given ``ref.theta_ref_rad`` (limited) when it is not NaN; otherwise the altitude
         loop of Appendix B on ``ref.alt_ref_m`` (the trim altitude when that is NaN too). A
         NaN measured altitude holds the previous θ_ref.
+
+        With ``pitch_mode = "nz"`` a finite ``ref.nz_ref_g`` sets the load factor the inner
+        steps fly (:attr:`nz_cmd_g`, after the command gain and limits); NaN returns to the
+        pitch-attitude loop.
         """
         p = self.params
+        if self._nz_mode:
+            self.nz_cmd_g = self._nz_command(ref, nav)
         if not math.isnan(ref.theta_ref_rad):
             theta_ref = ref.theta_ref_rad
             self._alt_loop_active = False
@@ -449,6 +555,45 @@ class Autopilot:
             theta_ref = self.trim_theta_rad + self._alt_lag.step(self._alt_filter.step(err))
         self.theta_ref_rad = _clip(theta_ref, p.theta_ref_min_rad, p.theta_ref_max_rad)
         return self.theta_ref_rad
+
+    def _nz_command(self, ref: AutopilotReference, nav: NavState) -> float:
+        """n_cmd = n_0 + k_c (n_law − n_0), n_0 = cos γ / cos φ_ref, limited; NaN if none."""
+        n_law = ref.nz_ref_g
+        if not math.isfinite(n_law):
+            if math.isfinite(self.nz_cmd_g):           # back to the θ loop: start it level
+                self._theta_lag.reset(0.0)
+            return math.nan
+        z = self.params.nz
+        if z.command_gain != 1.0:
+            gamma = nav.gamma_rad if math.isfinite(nav.gamma_rad) else 0.0
+            n0 = math.cos(gamma) / math.cos(ref.phi_ref_rad)
+            n_law = n0 + z.command_gain * (n_law - n0)
+        return _clip(n_law, z.nz_min_g, z.nz_max_g)
+
+    def _elevator_nz(self, nav: NavState, phi: float, theta: float) -> float:
+        """Elevator of the load-factor loop, rad (:class:`NzLoopParams`), or NaN when the
+        measured load factor or pitch rate is missing."""
+        n_cmd, nz, q = self.nz_cmd_g, nav.nz_g, nav.q_rad_s
+        if not (math.isfinite(nz) and math.isfinite(q)):
+            return math.nan
+        z = self.params.nz
+        tas = nav.tas_m_s
+        v = tas if math.isfinite(tas) and tas > 1.0 else z.schedule_tas_m_s[
+            len(z.schedule_tas_m_s) // 2]
+        err = n_cmd - nz
+        q_ff = G0_M_S2 / v * (n_cmd - math.cos(theta) * math.cos(phi))
+        trial = _clip(self._nz_integral_rad_s + z.nz_ki_rad_s_per_g_s * err * self.inner_dt_s,
+                      -z.integral_limit_rad_s, z.integral_limit_rad_s)
+        q_ref = q_ff + z.nz_kp_rad_s_per_g * err + trial
+        de = (self.trim_elevator_rad
+              + _interp(tas, z.schedule_tas_m_s, z.elevator_per_g_rad) * (n_cmd - 1.0)
+              - z.pitch_rate_gain_rad_per_rad_s * (q_ref - q))
+        lim = self.params.elevator_limit_rad
+        # conditional integration: hold the integrator while the elevator is on its stop
+        # and the error would drive it further (more pull: more negative elevator)
+        if not ((de < -lim and err > 0.0) or (de > lim and err < 0.0)):
+            self._nz_integral_rad_s = trial
+        return de
 
     # -- inner (50 Hz) ------------------------------------------------------------------
     def update_inner(self, ref: AutopilotReference, nav: NavState) -> SurfaceCommand:
@@ -473,8 +618,13 @@ class Autopilot:
 
         # Pitch: e = K_m(0) (θ_ref) − Klead(Filter(θ)); δe = δe_trim + sign·Klag(e).
         theta_m = self._theta_lead.step(self._theta_filter.step(theta))
-        de = self.trim_elevator_rad + pitch_sign * self._theta_lag.step(
-            self._theta_ref_gain * self.theta_ref_rad - theta_m)
+        de = math.nan
+        if self._nz_mode and self.nz_cmd_g == self.nz_cmd_g:
+            # load-factor loop (NzLoopParams); the θ loop's measured path keeps running
+            de = self._elevator_nz(nav, phi, theta)
+        if de != de:
+            de = self.trim_elevator_rad + pitch_sign * self._theta_lag.step(
+                self._theta_ref_gain * self.theta_ref_rad - theta_m)
         de = -elev_max if de < -elev_max else elev_max if de > elev_max else de
 
         # Yaw: positive rudder yaws nose left here, so +k·r opposes the yaw rate.

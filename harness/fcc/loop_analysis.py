@@ -364,6 +364,101 @@ def lateral_closed_loop(model: LinearModel, params, dt_s: float = 0.02,
     return ct.interconnect(blocks, inputs=["dr_ext"], outputs=["phi", "r", "ay", "beta"])
 
 
+def nz_response(model: LinearModel, omega: np.ndarray, inp: str = "elevator_rad") -> np.ndarray:
+    """Load factor along −z body (g) per unit of input ``inp``:
+    n_z = −a_z / g, a_z = V (α̇ − q) − g cos θ cos φ, linearised about the trim
+    (Δn_z = (V/g)(q − α̇) − sin θ Δθ)."""
+    tr = model.trim
+    v, th = tr.tas_m_s, tr.theta_rad
+    g_q = plant_response(model, omega, "q_rad_s", inp)
+    g_a = plant_response(model, omega, "alpha_rad", inp)
+    g_t = plant_response(model, omega, "theta_rad", inp)
+    return v / G0_M_S2 * (g_q - 1j * omega * g_a) - math.sin(th) * g_t
+
+
+def elevator_per_g(model: LinearModel) -> float:
+    """Elevator of a steady symmetric pull-up, rad per g of load factor above 1 (the lift and
+    pitching-moment balance α̇ = q̇ = 0 at q = g/V per g, airspeed and θ at trim)."""
+    A, B = model.A, model.B
+    ia, iq = STATE_NAMES.index("alpha_rad"), STATE_NAMES.index("q_rad_s")
+    je = INPUT_NAMES.index("elevator_rad")
+    q = G0_M_S2 / model.trim.tas_m_s
+    M = np.array([[A[ia, ia], B[ia, je]], [A[iq, ia], B[iq, je]]])
+    rhs = -np.array([A[ia, iq] * q, A[iq, iq] * q])
+    return float(np.linalg.solve(M, rhs)[1])
+
+
+def nz_loop(model: LinearModel, params, dt_s: float, sensor_delay_s: float = AHRS_LATENCY_S,
+            accel_delay_s: float | None = None):
+    """The load-factor loop of ``params.nz`` (``pitch_mode = "nz"``) on a linear model, gains
+    at the model's trim airspeed.
+
+    Returns
+    -------
+    L_q, L, T : callables of ω (rad/s)
+        The pitch-rate damper alone and the whole loop (damper and n_z PI), each broken at
+        the elevator command (negative-feedback sign); T is n_cmd → n_z with the elevator
+        feed-forward (the pitch-rate feed-forward (g/V)·n_cmd included).
+    """
+    from harness.fcc.autopilot import _interp
+    z = params.nz
+    accel_delay_s = sensor_delay_s if accel_delay_s is None else accel_delay_s
+    kq, kp, ki = z.pitch_rate_gain_rad_per_rad_s, z.nz_kp_rad_s_per_g, z.nz_ki_rad_s_per_g_s
+    v = model.trim.tas_m_s
+    k_de = _interp(v, z.schedule_tas_m_s, z.elevator_per_g_rad)
+
+    def act(w):
+        return zoh_response(w, dt_s) * servo_response(w)
+
+    def pi(w):
+        zz = np.exp(1j * w * dt_s)
+        return kp + ki * dt_s * zz / (zz - 1.0)     # forward accumulation, as Autopilot
+
+    def L_q(w):
+        return (-kq * plant_response(model, w, "q_rad_s", "elevator_rad")
+                * np.exp(-1j * w * sensor_delay_s) * act(w))
+
+    def L(w):
+        return -kq * (plant_response(model, w, "q_rad_s", "elevator_rad")
+                      * np.exp(-1j * w * sensor_delay_s)
+                      + pi(w) * nz_response(model, w) * np.exp(-1j * w * accel_delay_s)) * act(w)
+
+    def T(w):
+        # δe_cmd = (K_δe − k_q (g/V + PI)) n_cmd − [loop feedback]
+        fwd = k_de - kq * (G0_M_S2 / v + pi(w))
+        return fwd * act(w) * nz_response(model, w) / (1.0 + L(w))
+    return L_q, L, T
+
+
+def vertical_guidance_loop(model: LinearModel, params, c3: float, c4: float, k_delta: float,
+                           k_prop: float, eps: float, command_gain: float = 1.0,
+                           inner_dt_s: float = 0.02, outer_dt_s: float = 0.1,
+                           nav_delay_s: float = AHRS_LATENCY_S):
+    """Outer loop of the vertical sliding-mode law (5.5)/(7.5) near the path, around the
+    closed load-factor loop, broken at the altitude (level path, φ = 0).
+
+    Near s2 = 0 and z = 0 with |s2| < ε the law is linear: with że = −V γe and h = −z,
+    Δn = −(1/g)[(c3c4 V + K) ḣ + K c3c4 V h], K = kΔ/ε + k, a PD on the height error;
+    ``command_gain`` k_c scales it (:class:`~harness.fcc.autopilot.NzLoopParams`). The law
+    runs at ``outer_dt_s`` (zero-order hold) on the navigation's position and velocity
+    (``nav_delay_s``); h per n_cmd is the closed n_z loop on the linear model.
+    """
+    v = model.trim.tas_m_s
+    K = k_delta / eps + k_prop
+    cc = c3 * c4
+    _, _, T = nz_loop(model, params, inner_dt_s)
+
+    def L(w):
+        pd = command_gain * ((cc * v + K) * 1j * w + K * cc * v) / G0_M_S2
+        # h per n_z: ḧ = g Δn_z at the path (the lift's vertical acceleration), through the
+        # model: h/δe over n_z/δe
+        h_per_nz = (plant_response(model, w, "h_m", "elevator_rad")
+                    / nz_response(model, w))
+        return (pd * zoh_response(w, outer_dt_s) * np.exp(-1j * w * nav_delay_s)
+                * T(w) * h_per_nz)
+    return L
+
+
 def dutch_roll(model: LinearModel, params, dt_s: float = 0.02,
                sensor_delay_s: float = AHRS_LATENCY_S, n_pade: int = 2) -> tuple[float, float]:
     """Dutch-roll ωn (rad/s) and ζ of the lateral dynamics with the roll loop and the yaw
@@ -450,17 +545,22 @@ def nonlinear_step(params, channel: str, step: float, duration_s: float = 8.0,
 
     The autopilot reads the truth delayed by ``sensor_delay_s`` (the AHRS latency; no noise),
     so the run shows the loops, the servo chain and the airframe. ``channel`` is ``"roll"`` (φ_ref step, rad), ``"pitch"`` (θ_ref step, rad),
-    ``"altitude"`` (altitude reference step, m) or ``"airspeed"`` (airspeed reference step,
-    m/s). Throttle is held at trim except in the airspeed step; the altitude loop holds the
-    trim altitude except in the pitch step.
+    ``"altitude"`` (altitude reference step, m), ``"airspeed"`` (airspeed reference step,
+    m/s) or ``"nz"`` (load-factor step, g, above 1 g, flown by the load-factor loop:
+    ``params.pitch_mode`` is set to ``"nz"``; the output is the body load factor −a_z/g).
+    Throttle is held at trim except in the airspeed step; the altitude loop holds the
+    trim altitude except in the pitch and n_z steps.
     """
     from harness.fcc.autopilot import Autopilot
     from harness.jsbsim.adapter import JSBSimIO
     from harness.messages import AutopilotReference, NavState
 
-    if channel not in ("roll", "pitch", "altitude", "airspeed"):
-        raise ValueError(f"nonlinear_step: channel must be roll, pitch, altitude or airspeed, "
-                         f"got {channel!r}")
+    if channel not in ("roll", "pitch", "altitude", "airspeed", "nz"):
+        raise ValueError(f"nonlinear_step: channel must be roll, pitch, altitude, airspeed or "
+                         f"nz, got {channel!r}")
+    if channel == "nz" and params.pitch_mode != "nz":
+        from dataclasses import replace
+        params = replace(params, pitch_mode="nz")
     fdm = airframe.new_fdm(base_dt_s)
     trim = airframe.trim_level(fdm, tas_m_s, alt_msl_m)
     io = JSBSimIO(fdm, airframe.DEFAULT_LAT_DEG, airframe.DEFAULT_LON_DEG, alt_msl_m)
@@ -472,15 +572,17 @@ def nonlinear_step(params, channel: str, step: float, duration_s: float = 8.0,
         theta_ref_rad=trim.theta_rad + step if channel == "pitch" else math.nan,
         alt_ref_m=trim.alt_msl_m + step if channel == "altitude" else math.nan,
         tas_ref_m_s=trim.tas_m_s + step if channel == "airspeed" else math.nan,
-        throttle_fixed=math.nan if channel == "airspeed" else trim.throttle_norm)
+        throttle_fixed=math.nan if channel == "airspeed" else trim.throttle_norm,
+        nz_ref_g=1.0 + step if channel == "nz" else math.nan)
     pick = {"roll": lambda tr: tr.phi_rad, "pitch": lambda tr: tr.theta_rad,
-            "altitude": lambda tr: tr.alt_msl_m, "airspeed": lambda tr: tr.tas_m_s}[channel]
+            "altitude": lambda tr: tr.alt_msl_m, "airspeed": lambda tr: tr.tas_m_s,
+            "nz": lambda tr: -tr.az_m_s2 / G0_M_S2}[channel]
     cmd_pick = {"roll": "aileron_rad", "pitch": "elevator_rad", "altitude": "elevator_rad",
-                "airspeed": "throttle_norm"}[channel]
+                "airspeed": "throttle_norm", "nz": "elevator_rad"}[channel]
     ts, ys, us = [], [], []
     n_steps = round(duration_s / base_dt_s)
     n_delay = round(sensor_delay_s / base_dt_s)
-    y0 = pick(io.truth(0.0))
+    y0 = 1.0 if channel == "nz" else pick(io.truth(0.0))   # n_z from 1 g (trim)
     history = [io.truth(0.0)] * (n_delay + 1)
     for k in range(n_steps + 1):
         t = k * base_dt_s
@@ -494,7 +596,9 @@ def nonlinear_step(params, channel: str, step: float, duration_s: float = 8.0,
                            r_rad_s=tr.r_rad_s, v_north_m_s=tr.v_north_m_s,
                            v_east_m_s=tr.v_east_m_s, v_down_m_s=tr.v_down_m_s,
                            vg_m_s=tr.vg_m_s, chi_rad=tr.chi_rad, gamma_rad=tr.gamma_rad,
-                           climb_rate_m_s=tr.climb_rate_m_s, tas_m_s=tr.tas_m_s)
+                           climb_rate_m_s=tr.climb_rate_m_s, tas_m_s=tr.tas_m_s,
+                           **({"az_m_s2": tr.az_m_s2, "nz_g": -tr.az_m_s2 / G0_M_S2}
+                              if channel == "nz" else {}))
             if k % n_out == 0:
                 ap.update_outer(ref, nav)
             cmd = ap.update_inner(ref, nav)

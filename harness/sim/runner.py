@@ -394,14 +394,15 @@ class Runner:
                                 phi_ref = max(-phi_limit, min(phi_limit, cmd_lat.phi_ref_rad))
                         if lon_due:
                             t_lon = t
-                            th = NAN
+                            th = nz_ref = NAN
                             if lon_now:
                                 cmd_lon = cmd
-                                th = cmd_lon.theta_ref_rad
-                            # θ_ref: the law's (limited) or, if NaN, the altitude loop's
+                                th, nz_ref = cmd_lon.theta_ref_rad, cmd_lon.nz_ref_g
+                            # θ_ref: the law's (limited) or, if NaN, the altitude loop's;
+                            # the law's load factor for pitch_mode = "nz"
                             theta_ref = update_outer(AutopilotReference(
-                                phi_ref_rad=phi_ref, theta_ref_rad=th, alt_ref_m=alt_ref),
-                                nav)
+                                phi_ref_rad=phi_ref, theta_ref_rad=th, alt_ref_m=alt_ref,
+                                nz_ref_g=nz_ref), nav)
                     if inner_due and isfinite(nav.phi_rad):
                         t_inner = t
                         # the references change only at guidance ticks and events

@@ -48,6 +48,8 @@ FLIGHT_COLUMNS: tuple[tuple[str, str], ...] = (
     ("nav_tas_m_s", "f8"), ("nav_gps_valid", "b1"),
     # true body lateral specific force, and the navigation's load factor (IMU accelerometer)
     ("ay_m_s2", "f8"), ("nav_nz_g", "f8"),
+    # the law's required load factor (GuidanceCommand.nz_ref_g; NaN for laws without one)
+    ("nz_ref_g", "f8"),
     # when each block last ran (for measuring rates from the log)
     ("lat_guidance_t_s", "f8"), ("lon_guidance_t_s", "f8"), ("inner_loop_t_s", "f8"),
 )
@@ -101,6 +103,7 @@ def row(io, lon_law, tr, nav, err, engaged, cmd_lat, cmd_lon, phi_ref, theta_ref
         io.alt_agl_m(), tr.nz_g, tr.qbar_pa,
         *nv,
         tr.ay_m_s2, NAN if nav is None else nav.nz_g,
+        cmd_lon.nz_ref_g if engaged and lon_law else NAN,
         t_lat, t_lon, t_inner,
         *sensor_values,
     ]
