@@ -23,6 +23,8 @@ HANG_TIMEOUT_S = 3.0
 #: Longest a sweep test waits for its cluster or its sweep, s.
 CLUSTER_START_LIMIT_S = 90.0
 SWEEP_LIMIT_S = 300.0
+#: Time the cluster's processes get after SIGTERM before SIGKILL, s.
+STOP_GRACE_S = 5.0
 ROOT = Path(__file__).resolve().parents[2]
 
 #: 8 runs of straight_108m (4 offsets x 2 ground-speed errors), a few seconds each.
@@ -126,9 +128,10 @@ def _stop(procs: list[subprocess.Popen]) -> None:
                 os.killpg(p.pid, signal.SIGTERM)
             except ProcessLookupError:
                 pass
+    deadline = time.monotonic() + STOP_GRACE_S
     for p in procs:
         try:
-            p.wait(timeout=15)
+            p.wait(timeout=max(0.1, deadline - time.monotonic()))
         except subprocess.TimeoutExpired:
             pass
         try:
@@ -220,7 +223,7 @@ def test_killed_worker_loses_nothing_and_table_matches_local(dask_cluster, sweep
     from distributed import Client
     out = tmp_path / "dask"
     sweep = subprocess.Popen(
-        [sys.executable, "-m", "harness.batch.cli", str(sweep_file), "--scheduler",
+        [str(Path(sys.executable).with_name("run-sweep")), str(sweep_file), "--scheduler",
          dask_cluster, "--out", str(out), "--no-progress"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     victim = None
