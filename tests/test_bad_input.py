@@ -369,3 +369,103 @@ def test_thesis_report_replaces_only_what_an_earlier_report_wrote(earlier, tmp_p
     assert (out / "runs" / "straight_108m" / "run.json").is_file()
     assert not (pub / "runs").exists()                        # publish copies no telemetry
     _earlier_unchanged(work, before)
+
+
+# ---------------------------------------------------------------------------------------
+# run-sweep: a sweep name that would leave runs/, --resume of a folder that holds no sweep,
+# and Ctrl-C in the middle of a sweep (the table of what finished, exit 130, --resume).
+
+def _sweep_file(w: Path, name: str, text: str) -> Path:
+    p = w / name
+    p.write_text(text)
+    return p
+
+
+SWEEP_CASES = [
+    ("sweep name leaves runs/", lambda w: [str(_sweep_file(
+        w, "escape.toml", 'name = "../../x"\nscenarios = ["straight_108m"]\n'))],
+     ["escape.toml", "field 'name'", "'../../x'"]),
+    ("--resume of a folder without a sweep", lambda w: ["--resume", str(w / "runs")],
+     ["--resume", "not a sweep folder", "sweep.json"]),
+    ("--resume with a sweep file too", lambda w: ["ci", "--resume", str(w / "runs")],
+     ["--resume"]),
+]
+
+
+@pytest.mark.parametrize("case", SWEEP_CASES, ids=[c[0] for c in SWEEP_CASES])
+def test_sweep_bad_input_is_one_line_exit_2(case, earlier):
+    work, before = earlier
+    _, argv, needles = case
+    r = _cli("-m", "harness.batch", *argv(work), "--no-progress", cwd=work)
+    _check_one_line(r, 2, needles)
+    assert not (work.parent / "x").exists() and not list(work.glob("runs/sweep-*"))
+    _earlier_unchanged(work, before)
+
+
+#: Six 2 s flights: long enough to stop the sweep between runs, short enough for a test.
+RESUME_SWEEP = '''
+name = "resume"
+[defaults]
+"sim.duration_s" = 2.0
+[[grids]]
+name = "g"
+scenarios = ["straight_108m"]
+[grids.params]
+"initial.ye_m" = [60.0, 80.0, 100.0, 120.0, 140.0, 160.0]
+[[gates]]
+name = "completes"
+metric = "status"
+allowed = ["completed"]
+probability = 0.5
+confidence = 0.9
+reason = "every run flies to its end"
+'''
+
+
+def test_sigint_tables_what_finished_and_resume_equals_an_uninterrupted_sweep(earlier,
+                                                                                tmp_path):
+    import pandas as pd
+    import signal
+    import time
+    work, before = earlier
+    f = _sweep_file(tmp_path, "resume.toml", RESUME_SWEEP)
+    stopped = tmp_path / "stopped"
+    cmd = [sys.executable, "-m", "harness.batch", str(f), "--no-progress", "--no-report"]
+    p = subprocess.Popen([*cmd, "--workers", "1", "--out", str(stopped)], cwd=work,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    journal = stopped / "results.jsonl"
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 180:          # stop it once two runs have finished
+        if journal.is_file() and len(journal.read_text().splitlines()) >= 2:
+            break
+        time.sleep(0.05)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=120)
+    assert p.returncode == 130, (p.returncode, err)
+    assert "Traceback" not in err + out and len(err.strip().splitlines()) == 1, err
+    assert "stopped by SIGINT" in err and f"--resume {stopped}" in err
+    part = pd.read_parquet(stopped / "metrics.parquet")
+    k = int((part["status"] == "completed").sum())
+    assert len(part) == 6 and 2 <= k < 6
+    assert set(part["status"]) <= {"completed", "not run"}
+    gates = json.loads((stopped / "gates.json").read_text())
+    assert gates["complete"] is False and gates["not_run"] == 6 - k
+    assert gates["probabilistic"][0]["n"] == k              # judged on what finished
+
+    r = _cli("-m", "harness.batch", "--resume", str(stopped), "--workers", "2",
+             "--no-progress", "--no-report", cwd=work)
+    assert r.returncode == 0, r.stderr
+    assert "estimate 1.0000 (6/6)" in r.stdout and "n = 6" in r.stdout
+    full = tmp_path / "full"
+    r = _cli(*cmd[1:], "--workers", "2", "--out", str(full), cwd=work)
+    assert r.returncode == 0, r.stderr
+    a = pd.read_parquet(stopped / "metrics.parquet").drop(columns=["wall_time_s"])
+    b = pd.read_parquet(full / "metrics.parquet").drop(columns=["wall_time_s"])
+    assert a.shape == b.shape and list(a.columns) == list(b.columns)
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
+    # every run folder of the resumed sweep reads back; the stopped run's is kept aside
+    from harness.api import load_run
+    for d in a["run_dir"]:
+        assert load_run(stopped / d).status == "completed"
+    assert len(json.loads((stopped / "sweep.json").read_text())["resumed"]) == 1
+    _earlier_unchanged(work, before)

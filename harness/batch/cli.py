@@ -6,22 +6,32 @@
 :func:`run_sweep` flies the runs through the executor (:mod:`harness.batch.executor`) and
 writes ``DIR/metrics.parquet`` (:mod:`harness.batch.table`), ``DIR/runs/<run_id>/`` (each
 run's own directory), ``DIR/sweep.json`` (the expanded plan) and ``DIR/gates.json`` (every gate
-failure, :mod:`harness.batch.gates`).
+failure and every probabilistic verdict, :mod:`harness.batch.gates`), ``DIR/results.jsonl``
+(each run's record as it finishes, :mod:`harness.batch.journal`) and ``DIR/report.html``
+(:mod:`harness.batch.report`).
+
+Ctrl-C, SIGTERM or SIGHUP stops the sweep: the runs in flight get SIGTERM and the sweep's
+``run_grace_s`` to write their files, the table and gates.json of what finished are written
+(the rest ``not run``) and ``run-sweep`` exits 130 with one line. ``run-sweep --resume DIR``
+flies only the runs without a record and writes the table an uninterrupted sweep would have.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
+import inspect
 import multiprocessing as mp
 import os
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .executor import execute, fly_run
-from .gates import GateFailure, evaluate_gates
+from . import journal
+from .executor import StopRequested, Stopped, execute, fly_run, stop_on_signals
+from .gates import GateFailure, GateVerdict, evaluate_gates, evaluate_probabilistic
 from .schema import Sweep, load_sweep
 from .table import GATES_FILE, METRICS_FILE, PLAN_FILE, metrics_table
 
@@ -37,17 +47,28 @@ class SweepResult:
         ``metrics.parquet``.
     failures : list of GateFailure
     wall_time_s : float
+    verdicts : list of GateVerdict
+        One per probabilistic gate (estimate, bound, n, verdict).
+    stopped : str or None
+        The signal that stopped the sweep (``SIGINT``, ``SIGTERM``, ``SIGHUP``); None when
+        every run has a record.
+    sweep : Sweep
     """
 
     out_dir: Path
     table: Any
     failures: list[GateFailure]
     wall_time_s: float
+    verdicts: list[GateVerdict] = field(default_factory=list)
+    stopped: str | None = None
+    sweep: Sweep | None = None
 
     @property
     def passed(self) -> bool:
-        """True when no gate failed."""
-        return not self.failures
+        """True when no gate failed, every probabilistic gate passed and nothing is
+        missing."""
+        return (not self.failures and all(v.passed for v in self.verdicts)
+                and self.stopped is None)
 
 
 def default_out_dir(sweep: Sweep) -> Path:
@@ -62,7 +83,7 @@ def default_out_dir(sweep: Sweep) -> Path:
 
 def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
               workers: int | None = None, start_method: str = "spawn",
-              progress: bool = True,
+              progress: bool = True, resume: bool = False, report: bool = True,
               run_fn: Callable[..., dict] = fly_run,
               scheduler: str | None = None, cluster: str | None = None) -> SweepResult:
     """Fly every run of a sweep and evaluate its gates.
@@ -82,18 +103,36 @@ def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
     run_fn : callable
         ``(scenario, overrides, out_dir, **options) -> dict``; :func:`fly_run` unless testing
         the sweep machinery itself.
+    resume : bool
+        ``out_dir`` is an earlier, stopped sweep: fly only its runs without a record (the
+        sweep is rebuilt from its ``sweep.json``; ``sweep`` may be None).
+    report : bool
+        Write ``report.html`` (:mod:`harness.batch.report`).
     scheduler, cluster : str, optional
         Fly on a Dask cluster instead (:mod:`harness.batch.dask_executor`): a running
         scheduler's address (``tcp://HOST:8786``), or ``cluster="local"`` to start a
         ``LocalCluster`` of ``workers`` processes.
     """
-    sw = sweep if isinstance(sweep, Sweep) else load_sweep(sweep)
-    out = Path(out_dir) if out_dir is not None else default_out_dir(sw)
-    if (out / METRICS_FILE).exists() or (out / PLAN_FILE).exists():
-        raise ValueError(f"--out {out}: already holds a sweep; choose a new directory "
-                         "(sweeps are never overwritten)")
-    (out / "runs").mkdir(parents=True, exist_ok=True)
-    runs = sw.runs()
+    old_plan: dict | None = None
+    if resume:
+        if out_dir is None:
+            raise ValueError("--resume: expected the folder of an earlier sweep")
+        out = Path(out_dir)
+        sw, runs, old_plan = journal.load_plan(out, PLAN_FILE)
+        records = journal.read(out)
+        for r in runs:                    # a stopped run's folder: kept aside, flown again
+            if r.run_id not in records:
+                journal.set_aside(out, r.run_id)
+    else:
+        sw = sweep if isinstance(sweep, Sweep) else load_sweep(sweep)
+        out = Path(out_dir) if out_dir is not None else default_out_dir(sw)
+        if any((out / f).exists() for f in (METRICS_FILE, PLAN_FILE, journal.JOURNAL_FILE)):
+            raise ValueError(f"--out {out}: already holds a sweep; choose a new directory "
+                             "(sweeps are never overwritten; run-sweep --resume DIR "
+                             "finishes a stopped one)")
+        (out / "runs").mkdir(parents=True, exist_ok=True)
+        runs = sw.runs()
+        records = {}
     n = workers if workers is not None else (os.cpu_count() or 1)
     plan = {"sweep": sw.name, "description": sw.description, "source": sw.source,
             "workers": n, "start_method": start_method, "run_timeout_s": sw.run_timeout_s,
@@ -102,10 +141,17 @@ def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
     from harness.sim import logs
     plan["code_commit"] = logs.git_commit()
     plan["dask"] = {"scheduler": scheduler, "cluster": cluster} if scheduler or cluster else None
+    plan["run_grace_s"] = sw.run_grace_s
+    plan["sweep_table"] = sw.raw           # what --resume rebuilds the sweep from
+    if old_plan is not None:               # resumed: the first plan stays, with a note
+        plan = dict(old_plan, resumed=[*old_plan.get("resumed", []), {
+            "at": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "workers": n,
+            "code_commit": plan["code_commit"], "runs_left": len(runs) - len(records)}])
     logs.write_json(out / PLAN_FILE, plan)
     opts = {"kpi_modules": list(sw.kpi_modules)} if sw.kpi_modules else {}
+    todo = [r for r in runs if r.run_id not in records]
     jobs = [(r.scenario, r.scenario_overrides, str(out / "runs" / r.run_id), opts)
-            for r in runs]
+            for r in todo]
     bar = None
     if progress:
         from tqdm import tqdm
@@ -113,6 +159,7 @@ def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
     bad = {"n": 0}
 
     def on_done(i: int, res: dict) -> None:
+        journal.append(out, todo[i].run_id, res)
         if res.get("status") != "completed":
             bad["n"] += 1
         if bar is not None:
@@ -120,21 +167,61 @@ def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
             bar.update(1)
 
     t0 = time.perf_counter()
+    stopped: Stopped | None = None
+    signals = contextlib.ExitStack()
+    signals.enter_context(stop_on_signals())      # SIGTERM/SIGHUP stop it as Ctrl-C does
     try:
-        results = _engine(scheduler, cluster)(jobs, workers=n, start_method=start_method,
+        _call(_engine(scheduler, cluster), jobs, workers=n, start_method=start_method,
                                               run_timeout_s=sw.run_timeout_s, run_fn=run_fn,
-                                              on_done=on_done)
+                                              on_done=on_done,
+              grace_s=sw.run_grace_s)
+    except Stopped as exc:
+        stopped = exc
     finally:
+        signals.close()
         if bar is not None:
             bar.close()
     wall = time.perf_counter() - t0
+    return _finish(sw, runs, out, wall, None if stopped is None else stopped.cause, report)
+
+
+def _call(fn: Callable[..., list[dict]], *args: Any, **kwargs: Any) -> list[dict]:
+    """Call an executor with the keyword arguments it takes (``grace_s`` is the local
+    executor's; every executor takes the rest of the interface)."""
+    try:
+        params = inspect.signature(fn).parameters
+    except (TypeError, ValueError):
+        params = {}
+    if not any(p.kind is p.VAR_KEYWORD for p in params.values()):
+        kwargs = {k: v for k, v in kwargs.items() if k in params or k != "grace_s"}
+    return fn(*args, **kwargs)
+
+
+def _finish(sw: Sweep, runs: list, out: Path, wall: float, stopped: str | None,
+            report: bool) -> SweepResult:
+    """Table every run from the journal (``not run`` where none), evaluate the gates and
+    write metrics.parquet, gates.json and report.html."""
+    from harness.sim import logs
+    records = journal.read(out)
+    in_flight = {r.run_id for r in runs
+                 if r.run_id not in records and (out / "runs" / r.run_id).exists()}
+    results = journal.results_in_order(runs, records, in_flight, stopped or "")
     table, ov_keys = metrics_table(runs, results, out)
     table.to_parquet(out / METRICS_FILE, index=False)
     failures = evaluate_gates(table, sw.gates, ov_keys)
+    verdicts = evaluate_probabilistic(table, sw.gates)
+    missing = int((table["status"] == journal.NOT_RUN).sum())
     logs.write_json(out / GATES_FILE, {
-        "passed": not failures, "wall_time_s": wall, "runs": len(runs),
-        "failures": [asdict(f) | {"overrides": dict(f.overrides)} for f in failures]})
-    return SweepResult(out, table, failures, wall)
+        "passed": not failures and all(v.passed for v in verdicts) and not missing,
+        "complete": not missing, "stopped_by": stopped, "not_run": missing,
+        "wall_time_s": wall, "runs": len(runs),
+        "failures": [asdict(f) | {"overrides": dict(f.overrides)} for f in failures],
+        "probabilistic": [v.to_json() for v in verdicts]})
+    res = SweepResult(out, table, failures, wall, verdicts, stopped, sw)
+    if report:
+        from .report import write_report
+        write_report(out, sw, table, verdicts)
+    return res
 
 
 def _engine(scheduler: str | None, cluster: str | None) -> Callable[..., list[dict]]:
@@ -151,7 +238,11 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="run-sweep", description=(
         "Fly a sweep of scenarios in parallel; write DIR/metrics.parquet (one row per run), "
         "DIR/runs/<run>/ and DIR/gates.json; exit 1 when a KPI gate fails."))
-    p.add_argument("sweep", help="sweep file, or a name in scenarios/sweeps/ (e.g. ci)")
+    p.add_argument("sweep", nargs="?",
+                   help="sweep file, or a name in scenarios/sweeps/ (e.g. ci)")
+    p.add_argument("--resume", metavar="DIR", help="finish a stopped sweep: fly only the runs "
+                   "of DIR without a record (the sweep is read from DIR/sweep.json)")
+    p.add_argument("--no-report", action="store_true", help="no DIR/report.html")
     p.add_argument("--workers", type=int, default=None,
                    help="worker processes (default: the number of CPUs)")
     p.add_argument("--out", metavar="DIR", help="output directory (default: a new "
@@ -173,8 +264,19 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of ``run-sweep``.
 
     Returns 0 when every gate passed, 1 when any failed (each failure printed: run, KPI,
-    value, gate), 2 on bad input.
+    value, gate; each probabilistic gate's line is printed either way), 2 on bad input, 130
+    when stopped by Ctrl-C, SIGTERM or SIGHUP (one line; the table of what finished is
+    written).
     """
+    try:
+        return _main(argv)
+    except (KeyboardInterrupt, StopRequested) as exc:   # outside the runs (loading)
+        name = "SIGINT" if isinstance(exc, KeyboardInterrupt) else exc.args[0]
+        print(f"run-sweep: stopped by {name} before any run was flown", file=sys.stderr)
+        return 130
+
+
+def _main(argv: list[str] | None) -> int:
     args = _parser().parse_args(argv)
     from harness import log
     log.configure(args.log_level)
@@ -182,26 +284,60 @@ def main(argv: list[str] | None = None) -> int:
         print(f"run-sweep: error: --workers: expected an integer >= 1, got {args.workers}",
               file=sys.stderr)
         return 2
+    if (args.sweep is None) == (args.resume is None):
+        print("run-sweep: error: expected a sweep file, or --resume DIR (not both)",
+              file=sys.stderr)
+        return 2
+    if args.resume is not None and args.out is not None:
+        print("run-sweep: error: --out: --resume writes into DIR itself", file=sys.stderr)
+        return 2
     try:
+        if args.resume is not None:
+            res = run_sweep(None, out_dir=args.resume, workers=args.workers,
+                            start_method=args.start_method, progress=not args.no_progress,
+                            resume=True, report=not args.no_report)
+            return _summary(res)
         sw = load_sweep(args.sweep)
-        res = run_sweep(sw, out_dir=args.out, workers=args.workers,
+        res = run_sweep(sw, out_dir=args.out, report=not args.no_report, workers=args.workers,
                         start_method=args.start_method, progress=not args.no_progress,
                         scheduler=args.scheduler, cluster=args.cluster)
     except ValueError as exc:
         print(f"run-sweep: error: {exc}", file=sys.stderr)
         return 2
-    t = res.table
+    except OSError as exc:
+        print(f"run-sweep: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    return _summary(res)
+
+
+def _summary(res: SweepResult) -> int:
+    """Print the sweep's summary; the exit code (0 passed, 1 a gate failed, 130 stopped)."""
+    sw, t = res.sweep, res.table
+    if res.stopped is not None:
+        done = int((t["status"] != journal.NOT_RUN).sum())
+        print(f"run-sweep: stopped by {res.stopped}: {done} of {len(t)} runs finished, "
+              f"{len(t) - done} not run; {res.out_dir}/metrics.parquet and gates.json hold "
+              f"what finished; run-sweep --resume {res.out_dir} flies the rest",
+              file=sys.stderr)
+        return 130
     counts = t["status"].value_counts().to_dict()
     print(f"sweep {sw.name}: {len(t)} runs in {res.wall_time_s:.1f} s wall; "
           + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
     for _, r in t[t["status"] != "completed"].iterrows():
         print(f"  run {r['run_id']}: {r['status']}: {r['reason']}")
-    print(f"files {res.out_dir}/  (metrics.parquet, gates.json, sweep.json, runs/)")
-    if res.failures:
+    rep = " report.html," if (res.out_dir / "report.html").is_file() else ""
+    print(f"files {res.out_dir}/  (metrics.parquet, gates.json,{rep} sweep.json, runs/)")
+    for v in res.verdicts:
+        print(v.text())
+    bad_v = [v for v in res.verdicts if not v.passed]
+    if res.failures or bad_v:
         for f in res.failures:
             print(f.text())
-        print(f"{len(res.failures)} gate failure(s) in {len({f.run_id for f in res.failures})} "
-              f"run(s): FAIL")
+        if res.failures:
+            print(f"{len(res.failures)} gate failure(s) in "
+                  f"{len({f.run_id for f in res.failures})} run(s): FAIL")
+        if bad_v:
+            print(f"{len(bad_v)} probabilistic gate(s) failed: FAIL")
         return 1
     print(f"all {len(sw.gates)} gates passed")
     return 0

@@ -5,20 +5,93 @@ Each worker process builds its own ``FGFDMExec`` (JSBSim instances cannot be pic
 parent hands each worker one job at a time over its own pipe, so it knows which run each
 worker holds: a run that raises is recorded ``error``, one that kills its worker
 ``crashed`` (the exit code or signal is the reason), one over the wall-clock limit
-``timeout``; the executor goes on with a fresh worker.
+``timeout`` (SIGTERM, ``grace_s`` to write its files as ``interrupted``, then SIGKILL); the
+executor goes on with a fresh worker.
+
+The executor interface (any executor, e.g. :mod:`harness.batch.dask_executor`, takes and
+gives the same):
+
+``execute(jobs, *, workers, start_method, run_timeout_s, run_fn, on_done, grace_s) -> list``
+    ``jobs[i] = (scenario, overrides, out_dir[, options])``: what ``run_fn(scenario,
+    overrides, out_dir, **options)`` flies (:func:`fly_run` by default; ``overrides`` are the
+    scenario loader's, ``out_dir`` the run's folder, ``options`` e.g. ``plots``,
+    ``kpi_modules``). Returns one *record* per job, in job order.
+*record* (a dict)
+    ``status`` (the runner's ``completed``/``terminated``/``interrupted``, or ``error``,
+    ``crashed``, ``timeout``), ``reason`` (str), ``wall_time_s`` (float), ``metrics`` (dict
+    of KPI values, empty when the run left none); from :func:`fly_run` also ``figures``,
+    ``description``, ``thesis_section``. An executor may add keys (``dask_worker``).
+``on_done(i, record)``
+    Called in the caller's process as each job finishes, in completion order (the sweep
+    journals each record there, which is what ``run-sweep --resume`` reads).
+Stopping
+    A :class:`KeyboardInterrupt` or :class:`StopRequested` (see :func:`stop_on_signals`)
+    in the caller stops the runs in flight the way a timeout does (SIGTERM, ``grace_s``,
+    SIGKILL) and raises :class:`Stopped`, whose ``results`` hold the finished records and
+    None for every job not finished.
 """
 from __future__ import annotations
 
+import contextlib
 import multiprocessing as mp
 import os
+import signal
+import threading
 import time
 import traceback
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from harness.log import run_log
+
+
+#: Default time a run has, after SIGTERM, to write its files before it is killed, s.
+GRACE_S = 10.0
+
+
+class StopRequested(BaseException):
+    """Raised in the caller's main thread by SIGTERM or SIGHUP inside
+    :func:`stop_on_signals` (Ctrl-C raises :class:`KeyboardInterrupt`); the argument is the
+    signal's name."""
+
+
+class Stopped(Exception):
+    """:func:`execute` was stopped (Ctrl-C, SIGTERM, SIGHUP) before every job finished.
+
+    Attributes
+    ----------
+    results : list of dict or None
+        The record of each finished job; None for a job that had not started or was in
+        flight (stopped with SIGTERM; its folder holds what it wrote, ``interrupted``).
+    cause : str
+        ``SIGINT``, ``SIGTERM`` or ``SIGHUP``.
+    """
+
+    def __init__(self, results: list[dict | None], cause: str):
+        super().__init__(f"stopped by {cause}")
+        self.results, self.cause = results, cause
+
+
+@contextlib.contextmanager
+def stop_on_signals() -> Iterator[None]:
+    """Within the block, SIGTERM and SIGHUP raise :class:`StopRequested` in the main thread
+    (as Ctrl-C raises KeyboardInterrupt), so :func:`execute` can stop cleanly; a no-op off
+    the main thread."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    sigs = [getattr(signal, n) for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n)]
+
+    def _raise(signum, frame):
+        raise StopRequested(signal.Signals(signum).name)
+    old = {s: signal.signal(s, _raise) for s in sigs}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
 
 
 def fly_run(scenario: str, overrides: Mapping[str, Any], out_dir: str, *,
@@ -53,6 +126,9 @@ def _worker(conn, run_fn) -> None:
     """Worker process: receive (index, scenario, overrides, out_dir, options) jobs until None
     or EOF; each runs ``run_fn(scenario, overrides, out_dir, **options)``."""
     os.environ.setdefault("JSBSIM_DEBUG", "0")
+    # Ctrl-C reaches the whole process group: the parent alone decides, and stops a run
+    # with SIGTERM (the runner then writes its files as interrupted)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     devnull = os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, 1)              # keep JSBSim's C++ chatter off the progress bar
     while True:
@@ -86,6 +162,7 @@ class _Slot:
     conn: Any
     job: int | None = None
     started: float | None = None     # monotonic time the worker reported starting the job
+    term_at: float | None = None     # monotonic time SIGTERM was sent (timeout or stop)
 
 
 def _exit_text(code: int | None) -> str:
@@ -100,22 +177,58 @@ def _exit_text(code: int | None) -> str:
     return f"exit code {code}"
 
 
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """SIGINT ignored for the block (main thread only): a worker spawned inside it inherits
+    the disposition, so Ctrl-C cannot interrupt its imports with a traceback."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+def _timeout_record(out: dict | None, limit_s: float, grace_s: float, wall_s: float,
+                    how: str) -> dict:
+    """A ``timeout`` record; ``out`` is what the run returned in its grace period (its
+    metrics kept), None when it was killed or died without."""
+    rec = {"status": "timeout", "wall_time_s": wall_s, "metrics": {}}
+    if out is not None:
+        rec.update({k: v for k, v in out.items() if k not in ("status", "reason")})
+    rec["reason"] = (f"over the run_timeout_s = {limit_s:g} s wall-clock limit; SIGTERM, "
+                     f"then {grace_s:g} s of grace: {how}")
+    return rec
+
+
 def execute(jobs: Sequence[tuple], *, workers: int = 1,
             start_method: str = "spawn", run_timeout_s: float | None = None,
             run_fn: Callable[..., dict] = fly_run,
-            on_done: Callable[[int, dict], None] | None = None) -> list[dict]:
+            on_done: Callable[[int, dict], None] | None = None,
+            grace_s: float = GRACE_S) -> list[dict]:
     """Run jobs ``(scenario, overrides, out_dir[, options])`` on ``workers`` processes.
 
     ``options`` (a dict, default empty) is passed to ``run_fn`` as keyword arguments (for
-    :func:`fly_run`: ``plots``, ``kpi_modules``).
+    :func:`fly_run`: ``plots``, ``kpi_modules``). The records are described in the module
+    docstring (the executor interface).
 
     The parent hands each worker one job at a time over its own pipe, so it always knows
     which job a worker holds. Each job's result is ``run_fn``'s dict, or a recorded failure:
     ``error`` (it raised), ``crashed`` (its worker died; the exit code or signal is the
     reason) or ``timeout`` (over ``run_timeout_s`` of wall time counted from when the worker
-    starts the run, so a fresh worker's imports do not count; its worker is killed). A
-    dead or killed worker is replaced, so the remaining jobs still run. ``run_fn`` must be
-    importable by name (a module-level function) under ``spawn``.
+    starts the run, so a fresh worker's imports do not count). A run over its limit gets
+    SIGTERM and ``grace_s`` seconds to write its files (the runner records it
+    ``interrupted``; its metrics are kept in the record), then SIGKILL. A dead or stopped
+    worker is replaced, so the remaining jobs still run. ``run_fn`` must be importable by
+    name (a module-level function) under ``spawn``.
+
+    Raises
+    ------
+    Stopped
+        On KeyboardInterrupt or :class:`StopRequested` in the caller: the runs in flight
+        get SIGTERM, ``grace_s``, then SIGKILL; ``Stopped.results`` holds what finished.
     """
     from multiprocessing.connection import wait
     if not isinstance(workers, int) or workers < 1:
@@ -123,6 +236,8 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1,
     if start_method not in mp.get_all_start_methods():
         raise ValueError(f"start method: expected one of {mp.get_all_start_methods()}, "
                          f"got {start_method!r}")
+    if grace_s < 0:
+        raise ValueError(f"grace_s: expected a time >= 0 s, got {grace_s!r}")
     ctx = mp.get_context(start_method)
     pending = list(range(len(jobs)))[::-1]          # pop() takes the first job
     done: dict[int, dict] = {}
@@ -130,7 +245,8 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1,
     def new_slot() -> _Slot:
         parent, child = ctx.Pipe()
         p = ctx.Process(target=_worker, args=(child, run_fn), daemon=True)
-        p.start()
+        with _sigint_ignored():
+            p.start()
         child.close()
         return _Slot(p, parent)
 
@@ -147,6 +263,26 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1,
         s.proc.join()
         slots[k] = new_slot() if pending else None
 
+    def receive(s: _Slot) -> dict | None:
+        """The finished job's record from the slot's pipe, or None (noting a start)."""
+        try:
+            while s.conn.poll():
+                kind, _, out = s.conn.recv()
+                if kind == "start":
+                    s.started = time.monotonic()
+                    continue
+                return out
+        except (EOFError, OSError):
+            pass
+        return None
+
+    def terminate(s: _Slot) -> None:
+        s.term_at = time.monotonic()
+        try:
+            s.proc.terminate()          # SIGTERM: the runner writes its files, interrupted
+        except OSError:
+            pass
+
     slots: list[_Slot | None] = [new_slot() for _ in range(min(workers, len(jobs)))]
     try:
         while len(done) < len(jobs):
@@ -154,7 +290,7 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1,
                 if s is not None and s.job is None and pending:
                     idx = pending.pop()
                     sc, ov, out, *opt = jobs[idx]
-                    s.job, s.started = idx, None
+                    s.job, s.started, s.term_at = idx, None, None
                     try:
                         s.conn.send((idx, sc, dict(ov), str(out), dict(opt[0]) if opt else {}))
                     except OSError:       # worker already gone: the loop below records it
@@ -167,36 +303,45 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1,
             for k, s in enumerate(slots):
                 if s is None or s.job is None:
                     continue
-                try:
-                    got_result = False
-                    while s.conn.poll():
-                        kind, idx, out = s.conn.recv()
-                        if kind == "start":
-                            s.started = time.monotonic()
-                            continue
-                        s.job = None
-                        finish(idx, out)
-                        got_result = True
-                        break
-                    if got_result:
-                        if not s.proc.is_alive() or "KeyboardInterrupt" in out.get("reason", ""):
-                            retire(k)
-                        continue
-                except (EOFError, OSError):
-                    pass
                 ran_s = 0.0 if s.started is None else now - s.started
+                out = receive(s)
+                if out is not None:
+                    idx, s.job = s.job, None
+                    if s.term_at is not None:       # a timed-out run that wrote its files
+                        finish(idx, _timeout_record(out, run_timeout_s, grace_s, ran_s,
+                                                    "the run wrote its files "
+                                                    f"({out.get('status')})"))
+                        retire(k)
+                        continue
+                    finish(idx, out)
+                    if not s.proc.is_alive() or "KeyboardInterrupt" in out.get("reason", ""):
+                        retire(k)
+                    continue
                 if not s.proc.is_alive():
                     s.proc.join()
-                    finish(s.job, {"status": "crashed", "reason": (
-                        f"worker process {_exit_text(s.proc.exitcode)} during the run"),
-                        "wall_time_s": ran_s, "metrics": {}})
+                    if s.term_at is not None:
+                        finish(s.job, _timeout_record(None, run_timeout_s, grace_s, ran_s,
+                                                      "the worker ended "
+                                                      f"({_exit_text(s.proc.exitcode)}) "
+                                                      "before the run wrote its files"))
+                    else:
+                        finish(s.job, {"status": "crashed", "reason": (
+                            f"worker process {_exit_text(s.proc.exitcode)} during the run"),
+                            "wall_time_s": ran_s, "metrics": {}})
                     retire(k)
+                elif s.term_at is not None:
+                    if now - s.term_at > grace_s:
+                        finish(s.job, _timeout_record(None, run_timeout_s, grace_s, ran_s,
+                                                      "still running, worker killed"))
+                        retire(k)
                 elif (run_timeout_s is not None and s.started is not None
                       and now - s.started > run_timeout_s):
-                    finish(s.job, {"status": "timeout", "reason": (
-                        f"over the run_timeout_s = {run_timeout_s:g} s wall-clock limit; "
-                        "worker killed"), "wall_time_s": now - s.started, "metrics": {}})
-                    retire(k)
+                    terminate(s)
+    except (KeyboardInterrupt, StopRequested) as exc:
+        cause = "SIGINT" if isinstance(exc, KeyboardInterrupt) else str(exc.args[0])
+        with _sigint_ignored():       # a second Ctrl-C must not cut the runs' last writes
+            _stop_in_flight(slots, grace_s, receive, finish)
+        raise Stopped([done.get(i) for i in range(len(jobs))], cause) from None
     finally:
         for s in slots:
             if s is None:
@@ -214,3 +359,33 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1,
                 s.proc.join()
             s.conn.close()
     return [done[i] for i in range(len(jobs))]
+
+
+def _stop_in_flight(slots: Sequence[_Slot | None], grace_s: float,
+                    receive: Callable[[_Slot], dict | None],
+                    finish: Callable[[int, dict], None]) -> None:
+    """SIGTERM every worker holding a run, wait up to ``grace_s`` for them to write their
+    files, then SIGKILL. A run that finished on its own meanwhile (not ``interrupted``) is
+    recorded; one the SIGTERM interrupted is not (it has not run to its end)."""
+    busy = [s for s in slots if s is not None and s.job is not None]
+    for s in busy:
+        try:
+            s.proc.terminate()
+        except OSError:
+            pass
+    deadline = time.monotonic() + grace_s
+    while busy and time.monotonic() < deadline:
+        for s in list(busy):
+            out = receive(s)
+            if out is not None:
+                if out.get("status") != "interrupted":
+                    finish(s.job, out)
+                s.job = None
+                busy.remove(s)
+            elif not s.proc.is_alive():
+                s.job = None
+                busy.remove(s)
+        time.sleep(0.05)
+    for s in slots:
+        if s is not None and s.proc.is_alive():
+            s.proc.kill()

@@ -1,6 +1,15 @@
 """KPI gates: a :class:`Gate` (a bound on one metric of the selected runs) and
 :func:`evaluate_gates` (every run that fails one), written to ``gates.json`` by
-:func:`harness.batch.run_sweep`."""
+:func:`harness.batch.run_sweep`.
+
+A *probabilistic* gate (``probability`` or ``quantile`` with a ``confidence``) is a verdict on
+the selected runs together, not on each: :func:`evaluate_probabilistic` gives one
+:class:`GateVerdict` per such gate, with the estimate, its one-sided confidence bound
+(:mod:`.stats`: Clopper-Pearson for a probability, the order statistic for a quantile), the
+sample size and pass/fail. A run that did not complete counts against the gate: the event
+fails (probability), its value is the worst possible (quantile). Runs ``not run`` (a stopped
+sweep) are left out.
+"""
 from __future__ import annotations
 
 import math
@@ -50,18 +59,39 @@ class Gate:
     use_abs: bool = False
     except_scenarios: tuple[str, ...] = ()
     allow_status: tuple[str, ...] = ("completed",)
+    probability: float | None = None
+    quantile: float | None = None
+    confidence: float | None = None
+    variants: tuple[str, ...] = ()
 
-    def applies(self, group: str, scenario: str) -> bool:
-        """Whether the gate selects a run of this group and scenario."""
+    @property
+    def probabilistic(self) -> bool:
+        """A verdict on the selected runs together (``probability`` or ``quantile``)."""
+        return self.probability is not None or self.quantile is not None
+
+    def applies(self, group: str, scenario: str, variant: str | None = None) -> bool:
+        """Whether the gate selects a run of this group, scenario (and variant)."""
         return ((not self.groups or group in self.groups)
                 and (not self.scenarios or scenario in self.scenarios)
-                and scenario not in self.except_scenarios)
+                and scenario not in self.except_scenarios
+                and (not self.variants or variant in self.variants))
 
     def bound_text(self) -> str:
         """The gate as a readable inequality."""
         m = f"|{self.metric}|" if self.use_abs else self.metric
+        c = f" at {100 * self.confidence:g} % confidence" if self.confidence else ""
+        if self.probability is not None:
+            ev = (f"status in {list(self.allowed)}" if self.metric == "status"
+                  else self._event_text(m))
+            return f"P({ev}) >= {self.probability:g}{c}"
+        if self.quantile is not None:
+            side = f"<= {self.max:g}" if self.max is not None else f">= {self.min:g}"
+            return f"p{100 * self.quantile:g}({m}) {side}{c}"
         if self.metric == "status":
             return f"status in {list(self.allowed)}"
+        return self._event_text(m)
+
+    def _event_text(self, m: str) -> str:
         parts = []
         if self.min is not None:
             parts.append(f"{self.min:g} <=")
@@ -123,8 +153,12 @@ def evaluate_gates(table, gates: Sequence[Gate], override_keys: Sequence[str] = 
     rows = table.to_dict("records") if hasattr(table, "to_dict") else list(table)
     out = []
     for g in gates:
+        if g.probabilistic:          # a verdict on all runs: evaluate_probabilistic
+            continue
         for r in rows:
-            if not g.applies(r["group"], Path(r["scenario"]).stem):
+            if r.get("status") == "not run":     # a stopped sweep: nothing to judge
+                continue
+            if not g.applies(r["group"], Path(r["scenario"]).stem, _variant(r)):
                 continue
             ok, v = g.check(r)
             if not ok:
@@ -136,3 +170,133 @@ def evaluate_gates(table, gates: Sequence[Gate], override_keys: Sequence[str] = 
 
 def _present(v: Any) -> bool:
     return v is not None and not (isinstance(v, float) and math.isnan(v))
+
+
+def _variant(r: Mapping[str, Any]) -> str | None:
+    v = r.get("variant")
+    return v if isinstance(v, str) else None
+
+
+@dataclass(frozen=True)
+class GateVerdict:
+    """The verdict of one probabilistic gate over its runs.
+
+    Attributes
+    ----------
+    gate, metric, bound_text, reason : str
+        The gate, its metric, its readable form (:meth:`Gate.bound_text`) and why.
+    kind : {"probability", "quantile"}
+    n : int
+        Runs the gate selected (a stopped sweep's ``not run`` left out).
+    k : int
+        Probability: runs where the event held. Quantile: 1-based rank of the order
+        statistic that is the bound (0 when n is too small for the confidence asked).
+    estimate : float
+        k / n, or the sample quantile (the order statistic ceil(q n)).
+    bound : float
+        One-sided bound at ``confidence``: the Clopper-Pearson lower bound of the
+        probability, or the order-statistic upper (``max``) / lower (``min``) bound of the
+        quantile (+-inf when n is too small).
+    required : float
+        The probability asked for, or the quantile gate's ``max`` / ``min``.
+    confidence : float
+    passed : bool
+    """
+
+    gate: str
+    metric: str
+    kind: str
+    n: int
+    k: int
+    estimate: float
+    bound: float
+    required: float
+    confidence: float
+    passed: bool
+    bound_text: str
+    reason: str
+    upper: bool = True
+
+    def text(self) -> str:
+        """One line: gate, estimate, bound, sample size and verdict."""
+        head = f"GATE {'PASS' if self.passed else 'FAIL'} {self.gate}: {self.bound_text}: "
+        c = f"{100 * self.confidence:g} %"
+        if self.n == 0:
+            return head + "no runs selected, n = 0"
+        if self.kind == "probability":
+            return (head + f"estimate {self.estimate:.4f} ({self.k}/{self.n}), "
+                    f"lower {c} bound {self.bound:.4f} "
+                    f"{'>=' if self.passed else '<'} {self.required:g}, n = {self.n}")
+        rank = (f"order statistic {self.k} of {self.n}" if self.k else
+                f"n = {self.n} too small for this confidence")
+        if self.upper:
+            ok = "<=" if self.passed else ">"
+        else:
+            ok = ">=" if self.passed else "<"
+        return (head + f"estimate {self.estimate:.4g}, {'upper' if self.upper else 'lower'} "
+                f"{c} bound {self.bound:.4g} ({rank}) {ok} {self.required:g}, n = {self.n}")
+
+    def to_json(self) -> dict[str, Any]:
+        d = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        for k in ("estimate", "bound"):       # JSON has no inf/NaN: null, with the text
+            if not math.isfinite(d[k]):
+                d[k] = None
+        d["text"] = self.text()
+        return d
+
+
+def evaluate_probabilistic(table, gates: Sequence[Gate]) -> list[GateVerdict]:
+    """One :class:`GateVerdict` per probabilistic gate, in gate order.
+
+    ``P(event) >= p at confidence c`` passes when the Clopper-Pearson lower bound of k / n
+    is >= p; ``p<q>(metric) <= max at confidence c`` when the order-statistic upper bound of
+    the q-quantile is <= max (``min``: the lower bound >= min). A run that did not complete
+    fails the event / takes the worst value; ``not run`` rows are left out.
+    """
+    from . import stats
+    rows = table.to_dict("records") if hasattr(table, "to_dict") else list(table)
+    out = []
+    for g in gates:
+        if not g.probabilistic:
+            continue
+        sel = [r for r in rows if r.get("status") != "not run"
+               and g.applies(r["group"], Path(r["scenario"]).stem, _variant(r))]
+        n, c = len(sel), float(g.confidence)
+        if g.probability is not None:
+            k = sum(1 for r in sel if (g.metric == "status" or r.get("status") == "completed")
+                    and g.check(r)[0])
+            est = k / n if n else math.nan
+            lo = stats.clopper_pearson_lower(k, n, c) if n else 0.0
+            out.append(GateVerdict(g.name, g.metric, "probability", n, k, est, lo,
+                                   g.probability, c, bool(n) and lo >= g.probability,
+                                   g.bound_text(), g.reason))
+            continue
+        upper = g.max is not None
+        worst = math.inf if upper else -math.inf
+        req = g.max if upper else g.min
+        vals = []
+        for r in sel:
+            try:
+                x = float(r.get(g.metric))
+            except (TypeError, ValueError):
+                x = math.nan
+            if r.get("status") != "completed" or not math.isfinite(x):
+                x = worst
+            vals.append(abs(x) if g.use_abs and math.isfinite(x) else x)
+        if not n:
+            out.append(GateVerdict(g.name, g.metric, "quantile", 0, 0, math.nan, worst, req,
+                                   c, False, g.bound_text(), g.reason, upper))
+            continue
+        q = float(g.quantile)
+        est = stats.sample_quantile(vals, q, nan_as=worst)
+        if upper:
+            rank = stats.quantile_rank_upper(n, q, c)
+            b = stats.quantile_upper_bound(vals, q, c)
+            ok = b <= req
+        else:
+            rank = stats.quantile_rank_lower(n, q, c)
+            b = stats.quantile_lower_bound(vals, q, c)
+            ok = b >= req
+        out.append(GateVerdict(g.name, g.metric, "quantile", n, rank or 0, est, b, req, c,
+                               bool(ok), g.bound_text(), g.reason, upper))
+    return out

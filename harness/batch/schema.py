@@ -27,13 +27,22 @@ meteorological direction it blows *from* (deg clockwise from north), turned into
 
 ``kpi_modules = ["mypkg.mykpis"]`` imports the user's KPI modules (see ``docs/extending.md``),
 so that their KPIs can be gated.
+
+A grid with ``mode = "montecarlo"`` is a Monte Carlo block: ``samples`` draws of the fields in
+its ``dispersions`` table (:mod:`.dispersions`: uniform, normal, truncnorm, loguniform,
+choice; sampler ``random``, ``lhs`` or ``sobol``), each with its own ``sim.seed``, all derived
+from the block's ``seed`` (default: the sweep's ``seed``). Its ``params`` arrays are zipped
+into *variants* (e.g. two laws), and every variant flies every draw, so that two laws are
+compared on the same draws; the table's ``draw`` and ``variant`` columns pair them.
 """
 from __future__ import annotations
 
+import copy
 import itertools
 import math
+import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -41,6 +50,7 @@ from harness.config.engine import ConfigError, Ctx, read_toml
 from harness.kpi import load_kpi_modules
 from harness.kpi import names as kpi_names
 
+from .dispersions import DISTRIBUTIONS, SAMPLERS, Dispersion, draws
 from .gates import Gate
 
 from harness import resources
@@ -49,12 +59,16 @@ from harness import resources
 SWEEP_DIR = resources.sweep_dir()
 
 #: Statuses a run can end with: the runner's own, plus the sweep's for a run it had to stop.
-RUN_STATUSES = ("completed", "terminated", "interrupted", "error", "crashed", "timeout")
+RUN_STATUSES = ("completed", "terminated", "interrupted", "error", "crashed", "timeout",
+                "not run")
 
 #: Sweep-only keys that expand to scenario fields (see the module docstring).
 DERIVED_KEYS = ("wind.speed_m_s", "wind.from_deg")
 
-_GRID_MODES = ("grid", "zip")
+_GRID_MODES = ("grid", "zip", "montecarlo")
+
+#: A sweep's name: it becomes part of a folder name, so no separators and no leading dot.
+_SAFE_NAME = re.compile(r"[A-Za-z0-9_\-][A-Za-z0-9_.\-]*")
 
 
 class SweepError(ConfigError):
@@ -71,13 +85,18 @@ class Grid:
         Group name of the block's runs (gates select by it).
     scenarios : tuple of str
         Scenario names (or paths) the block flies.
-    mode : {"grid", "zip"}
+    mode : {"grid", "zip", "montecarlo"}
         ``grid``: full factorial over ``params``; ``zip``: the i-th values of every list
-        together (all lists the same length).
+        together (all lists the same length); ``montecarlo``: ``samples`` random draws of
+        ``dispersions``, each flown with every variant (``params`` zipped).
     params : tuple of (dotted key, tuple of values)
         Swept fields in file order.
     fixed : tuple of (dotted key, value)
         Overrides applied to every run of the block (the ``set`` table).
+    samples, sampler, seed, dispersions, variant_names
+        ``montecarlo`` only: draws, sampler (:data:`.dispersions.SAMPLERS`), the seed every
+        draw and run seed derives from, the dispersed fields, the variants' names (default:
+        the values of the first ``params`` key).
     """
 
     name: str
@@ -85,9 +104,41 @@ class Grid:
     mode: str = "grid"
     params: tuple[tuple[str, tuple[Any, ...]], ...] = ()
     fixed: tuple[tuple[str, Any], ...] = ()
+    samples: int = 0
+    sampler: str = "lhs"
+    seed: int = 0
+    dispersions: tuple[Dispersion, ...] = ()
+    variant_names: tuple[str, ...] = ()
+
+    def variants(self) -> list[tuple[str | None, dict[str, Any]]]:
+        """``montecarlo``: (name, values) of each variant, the ``params`` arrays zipped; one
+        unnamed empty variant when there are none."""
+        keys = [k for k, _ in self.params]
+        if not keys:
+            return [(None, {})]
+        rows = [dict(zip(keys, r)) for r in zip(*[v for _, v in self.params])]
+        names = self.variant_names or tuple(
+            v if isinstance(v, str) else f"{keys[0]}={v!r}" for v in self.params[0][1])
+        return list(zip(names, rows))
+
+    def cases(self) -> list[tuple[dict[str, Any], int | None, str | None]]:
+        """(swept values, draw index, variant name) of each run, in order. A ``montecarlo``
+        block gives draw-major order: draw 0 of every variant, then draw 1, …"""
+        if self.mode != "montecarlo":
+            return [(c, None, None) for c in self.combinations()]
+        values, seeds = draws(self.dispersions, self.samples, self.sampler, self.seed)
+        out = []
+        for i, (v, sd) in enumerate(zip(values, seeds)):
+            for name, var in self.variants():
+                seeded = {} if "sim.seed" in dict(self.fixed) or "sim.seed" in v \
+                    else {"sim.seed": sd}
+                out.append(({**var, **seeded, **v}, i, name))
+        return out
 
     def combinations(self) -> list[dict[str, Any]]:
         """The swept values of each run, in order (one empty dict when nothing is swept)."""
+        if self.mode == "montecarlo":
+            return [c for c, _, _ in self.cases()]
         keys = [k for k, _ in self.params]
         lists = [v for _, v in self.params]
         if not keys:
@@ -105,11 +156,14 @@ class RunSpec:
     scenario: str
     overrides: Mapping[str, Any]          # as written in the sweep file (derived keys kept)
     scenario_overrides: Mapping[str, Any]  # what the scenario loader gets
+    draw: int | None = None               # montecarlo: index of the draw (pairs the variants)
+    variant: str | None = None            # montecarlo: name of the variant flown
 
     def to_json(self) -> dict:
         return {"run_id": self.run_id, "group": self.group, "scenario": self.scenario,
                 "overrides": dict(self.overrides),
-                "scenario_overrides": dict(self.scenario_overrides)}
+                "scenario_overrides": dict(self.scenario_overrides),
+                "draw": self.draw, "variant": self.variant}
 
 
 @dataclass(frozen=True)
@@ -132,6 +186,16 @@ class Sweep:
     kpi_modules : tuple of str
         Modules of the user's own KPIs (:func:`harness.kpi.kpi`), imported here and in every
         worker before its runs, so that their KPIs are in each run's metrics and gateable.
+    seed : int
+        Default seed of the ``montecarlo`` blocks.
+    run_grace_s : float
+        After ``run_timeout_s`` (or a stop of the sweep) a run gets SIGTERM and this long to
+        write its files as ``interrupted`` before it is killed, s.
+    report_kpis : tuple of str
+        KPIs of ``report.html`` besides the gated ones.
+    raw : mapping
+        The file's table as parsed (``sweep.json`` keeps it, so ``--resume`` rebuilds this
+        sweep even if the file changed since).
     """
 
     name: str
@@ -143,19 +207,29 @@ class Sweep:
     run_timeout_s: float | None = None
     source: str = ""
     kpi_modules: tuple[str, ...] = ()
+    seed: int = 0
+    run_grace_s: float = 10.0
+    report_kpis: tuple[str, ...] = ()
+    raw: Mapping[str, Any] | None = field(default=None, compare=False, repr=False)
 
     def runs(self) -> list[RunSpec]:
         """Every run, in order: the listed scenarios, then each grid's runs."""
         out: list[RunSpec] = []
-        blocks = [("scenarios", self.scenarios, [{}], ())]
-        blocks += [(g.name, g.scenarios, g.combinations(), g.fixed) for g in self.grids]
-        for group, scenarios, combos, fixed in blocks:
+        blocks = [("scenarios", self.scenarios, [({}, None, None)], ())]
+        blocks += [(g.name, g.scenarios, g.cases(), g.fixed) for g in self.grids]
+        for group, scenarios, cases, fixed in blocks:
             for sc in scenarios:
-                for combo in combos:
-                    ov = {**dict(self.defaults), **dict(fixed), **combo}
+                for combo, draw, variant in cases:
+                    # a copy per run: the scenario loader must not see another run's tables
+                    ov = copy.deepcopy({**dict(self.defaults), **dict(fixed), **combo})
                     rid = f"{len(out):04d}-{group}-{Path(sc).stem}"
-                    out.append(RunSpec(rid, group, sc, ov, expand_derived(ov)))
+                    out.append(RunSpec(rid, group, sc, ov, expand_derived(ov), draw, variant))
         return out
+
+    @property
+    def montecarlo(self) -> bool:
+        """Whether any block is a ``montecarlo`` block."""
+        return any(g.mode == "montecarlo" for g in self.grids)
 
 
 def expand_derived(overrides: Mapping[str, Any]) -> dict[str, Any]:
@@ -253,12 +327,56 @@ def _overrides(tab: Any, where: str, ctx: Ctx) -> tuple[tuple[str, Any], ...]:
                  for k, v in tab.items())
 
 
-def _grid(tab: Any, i: int, ctx: Ctx) -> Grid:
+_MC_KEYS = ("samples", "sampler", "seed", "dispersions", "variant_names")
+
+
+def _int(v: Any, where: str, ctx: Ctx, lo: int, hi: int) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+        ctx.fail(where, f"an integer in [{lo}, {hi}]", _desc(v))
+    return v
+
+
+def _dispersion(k: str, spec: Any, where: str, ctx: Ctx) -> Dispersion:
+    """One ``dispersions`` entry: ``"key" = {dist = "...", <parameters>}``."""
+    names = ", ".join(DISTRIBUTIONS)
+    if not isinstance(spec, dict):
+        ctx.fail(where, f"an inline table {{dist = one of {names}, ...}}", _desc(spec))
+    dist = spec.get("dist")
+    if dist not in DISTRIBUTIONS:
+        ctx.fail(f"{where}.dist", f"one of {names}", _desc(dist))
+    req, opt = DISTRIBUTIONS[dist]
+    _keys(spec, ("dist", *req, *opt), req, f"{where}.", ctx)
+    if dist == "choice":
+        vals = spec["values"]
+        if not isinstance(vals, list) or not vals:
+            ctx.fail(f"{where}.values", "a non-empty array of values", _desc(vals))
+        vals = [_value(v, f"{where}.values.{j}", ctx) for j, v in enumerate(vals)]
+        params: list[tuple[str, Any]] = [("values", tuple(vals))]
+        if "weights" in spec:
+            w = spec["weights"]
+            if (not isinstance(w, list) or len(w) != len(vals)
+                    or any(_number(x, f"{where}.weights.{j}", ctx) < 0
+                           for j, x in enumerate(w)) or sum(w) <= 0):
+                ctx.fail(f"{where}.weights", f"{len(vals)} weights >= 0, not all 0", _desc(w))
+            params.append(("weights", tuple(float(x) for x in w)))
+        return Dispersion(k, dist, tuple(params))
+    p = {n: _number(spec[n], f"{where}.{n}", ctx) for n in req}
+    if "std" in p and p["std"] <= 0:
+        ctx.fail(f"{where}.std", "a standard deviation > 0", repr(p["std"]))
+    if "low" in p and not p["low"] < p["high"]:
+        ctx.fail(f"{where}.high", f"high > low ({p['low']:g})", repr(p["high"]))
+    if dist == "loguniform" and p["low"] <= 0:
+        ctx.fail(f"{where}.low", "low > 0 (log-uniform)", repr(p["low"]))
+    return Dispersion(k, dist, tuple(p.items()))
+
+
+def _grid(tab: Any, i: int, ctx: Ctx, sweep_seed: int = 0) -> Grid:
     w = f"grids.{i}"
     if not isinstance(tab, dict):
         ctx.fail(w, "a table ([[grids]])", _desc(tab))
-    _keys(tab, ("name", "scenarios", "mode", "params", "set"), ("name", "scenarios"),
-          f"{w}.", ctx)
+    mc = tab.get("mode") == "montecarlo"
+    _keys(tab, ("name", "scenarios", "mode", "params", "set") + (_MC_KEYS if mc else ()),
+          ("name", "scenarios") + (("samples", "dispersions") if mc else ()), f"{w}.", ctx)
     name = _str(tab["name"], f"{w}.name", ctx)
     if not name.replace("_", "").replace("-", "").isalnum():
         ctx.fail(f"{w}.name", "a name of letters, digits, '_' and '-'", repr(name))
@@ -278,16 +396,45 @@ def _grid(tab: Any, i: int, ctx: Ctx) -> Grid:
         if not isinstance(vals, list) or not vals:
             ctx.fail(pw, "a non-empty array of values", _desc(vals))
         params.append((k, tuple(_value(v, f"{pw}.{j}", ctx) for j, v in enumerate(vals))))
-    if mode == "zip" and params:
+    if mode in ("zip", "montecarlo") and params:
         n = {len(v) for _, v in params}
         if len(n) > 1:
             lens = ", ".join(f"{k}: {len(v)}" for k, v in params)
-            ctx.fail(f"{w}.params", "arrays of one length in mode 'zip'", f"lengths {lens}")
+            ctx.fail(f"{w}.params", f"arrays of one length in mode '{mode}'", f"lengths {lens}")
     fixed = _overrides(tab.get("set", {}), f"{w}.set", ctx)
     clash = sorted(set(dict(fixed)) & {k for k, _ in params})
     if clash:
         ctx.fail(f"{w}.set.{clash[0]}", "a key in either set or params, not both", "both")
-    return Grid(name, scen, mode, tuple(params), fixed)
+    if not mc:
+        return Grid(name, scen, mode, tuple(params), fixed)
+    samples = _int(tab["samples"], f"{w}.samples", ctx, 1, 1_000_000)
+    sampler = tab.get("sampler", "lhs")
+    if sampler not in SAMPLERS:
+        ctx.fail(f"{w}.sampler", f"one of {', '.join(map(repr, SAMPLERS))}", _desc(sampler))
+    seed = _int(tab.get("seed", sweep_seed), f"{w}.seed", ctx, 0, 2**63 - 1)
+    draws_raw = tab["dispersions"]
+    if not isinstance(draws_raw, dict) or not draws_raw:
+        ctx.fail(f"{w}.dispersions", "a table of dotted key = {dist = ..., ...}",
+                 _desc(draws_raw))
+    disps = tuple(_dispersion(_dotted(k, f"{w}.dispersions.{k}", ctx), v,
+                              f"{w}.dispersions.{k}", ctx) for k, v in draws_raw.items())
+    for k in (d.key for d in disps):
+        if k in dict(fixed) or k in dict(params):
+            ctx.fail(f"{w}.dispersions.{k}", "a key dispersed, set or in params, not two",
+                     "both")
+    vnames: tuple[str, ...] = ()
+    if "variant_names" in tab:
+        vnames = _str_list(tab["variant_names"], f"{w}.variant_names", ctx)
+        nv = len(params[0][1]) if params else 0
+        if len(vnames) != nv or len(set(vnames)) != len(vnames):
+            ctx.fail(f"{w}.variant_names", f"{nv} distinct names (one per variant)",
+                     repr(list(vnames)))
+    elif params:
+        firsts = [v if isinstance(v, str) else repr(v) for v in params[0][1]]
+        if len(set(firsts)) != len(firsts):
+            ctx.fail(f"{w}.variant_names", "names for the variants (the values of "
+                     f"{params[0][0]} repeat)", "nothing")
+    return Grid(name, scen, mode, tuple(params), fixed, samples, sampler, seed, disps, vnames)
 
 
 def _targets_bound(tab: Mapping, w: str, ctx: Ctx, metric: str) -> float:
@@ -322,8 +469,8 @@ def _gate(tab: Any, i: int, ctx: Ctx, metrics_known: set[str] | None) -> Gate:
         ctx.fail(w, "a table ([[gates]])", _desc(tab))
     _keys(tab, ("name", "metric", "reason", "max", "min", "max_from_target", "allowed",
                 "groups", "scenarios", "except_scenarios", "use_abs", "max_from_pin",
-                "min_from_pin", "allow_status"), ("name", "metric", "reason"),
-          f"{w}.", ctx)
+                "min_from_pin", "allow_status")
+          + _PROB_KEYS, ("name", "metric", "reason"), f"{w}.", ctx)
     name = _str(tab["name"], f"{w}.name", ctx)
     metric = _str(tab["metric"], f"{w}.metric", ctx)
     if metrics_known is not None and metric != "status" and metric not in metrics_known:
@@ -338,6 +485,7 @@ def _gate(tab: Any, i: int, ctx: Ctx, metrics_known: set[str] | None) -> Gate:
                                                  ctx))
     exc = tuple(Path(s).stem for s in _str_list(tab.get("except_scenarios", []),
                                                 f"{w}.except_scenarios", ctx))
+    prob = _probabilistic(tab, w, ctx, metric)
     if metric == "status":
         for k in ("max", "min", "max_from_target", "use_abs", "max_from_pin", "min_from_pin",
                   "allow_status"):
@@ -351,7 +499,7 @@ def _gate(tab: Any, i: int, ctx: Ctx, metrics_known: set[str] | None) -> Gate:
             ctx.fail(f"{w}.allowed", f"statuses among {', '.join(RUN_STATUSES)}",
                      repr(list(allowed)))
         return Gate(name, metric, reason, allowed=allowed, groups=groups, scenarios=scen,
-                    except_scenarios=exc)
+                    except_scenarios=exc, **prob)
     if "allowed" in tab:
         ctx.fail(f"{w}.allowed", "allowed only with metric = 'status'", "allowed")
     if "max" in tab and "max_from_target" in tab:
@@ -380,8 +528,41 @@ def _gate(tab: Any, i: int, ctx: Ctx, metrics_known: set[str] | None) -> Gate:
     allow_status = ("completed",) + tuple(s for s in extra if s != "completed")
     if hi is not None and lo is not None and lo > hi:
         ctx.fail(f"{w}.min", f"min <= max ({hi:g})", repr(lo))
+    if prob.get("quantile") is not None and hi is not None and lo is not None:
+        ctx.fail(f"{w}.min", "one side on a quantile gate: max (an upper bound of the "
+                 "quantile) or min (a lower bound)", "both")
     return Gate(name, metric, reason, max=hi, min=lo, groups=groups, scenarios=scen,
-                use_abs=use_abs, except_scenarios=exc, allow_status=allow_status)
+                use_abs=use_abs, except_scenarios=exc, allow_status=allow_status, **prob)
+
+
+_PROB_KEYS = ("probability", "quantile", "confidence", "variants")
+
+
+def _probabilistic(tab: Mapping, w: str, ctx: Ctx, metric: str) -> dict[str, Any]:
+    """``probability`` / ``quantile`` with ``confidence`` (a verdict on all the selected
+    runs), and the ``variants`` selector of montecarlo blocks."""
+    out: dict[str, Any] = {}
+    if "variants" in tab:
+        out["variants"] = _str_list(tab["variants"], f"{w}.variants", ctx)
+    if "probability" in tab and "quantile" in tab:
+        ctx.fail(f"{w}.quantile", "either probability or quantile, not both", "both")
+    for k in ("probability", "quantile", "confidence"):
+        if k in tab:
+            v = _number(tab[k], f"{w}.{k}", ctx)
+            if not 0.0 < v < 1.0:
+                ctx.fail(f"{w}.{k}", "a number in (0, 1), e.g. 0.95", repr(tab[k]))
+            out[k] = v
+    has_p = "probability" in out or "quantile" in out
+    if has_p and "confidence" not in out:
+        ctx.fail(f"{w}.confidence", "the confidence of the bound, e.g. 0.90 (a probability "
+                 "or quantile gate is judged on a one-sided confidence bound)", "nothing")
+    if "confidence" in out and not has_p:
+        ctx.fail(f"{w}.confidence", "confidence only with probability or quantile",
+                 "confidence")
+    if "quantile" in out and metric == "status":
+        ctx.fail(f"{w}.quantile", "a numeric metric (status has no quantile; use "
+                 "probability)", "'status'")
+    return out
 
 
 def known_metrics() -> set[str]:
@@ -399,19 +580,24 @@ def sweep_from_dict(raw: Mapping[str, Any], *, file: str = "<dict>",
     """
     ctx = Ctx(file, SweepError)
     _keys(raw, ("name", "description", "scenarios", "grids", "gates", "defaults",
-                "run_timeout_s", "kpi_modules"), ("name",), "", ctx)
+                "run_timeout_s", "kpi_modules", "seed", "run_grace_s", "report_kpis"),
+          ("name",), "", ctx)
     kpi_modules = _str_list(raw.get("kpi_modules", []), "kpi_modules", ctx)
     try:
         load_kpi_modules(kpi_modules)      # before the gates: their KPIs become metrics
     except ValueError as exc:
         ctx.fail("kpi_modules", "importable modules (on sys.path / PYTHONPATH)", str(exc))
     name = _str(raw["name"], "name", ctx)
+    if not _SAFE_NAME.fullmatch(name):      # it names runs/sweep-<name>-<time>/: no paths
+        ctx.fail("name", "a name of letters, digits, '_', '-' and '.', not starting with "
+                 "'.' (it names the folder runs/sweep-<name>-<time>)", repr(name))
     desc = _str(raw.get("description", ""), "description", ctx, nonempty=False)
+    seed = _int(raw.get("seed", 0), "seed", ctx, 0, 2**63 - 1)
     scen = _str_list(raw.get("scenarios", []), "scenarios", ctx)
     grids_raw = raw.get("grids", [])
     if not isinstance(grids_raw, list):
         ctx.fail("grids", "an array of tables ([[grids]])", _desc(grids_raw))
-    grids = tuple(_grid(g, i, ctx) for i, g in enumerate(grids_raw))
+    grids = tuple(_grid(g, i, ctx, seed) for i, g in enumerate(grids_raw))
     names = [g.name for g in grids]
     for i, n in enumerate(names):
         if n == "scenarios" or n in names[:i]:
@@ -441,8 +627,22 @@ def sweep_from_dict(raw: Mapping[str, Any], *, file: str = "<dict>",
     timeout = raw.get("run_timeout_s")
     if timeout is not None and (_number(timeout, "run_timeout_s", ctx) <= 0):
         ctx.fail("run_timeout_s", "a wall-clock limit > 0 s", repr(timeout))
+    grace = _number(raw.get("run_grace_s", 10.0), "run_grace_s", ctx)
+    if grace < 0:
+        ctx.fail("run_grace_s", "a grace period >= 0 s", repr(grace))
+    report_kpis = _str_list(raw.get("report_kpis", []), "report_kpis", ctx)
+    for j, k in enumerate(report_kpis):
+        if k not in km:
+            ctx.fail(f"report_kpis.{j}", "a metric of harness.kpi", repr(k))
+    variants = {v for g in grids for v, _ in g.variants() if g.mode == "montecarlo"}
+    for i, g in enumerate(gates):
+        for j, v in enumerate(g.variants):
+            if v not in variants:
+                ctx.fail(f"gates.{i}.variants.{j}", "a variant of a montecarlo block of this "
+                         f"sweep ({', '.join(sorted(map(str, variants))) or 'none'})", repr(v))
     sw = Sweep(name, desc, scen, grids, gates, defaults,
-               None if timeout is None else float(timeout), file, kpi_modules)
+               None if timeout is None else float(timeout), file, kpi_modules, seed, grace,
+               report_kpis, raw=dict(raw))
     runs = sw.runs()
     if not runs:
         ctx.fail("scenarios", "at least one run (scenarios or grids)", "none")

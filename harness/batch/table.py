@@ -1,5 +1,6 @@
 """The sweep's results table: ``metrics.parquet``, one row per run (run id, group, scenario,
-status, reason, wall time, run folder, every override as a column, every metric)."""
+status, reason, wall time, run folder, a Monte Carlo sweep's draw and variant, every override
+as a column, every metric)."""
 from __future__ import annotations
 
 import json
@@ -12,6 +13,13 @@ from .schema import RunSpec
 
 #: Columns every metrics row has before the override and metric columns.
 BASE_COLUMNS = ("run_id", "group", "scenario", "status", "reason", "wall_time_s", "run_dir")
+
+#: Columns of a sweep with ``montecarlo`` blocks, after the base columns: the draw index
+#: (the same for every variant flown on that draw) and the variant's name.
+MC_COLUMNS = ("draw", "variant")
+
+#: Columns that differ between two flights of the same sweep (not part of its result).
+WALL_COLUMNS = ("wall_time_s",)
 
 METRICS_FILE = "metrics.parquet"
 PLAN_FILE = "sweep.json"
@@ -26,6 +34,7 @@ def metrics_table(runs: Sequence[RunSpec], results: Sequence[dict], root: Path):
         for k in r.overrides:
             if k not in ov_keys:
                 ov_keys.append(k)
+    mc = any(r.draw is not None for r in runs)
     rows = []
     for r, res in zip(runs, results):
         row: dict[str, Any] = {
@@ -33,6 +42,9 @@ def metrics_table(runs: Sequence[RunSpec], results: Sequence[dict], root: Path):
             "status": res.get("status", "error"), "reason": res.get("reason", ""),
             "wall_time_s": float(res.get("wall_time_s", math.nan)),
             "run_dir": str(Path("runs") / r.run_id)}
+        if mc:
+            row["draw"] = -1 if r.draw is None else r.draw
+            row["variant"] = r.variant
         for k in ov_keys:
             row[k] = r.overrides.get(k)
         for k, v in (res.get("metrics") or {}).items():
@@ -50,7 +62,8 @@ def metrics_table(runs: Sequence[RunSpec], results: Sequence[dict], root: Path):
         else:
             df[k] = [None if v is None else (v if isinstance(v, str) else json.dumps(v))
                      for v in df[k]]
-    metric_cols = [c for c in df.columns if c not in BASE_COLUMNS and c not in ov_keys]
+    metric_cols = [c for c in df.columns
+                   if c not in BASE_COLUMNS and c not in ov_keys and c not in MC_COLUMNS]
     for c in metric_cols:
         df[c] = pd.to_numeric(df[c], errors="coerce")
     return df, ov_keys

@@ -1,0 +1,126 @@
+"""The sweep's journal: ``DIR/results.jsonl``, one line per finished run, appended (and
+fsync'ed) as each run finishes, so that a sweep stopped by Ctrl-C, SIGTERM or even SIGKILL
+keeps every record it got, and ``run-sweep --resume DIR`` flies only what is missing.
+
+A line is ``{"run_id": ..., "record": {...}}`` with the executor's record (see
+:mod:`harness.batch.executor`); JSON keeps Python floats exactly (``repr`` round trip) and
+writes NaN as ``NaN``. The table of a sweep is always built from its journal, so an
+uninterrupted sweep and a stopped-and-resumed one go through the same path and give the same
+``metrics.parquet`` (wall times aside).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from .schema import RunSpec, Sweep, SweepError, sweep_from_dict
+
+JOURNAL_FILE = "results.jsonl"
+
+#: Where --resume moves the folder of a run that a stop interrupted, before flying it again.
+INTERRUPTED_DIR = "interrupted"
+
+#: Status of a run a stopped sweep did not finish (it had not started, or was stopped).
+NOT_RUN = "not run"
+
+
+def _plain(v: Any) -> Any:
+    """A record made JSON-safe (numpy scalars to Python numbers, tuples to lists)."""
+    if isinstance(v, Mapping):
+        return {str(k): _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    if hasattr(v, "item") and not isinstance(v, (str, bytes)):
+        return v.item()
+    return v
+
+
+def append(out_dir: Path, run_id: str, record: Mapping[str, Any]) -> None:
+    """Append one finished run's record to the journal and flush it to disk."""
+    line = json.dumps({"run_id": run_id, "record": _plain(record)}, allow_nan=True)
+    with open(Path(out_dir) / JOURNAL_FILE, "a", encoding="utf-8") as f:
+        f.write(line + "\n")
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def read(out_dir: Path) -> dict[str, dict]:
+    """Every journalled record by run id (the last one of a run wins); a last line cut by a
+    kill is skipped."""
+    p = Path(out_dir) / JOURNAL_FILE
+    out: dict[str, dict] = {}
+    if not p.is_file():
+        return out
+    for line in p.read_text(encoding="utf-8").splitlines():
+        try:
+            d = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        out[d["run_id"]] = d["record"]
+    return out
+
+
+def not_run(reason: str) -> dict:
+    """The record of a run that a stopped sweep did not finish."""
+    return {"status": NOT_RUN, "reason": reason, "wall_time_s": math.nan, "metrics": {}}
+
+
+def results_in_order(runs: Sequence[RunSpec], records: Mapping[str, dict],
+                     in_flight: set[str] = frozenset(), cause: str = "") -> list[dict]:
+    """One record per run, in plan order; a run without one is ``not run``."""
+    out = []
+    for r in runs:
+        if r.run_id in records:
+            out.append(records[r.run_id])
+        elif r.run_id in in_flight:
+            out.append(not_run(f"the sweep was stopped ({cause}) while it flew; its folder "
+                               "holds what it wrote; --resume flies it again"))
+        else:
+            out.append(not_run(f"the sweep was stopped ({cause}) before it started"
+                               if cause else "not flown yet"))
+    return out
+
+
+def load_plan(out_dir: Path, plan_file: str) -> tuple[Sweep, list[RunSpec], dict]:
+    """The sweep of an earlier ``run-sweep`` folder, rebuilt from the table its
+    ``sweep.json`` kept (not from the file, which may have changed since), and its runs,
+    checked against the plan's."""
+    p = Path(out_dir) / plan_file
+    if not p.is_file():
+        raise SweepError(f"--resume {out_dir}: not a sweep folder (no {plan_file})")
+    try:
+        plan = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise SweepError(f"--resume {p}: unreadable ({exc})") from None
+    raw = plan.get("sweep_table")
+    if not isinstance(raw, dict):
+        raise SweepError(f"--resume {p}: written by a version without resume "
+                         "(no sweep_table); fly the sweep again into a new folder")
+    sw = sweep_from_dict(raw, file=str(plan.get("source", p)), check_runs=False)
+    runs = sw.runs()
+    planned = [(r["run_id"], r["scenario"], r["overrides"]) for r in plan.get("runs", [])]
+    got = [(r.run_id, r.scenario, _plain(dict(r.overrides))) for r in runs]
+    if planned != got:
+        raise SweepError(f"--resume {p}: the sweep's runs no longer expand to the plan "
+                         "(another version of the code?); fly it again into a new folder")
+    return sw, runs, plan
+
+
+def set_aside(out_dir: Path, run_id: str) -> Path | None:
+    """Move the folder a stopped run left (``runs/<id>``) to ``interrupted/<id>[-N]`` so the
+    run can fly again into a fresh one; nothing is deleted. Returns the new place."""
+    src = Path(out_dir) / "runs" / run_id
+    if not src.exists():
+        return None
+    dst_dir = Path(out_dir) / INTERRUPTED_DIR
+    dst_dir.mkdir(exist_ok=True)
+    dst, n = dst_dir / run_id, 1
+    while dst.exists():
+        n += 1
+        dst = dst_dir / f"{run_id}-{n}"
+    src.rename(dst)
+    return dst

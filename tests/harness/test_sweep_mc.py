@@ -1,0 +1,320 @@
+"""Monte Carlo sweeps: dispersions, probabilistic gates, the report, timeouts with a grace.
+
+The statistics are checked against values that do not come from the code under test: the
+closed forms of the Clopper-Pearson bound at k = 0 and k = n, the binomial tail that defines
+it, and the two-sided 95 % intervals of the published tables (e.g. 9/10: 0.555-0.9975). The
+machinery uses stand-in jobs (module-level, so spawn workers import them); the small real
+Monte Carlo (mc_lateral.toml cut to 10 draws x 2 laws) runs under ``--sweeps``.
+"""
+from __future__ import annotations
+
+import math
+import os
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.stats import binom
+
+from harness import batch as sw
+from harness.batch import stats
+from harness.batch.dispersions import Dispersion, draws
+
+#: Agreement with a closed form or a table value printed to 4 digits.
+TABLE_TOL = 5e-4
+#: Agreement of two evaluations of the same exact formula.
+EXACT_TOL = 1e-9
+
+
+# ------------------------------------------------------------------------------ statistics
+@pytest.mark.parametrize("n, c", [(10, 0.9), (45, 0.9), (250, 0.9), (59, 0.95), (1000, 0.99)])
+def test_clopper_pearson_closed_forms_at_k_0_and_n(n, c):
+    # k = n: P(Binomial(n, p) >= n) = p^n = 1 - c  ->  p_L = (1 - c)^(1/n)
+    assert stats.clopper_pearson_lower(n, n, c) == pytest.approx((1 - c) ** (1 / n),
+                                                                 abs=EXACT_TOL)
+    # k = 0: P(Binomial(n, p) <= 0) = (1 - p)^n = 1 - c  ->  p_U = 1 - (1 - c)^(1/n)
+    assert stats.clopper_pearson_upper(0, n, c) == pytest.approx(1 - (1 - c) ** (1 / n),
+                                                                 abs=EXACT_TOL)
+    assert stats.clopper_pearson_lower(0, n, c) == 0.0
+
+
+def test_clopper_pearson_against_table_values_and_the_binomial_tail():
+    # two-sided 95 % Clopper-Pearson intervals (each side 97.5 %) as tabulated
+    for k, n, lo, hi in [(9, 10, 0.5550, 0.9975), (5, 10, 0.1871, 0.8129),
+                         (0, 10, 0.0, 0.3085), (10, 10, 0.6915, 1.0)]:
+        assert stats.clopper_pearson_lower(k, n, 0.975) == pytest.approx(lo, abs=TABLE_TOL)
+        assert stats.clopper_pearson_upper(k, n, 0.975) == pytest.approx(hi, abs=TABLE_TOL)
+    # the definition: at p_L the chance of k or more successes is exactly 1 - c
+    for k, n, c in [(237, 250, 0.9), (48, 50, 0.95), (3, 7, 0.8)]:
+        p = stats.clopper_pearson_lower(k, n, c)
+        assert binom.sf(k - 1, n, p) == pytest.approx(1 - c, abs=1e-7)
+    with pytest.raises(ValueError, match="confidence"):
+        stats.clopper_pearson_lower(3, 5, 1.0)
+
+
+def _rows(values, variant=None, status="completed"):
+    return [{"run_id": f"{i:04d}", "group": "mc", "scenario": "s", "status": status,
+             "variant": variant, "x": v} for i, v in enumerate(values)]
+
+
+@pytest.mark.parametrize("n, k", [(45, 45), (44, 44), (100, 99), (100, 98), (200, 196),
+                                  (200, 195), (500, 485), (500, 484)])
+def test_probability_gate_passes_exactly_when_the_binomial_tail_says_so(n, k):
+    gate = sw.Gate("p", "x", "r", max=25.0, probability=0.95, confidence=0.90)
+    rows = _rows([10.0] * k + [30.0] * (n - k))
+    (v,) = sw.evaluate_probabilistic(rows, [gate])
+    # independent verdict: p_L >= 0.95 iff P(Binomial(n, 0.95) >= k) <= 0.10
+    expected = binom.sf(k - 1, n, 0.95) <= 0.10
+    assert (v.n, v.k, v.passed) == (n, k, expected)
+    assert v.estimate == pytest.approx(k / n)
+    assert v.text().startswith(f"GATE {'PASS' if expected else 'FAIL'} p: P(x <= 25")
+    assert ">= 0.95 at 90 % confidence: estimate" in v.text()
+    assert f"({k}/{n})" in v.text() and f"n = {n}" in v.text() and "lower 90 % bound" in v.text()
+
+
+def test_45_clean_runs_pass_and_44_do_not():
+    gate = sw.Gate("p", "x", "r", max=25.0, probability=0.95, confidence=0.90)
+    assert sw.evaluate_probabilistic(_rows([1.0] * 45), [gate])[0].passed      # 0.9501
+    assert not sw.evaluate_probabilistic(_rows([1.0] * 44), [gate])[0].passed  # 0.9490
+    assert stats.min_samples_upper(0.95, 0.90) == 45
+
+
+def test_quantile_gate_is_the_order_statistic_and_agrees_with_the_probability_gate():
+    rng = np.random.default_rng(7)
+    x = rng.lognormal(1.0, 0.5, size=200)
+    q, c = 0.95, 0.90
+    r = stats.quantile_rank_upper(200, q, c)
+    # independent: the least r with P(Binomial(200, 0.95) <= r - 1) >= 0.9
+    assert r == next(j for j in range(1, 201) if binom.cdf(j - 1, 200, q) >= c)
+    assert stats.quantile_upper_bound(x, q, c) == np.sort(x)[r - 1]
+    for b in np.quantile(x, [0.9, 0.94, 0.95, 0.96, 0.97, 0.98, 0.99]):
+        qg = sw.Gate("q", "x", "r", max=float(b), quantile=q, confidence=c)
+        pg = sw.Gate("p", "x", "r", max=float(b), probability=q, confidence=c)
+        vq, vp = sw.evaluate_probabilistic(_rows(x), [qg, pg])
+        assert vq.passed == vp.passed, b
+    # a run that did not complete is the worst value: one terminated run among 45 fails it
+    g = sw.Gate("q", "x", "r", max=100.0, quantile=0.95, confidence=0.90)
+    rows = _rows([1.0] * 44) + _rows([1.0], status="terminated")
+    (v,) = sw.evaluate_probabilistic(rows, [g])
+    assert not v.passed and v.bound == math.inf and v.k == 45
+    (v,) = sw.evaluate_probabilistic(_rows([1.0] * 44), [g])      # too few for 90 %
+    assert not v.passed and v.k == 0 and "too small" in v.text()
+
+
+def test_paired_tests_and_rank_sensitivities():
+    assert stats.sign_test([1.0, 2.0, -1.0, 0.0, 3.0]) == (3, 1, pytest.approx(0.625))
+    rng = np.random.default_rng(1)
+    X = rng.random((300, 3))
+    y = 5 * X[:, 0] - 2 * X[:, 1] + 0.05 * rng.standard_normal(300)
+    pr = stats.prcc(X, y)
+    assert pr[0] > 0.9 and pr[1] < -0.8 and abs(pr[2]) < 0.2
+    assert stats.spearman(X[:, 0], y) > 0.8
+    assert stats.wilcoxon_test(rng.normal(1.0, 0.3, 40)) < 1e-6
+
+
+# ------------------------------------------------------------------------------ dispersions
+def test_distributions_samplers_and_seeds():
+    ds = [Dispersion("a", "uniform", (("low", -2.0), ("high", 3.0))),
+          Dispersion("b", "normal", (("mean", 1.0), ("std", 0.5))),
+          Dispersion("c", "truncnorm", (("mean", 0.0), ("std", 1.0), ("low", -0.5),
+                                         ("high", 2.0))),
+          Dispersion("d", "loguniform", (("low", 0.1), ("high", 10.0))),
+          Dispersion("e", "choice", (("values", ("x", "y")), ("weights", (3.0, 1.0))))]
+    n = 2000
+    for sampler in ("random", "lhs", "sobol"):
+        vals, seeds = draws(ds, n, sampler, 5)
+        a = np.array([v["a"] for v in vals])
+        b = np.array([v["b"] for v in vals])
+        c = np.array([v["c"] for v in vals])
+        d = np.array([v["d"] for v in vals])
+        assert a.min() >= -2 and a.max() <= 3
+        assert b.mean() == pytest.approx(1.0, abs=0.05) and b.std() == pytest.approx(0.5, rel=0.08)
+        assert c.min() >= -0.5 and c.max() <= 2.0
+        assert np.median(np.log10(d)) == pytest.approx(0.0, abs=0.1)
+        assert sum(v["e"] == "x" for v in vals) / n == pytest.approx(0.75, abs=0.04)
+        assert len(set(seeds)) == n and all(0 <= s < 2**63 for s in seeds)
+        assert draws(ds, n, sampler, 5) == (vals, seeds)        # same seed, same draws
+        assert draws(ds, n, sampler, 6)[0] != vals
+    vals, _ = draws(ds[:1], 10, "lhs", 3)                      # one draw per stratum
+    strata = sorted(int((v["a"] + 2) / 5 * 10) for v in vals)
+    assert strata == list(range(10))
+
+
+def _mc(**grid):
+    g = {"name": "mc", "mode": "montecarlo", "scenarios": ["circle_400m_6_35"], "samples": 3,
+         "dispersions": {"initial.ye_m": {"dist": "uniform", "low": 50.0, "high": 150.0},
+                         "wind.speed_m_s": {"dist": "uniform", "low": 0.0, "high": 5.0},
+                         "wind.from_deg": {"dist": "uniform", "low": 0.0, "high": 360.0}},
+         "set": {"sim.duration_s": 3.0}}
+    g.update(grid)
+    return g
+
+
+def test_montecarlo_block_flies_every_variant_on_the_same_draws():
+    s = sw.sweep_from_dict({"name": "m", "seed": 11, "grids": [_mc(
+        params={"guidance.law": ["smc_lateral", "park_l1"],
+                "guidance.params": [{"c1": 0.9, "c2": 0.012, "k": 0.24, "eps": 0.7},
+                                    {"l1_m": 100.0}]},
+        variant_names=["smc", "park"])]}, file="m.toml")
+    runs = s.runs()
+    assert [(r.draw, r.variant) for r in runs] == [(i, v) for i in range(3)
+                                                   for v in ("smc", "park")]
+    for a, b in zip(runs[::2], runs[1::2]):
+        keys = ("initial.ye_m", "wind.speed_m_s", "wind.from_deg", "sim.seed")
+        assert [a.overrides[k] for k in keys] == [b.overrides[k] for k in keys]
+        assert a.overrides["guidance.law"] != b.overrides["guidance.law"]
+        # the derived wind keys were dispersed and became the NED components
+        spd, frm = a.overrides["wind.speed_m_s"], math.radians(a.overrides["wind.from_deg"])
+        assert a.scenario_overrides["disturbances.wind_n_m_s"] == pytest.approx(
+            -spd * math.cos(frm))
+    assert len({r.overrides["sim.seed"] for r in runs}) == 3
+    again = sw.sweep_from_dict(s.raw, file="m.toml").runs()
+    assert [r.to_json() for r in again] == [r.to_json() for r in runs]
+    other = sw.sweep_from_dict(dict(s.raw, seed=12), file="m.toml").runs()
+    assert other[0].overrides["initial.ye_m"] != runs[0].overrides["initial.ye_m"]
+
+
+@pytest.mark.parametrize("grid, match", [
+    ({"samples": 0}, r"grids\.0\.samples': expected an integer in \[1,"),
+    ({"sampler": "halton"}, r"grids\.0\.sampler': expected one of 'random', 'lhs', 'sobol'"),
+    ({"dispersions": {"initial.ye_m": {"dist": "gauss"}}},
+     r"grids\.0\.dispersions\.initial\.ye_m\.dist': expected one of uniform"),
+    ({"dispersions": {"initial.ye_m": {"dist": "normal", "mean": 0.0}}},
+     r"grids\.0\.dispersions\.initial\.ye_m\.std': expected a value"),
+    ({"dispersions": {"initial.ye_m": {"dist": "uniform", "low": 5.0, "high": 1.0}}},
+     r"grids\.0\.dispersions\.initial\.ye_m\.high': expected high > low"),
+    ({"dispersions": {"initial.ye_m": {"dist": "loguniform", "low": 0.0, "high": 1.0}}},
+     r"grids\.0\.dispersions\.initial\.ye_m\.low': expected low > 0"),
+    ({"dispersions": {"initial.ye_typo": {"dist": "uniform", "low": 0.0, "high": 1.0}}},
+     r"field 'initial\.ye_typo': expected a known key"),
+    ({"set": {"initial.ye_m": 3.0, "sim.duration_s": 3.0}},
+     r"grids\.0\.dispersions\.initial\.ye_m': expected a key dispersed, set or in params"),
+])
+def test_bad_montecarlo_fields_name_the_field(grid, match):
+    with pytest.raises(ValueError, match=match):
+        sw.sweep_from_dict({"name": "m", "grids": [_mc(**grid)]}, file="m.toml")
+
+
+@pytest.mark.parametrize("gate, match", [
+    ({"probability": 0.95, "max": 1.0}, r"gates\.0\.confidence': expected the confidence"),
+    ({"probability": 1.5, "max": 1.0, "confidence": 0.9}, r"gates\.0\.probability': expected a "
+                                                         r"number in \(0, 1\)"),
+    ({"quantile": 0.95, "max": 1.0, "min": 0.0, "confidence": 0.9}, r"gates\.0\.min': expected "
+                                                                    r"one side"),
+    ({"max": 1.0, "confidence": 0.9}, r"gates\.0\.confidence': expected confidence only"),
+    ({"max": 1.0, "variants": ["nope"]}, r"gates\.0\.variants\.0': expected a variant"),
+])
+def test_bad_probabilistic_gates_name_the_field(gate, match):
+    raw = {"name": "m", "grids": [_mc()],
+           "gates": [{"name": "g", "metric": "settle_time_10m_s", "reason": "r", **gate}]}
+    with pytest.raises(ValueError, match=match):
+        sw.sweep_from_dict(raw, file="m.toml")
+
+
+@pytest.mark.parametrize("name", ["../../x", "a/b", ".hidden", "..", "x\\y"])
+def test_sweep_name_cannot_leave_runs(name):
+    with pytest.raises(ValueError, match=r"field 'name': expected a name of letters"):
+        sw.sweep_from_dict({"name": name, "scenarios": ["straight_108m"]}, file="n.toml")
+
+
+# ------------------------------------------------------------------------------ machinery
+def job_from_draw(scenario, overrides, out_dir):
+    """Stand-in run: a metric that is a deterministic function of the draw."""
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    ye = overrides["initial.ye_m"]
+    seed = overrides["sim.seed"]
+    return {"status": "completed", "reason": "", "wall_time_s": time.perf_counter() % 1,
+            "metrics": {"settle_time_10m_s": ye / 10.0 + (seed % 1000) / 1e4,
+                        "steady_ye_max_m": math.sqrt(ye)}}
+
+
+def _table_without_wall(res):
+    return res.table.drop(columns=list(sw.table.WALL_COLUMNS))
+
+
+def test_same_table_with_one_and_two_workers(tmp_path):
+    raw = {"name": "m", "seed": 3, "grids": [_mc(samples=12)],
+           "gates": [{"name": "p", "metric": "settle_time_10m_s", "max": 20.0,
+                      "probability": 0.8, "confidence": 0.9, "reason": "r"},
+                     {"name": "q", "metric": "steady_ye_max_m", "max": 13.0,
+                      "quantile": 0.8, "confidence": 0.9, "reason": "r"}]}
+    s = sw.sweep_from_dict(raw, file="m.toml")
+    a = sw.run_sweep(s, out_dir=tmp_path / "a", workers=1, progress=False, run_fn=job_from_draw,
+                     report=False)
+    b = sw.run_sweep(s, out_dir=tmp_path / "b", workers=2, progress=False, run_fn=job_from_draw,
+                     report=False)
+    assert _table_without_wall(a).equals(_table_without_wall(b))
+    assert [v.to_json() for v in a.verdicts] == [v.to_json() for v in b.verdicts]
+    assert list(a.table.columns[7:9]) == ["draw", "variant"]
+    import json
+    g = json.loads((tmp_path / "a" / "gates.json").read_text())
+    assert [p["gate"] for p in g["probabilistic"]] == ["p", "q"]
+    assert all({"estimate", "bound", "n", "passed", "text"} <= set(p) for p in g["probabilistic"])
+
+
+def job_slow(scenario, overrides, out_dir):
+    """Stand-in run that takes ``overrides['sleep']`` s; with ``term = 'write'`` a SIGTERM
+    makes it return as the runner does (files written, ``interrupted``), with
+    ``term = 'ignore'`` it ignores SIGTERM (so only SIGKILL ends it)."""
+    class _Term(Exception):
+        pass
+
+    def _raise(signum, frame):
+        raise _Term()
+    if overrides.get("term") == "write":
+        signal.signal(signal.SIGTERM, _raise)
+    elif overrides.get("term") == "ignore":
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    try:
+        time.sleep(overrides["sleep"])
+    except _Term:
+        Path(out_dir).mkdir(parents=True, exist_ok=True)
+        (Path(out_dir) / "run.json").write_text('{"status": "interrupted"}')
+        return {"status": "interrupted", "reason": "SIGTERM", "wall_time_s": 0.0,
+                "metrics": {"settle_time_10m_s": 1.5}}
+    return {"status": "completed", "reason": "", "wall_time_s": 0.0, "metrics": {}}
+
+
+def test_timeout_sends_sigterm_waits_the_grace_then_kills(tmp_path):
+    jobs = [("s", {"sleep": 60.0, "term": "write"}, str(tmp_path / "w")),
+            ("s", {"sleep": 60.0, "term": "ignore"}, str(tmp_path / "i")),
+            ("s", {"sleep": 0.1}, str(tmp_path / "ok"))]
+    t0 = time.monotonic()
+    res = sw.execute(jobs, workers=2, run_timeout_s=3.0, grace_s=1.0, run_fn=job_slow)
+    assert time.monotonic() - t0 < 30.0
+    assert [r["status"] for r in res] == ["timeout", "timeout", "completed"]
+    assert "the run wrote its files (interrupted)" in res[0]["reason"]
+    assert res[0]["metrics"] == {"settle_time_10m_s": 1.5}          # what it wrote is kept
+    assert (tmp_path / "w" / "run.json").is_file()
+    assert "still running, worker killed" in res[1]["reason"]
+    assert all("run_timeout_s = 3 s" in r["reason"] for r in res[:2])
+
+
+# ------------------------------------------------------------------------------ real runs
+@pytest.mark.sweep
+def test_small_mc_lateral_sweep_report_and_bounds(tmp_path, capsys):
+    # mc_lateral.toml cut to 10 draws x 2 laws = 20 runs, flown as the file says otherwise
+    import tomllib
+    raw = tomllib.loads((sw.SWEEP_DIR / "mc_lateral.toml").read_text())
+    raw["grids"][0]["samples"] = 10
+    s = sw.sweep_from_dict(raw, file="mc_lateral_small.toml")
+    res = sw.run_sweep(s, out_dir=tmp_path / "mc", workers=2, progress=False)
+    t = res.table
+    assert len(t) == 20 and set(t["variant"]) == {"smc_6_35", "ardupilot_l1"}
+    assert (t["status"] == "completed").all(), t[["run_id", "status", "reason"]]
+    assert len(res.verdicts) == 4
+    for v in res.verdicts:
+        assert f"n = {v.n}" in v.text() and "bound" in v.text()
+    # 10 runs cannot show p >= 0.95 at 90 % (needs 45): the bound says so
+    settle = next(v for v in res.verdicts if v.gate == "settle_25s")
+    assert settle.n == 10 and not settle.passed and settle.bound < 0.95
+    html = (tmp_path / "mc" / "report.html").read_text()
+    for part in ("Gates", "Worst runs", "Rank sensitivities", "Paired comparison",
+                 "settle_time_10m_s", "wind.speed_m_s", "faults.aero_factors.Cm"):
+        assert part in html, part
+    pngs = sorted(p.name for p in (tmp_path / "mc" / "report").glob("*.png"))
+    assert "paired.png" in pngs and "kpi0_dist.png" in pngs
+    worst = t.sort_values("settle_time_10m_s").iloc[-1]
+    assert f"href='{worst['run_dir']}/'" in html
