@@ -295,7 +295,8 @@ def _main(argv: list[str] | None) -> int:
         if args.resume is not None:
             res = run_sweep(None, out_dir=args.resume, workers=args.workers,
                             start_method=args.start_method, progress=not args.no_progress,
-                            resume=True, report=not args.no_report)
+                            resume=True, report=not args.no_report,
+                            scheduler=args.scheduler, cluster=args.cluster)
             return _summary(res)
         sw = load_sweep(args.sweep)
         res = run_sweep(sw, out_dir=args.out, report=not args.no_report, workers=args.workers,

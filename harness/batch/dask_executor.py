@@ -23,6 +23,7 @@ import logging
 import math
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tarfile
@@ -35,7 +36,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .executor import fly_run
+from .executor import GRACE_S, Stopped, StopRequested, _sigint_ignored, _timeout_record, fly_run
 
 log = logging.getLogger(__name__)
 
@@ -46,8 +47,6 @@ CLUSTERS = ("local",)
 DEFAULT_RETRIES = 2
 #: Seconds to reach the scheduler before giving up with a ValueError.
 CONNECT_TIMEOUT_S = 30.0
-#: After SIGTERM, a timed-out run has this long to write its files before SIGKILL, s.
-TERM_GRACE_S = 5.0
 #: A child process that has not begun its run this long after the job was sent is stopped, s
 #: (its imports take 1-2 s; this only catches a child that hangs before flying).
 CHILD_START_LIMIT_S = 300.0
@@ -113,7 +112,10 @@ def _child_main(job_fd: int, result_fd: int) -> None:
 
 
 class _Child:
-    """A child process of this Dask worker that flies runs, with its two pipes."""
+    """A child process of this Dask worker that flies runs, with its two pipes.
+
+    ``term_at`` is when it was sent SIGTERM (a timeout, or the sweep stopped: ``stopped``).
+    """
 
     def __init__(self) -> None:
         from multiprocessing.connection import Connection
@@ -122,27 +124,36 @@ class _Child:
         code = ("from harness.batch.dask_executor import _child_main; "
                 f"_child_main({job_r}, {res_w})")
         try:
-            # stdout to /dev/null: JSBSim's C++ chatter; stderr stays the worker's log
+            # stdout to /dev/null: JSBSim's C++ chatter; stderr stays the worker's log. Its own
+            # session: a Ctrl-C at the client's terminal does not reach the run
             self.proc = subprocess.Popen([sys.executable, "-c", code], pass_fds=(job_r, res_w),
-                                         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
+                                         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                         start_new_session=True)
         finally:
             os.close(job_r)
             os.close(res_w)
         self.jobs = Connection(job_w, readable=False)
         self.results = Connection(res_r, writable=False)
+        self.term_at: float | None = None
+        self.stopped = False
 
     def alive(self) -> bool:
         return self.proc.poll() is None
 
-    def stop(self, grace_s: float = TERM_GRACE_S) -> None:
-        """SIGTERM (the runner then writes what it has), ``grace_s``, then SIGKILL."""
-        if self.alive():
+    def terminate(self) -> None:
+        """SIGTERM: the runner writes its files and returns ``interrupted``."""
+        if self.term_at is None:
+            self.term_at = time.monotonic()
+        try:
             self.proc.terminate()
-            try:
-                self.proc.wait(timeout=grace_s)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+        except OSError:
+            pass
+
+    def close(self) -> None:
+        """SIGKILL if still running, and close the pipes."""
+        if self.alive():
+            self.proc.kill()
+        self.proc.wait()
         for c in (self.jobs, self.results):
             try:
                 c.close()
@@ -154,12 +165,28 @@ def _exit_text(code: int | None) -> str:
     if code is None:
         return "still running"
     if code < 0:
-        import signal
         try:
             return f"killed by signal {signal.Signals(-code).name}"
         except ValueError:
             return f"killed by signal {-code}"
     return f"exit code {code}"
+
+
+_flying: dict[str, set[_Child]] = {}     # sweep token -> the children flying its runs
+_stopped: set[str] = set()               # sweep tokens stopped (Ctrl-C, SIGTERM at the client)
+_flying_lock = threading.Lock()
+
+
+def stop_sweep(token: str) -> int:
+    """On a worker (``client.run``): start no more runs of sweep ``token`` and SIGTERM the
+    children flying its runs; returns how many were flying."""
+    with _flying_lock:
+        _stopped.add(token)
+        children = list(_flying.get(token, ()))
+    for c in children:
+        c.stopped = True
+        c.terminate()
+    return len(children)
 
 
 def _thread_child() -> _Child:
@@ -169,81 +196,119 @@ def _thread_child() -> _Child:
     return child
 
 
-def _drop_child(grace_s: float = TERM_GRACE_S) -> None:
+def _drop_child() -> None:
     child = getattr(_local, "child", None)
     _local.child = None
     if child is not None:
-        child.stop(grace_s)
+        child.close()
+
+
+def _not_run(reason: str) -> dict[str, Any]:
+    return {"status": "interrupted", "reason": reason, "wall_time_s": 0.0, "metrics": {}}
 
 
 def run_in_child(run_fn: Callable[..., dict], scenario: str, overrides: Mapping[str, Any],
                  out_dir: str, options: Mapping[str, Any], run_timeout_s: float | None,
-                 log_level: str | None = None) -> dict[str, Any]:
+                 log_level: str | None = None, grace_s: float = GRACE_S,
+                 token: str | None = None) -> dict[str, Any]:
     """Fly one run in this thread's child process and return the local executor's record.
 
     ``run_fn``'s dict, or ``error`` (it raised), ``crashed`` (the child died; the exit code
     or signal is the reason; a fresh child flies the next run) or ``timeout`` (over
-    ``run_timeout_s`` of wall time counted from when the child begins the run; the child gets
-    SIGTERM, :data:`TERM_GRACE_S`, then SIGKILL).
+    ``run_timeout_s`` of wall time counted from when the child begins the run: SIGTERM,
+    ``grace_s`` to write its files, then SIGKILL; the record is the local executor's). A run
+    of a sweep ``token`` that :func:`stop_sweep` stopped is ``interrupted``.
     """
+    if token is not None and token in _stopped:
+        return _not_run("the sweep was stopped before this run began")
     job = (run_fn, scenario, dict(overrides), out_dir, dict(options), log_level)
     child = _thread_child()
     try:
         child.jobs.send(job)
     except OSError:                  # it died since the last run: a fresh one
-        _drop_child(0.0)
+        _drop_child()
         child = _thread_child()
         child.jobs.send(job)
+    with _flying_lock:
+        if token is not None and token in _stopped:
+            child.stopped = True
+            child.terminate()
+        _flying.setdefault(token or "", set()).add(child)
+    try:
+        return _await_run(child, run_timeout_s, grace_s)
+    finally:
+        with _flying_lock:
+            _flying.get(token or "", set()).discard(child)
+
+
+def _await_run(child: _Child, run_timeout_s: float | None, grace_s: float) -> dict[str, Any]:
     sent = time.monotonic()
     started: float | None = None
     while True:
         got, eof = None, False
         try:
-            if child.results.poll(0.5):
+            if child.results.poll(0.2):
                 got = child.results.recv()
         except (EOFError, OSError):
             eof = True
         now = time.monotonic()
-        if got is not None:
-            kind, out = got
-            if kind == "start":
-                started = now
-                continue
-            reason = out.get("reason") or ""
-            if "KeyboardInterrupt" in reason or "SystemExit" in reason:
-                _drop_child()
-            return out
+        if got is not None and got[0] == "start":
+            started = now
+            continue
         ran_s = 0.0 if started is None else now - started
+        timed_out = child.term_at is not None and not child.stopped
+        if got is not None:
+            out = got[1]
+            reason = out.get("reason") or ""
+            if child.term_at is not None or "KeyboardInterrupt" in reason or (
+                    "SystemExit" in reason):
+                _drop_child()               # SIGTERMed: a fresh child for the next run
+            if timed_out:
+                return _timeout_record(out, run_timeout_s, grace_s, ran_s,
+                                       f"the run wrote its files ({out.get('status')})")
+            return out
         if eof or not child.alive():
             try:
                 child.proc.wait(timeout=5.0)
             except subprocess.TimeoutExpired:
                 pass
             code = child.proc.poll()
-            _drop_child(0.0)
+            _drop_child()
+            if timed_out:
+                return _timeout_record(None, run_timeout_s, grace_s, ran_s,
+                                       f"the worker ended ({_exit_text(code)}) before the "
+                                       "run wrote its files")
+            if child.stopped:
+                return _not_run(f"the sweep was stopped; run process {_exit_text(code)}")
             return {"status": "crashed", "reason": (
                 f"worker process {_exit_text(code)} during the run"),
                 "wall_time_s": ran_s, "metrics": {}}
-        if run_timeout_s is not None and started is not None and ran_s > run_timeout_s:
+        if child.term_at is not None:
+            if now - child.term_at > grace_s:
+                _drop_child()
+                if timed_out:
+                    return _timeout_record(None, run_timeout_s, grace_s, ran_s,
+                                           "still running, worker killed")
+                return _not_run("the sweep was stopped; run process killed")
+        elif run_timeout_s is not None and started is not None and ran_s > run_timeout_s:
+            child.terminate()
+        elif started is None and now - sent > CHILD_START_LIMIT_S:
             _drop_child()
-            return {"status": "timeout", "reason": (
-                f"over the run_timeout_s = {run_timeout_s:g} s wall-clock limit; "
-                "worker killed"), "wall_time_s": ran_s, "metrics": {}}
-        if started is None and now - sent > CHILD_START_LIMIT_S:
-            _drop_child()
-            return {"status": "timeout", "reason": (
-                f"the run did not start within {CHILD_START_LIMIT_S:g} s; worker killed"),
+            return {"status": "crashed", "reason": (
+                f"the run process did not begin the run within {CHILD_START_LIMIT_S:g} s"),
                 "wall_time_s": 0.0, "metrics": {}}
 
 
 # ----------------------------------------------------------------------------- the task
 def pack_folder(folder: Path) -> bytes:
-    """A run's folder as an uncompressed tar (its Parquet files are already compressed)."""
+    """A run's folder as an uncompressed tar (its Parquet files are already compressed);
+    empty bytes when the run wrote nothing."""
+    if not folder.is_dir() or not any(folder.iterdir()):
+        return b""
     buf = io.BytesIO()
     with tarfile.open(fileobj=buf, mode="w") as tar:
-        if folder.is_dir():
-            for p in sorted(folder.iterdir()):
-                tar.add(p, arcname=p.name)
+        for p in sorted(folder.iterdir()):
+            tar.add(p, arcname=p.name)
     return buf.getvalue()
 
 
@@ -264,7 +329,8 @@ def unpack_folder(blob: bytes, dest: Path) -> None:
 
 def fly_on_worker(run_fn: Callable[..., dict], scenario: str, overrides: Mapping[str, Any],
                   options: Mapping[str, Any], run_timeout_s: float | None,
-                  log_level: str | None = None) -> dict[str, Any]:
+                  log_level: str | None = None, grace_s: float = GRACE_S,
+                  token: str | None = None) -> dict[str, Any]:
     """The Dask task of one run: fly it in a worker-local temporary folder (:func:`run_in_child`)
     and return ``{"result": record, "folder": tar bytes, "worker": address}``.
 
@@ -274,7 +340,7 @@ def fly_on_worker(run_fn: Callable[..., dict], scenario: str, overrides: Mapping
     try:
         run_dir = tmp / _RUN_DIR
         out = run_in_child(run_fn, scenario, overrides, str(run_dir), options, run_timeout_s,
-                           log_level)
+                           log_level, grace_s, token)
         blob = pack_folder(run_dir)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -293,7 +359,8 @@ def _client(scheduler: str | None, cluster: str | None, workers: int):
     if cluster is not None:
         from distributed import LocalCluster
         made = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                            dashboard_address=None, silence_logs=logging.ERROR)
+                            dashboard_address=None,
+                            silence_logs=logging.getLogger("distributed").level)
         try:
             return Client(made), made
         except BaseException:
@@ -309,16 +376,17 @@ def _client(scheduler: str | None, cluster: str | None, workers: int):
 def execute(jobs: Sequence[tuple], *, workers: int = 1, start_method: str = "spawn",
             run_timeout_s: float | None = None, run_fn: Callable[..., dict] = fly_run,
             on_done: Callable[[int, dict], None] | None = None,
-            scheduler: str | None = None, cluster: str | None = None,
-            retries: int = DEFAULT_RETRIES) -> list[dict]:
+            grace_s: float = GRACE_S, scheduler: str | None = None,
+            cluster: str | None = None, retries: int = DEFAULT_RETRIES) -> list[dict]:
     """Run jobs ``(scenario, overrides, out_dir[, options])`` on a Dask cluster.
 
     The interface of :func:`harness.batch.executor.execute`, plus where to run.
 
     Parameters
     ----------
-    jobs, run_timeout_s, run_fn, on_done
+    jobs, run_timeout_s, run_fn, on_done, grace_s
         As the local executor's; ``out_dir`` is on the client, which alone writes it.
+        A timed-out run gets SIGTERM, ``grace_s`` to write its files, then SIGKILL.
     workers : int
         Worker processes of the cluster started here (``cluster="local"``); a scheduler's
         workers are its own.
@@ -337,7 +405,14 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1, start_method: str = "spa
     Dask gave up on (it lost more workers than ``distributed.scheduler.allowed-failures``)
     is recorded ``crashed``. Runs whose worker was lost and that ran again elsewhere are
     logged as a warning.
+
+    On KeyboardInterrupt or :class:`~harness.batch.executor.StopRequested` in the caller, as
+    the local executor: no more runs begin, the runs in flight get SIGTERM (their folders
+    come back with what they wrote, ``interrupted``), ``grace_s`` to finish, and
+    :class:`~harness.batch.executor.Stopped` is raised with the finished records.
     """
+    if grace_s < 0:
+        raise ValueError(f"grace_s: expected a time >= 0 s, got {grace_s!r}")
     if (scheduler is None) == (cluster is None):
         raise ValueError("Dask executor: give exactly one of a scheduler address or "
                          f"cluster='local' (got scheduler={scheduler!r}, cluster={cluster!r})")
@@ -353,31 +428,38 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1, start_method: str = "spa
 
     from harness.log import ENV_LEVEL
     level = os.environ.get(ENV_LEVEL)
-    client, made = _client(scheduler, cluster, workers)
+    # Dask's own loggers say INFO about every worker and connection: from WARNING up (a lost
+    # worker), or from the level asked for if lower (--log-level info)
+    dask_log = logging.getLogger("distributed")
+    dask_level = dask_log.level
+    dask_log.setLevel(max(logging.WARNING, logging.getLogger().getEffectiveLevel()))
+    try:
+        client, made = _client(scheduler, cluster, workers)
+    except BaseException:
+        dask_log.setLevel(dask_level)
+        raise
     token = uuid.uuid4().hex[:8]
     futures: dict[Any, int] = {}
     done: dict[int, dict] = {}
     try:
         for idx, (sc, ov, out, *opt) in enumerate(jobs):
             fut = client.submit(fly_on_worker, run_fn, sc, dict(ov),
-                                dict(opt[0]) if opt else {}, run_timeout_s, level,
-                                key=f"{Path(out).name}-{idx}-{token}", retries=retries,
-                                pure=False)
+                                dict(opt[0]) if opt else {}, run_timeout_s, level, grace_s,
+                                token, key=f"{Path(out).name}-{idx}-{token}",
+                                retries=retries, pure=False)
             futures[fut] = idx
-        for fut in as_completed(list(futures)):
-            idx = futures[fut]
-            try:
-                got = fut.result()
-            except Exception as exc:   # noqa: BLE001 - recorded, the sweep goes on
-                res = {"status": "crashed", "reason": (
-                    f"Dask gave the run up: {type(exc).__name__}: {exc}"),
-                    "wall_time_s": math.nan, "metrics": {}}
-            else:
-                unpack_folder(got["folder"], Path(jobs[idx][2]))
-                res = dict(got["result"], dask_worker=got["worker"])
-            done[idx] = res
-            if on_done is not None:
-                on_done(idx, res)
+        try:
+            for fut in as_completed(list(futures)):
+                idx = futures[fut]
+                res = _collect(fut, Path(jobs[idx][2]))
+                done[idx] = res
+                if on_done is not None:
+                    on_done(idx, res)
+        except (KeyboardInterrupt, StopRequested) as exc:
+            cause = "SIGINT" if isinstance(exc, KeyboardInterrupt) else str(exc.args[0])
+            with _sigint_ignored():     # a second Ctrl-C must not cut the runs' last writes
+                _stop_in_flight(client, token, futures, jobs, done, grace_s, on_done)
+            raise Stopped([done.get(i) for i in range(len(jobs))], cause) from None
         _log_rescheduled(client, {f.key: futures[f] for f in futures}, jobs)
     finally:
         for fut in futures:
@@ -386,7 +468,48 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1, start_method: str = "spa
         client.close()
         if made is not None:
             made.close()
+        dask_log.setLevel(dask_level)
     return [done[i] for i in range(len(jobs))]
+
+
+def _collect(fut, out_dir: Path) -> dict:
+    """A finished task's record, its run folder written to ``out_dir``."""
+    try:
+        got = fut.result()
+    except Exception as exc:   # noqa: BLE001 - recorded, the sweep goes on
+        return {"status": "crashed", "reason": (
+            f"Dask gave the run up: {type(exc).__name__}: {exc}"),
+            "wall_time_s": math.nan, "metrics": {}}
+    if got["folder"]:
+        unpack_folder(got["folder"], out_dir)
+    return dict(got["result"], dask_worker=got["worker"])
+
+
+def _stop_in_flight(client, token: str, futures: Mapping[Any, int], jobs: Sequence[tuple],
+                    done: dict[int, dict], grace_s: float,
+                    on_done: Callable[[int, dict], None] | None) -> None:
+    """Stop sweep ``token`` on every worker (:func:`stop_sweep`), wait up to ``grace_s`` (and
+    a few seconds for the folders to travel) for the runs in flight. A run that finished on
+    its own meanwhile is recorded; an interrupted one is not, but its folder is written."""
+    from distributed import wait
+    try:
+        client.run(stop_sweep, token)
+    except Exception as exc:   # noqa: BLE001 - the runs then end on their own
+        log.warning("could not stop the runs on the Dask workers: %s", exc)
+    left = [f for f, i in futures.items() if i not in done]
+    try:
+        wait(left, timeout=grace_s + 5.0)
+    except Exception:   # noqa: BLE001 - dask's TimeoutError: what is not back is not run
+        pass
+    for fut in left:
+        if fut.status != "finished":
+            continue
+        idx = futures[fut]
+        res = _collect(fut, Path(jobs[idx][2]))
+        if res.get("status") != "interrupted":
+            done[idx] = res
+            if on_done is not None:
+                on_done(idx, res)
 
 
 def _log_rescheduled(client, keys: Mapping[str, int], jobs: Sequence[tuple]) -> None:

@@ -20,6 +20,8 @@ import pytest
 
 #: Wall-clock limit of the stand-in "hang" job, s (a child's imports do not count in it).
 HANG_TIMEOUT_S = 3.0
+#: Grace after SIGTERM in the stand-in tests, s.
+GRACE_S = 1.0
 #: Longest a sweep test waits for its cluster or its sweep, s.
 CLUSTER_START_LIMIT_S = 90.0
 SWEEP_LIMIT_S = 300.0
@@ -71,15 +73,35 @@ def test_child_records_error_crash_and_timeout_and_goes_on(tmp_path, importable_
     got = []
     for i, do in enumerate(["ok", "raise", "crash", "hang", "ok"]):
         got.append(de.run_in_child(job_mixed, "s", {"do": do}, str(tmp_path / f"r{i}"), {},
-                                   HANG_TIMEOUT_S))
-    de._drop_child(0.0)
+                                   HANG_TIMEOUT_S, grace_s=GRACE_S))
     assert [r["status"] for r in got] == ["completed", "error", "crashed", "timeout",
                                           "completed"]
     assert "RuntimeError: boom in the law [at test_dask_sweep.py:" in got[1]["reason"]
     assert got[2]["reason"] == "worker process killed by signal SIGKILL during the run"
-    assert "run_timeout_s = 3 s" in got[3]["reason"]
-    assert HANG_TIMEOUT_S <= got[3]["wall_time_s"] < HANG_TIMEOUT_S + de.TERM_GRACE_S + 5.0
+    assert got[3]["reason"] == (     # the local executor's record, word for word
+        "over the run_timeout_s = 3 s wall-clock limit; SIGTERM, then 1 s of grace: the worker "
+        "ended (killed by signal SIGTERM) before the run wrote its files")
+    assert HANG_TIMEOUT_S <= got[3]["wall_time_s"] < HANG_TIMEOUT_S + GRACE_S + 5.0
     assert (tmp_path / "r4" / "metrics.json").is_file()
+
+    # a stopped sweep (Ctrl-C at the client): the run in flight gets SIGTERM, none begins
+    import threading
+    box = {}
+    t = threading.Thread(target=lambda: box.update(r=de.run_in_child(
+        job_mixed, "s", {"do": "hang"}, str(tmp_path / "r5"), {}, None, token="sw1")))
+    t.start()
+    deadline = time.monotonic() + 60.0
+    while not de._flying.get("sw1") and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.5)
+    assert de.stop_sweep("sw1") == 1
+    t.join(timeout=30.0)
+    assert box["r"]["status"] == "interrupted" and "stopped" in box["r"]["reason"]
+    after = de.run_in_child(job_mixed, "s", {"do": "ok"}, str(tmp_path / "r6"), {}, None,
+                            token="sw1")
+    assert after["reason"] == "the sweep was stopped before this run began"
+    assert not (tmp_path / "r6").exists()
+    de._drop_child()
 
 
 def test_run_folder_travels_as_bytes_and_replaces_a_partial_copy(tmp_path):
