@@ -1,6 +1,6 @@
 """Sweep throughput: runs per minute for 1 and 2 local workers and a 2-worker local Dask cluster.
 
-    python benchmarks/bench_sweeps.py [--runs 16] [--duration 30] [--scenario straight_108m]
+    python benchmarks/bench_sweeps.py [--runs 16] [--duration 120] [--scenario straight_108m]
 
 Each engine flies the same sweep (``--runs`` runs of ``--scenario``, ``--duration`` simulated
 seconds each, initial cross-track errors spread so no two runs are alike) through
@@ -99,7 +99,7 @@ def bench_sweep(n_runs: int, scenario: str, duration_s: float):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=16)
-    ap.add_argument("--duration", type=float, default=30.0, help="simulated s per run")
+    ap.add_argument("--duration", type=float, default=120.0, help="simulated s per run")
     ap.add_argument("--scenario", default="straight_108m")
     args = ap.parse_args()
     sw = bench_sweep(args.runs, args.scenario, args.duration)
