@@ -238,7 +238,10 @@ def run_in_child(run_fn: Callable[..., dict], scenario: str, overrides: Mapping[
         return _await_run(child, run_timeout_s, grace_s)
     finally:
         with _flying_lock:
-            _flying.get(token or "", set()).discard(child)
+            mine = _flying.get(token or "", set())
+            mine.discard(child)
+            if not mine:
+                _flying.pop(token or "", None)
 
 
 def _await_run(child: _Child, run_timeout_s: float | None, grace_s: float) -> dict[str, Any]:
