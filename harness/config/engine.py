@@ -256,7 +256,12 @@ def build(cls: type, raw: dict, prefix: str, ctx: Ctx, base: Any = None) -> Any:
 
 
 def parse_override(item: str, error: type[ConfigError] = ConfigError) -> tuple[str, Any]:
-    """Parse ``key=value`` (value in TOML syntax; a bare word is taken as a string)."""
+    """Parse ``key=value``: the value in TOML syntax, or a bare word taken as a string.
+
+    A bare word is letters, digits and ``_ . - : /`` (``straight_108m``, ``milspec``,
+    ``mypkg.mylaw:my_law``); anything else must be valid TOML (``[1, 2]``, ``"a b"``,
+    ``{c1 = 0.9}``), so that a typo such as ``[1,`` is an error, not a string.
+    """
     if "=" not in item:
         raise error(f"--set {item!r}: expected key=value")
     key, text = item.split("=", 1)

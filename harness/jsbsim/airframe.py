@@ -111,7 +111,6 @@ def airframe_constants(aircraft_dir: Path | str | None = None) -> AirframeConsta
     return _CONSTANTS[key]
 
 
-
 #: Default trim location. The thesis does not say where it flew; 33.6 N, 73.0 E
 #: (Islamabad/Rawalpindi area) is the project's default, at the thesis's 500 m MSL.
 DEFAULT_LAT_DEG = 33.6
