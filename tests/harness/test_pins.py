@@ -129,15 +129,16 @@ def test_feedforward_off_on_circle_800m_6_35_fails(tmp_path):
 
 @pytest.mark.sweep
 def test_cut_3d_lateral_reaching_gains_fail(tmp_path):
-    """Regression (b): kDelta1 = 0, k1 = 0.005 on 3d_nominal. Its four targets are differences
-    without independent values; the steady error leaves its pin, so the run is red. (The
-    manoeuvre peak of seed 1 rises too, but its seeds 1-5 already spread over 12-23 m, so
-    its band is wide; seeds 3 and 5 of the regression leave it.)"""
+    """Regression (b): kDelta1 = 0, k1 = 0.005 on 3d_nominal raises the manoeuvre peak and the
+    steady error (lateral); their targets are differences without independent values, the
+    pins fail them. The vertical ones (angle, sliding variables) are the vertical channel's
+    and stay inside their bands."""
     recs = _fly(tmp_path, "3d_nominal", {"guidance.params.k_delta1": 0.0,
                                          "guidance.params.k1": 0.005})
     assert recs[0]["status"] == "completed"
     v = _verdicts(recs)
-    metric = "steady_pos_err_m"
-    assert v[metric].startswith("FAIL") and "above our pinned band" in v[metric], \
-        (metric, recs[0]["metrics"][metric], v[metric])
-    assert f"pin_3d_nominal_{metric}" in _ci_pin_failures(recs)
+    fails = _ci_pin_failures(recs)
+    for metric in ("manoeuvre_peak_err_m", "steady_pos_err_m"):
+        assert v[metric].startswith("FAIL") and "above our pinned band" in v[metric], \
+            (metric, recs[0]["metrics"][metric], v[metric])
+        assert f"pin_3d_nominal_{metric}" in fails
