@@ -14,7 +14,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
 
 
 def _finite_tuple(owner: str, name: str, value) -> tuple[float, ...]:
@@ -152,6 +151,7 @@ def _tustin(num: tuple[float, ...], den: tuple[float, ...],
             dt_s: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """Coefficients (b, a) of the Tustin discretisation, kept per process: every run of a
     sweep builds the same few compensators, and cont2discrete took 1-3 ms each."""
+    from scipy import signal    # here, not at import: scipy.signal is 0.6 s of `run-scenario --help`
     b, a, _ = signal.cont2discrete((num, den), dt_s, method="bilinear")
     return tuple(np.ravel(b).tolist()), tuple(np.ravel(a).tolist())
 

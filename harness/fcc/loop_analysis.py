@@ -26,7 +26,7 @@ from harness.jsbsim.linear_model import (INPUT_NAMES, SERVO_DELAY_S, SERVO_DEN, 
 #: The rudder doublet the yaw channel is checked with: start 1 s, 0.15 s each side, 10° (5° and
 #: 2° fly less damped than the linear model: the servo's ±0.1° dead zone), and its fit window:
 #: 150 samples of 0.02 s from 1.35 s.
-DOUBLET = (1.0, 0.15, 10.0 * math.pi / 180.0)
+DOUBLET = (1.0, 0.15, 10.0 * DEG2RAD)
 DOUBLET_FIT_FROM_S = 1.35
 DOUBLET_FIT_SAMPLES = 150
 
