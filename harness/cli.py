@@ -51,6 +51,40 @@ def _fmt(v, fmt: str) -> str:
     return fmt.format(v)
 
 
+class TerminalProgress:
+    """``on_progress`` for a terminal: after ``after_s`` of wall time, one line rewritten in
+    place with the simulated time, the rate against real time and the expected end.
+
+    Nothing is shown for a run that ends sooner, or when ``stream`` is not a terminal (a
+    log file or a pipe gets no carriage returns)."""
+
+    def __init__(self, stream=None, after_s: float = 2.0, clock=None):
+        import time
+        self.stream = sys.stderr if stream is None else stream
+        self.after_s = after_s
+        self.clock = clock or time.monotonic
+        self.t0 = self.clock()
+        self.shown = False
+
+    def __call__(self, t_s: float, duration_s: float) -> None:
+        wall = self.clock() - self.t0
+        if wall < self.after_s or t_s <= 0.0:
+            return
+        rate = t_s / wall
+        left = max(duration_s - t_s, 0.0) / rate
+        self.stream.write(f"\r  t = {t_s:7.1f} / {duration_s:g} s   x{rate:5.1f} real time   "
+                          f"ends in ~{left:4.0f} s ")
+        self.stream.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        """End the progress line (before the summary is printed)."""
+        if self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
+            self.shown = False
+
+
 def run_scenario_main(argv: list[str] | None = None) -> int:
     """Entry point of ``run-scenario``; returns the process exit code.
 
@@ -70,18 +104,27 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
         return 2
     from harness.api import run_scenario
     from harness.sim.logs import describe_os_error
+    progress = TerminalProgress() if sys.stderr.isatty() else None
     try:
         overrides = dict(parse_override(s) for s in args.overrides)
         res = run_scenario(args.scenario, out_dir=args.out, seed=args.seed,
                            overrides=overrides, plots=not args.no_plots,
                            command_line=["run-scenario", *(sys.argv[1:] if argv is None
-                                                           else argv)])
+                                                           else argv)],
+                           on_progress=progress)
     except (ScenarioError, ValueError) as exc:
+        if progress is not None:
+            progress.close()
         print(f"run-scenario: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:      # a path that cannot be written, a full disk: not a flight's end
+        if progress is not None:
+            progress.close()
         print(f"run-scenario: error: {describe_os_error(exc)}", file=sys.stderr)
         return 2
+    finally:
+        if progress is not None:
+            progress.close()
     sc = res.scenario
     print(f"scenario  {sc.name}  ({sc.description})")
     print(f"law       {sc.guidance.law}  seed {sc.sim.seed}  duration {sc.sim.duration_s:g} s"

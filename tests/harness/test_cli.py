@@ -43,3 +43,24 @@ def test_terminated_exit_code(tmp_path, capsys):
     rc = run_scenario_main(["straight_108m", "--out", str(tmp_path / "r"), "--no-plots",
                             "--set", "limits.ye_max_m=50"])
     assert rc == 1 and "terminated: divergence" in capsys.readouterr().out
+
+
+def test_terminal_progress_shows_time_rate_and_end_after_a_few_seconds():
+    import io
+
+    from harness.cli import TerminalProgress
+    now = [0.0]
+    out = io.StringIO()
+    prog = TerminalProgress(stream=out, after_s=2.0, clock=lambda: now[0])
+    now[0] = 1.0
+    prog(20.0, 300.0)                 # a run that ends within 2 s shows nothing
+    assert out.getvalue() == ""
+    now[0] = 4.0
+    prog(60.0, 300.0)                 # 60 s flown in 4 s: x15, 240 s left -> 16 s
+    line = out.getvalue()
+    assert line.startswith("\r") and "60.0 / 300 s" in line and "x 15.0" in line
+    assert "ends in ~  16 s" in line
+    prog.close()
+    assert out.getvalue().endswith("\n")
+    prog.close()                      # closing twice writes one newline
+    assert out.getvalue().count("\n") == 1
