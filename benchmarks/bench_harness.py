@@ -21,6 +21,7 @@ plain one, so the breakdown's total is not the timed figure above.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import tempfile
 import time
 import types
@@ -104,8 +105,7 @@ class _TimedRunner(Runner):
         super().__init__(*args, **kw)
         self.acc: dict[str, _Acc] = defaultdict(_Acc)
         law = self.law
-        self.law = types.SimpleNamespace(fn=_timed(law.fn, self.acc["guidance law"]),
-                                          axes=law.axes)
+        self.law = dataclasses.replace(law, fn=_timed(law.fn, self.acc["guidance law"]))
 
     def _setup(self) -> None:
         t0 = time.perf_counter()
@@ -126,7 +126,11 @@ class _TimedRunner(Runner):
         self.pm.update = _timed(self.pm.update, a["path manager"])
         self.inner.update_outer = _timed(self.inner.update_outer, a["altitude loop (outer)"])
         self.inner.update_inner = _timed(self.inner.update_inner, a["inner loops"])
-        self._row = _timed(self._row, a["telemetry row"])
+        # the row is built by harness.sim.telemetry.row, bound in _loop from the runner's module
+        import harness.sim.runner as runner_mod
+        if not hasattr(runner_mod, "_untimed_row"):
+            runner_mod._untimed_row = runner_mod.telemetry_row
+        runner_mod.telemetry_row = _timed(runner_mod._untimed_row, a["telemetry row"])
         self._check_end = _timed(self._check_end, a["end checks"])
         self.fdm = types.SimpleNamespace(run=_timed(self.fdm.run, a["JSBSim run()"]))
 
