@@ -112,7 +112,7 @@ def retuned_roll_loop() -> AttitudeLoopParams:
     """Roll loop retuned for the JSBSim YAK-54 at 50 Hz: the thesis's filter and lead, lag
     gain 0.5 instead of 1, Klag_φ = 0.5(s+1)/(s+0.1). With the 25 ms servo delay and the
     AHRS latency the thesis's gain leaves 1.4-4.0 dB of gain margin over 30-40 m/s; 0.5 gives
-    7.4-10 dB and 63-65° (``python3 -m harness.fcc.loop_analysis``; docs/inner_loops.md)."""
+    7.4-10 dB and 63-65° (``python3 -m harness.fcc.loop_report``; docs/inner_loops.md)."""
     thesis = thesis_roll_loop()
     return AttitudeLoopParams(filter=thesis.filter, lead=thesis.lead,
                               lag=ContinuousTF((0.5, 0.5), (1.0, 0.1)), surface_sign=1.0)

@@ -2,10 +2,12 @@
 
 :func:`loop_margins` evaluates a sampled-data loop in the frequency domain,
 ``L(jω) = C(e^{jωT}) · ZOH(jω) · e^{−jωτ} · G(jω)``, the usual approximation below the
-Nyquist frequency; :func:`step_metrics` summarises a step response; :func:`nonlinear_step`
-flies a closed-loop step on JSBSim through the harness's own :class:`Autopilot`; :func:`main`
-(``python -m harness.fcc.loop_analysis``) prints the table and writes the figures of
-``docs/inner_loops.md``. The models come from :func:`harness.jsbsim.linear_model.linearise`.
+Nyquist frequency; the loop models (attitude, altitude, airspeed, yaw, n_z, the vertical
+guidance loop) are built on :func:`harness.jsbsim.linear_model.linearise`;
+:func:`step_metrics` and :func:`damping_from_free_response` summarise time responses.
+Closed-loop flights on the nonlinear JSBSim model are :mod:`harness.fcc.loop_flights`; the
+tables and figures of ``docs/inner_loops.md`` are :mod:`harness.fcc.loop_report`
+(``python -m harness.fcc.loop_report``).
 """
 from __future__ import annotations
 
@@ -15,12 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg, optimize
 
-from guidance.units import DEG2RAD, G0_M_S2, RAD2DEG
-from harness import resources
+from guidance.units import DEG2RAD, G0_M_S2
 from harness.fcc.sensors import AhrsParams, AirspeedParams, AltimeterParams
-from harness.jsbsim import airframe
 from harness.jsbsim.linear_model import (INPUT_NAMES, SERVO_DELAY_S, SERVO_DEN, SERVO_NUM,
-                                         STATE_NAMES, LinearModel, linearise)
+                                         STATE_NAMES, LinearModel, linearise)  # noqa: F401
 
 
 #: The rudder doublet the yaw channel is checked with: start 1 s, 0.15 s each side, 10° (5° and
@@ -521,179 +521,6 @@ def all_margins(model: LinearModel, params, inner_dt_s: float = 0.02,
     }
 
 
-# ---------------------------------------------------------------------------------------
-# Closed-loop steps on the nonlinear JSBSim model
-# ---------------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class StepRun:
-    """Time history of one closed-loop step on JSBSim (SI; angles rad)."""
-
-    t_s: np.ndarray
-    y: np.ndarray
-    command: np.ndarray
-    y0: float
-    step: float
-
-
-def nonlinear_step(params, channel: str, step: float, duration_s: float = 8.0,
-                   tas_m_s: float = 35.0, alt_msl_m: float = airframe.DEFAULT_ALT_MSL_M,
-                   base_dt_s: float = 0.005, inner_dt_s: float = 0.02,
-                   outer_dt_s: float = 0.1, sensor_delay_s: float = AHRS_LATENCY_S) -> StepRun:
-    """Trim the YAK-54, hand over to the :class:`~harness.fcc.autopilot.Autopilot`, step one
-    reference at t = 0 and fly ``duration_s`` on the nonlinear JSBSim model.
-
-    The autopilot reads the truth delayed by ``sensor_delay_s`` (the AHRS latency; no noise),
-    so the run shows the loops, the servo chain and the airframe. ``channel`` is ``"roll"`` (φ_ref step, rad), ``"pitch"`` (θ_ref step, rad),
-    ``"altitude"`` (altitude reference step, m), ``"airspeed"`` (airspeed reference step,
-    m/s) or ``"nz"`` (load-factor step, g, above 1 g, flown by the load-factor loop:
-    ``params.pitch_mode`` is set to ``"nz"``; the output is the body load factor −a_z/g).
-    Throttle is held at trim except in the airspeed step; the altitude loop holds the
-    trim altitude except in the pitch and n_z steps.
-    """
-    from harness.fcc.autopilot import Autopilot
-    from harness.jsbsim.adapter import JSBSimIO
-    from harness.messages import AutopilotReference, NavState
-
-    if channel not in ("roll", "pitch", "altitude", "airspeed", "nz"):
-        raise ValueError(f"nonlinear_step: channel must be roll, pitch, altitude, airspeed or "
-                         f"nz, got {channel!r}")
-    if channel == "nz" and params.pitch_mode != "nz":
-        from dataclasses import replace
-        params = replace(params, pitch_mode="nz")
-    fdm = airframe.new_fdm(base_dt_s)
-    trim = airframe.trim_level(fdm, tas_m_s, alt_msl_m)
-    io = JSBSimIO(fdm, airframe.DEFAULT_LAT_DEG, airframe.DEFAULT_LON_DEG, alt_msl_m)
-    ap = Autopilot(params, trim, inner_dt_s=inner_dt_s, outer_dt_s=outer_dt_s)
-    n_in = round(inner_dt_s / base_dt_s)
-    n_out = round(outer_dt_s / base_dt_s)
-    ref = AutopilotReference(
-        phi_ref_rad=step if channel == "roll" else 0.0,
-        theta_ref_rad=trim.theta_rad + step if channel == "pitch" else math.nan,
-        alt_ref_m=trim.alt_msl_m + step if channel == "altitude" else math.nan,
-        tas_ref_m_s=trim.tas_m_s + step if channel == "airspeed" else math.nan,
-        throttle_fixed=math.nan if channel == "airspeed" else trim.throttle_norm,
-        nz_ref_g=1.0 + step if channel == "nz" else math.nan)
-    pick = {"roll": lambda tr: tr.phi_rad, "pitch": lambda tr: tr.theta_rad,
-            "altitude": lambda tr: tr.alt_msl_m, "airspeed": lambda tr: tr.tas_m_s,
-            "nz": lambda tr: -tr.az_m_s2 / G0_M_S2}[channel]
-    cmd_pick = {"roll": "aileron_rad", "pitch": "elevator_rad", "altitude": "elevator_rad",
-                "airspeed": "throttle_norm", "nz": "elevator_rad"}[channel]
-    ts, ys, us = [], [], []
-    n_steps = round(duration_s / base_dt_s)
-    n_delay = round(sensor_delay_s / base_dt_s)
-    y0 = 1.0 if channel == "nz" else pick(io.truth(0.0))   # n_z from 1 g (trim)
-    history = [io.truth(0.0)] * (n_delay + 1)
-    for k in range(n_steps + 1):
-        t = k * base_dt_s
-        history.append(io.truth(t))
-        history.pop(0)
-        tr = history[0]
-        if k % n_in == 0:
-            nav = NavState(t_s=t, lat_deg=tr.lat_deg, lon_deg=tr.lon_deg,
-                           alt_msl_m=tr.alt_msl_m, phi_rad=tr.phi_rad, theta_rad=tr.theta_rad,
-                           psi_rad=tr.psi_rad, p_rad_s=tr.p_rad_s, q_rad_s=tr.q_rad_s,
-                           r_rad_s=tr.r_rad_s, v_north_m_s=tr.v_north_m_s,
-                           v_east_m_s=tr.v_east_m_s, v_down_m_s=tr.v_down_m_s,
-                           vg_m_s=tr.vg_m_s, chi_rad=tr.chi_rad, gamma_rad=tr.gamma_rad,
-                           climb_rate_m_s=tr.climb_rate_m_s, tas_m_s=tr.tas_m_s,
-                           **({"az_m_s2": tr.az_m_s2, "nz_g": -tr.az_m_s2 / G0_M_S2}
-                              if channel == "nz" else {}))
-            if k % n_out == 0:
-                ap.update_outer(ref, nav)
-            cmd = ap.update_inner(ref, nav)
-            io.write_surfaces(cmd)
-            ts.append(t)
-            ys.append(pick(history[-1]))
-            us.append(getattr(cmd, cmd_pick))
-        if k < n_steps:
-            fdm.run()
-    return StepRun(t_s=np.array(ts), y=np.array(ys), command=np.array(us), y0=y0, step=step)
-
-
-@dataclass(frozen=True)
-class LateralRun:
-    """Time history of a lateral flight on JSBSim at the inner-loop rate (SI; angles rad).
-
-    ``ay_m_s2`` is the true body lateral specific force, ``chi_rad`` the course over ground
-    (unwrapped), ``vg_m_s`` the ground speed.
-    """
-
-    t_s: np.ndarray
-    phi_rad: np.ndarray
-    beta_rad: np.ndarray
-    r_rad_s: np.ndarray
-    ay_m_s2: np.ndarray
-    chi_rad: np.ndarray
-    vg_m_s: np.ndarray
-    tas_m_s: np.ndarray
-    rudder_rad: np.ndarray
-
-
-def fly_lateral(params, duration_s: float, phi_ref_rad: float = 0.0,
-                doublet: tuple[float, float, float] | None = None, tas_m_s: float = 35.0,
-                alt_msl_m: float = airframe.DEFAULT_ALT_MSL_M, base_dt_s: float = 0.005,
-                inner_dt_s: float = 0.02, outer_dt_s: float = 0.1,
-                sensor_delay_s: float = AHRS_LATENCY_S) -> LateralRun:
-    """Fly the :class:`~harness.fcc.autopilot.Autopilot` on JSBSim with a constant roll
-    reference (altitude and airspeed held by their loops) and, optionally, a rudder doublet
-    ``(start_s, half_width_s, amplitude_rad)`` added to the rudder command.
-
-    The autopilot reads the truth (attitude, rates, airspeed and the body specific force)
-    delayed by ``sensor_delay_s``, no noise: the run shows the loops, the servos and the
-    airframe.
-    """
-    from harness.fcc.autopilot import Autopilot
-    from harness.jsbsim.adapter import JSBSimIO
-    from harness.messages import AutopilotReference, NavState, SurfaceCommand
-
-    fdm = airframe.new_fdm(base_dt_s)
-    trim = airframe.trim_level(fdm, tas_m_s, alt_msl_m)
-    io = JSBSimIO(fdm, airframe.DEFAULT_LAT_DEG, airframe.DEFAULT_LON_DEG, alt_msl_m)
-    ap = Autopilot(params, trim, inner_dt_s=inner_dt_s, outer_dt_s=outer_dt_s)
-    n_in = round(inner_dt_s / base_dt_s)
-    n_out = round(outer_dt_s / base_dt_s)
-    ref = AutopilotReference(phi_ref_rad=phi_ref_rad, alt_ref_m=trim.alt_msl_m,
-                             tas_ref_m_s=trim.tas_m_s)
-    n_steps = round(duration_s / base_dt_s)
-    n_delay = round(sensor_delay_s / base_dt_s)
-    history = [io.truth(0.0)] * (n_delay + 1)
-    rows = []
-    for k in range(n_steps + 1):
-        t = k * base_dt_s
-        history.append(io.truth(t))
-        history.pop(0)
-        tr = history[0]
-        if k % n_in == 0:
-            nav = NavState(t_s=t, lat_deg=tr.lat_deg, lon_deg=tr.lon_deg,
-                           alt_msl_m=tr.alt_msl_m, phi_rad=tr.phi_rad, theta_rad=tr.theta_rad,
-                           psi_rad=tr.psi_rad, p_rad_s=tr.p_rad_s, q_rad_s=tr.q_rad_s,
-                           r_rad_s=tr.r_rad_s, v_north_m_s=tr.v_north_m_s,
-                           v_east_m_s=tr.v_east_m_s, v_down_m_s=tr.v_down_m_s,
-                           vg_m_s=tr.vg_m_s, chi_rad=tr.chi_rad, gamma_rad=tr.gamma_rad,
-                           climb_rate_m_s=tr.climb_rate_m_s, tas_m_s=tr.tas_m_s,
-                           ax_m_s2=tr.ax_m_s2, ay_m_s2=tr.ay_m_s2, az_m_s2=tr.az_m_s2,
-                           nz_g=-tr.az_m_s2 / G0_M_S2)
-            if k % n_out == 0:
-                ap.update_outer(ref, nav)
-            cmd = ap.update_inner(ref, nav)
-            if doublet is not None:
-                t0, half, amp = doublet
-                extra = amp if t0 <= t < t0 + half else -amp if t0 + half <= t < t0 + 2 * half else 0.0
-                cmd = SurfaceCommand(cmd.aileron_rad, cmd.elevator_rad, cmd.rudder_rad + extra,
-                                     cmd.throttle_norm)
-            io.write_surfaces(cmd)
-            now = history[-1]
-            rows.append((t, now.phi_rad, now.beta_rad, now.r_rad_s, now.ay_m_s2, now.chi_rad,
-                         now.vg_m_s, now.tas_m_s, cmd.rudder_rad))
-        if k < n_steps:
-            fdm.run()
-    a = np.array(rows)
-    return LateralRun(t_s=a[:, 0], phi_rad=a[:, 1], beta_rad=a[:, 2], r_rad_s=a[:, 3],
-                      ay_m_s2=a[:, 4], chi_rad=np.unwrap(a[:, 5]), vg_m_s=a[:, 6],
-                      tas_m_s=a[:, 7], rudder_rad=a[:, 8])
-
-
 def damping_from_free_response(t_s: np.ndarray, y: np.ndarray) -> tuple[float, float]:
     """ωn (rad/s) and ζ of a damped oscillation fitted to a free response
     ``y = c + A e^{−ζ ωn t} sin(ωn √(1−ζ²) t + ϕ) + b t`` (least squares, scipy)."""
@@ -719,118 +546,3 @@ def damping_from_free_response(t_s: np.ndarray, y: np.ndarray) -> tuple[float, f
     if best is None:
         raise ValueError("damping_from_free_response: no fit")
     return float(best[1][4]), float(best[1][3])
-
-
-# ---------------------------------------------------------------------------------------
-# Report: the tables and figures of docs/inner_loops.md
-# ---------------------------------------------------------------------------------------
-
-def _dutch_roll(model: LinearModel, yaw_gain: float) -> tuple[float, float]:
-    """Dutch-roll ωn (rad/s) and ζ with δr = yaw_gain · r (no washout; positive opposes r)."""
-    K = np.zeros((len(INPUT_NAMES), len(STATE_NAMES)))
-    K[INPUT_NAMES.index("rudder_rad"), STATE_NAMES.index("r_rad_s")] = yaw_gain
-    A = model.A + model.B @ K
-    keep = [i for i, n in enumerate(STATE_NAMES) if n not in ("psi_rad", "h_m")]
-    ev = np.linalg.eigvals(A[np.ix_(keep, keep)])
-    lat = [e for e in ev if e.imag > 1e-6 and abs(e) > 2.0 and abs(e) < 10.0]
-    e = lat[0]
-    return abs(e), -e.real / abs(e)
-
-
-def main(argv=None) -> int:
-    """Print the margins/step table of docs/inner_loops.md and write its figures."""
-    import argparse
-    from pathlib import Path
-
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from dataclasses import replace
-
-    from harness.fcc.autopilot import InnerLoopParams, thesis_pitch_loop, thesis_roll_loop
-
-    ap = argparse.ArgumentParser(description=main.__doc__)
-    ap.add_argument("--figures", type=Path, default=resources.docs_dir() / "inner_loops")
-    args = ap.parse_args(argv)
-    args.figures.mkdir(parents=True, exist_ok=True)
-
-    new = InnerLoopParams()
-    old = replace(new, roll=thesis_roll_loop(), pitch=thesis_pitch_loop())
-    steps = {"roll": (20 * DEG2RAD, 8.0), "pitch": (3 * DEG2RAD, 8.0),
-             "altitude": (20.0, 40.0), "airspeed": (3.0, 40.0)}
-    print("| TAS m/s | loop | gains | GM dB (at rad/s) | PM deg (at rad/s) | rise 10-90 % s "
-          "| overshoot % | final/step |")
-    print("|---|---|---|---|---|---|---|---|")
-    runs = {}
-    for tas in (30.0, 35.0, 40.0):
-        model = linearise(tas)
-        for label, params in (("thesis", old), ("ours", new)):
-            margins = all_margins(model, params)
-            for loop, m in margins.items():
-                if label == "thesis" and loop not in ("roll", "pitch"):
-                    continue      # altitude and airspeed loops are the same in both
-                gains = {"roll": label, "pitch": label, "altitude": "thesis",
-                         "airspeed": "ours"}[loop]
-                if tas == 35.0:
-                    st, dur = steps[loop]
-                    run = nonlinear_step(params, loop, st, duration_s=dur, tas_m_s=tas)
-                    runs[(loop, label)] = run
-                    sm = step_metrics(run.t_s, run.y, run.y0)
-                    tail = (f"{sm.rise_time_s:.2f} | {sm.overshoot_pct:.1f} | "
-                            f"{(sm.final_value - run.y0) / st:.3f}")
-                else:
-                    tail = "– | – | –"
-                print(f"| {tas:.0f} | {loop} | {gains} | {m.gain_margin_db:.1f} "
-                      f"({m.phase_crossover_rad_s:.2f}) | {m.phase_margin_deg:.1f} "
-                      f"({m.gain_crossover_rad_s:.2f}) | {tail} |")
-        if tas == 35.0:
-            m35 = model
-    print()
-    print("Dutch roll at 35 m/s, yaw damper δr = k·r:")
-    for k in (0.0, 0.05, 0.1, 0.2):
-        wn, zeta = _dutch_roll(m35, k)
-        print(f"  k = {k:.2f} rad/(rad/s): ωn = {wn:.2f} rad/s, ζ = {zeta:.3f}")
-
-    # Figures: nonlinear steps, old vs new roll; pitch, altitude, airspeed.
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7))
-    scale = {"roll": RAD2DEG, "pitch": RAD2DEG, "altitude": 1.0, "airspeed": 1.0}
-    unit = {"roll": "φ − φ0, deg", "pitch": "θ − θ0, deg", "altitude": "h − h0, m",
-            "airspeed": "V − V0, m/s"}
-    for ax, loop in zip(axes.ravel(), ("roll", "pitch", "altitude", "airspeed")):
-        for (lp, label), run in runs.items():
-            if lp == loop:
-                ax.plot(run.t_s, (run.y - run.y0) * scale[loop], label=f"{label} gains")
-        ax.axhline(steps[loop][0] * scale[loop], color="k", lw=0.5, ls="--", label="reference")
-        ax.set_xlabel("t, s")
-        ax.set_ylabel(unit[loop])
-        ax.set_title(f"{loop} step, nonlinear JSBSim, 35 m/s", fontsize=10)
-        ax.legend()
-        ax.grid(True)
-    fig.tight_layout()
-    fig.savefig(args.figures / "steps_35ms.png", dpi=110)
-
-    w = np.logspace(-1, math.log10(0.999 * math.pi / 0.02), 800)
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
-    for label, params in (("thesis", old), ("ours", new)):
-        L, _, _ = attitude_loop(m35, params.roll, "phi_rad", "aileron_rad", 0.02)
-        Lw = L(w)
-        a1.semilogx(w, 20 * np.log10(np.abs(Lw)), label=f"{label} roll gains")
-        a2.semilogx(w, np.degrees(np.unwrap(np.angle(Lw))), label=f"{label} roll gains")
-    a1.axhline(0, color="k", lw=0.5)
-    a2.axhline(-180, color="k", lw=0.5)
-    a1.set_ylabel("|L|, dB")
-    a2.set_ylabel("∠L, deg")
-    a2.set_xlabel("ω, rad/s")
-    a1.set_title("Roll loop broken at the aileron command, 35 m/s, 50 Hz, servo + delays")
-    a1.legend()
-    a1.grid(True, which="both")
-    a2.grid(True, which="both")
-    fig.tight_layout()
-    fig.savefig(args.figures / "roll_loop_bode_35ms.png", dpi=110)
-    print(f"figures written to {args.figures}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from harness.fcc.autopilot import InnerLoopParams, thesis_pitch_loop, thesis_roll_loop
-from harness.fcc.loop_analysis import all_margins, nonlinear_step, step_metrics
+from harness.fcc.loop_analysis import all_margins, step_metrics
+from harness.fcc.loop_flights import nonlinear_step
 from harness.jsbsim.linear_model import INPUT_NAMES, STATE_NAMES, linearise
 
 DEG = math.pi / 180.0

@@ -11,6 +11,7 @@ from guidance.laws.lateral import SmcLateralParams, smc_lateral
 from guidance.laws.vertical import Smc3dParams, SmcLongitudinalParams, smc_3d, smc_longitudinal
 from guidance.messages import MeasuredMotion, PathErrors
 from harness.fcc import loop_analysis as la
+from harness.fcc import loop_flights as lf
 from harness.fcc.autopilot import (Autopilot, InnerLoopParams, NzLoopParams,
                                    NZ_SCHEDULE_TAS_M_S)
 from harness.jsbsim.linear_model import linearise
@@ -150,7 +151,7 @@ def test_thesis_vertical_gains_cannot_be_flown_through_the_nz_loop_and_the_comma
 # ---------------------------------------------------------------------------- JSBSim
 def test_nz_step_on_jsbsim_rises_within_a_fifth_of_a_second():
     """0.3 g step at 35 m/s, truth with the AHRS delay: 10-90 % rise and the tracked value."""
-    run = la.nonlinear_step(_nz_params(), "nz", 0.3, duration_s=2.0, tas_m_s=35.0)
+    run = lf.nonlinear_step(_nz_params(), "nz", 0.3, duration_s=2.0, tas_m_s=35.0)
     sm = la.step_metrics(run.t_s, run.y, run.y0)
     assert sm.rise_time_s < 0.2
     assert (sm.final_value - 1.0) / 0.3 == pytest.approx(1.0, abs=0.06)

@@ -9,6 +9,7 @@ import pytest
 
 from guidance.units import DEG2RAD, G0_M_S2
 from harness.fcc import loop_analysis as la
+from harness.fcc import loop_flights as lf
 from harness.fcc.autopilot import InnerLoopParams, YawLoopParams
 from harness.jsbsim.linear_model import linearise
 
@@ -51,7 +52,7 @@ def test_turn_feedforward_matches_the_default_schedule():
 def test_flown_rudder_doublet_confirms_the_damping(tas):
     p = InnerLoopParams()
     _, zeta_lin = la.dutch_roll(linearise(tas), p)
-    run = la.fly_lateral(p, 5.0, doublet=(1.0, 0.15, 5.0 * DEG2RAD), tas_m_s=tas)
+    run = lf.fly_lateral(p, 5.0, doublet=(1.0, 0.15, 5.0 * DEG2RAD), tas_m_s=tas)
     keep = run.t_s >= 1.35
     _, zeta = la.damping_from_free_response(run.t_s[keep][:150], run.beta_rad[keep][:150])
     assert zeta >= ZETA_MIN
@@ -59,14 +60,14 @@ def test_flown_rudder_doublet_confirms_the_damping(tas):
 
 
 def test_steady_30_deg_bank_is_coordinated():
-    run = la.fly_lateral(InnerLoopParams(), 45.0, phi_ref_rad=30.0 * DEG2RAD)
+    run = lf.fly_lateral(InnerLoopParams(), 45.0, phi_ref_rad=30.0 * DEG2RAD)
     k = run.t_s > 30.0
     chidot = np.gradient(run.chi_rad, run.t_s)
     assert np.abs(run.ay_m_s2[k]).max() / G0_M_S2 < AY_MAX_G
     ratio = np.tan(run.phi_rad[k]).mean() / (run.vg_m_s[k] * chidot[k] / G0_M_S2).mean()
     assert ratio == pytest.approx(1.0, abs=TURN_REL_TOL)
     # without the yaw channel the same turn skids: a_y ≈ −0.02 g, tan φ 4 % above Vg χ̇ / g
-    off = la.fly_lateral(InnerLoopParams(yaw=YawLoopParams(mode="off")), 45.0,
+    off = lf.fly_lateral(InnerLoopParams(yaw=YawLoopParams(mode="off")), 45.0,
                          phi_ref_rad=30.0 * DEG2RAD)
     assert np.abs(off.ay_m_s2[off.t_s > 30.0]).mean() / G0_M_S2 > AY_MAX_G
 
@@ -84,7 +85,7 @@ def test_flown_10_deg_doublet_matches_the_linearised_doublet(tas):
     p = InnerLoopParams()
     m = linearise(tas)
     wn_lin, zeta_lin = la.linear_doublet_damping(m, p)
-    run = la.fly_lateral(p, 5.0, doublet=la.DOUBLET, tas_m_s=tas)
+    run = lf.fly_lateral(p, 5.0, doublet=la.DOUBLET, tas_m_s=tas)
     keep = run.t_s >= la.DOUBLET_FIT_FROM_S
     wn, zeta = la.damping_from_free_response(run.t_s[keep][:la.DOUBLET_FIT_SAMPLES],
                                              run.beta_rad[keep][:la.DOUBLET_FIT_SAMPLES])

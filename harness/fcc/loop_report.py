@@ -1,0 +1,127 @@
+"""The tables and figures of ``docs/inner_loops.md``: ``python -m harness.fcc.loop_report``.
+
+Margins from :mod:`harness.fcc.loop_analysis`, closed-loop steps on JSBSim from
+:mod:`harness.fcc.loop_flights`, for the thesis's Appendix B loops and the retuned ones.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from guidance.units import DEG2RAD, RAD2DEG
+from harness import resources
+from harness.fcc.loop_analysis import (INPUT_NAMES, STATE_NAMES, LinearModel, all_margins,
+                                       attitude_loop, linearise, step_metrics)
+from harness.fcc.loop_flights import nonlinear_step
+
+
+def _dutch_roll(model: LinearModel, yaw_gain: float) -> tuple[float, float]:
+    """Dutch-roll ωn (rad/s) and ζ with δr = yaw_gain · r (no washout; positive opposes r)."""
+    K = np.zeros((len(INPUT_NAMES), len(STATE_NAMES)))
+    K[INPUT_NAMES.index("rudder_rad"), STATE_NAMES.index("r_rad_s")] = yaw_gain
+    A = model.A + model.B @ K
+    keep = [i for i, n in enumerate(STATE_NAMES) if n not in ("psi_rad", "h_m")]
+    ev = np.linalg.eigvals(A[np.ix_(keep, keep)])
+    lat = [e for e in ev if e.imag > 1e-6 and abs(e) > 2.0 and abs(e) < 10.0]
+    e = lat[0]
+    return abs(e), -e.real / abs(e)
+
+
+def main(argv=None) -> int:
+    """Print the margins/step table of docs/inner_loops.md and write its figures."""
+    import argparse
+    from pathlib import Path
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from dataclasses import replace
+
+    from harness.fcc.autopilot import InnerLoopParams, thesis_pitch_loop, thesis_roll_loop
+
+    ap = argparse.ArgumentParser(description=main.__doc__)
+    ap.add_argument("--figures", type=Path, default=resources.docs_dir() / "inner_loops")
+    args = ap.parse_args(argv)
+    args.figures.mkdir(parents=True, exist_ok=True)
+
+    new = InnerLoopParams()
+    old = replace(new, roll=thesis_roll_loop(), pitch=thesis_pitch_loop())
+    steps = {"roll": (20 * DEG2RAD, 8.0), "pitch": (3 * DEG2RAD, 8.0),
+             "altitude": (20.0, 40.0), "airspeed": (3.0, 40.0)}
+    print("| TAS m/s | loop | gains | GM dB (at rad/s) | PM deg (at rad/s) | rise 10-90 % s "
+          "| overshoot % | final/step |")
+    print("|---|---|---|---|---|---|---|---|")
+    runs = {}
+    for tas in (30.0, 35.0, 40.0):
+        model = linearise(tas)
+        for label, params in (("thesis", old), ("ours", new)):
+            margins = all_margins(model, params)
+            for loop, m in margins.items():
+                if label == "thesis" and loop not in ("roll", "pitch"):
+                    continue      # altitude and airspeed loops are the same in both
+                gains = {"roll": label, "pitch": label, "altitude": "thesis",
+                         "airspeed": "ours"}[loop]
+                if tas == 35.0:
+                    st, dur = steps[loop]
+                    run = nonlinear_step(params, loop, st, duration_s=dur, tas_m_s=tas)
+                    runs[(loop, label)] = run
+                    sm = step_metrics(run.t_s, run.y, run.y0)
+                    tail = (f"{sm.rise_time_s:.2f} | {sm.overshoot_pct:.1f} | "
+                            f"{(sm.final_value - run.y0) / st:.3f}")
+                else:
+                    tail = "– | – | –"
+                print(f"| {tas:.0f} | {loop} | {gains} | {m.gain_margin_db:.1f} "
+                      f"({m.phase_crossover_rad_s:.2f}) | {m.phase_margin_deg:.1f} "
+                      f"({m.gain_crossover_rad_s:.2f}) | {tail} |")
+        if tas == 35.0:
+            m35 = model
+    print()
+    print("Dutch roll at 35 m/s, yaw damper δr = k·r:")
+    for k in (0.0, 0.05, 0.1, 0.2):
+        wn, zeta = _dutch_roll(m35, k)
+        print(f"  k = {k:.2f} rad/(rad/s): ωn = {wn:.2f} rad/s, ζ = {zeta:.3f}")
+
+    # Figures: nonlinear steps, old vs new roll; pitch, altitude, airspeed.
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7))
+    scale = {"roll": RAD2DEG, "pitch": RAD2DEG, "altitude": 1.0, "airspeed": 1.0}
+    unit = {"roll": "φ − φ0, deg", "pitch": "θ − θ0, deg", "altitude": "h − h0, m",
+            "airspeed": "V − V0, m/s"}
+    for ax, loop in zip(axes.ravel(), ("roll", "pitch", "altitude", "airspeed")):
+        for (lp, label), run in runs.items():
+            if lp == loop:
+                ax.plot(run.t_s, (run.y - run.y0) * scale[loop], label=f"{label} gains")
+        ax.axhline(steps[loop][0] * scale[loop], color="k", lw=0.5, ls="--", label="reference")
+        ax.set_xlabel("t, s")
+        ax.set_ylabel(unit[loop])
+        ax.set_title(f"{loop} step, nonlinear JSBSim, 35 m/s", fontsize=10)
+        ax.legend()
+        ax.grid(True)
+    fig.tight_layout()
+    fig.savefig(args.figures / "steps_35ms.png", dpi=110)
+
+    w = np.logspace(-1, math.log10(0.999 * math.pi / 0.02), 800)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    for label, params in (("thesis", old), ("ours", new)):
+        L, _, _ = attitude_loop(m35, params.roll, "phi_rad", "aileron_rad", 0.02)
+        Lw = L(w)
+        a1.semilogx(w, 20 * np.log10(np.abs(Lw)), label=f"{label} roll gains")
+        a2.semilogx(w, np.degrees(np.unwrap(np.angle(Lw))), label=f"{label} roll gains")
+    a1.axhline(0, color="k", lw=0.5)
+    a2.axhline(-180, color="k", lw=0.5)
+    a1.set_ylabel("|L|, dB")
+    a2.set_ylabel("∠L, deg")
+    a2.set_xlabel("ω, rad/s")
+    a1.set_title("Roll loop broken at the aileron command, 35 m/s, 50 Hz, servo + delays")
+    a1.legend()
+    a1.grid(True, which="both")
+    a2.grid(True, which="both")
+    fig.tight_layout()
+    fig.savefig(args.figures / "roll_loop_bode_35ms.png", dpi=110)
+    print(f"figures written to {args.figures}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
