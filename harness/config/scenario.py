@@ -27,7 +27,7 @@ from harness.jsbsim.envelope import GAMMA_TRIM_MAX_RAD, TAS_RANGE_M_S
 from harness.fcc.autopilot import InnerLoopParams
 from harness.fcc.navigation import NavParams
 from harness.fcc.sensors import SensorParams
-from harness.kpi.measures import SETTLE_MIN_S
+from harness.config.kpi_defaults import SETTLE_MIN_S
 
 #: Folder that holds the scenario files shipped with the project (see harness.resources).
 SCENARIO_DIR = resources.scenario_dir()
@@ -455,7 +455,7 @@ class MetricsConfig:
     settle_min_s : float
         A settle time needs the run inside its band for at least this long before its end,
         s; a run that enters the band later is not settled (NaN, with the reason in
-        ``metrics_notes``). Default :data:`harness.kpi.measures.SETTLE_MIN_S` (20 s: longer
+        ``metrics_notes``). Default :data:`harness.config.kpi_defaults.SETTLE_MIN_S` (20 s: longer
         than half the period of the phugoid and of the 3-D runs' vertical limit cycle).
     """
 

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from guidance.units import RAD2DEG
+from harness.config.kpi_defaults import SETTLE_MIN_S  # noqa: F401  (re-exported)
 
 #: Fraction of the engaged run that the default steady-state window covers (its last third).
 STEADY_FRACTION = 1.0 / 3.0
@@ -25,13 +26,6 @@ CONVERGED_BAND_M = 10.0
 STEADY_AFTER_LEG_S = 20.0
 #: A recovery "to zero" read off a plot scaled by the initial error: within 10 % of it.
 RECOVERY_FRACTION = 0.10
-#: Default of the scenario's ``metrics.settle_min_s``: a run is settled only if it is seen
-#: inside the band for at least this long before its end, s. It is longer than the half
-#: period of the slowest oscillations that can carry an error back out of the band (the
-#: phugoid, Table 9: 0.187 rad/s, 17 s; the 3-D runs' vertical limit cycle) and equal to the
-#: time a leg is given to settle (``STEADY_AFTER_LEG_S``): a run that enters the band in its
-#: last seconds has not shown that it stays there.
-SETTLE_MIN_S = 20.0
 #: Statuses of a run whose end is the end of the scenario; any other (terminated,
 #: interrupted, error, ...) has no steady window and no settle time.
 COMPLETED = "completed"
