@@ -120,6 +120,8 @@ class _TimedRunner(Runner):
         self.sensors.sample_ahrs = _timed(self.sensors.sample_ahrs, a["sensor ahrs"])
         self.io.truth = _timed(self.io.truth, a["truth read (Truth)"])
         self.io.ahrs_truth = _timed(self.io.ahrs_truth, a["truth read (AHRS only)"])
+        self.sensors.sample_imu = _timed(self.sensors.sample_imu, a["sensors ahrs + accel (IMU)"])
+        self.io.imu_truth = _timed(self.io.imu_truth, a["truth read (IMU only)"])
         self.io.state_finite = _timed(self.io.state_finite, a["state finite check"])
         self.io.write_surfaces = _timed(self.io.write_surfaces, a["surface write"])
         self.nav.update = _timed(self.nav.update, a["navigation"])

@@ -155,6 +155,21 @@ class JSBSimIO:
         return (self._phi(), self._theta(), self._psi(), self._p(), self._q(), self._r(),
                 self._vn() * FT_M, self._ve() * FT_M, self._vd() * FT_M)
 
+    def imu_truth(self) -> tuple[float, float, float, float, float, float, float, float, float,
+                                 float, float, float]:
+        """What the AHRS and the IMU accelerometer measure, now, and nothing else.
+
+        Returns
+        -------
+        tuple of 12 float
+            The nine values of :meth:`ahrs_truth`, then the body specific force a_x, a_y,
+            a_z (m/s², x forward, y right, z down) of :meth:`specific_force_body_m_s2`; each
+            equal to the same field of :meth:`truth` at this instant.
+        """
+        return (self._phi(), self._theta(), self._psi(), self._p(), self._q(), self._r(),
+                self._vn() * FT_M, self._ve() * FT_M, self._vd() * FT_M,
+                self._nx() * G0_M_S2, self._ny() * G0_M_S2, -self._nz() * G0_M_S2)
+
     def state_finite(self) -> bool:
         """Whether position, attitude, rates, airspeed, α and β are all finite now.
 

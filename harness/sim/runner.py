@@ -283,9 +283,10 @@ class Runner:
     def _plan(cycle: tuple[tuple[str, ...], ...], sensor_names) -> tuple:
         """What each slot of the scheduler's cycle runs, worked out once (None: nothing).
 
-        A slot is ``(sensors, ahrs_only, nav, lateral, longitudinal, inner, telemetry)``;
-        ``ahrs_only`` marks the slots where the AHRS is the only block that reads the truth,
-        which then reads just the AHRS's properties instead of a whole :class:`Truth`.
+        A slot is ``(sensors, fast, nav, lateral, longitudinal, inner, telemetry)``; ``fast``
+        marks the slots where the AHRS (1), or the AHRS and the IMU accelerometer (2), are the
+        only blocks that read the truth, which then read just their properties
+        (``ahrs_truth``, ``imu_truth``) instead of a whole :class:`Truth` (0: a whole one).
         """
         plan = []
         for due in cycle:
@@ -294,7 +295,9 @@ class Runner:
                 continue
             sens = tuple(n for n in due if n in sensor_names)
             tel = "telemetry" in due
-            plan.append((sens, sens == ("ahrs",) and not tel,
+            fast = 0 if tel else (1 if sens == ("ahrs",) else
+                                  2 if sorted(sens) == ["accel", "ahrs"] else 0)
+            plan.append((sens, fast,
                          any(n not in sensor_names and n != "telemetry" for n in due),
                          "lateral" in due, "longitudinal" in due, "inner" in due, tel))
         return tuple(plan)
@@ -304,11 +307,12 @@ class Runner:
         fdm_run = self.fdm.run
         # bound methods hoisted out of the loop (it runs at the 100 Hz sensor rate)
         sensors = self.sensors
-        sample, sample_ahrs, sensor_telemetry = (sensors.sample, sensors.sample_ahrs,
-                                                 sensors.telemetry)
+        sample, sample_ahrs, sample_imu, sensor_telemetry = (
+            sensors.sample, sensors.sample_ahrs, sensors.sample_imu, sensors.telemetry)
         nav_update, pm_update = self.nav.update, self.pm.update
         update_outer, update_inner = self.inner.update_outer, self.inner.update_inner
-        read_truth, ahrs_truth, state_finite = io.truth, io.ahrs_truth, io.state_finite
+        read_truth, ahrs_truth, imu_truth = io.truth, io.ahrs_truth, io.imu_truth
+        state_finite = io.state_finite
         write_surfaces, append = io.write_surfaces, writer.append
         check_end, truth_finite = self._check_end, self._state_finite
         make_row = functools.partial(telemetry_row, self.io, self.lon_law)
@@ -353,11 +357,14 @@ class Runner:
                 ref = None                       # an event may change the airspeed reference
             slot = plan[(tick % hyper) // stride]
             if slot is not None:
-                sens, ahrs_only, need_nav, lat_due, lon_due, inner_due, tel_due = slot
+                sens, fast, need_nav, lat_due, lon_due, inner_due, tel_due = slot
                 truth = None
                 if sens:
-                    if ahrs_only and state_finite():
-                        sample_ahrs(t, *ahrs_truth())
+                    if fast and state_finite():
+                        if fast == 2:
+                            sample_imu(t, *imu_truth())
+                        else:
+                            sample_ahrs(t, *ahrs_truth())
                     else:
                         truth = read_truth(t)
                         if not truth_finite(truth):   # before a sensor sees it

@@ -125,6 +125,24 @@ def test_nan_state_terminates(tmp_path, monkeypatch):
     assert abs(run.telemetry["t_s"].iloc[-1] - 1.0) < 0.021
 
 
+def test_imu_fast_path_reads_the_truth_field_for_field(tmp_path, monkeypatch):
+    # the 100 Hz AHRS + accelerometer slots read imu_truth(), not a whole Truth: each of its
+    # values must be the same field of truth() at that instant, exactly
+    names = ("phi_rad", "theta_rad", "psi_rad", "p_rad_s", "q_rad_s", "r_rad_s",
+             "v_north_m_s", "v_east_m_s", "v_down_m_s", "ax_m_s2", "ay_m_s2", "az_m_s2")
+    real, seen = JSBSimIO.imu_truth, []
+
+    def checked(self):
+        values = real(self)
+        truth = self.truth(0.0)
+        seen.append((values, tuple(getattr(truth, n) for n in names)))
+        return values
+    monkeypatch.setattr(JSBSimIO, "imu_truth", checked)
+    fly(tmp_path, duration_s=2.0)
+    assert len(seen) > 50                        # the fast path flew
+    assert all(v == ref for v, ref in seen)
+
+
 def test_ctrl_c_interrupts_and_keeps_telemetry(tmp_path):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "harness.cli", "straight_500m", "--out", str(out),

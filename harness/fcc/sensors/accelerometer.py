@@ -83,8 +83,22 @@ class Accelerometer(Sensor):
         return self.params.noise_std_m_s2 > 0.0
 
     def measure(self, truth) -> AccelSample:
+        return self._measure(truth.t_s, truth.ax_m_s2, truth.ay_m_s2, truth.az_m_s2)
+
+    def sample_fields(self, t_s: float, ax_m_s2: float, ay_m_s2: float, az_m_s2: float) -> None:
+        """:meth:`sample` from just the truth the accelerometer measures (the 100 Hz hot path).
+
+        Parameters
+        ----------
+        t_s : float
+            Sampling instant, s.
+        ax_m_s2, ay_m_s2, az_m_s2 : float
+            True body specific force, m/s² (x forward, y right, z down).
+        """
+        self.queue.append((t_s + self.latency_s, self._measure(t_s, ax_m_s2, ay_m_s2, az_m_s2)))
+
+    def _measure(self, t: float, ax_t: float, ay_t: float, az_t: float) -> AccelSample:
         p = self.params
-        t = truth.t_s
         n = self.noise.next_row()
         b = p.bias_m_s2
         if self.stepped:
@@ -92,9 +106,9 @@ class Accelerometer(Sensor):
         if p.outages_s and in_windows(p.outages_s, t):
             return AccelSample(t, math.nan, math.nan, math.nan, False)
         q, s = p.quantum_m_s2, p.noise_std_m_s2
-        return AccelSample(t, quantise(truth.ax_m_s2 + b[0] + s * n[0], q),
-                           quantise(truth.ay_m_s2 + b[1] + s * n[1], q),
-                           quantise(truth.az_m_s2 + b[2] + s * n[2], q), True)
+        return AccelSample(t, quantise(ax_t + b[0] + s * n[0], q),
+                           quantise(ay_t + b[1] + s * n[1], q),
+                           quantise(az_t + b[2] + s * n[2], q), True)
 
     def telemetry(self, sample) -> tuple | None:
         if not sample.valid:

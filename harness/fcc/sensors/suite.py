@@ -300,6 +300,7 @@ class SensorSuite:
         self._sample = {n: s.sample for n, s in self.sensors.items()}
         #: ``sample("ahrs", truth)`` from the AHRS's truth only (the runner's 100 Hz hot path)
         self.sample_ahrs = self.sensors["ahrs"].sample_fields
+        self._imu_fields = (self.sample_ahrs, self.sensors["accel"].sample_fields)
         self.columns = params.columns()
         seen: set[str] = set()
         for c, _ in self.columns:
@@ -332,6 +333,18 @@ class SensorSuite:
         except KeyError:
             raise self._unknown(name) from None
         fn(truth)
+
+    def sample_imu(self, t_s: float, phi_rad: float, theta_rad: float, psi_rad: float,
+                   p_rad_s: float, q_rad_s: float, r_rad_s: float, v_north_m_s: float,
+                   v_east_m_s: float, v_down_m_s: float, ax_m_s2: float, ay_m_s2: float,
+                   az_m_s2: float) -> None:
+        """``sample("ahrs", truth)`` and ``sample("accel", truth)`` from just the truth they
+        measure (the runner's 100 Hz hot path; the values of
+        :meth:`harness.jsbsim.adapter.JSBSimIO.imu_truth`, in its order and units)."""
+        ahrs, accel = self._imu_fields
+        ahrs(t_s, phi_rad, theta_rad, psi_rad, p_rad_s, q_rad_s, r_rad_s, v_north_m_s,
+             v_east_m_s, v_down_m_s)
+        accel(t_s, ax_m_s2, ay_m_s2, az_m_s2)
 
     def latest(self, name: str, t_s: float):
         """Newest sample of sensor ``name`` delivered by ``t_s`` (after latency), or None.
