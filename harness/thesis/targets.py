@@ -350,9 +350,10 @@ PROGRAMME_TARGETS: tuple[Target, ...] = (
            f"equilibrium in still air at 35 m/s ({_EQ800[35]:.0f} m); the thesis's 55 m is "
            f"the equilibrium at about 30 m/s ({_EQ800[30]:.0f} m)", unit="m",
            thesis_tolerance=0.25 * 55.0),
+    # closed by the yaw channel (issue 10): 3.22 / 5.47 / 3.37 / 3.56 / 3.79 m on seeds 1-5
+    # (the scenario's own seed is 1); seed 2 leaves the tolerance, seeds 1 and 3-5 hold it
     Target("circle_800m_6_35", "steady_ye_max_m", 2.0, "section 6.4.2, Fig. 6.26",
-           3.0, "GPS noise (1.7 m 1-sigma) plus 1 m of reading", reproduced=False,
-           difference=_CIRCLE_FF, unit="m"),
+           3.0, "GPS noise (1.7 m 1-sigma) plus 1 m of reading", unit="m"),
     Target("circle_800m_park", "steady_ye_max_m", 3.0, "section 6.4.2 ('within a 3 m band')",
            0.0, "a bound the thesis states", comparison="le", unit="m"),
     Target("circle_400m_6_34", "steady_ye_mean_abs_m", 80.0, "section 6.4.2, Fig. 6.29",

@@ -117,14 +117,15 @@ def test_pins_are_current_seed_1_flies_its_pinned_value(pins, tmp_path):
 @pytest.mark.sweep
 def test_feedforward_off_on_circle_800m_6_35_fails(tmp_path):
     """Regression (a): without the feed-forward term the steady band grows from a few metres
-    to hundreds; the target stays a 'difference' (no independent value), the pin fails it."""
+    to hundreds. The yaw channel closed this target (a pass: the thesis's ~2 m within 3 m), so
+    the report fails it against the thesis's tolerance and the CI sweep's target gate fails."""
     recs = _fly(tmp_path, "circle_800m_6_35", {"guidance.params.feedforward": False})
     assert recs[0]["status"] == "completed"
     v = recs[0]["metrics"]["steady_ye_max_m"]
     assert v > 100.0
     verdict = _verdicts(recs)["steady_ye_max_m"]
-    assert verdict.startswith("FAIL") and "above our pinned band" in verdict, verdict
-    assert "pin_circle_800m_6_35_steady_ye_max_m" in _ci_pin_failures(recs)
+    assert verdict.startswith("FAIL"), verdict
+    assert "target_circle_800m_6_35_steady_ye_max_m" in _ci_pin_failures(recs)
 
 
 @pytest.mark.sweep
