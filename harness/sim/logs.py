@@ -60,7 +60,9 @@ METRICS_FILE = "metrics.json"
 DEFAULT_RUNS_DIR = Path("runs")
 
 _ARROW_TYPES = {"f8": pa.float64(), "i8": pa.int64(), "b1": pa.bool_()}
-_IPC_OPTIONS = pa.ipc.IpcWriteOptions(compression="zstd")
+#: The journal's codec: LZ4, not zstd. The journal lives only while the run flies, and zstd
+#: cost 8 us per telemetry row (a 300 s run: 4.4 MB) where LZ4 costs 1.9 us (5.2 MB).
+_IPC_OPTIONS = pa.ipc.IpcWriteOptions(compression="lz4")
 
 
 class TelemetryWriter:
@@ -406,16 +408,54 @@ def _json_safe(obj: Any) -> Any:
 def write_json(path: Path, data: dict) -> None:
     """Write JSON atomically (NaN/inf become null); on failure no temporary file is left and
     the file is as it was."""
-    path = Path(path)
+    _write_text(Path(path), _render(data) + "\n")
+
+
+def _render(data: Any) -> str:
+    return json.dumps(_json_safe(data), indent=2, sort_keys=False, allow_nan=False)
+
+
+def _write_text(path: Path, text: str) -> None:
     tmp = path.with_name(path.name + ".tmp")
-    text = json.dumps(_json_safe(data), indent=2, sort_keys=False, allow_nan=False) + "\n"
     try:
         with open(tmp, "w") as fh:
             fh.write(text)
         os.replace(tmp, path)
-    except OSError:
+    except OSError as exc:     # a full disk's write error names no file: name this one
         _unlink_quietly(tmp)
-        raise
+        raise _path_error(exc, path) from None
+
+
+class HeartbeatRecord:
+    """A record rewritten often with only its last entry changing (``run.json`` and its
+    ``heartbeat`` at every journal batch): the rest is rendered once.
+
+    :meth:`write` gives the same bytes as ``write_json(path, {**record, key: value})``;
+    rendering the whole record each time, through the indented (pure-Python) JSON encoder,
+    cost 3 ms a beat, more than the journal batch it reports. ``record`` must not change
+    while the object is in use.
+
+    Parameters
+    ----------
+    path : Path
+        File to write (atomically, as :func:`write_json`).
+    record : dict
+        Everything but ``key`` (an entry ``key`` already in it is left out).
+    key : str
+        Name of the entry that changes, written last.
+    """
+
+    def __init__(self, path: Path, record: dict, key: str = "heartbeat") -> None:
+        self.path = Path(path)
+        rest = {k: v for k, v in record.items() if k != key}
+        head = _render(rest)[:-2] + ",\n" if rest else "{\n"
+        self._head = head + "  " + json.dumps(key) + ": "
+
+    def write(self, value: Any) -> None:
+        """Write the record with ``key`` set to ``value``."""
+        # an entry of the top level is indented by one more level (JSON strings hold no
+        # raw newline, so every newline here is indentation)
+        _write_text(self.path, self._head + _render(value).replace("\n", "\n  ") + "\n}\n")
 
 
 def write_final_json(path: Path, data: dict) -> None:

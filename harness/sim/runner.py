@@ -198,11 +198,15 @@ class Runner:
         }
         logs.write_json(self.out_dir / logs.RUN_FILE, info)
 
+        beats: list[logs.HeartbeatRecord] = []
+
         def heartbeat(rows: int) -> None:
             # a hard kill leaves this: the run was flying, and had got this far
-            info["heartbeat"] = {"sim_time_s": self._t_last, "telemetry_rows": rows,
-                                 "at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
-            logs.write_json(self.out_dir / logs.RUN_FILE, info)
+            info["heartbeat"] = beat = {"sim_time_s": self._t_last, "telemetry_rows": rows,
+                                        "at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+            if not beats:    # info is complete once the loop flies, and fixed until it ends
+                beats.append(logs.HeartbeatRecord(self.out_dir / logs.RUN_FILE, info))
+            beats[0].write(beat)
         journal_rows = max(1, round(logs.JOURNAL_PERIOD_S * sc.rates.telemetry_hz))
         self._t_last = 0.0
         try:

@@ -53,6 +53,17 @@ def test_json_nan_becomes_null(tmp_path):
     assert json.loads((tmp_path / "m.json").read_text()) == {"a": None, "b": [1.0, None], "c": 2.0}
 
 
+@pytest.mark.parametrize("record", [{}, {"a": 1, "b": {"c": [1.0, {"x": math.nan}], "d": "two\nlines"},
+                                     "heartbeat": {"old": 1}}])
+def test_heartbeat_record_writes_the_bytes_of_write_json(tmp_path, record):
+    # run.json at each journal batch: the record rendered once, the heartbeat appended
+    beat = {"sim_time_s": 5.0, "telemetry_rows": 250, "at": "now", "n": [1, np.float64(2.5)]}
+    logs.HeartbeatRecord(tmp_path / "a.json", record).write(beat)
+    logs.write_json(tmp_path / "b.json", {**{k: v for k, v in record.items() if k != "heartbeat"},
+                                         "heartbeat": beat})
+    assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()
+
+
 def test_git_commit_outside_repo(tmp_path):
     assert logs.git_commit(tmp_path) == "unknown"
 
