@@ -73,9 +73,10 @@ def _last_leg(df, run, st):
 
 
 def has_linear_surface(run: RunInfo) -> bool:
-    """``when`` of the reach KPIs: the law slides on the linear surface s1 = χe + λ ye (4.4)
-    everywhere (a slope ``lam_per_m`` and no outer parts ``ye_lim_m``)."""
-    return "lam_per_m" in run.law_params and "ye_lim_m" not in run.law_params
+    """``when`` of the reach KPIs: the law declares the linear surface s1 = χe + λ ye (4.1),
+    everywhere (no outer parts)."""
+    s = run.surface
+    return s is not None and s.form == "linear" and not math.isfinite(s.ye_lim_m)
 
 
 @kpi({"reach_time_s": ("s", f"time after engagement until |chi_e + lambda ye| <= {REACH_S1} "
@@ -89,7 +90,8 @@ def _reach(df, run, st):
     if not len(e):
         return nan
     rp = reach_point(e["t_s"].to_numpy(dtype=float), e["ye_m"].to_numpy(dtype=float),
-                     e["chie_rad"].to_numpy(dtype=float), float(run.law_params["lam_per_m"]))
+                     e["chie_rad"].to_numpy(dtype=float),
+                     float(run.surface.c1 * run.surface.c2_per_m))   # λ of (4.1): c1 = 1
     if rp is None:
         return nan
     return {"reach_time_s": rp[0] - engage_time_s(df), "reach_ye_m": rp[1],
@@ -97,9 +99,9 @@ def _reach(df, run, st):
 
 
 def has_outer_limit(run: RunInfo) -> bool:
-    """``when`` of ``chie_at_ye_m400_deg``: the surface has outer parts beyond ``ye_lim_m``
-    (the piece-wise linear surface (4.26))."""
-    return "ye_lim_m" in run.law_params
+    """``when`` of ``chie_at_ye_m400_deg``: the declared surface has outer parts beyond its
+    ``ye_lim_m`` (the piece-wise linear surface (4.26))."""
+    return run.surface is not None and math.isfinite(run.surface.ye_lim_m)
 
 
 @kpi("chie_at_ye_m400_deg", unit="deg", doc="unwrapped chi_e where ye first crosses "
@@ -111,7 +113,7 @@ def _chie_at_lim(df, run, st):
         return _NAN1
     ye = e["ye_m"].to_numpy(dtype=float)
     chi_u = np.unwrap(e["chie_rad"].to_numpy(dtype=float))
-    lim = float(run.law_params["ye_lim_m"])
+    lim = float(run.surface.ye_lim_m)
     cross = np.flatnonzero(ye >= -lim)
     return float(chi_u[cross[0]] * RAD2DEG) if ye[0] < -lim and len(cross) else _NAN1
 

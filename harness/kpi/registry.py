@@ -60,12 +60,17 @@ class RunInfo:
         ``s2`` in the log).
     status : str
         How the run ended (``completed``, ``terminated``, ``interrupted``, ``error``...).
+    surface : guidance.laws.SlidingSurface or None
+        The lateral sliding surface the law declares (``run.json``'s
+        ``law.sliding_surface``), None for a law without one: KPIs about a surface read it
+        here, never from parameter names.
     """
 
     scenario: Mapping[str, Any] = field(default_factory=dict)
     law_params: Mapping[str, Any] = field(default_factory=dict)
     vertical: bool = False
     status: str = COMPLETED
+    surface: Any = None
 
 
 @dataclass(frozen=True)
@@ -266,9 +271,15 @@ def check_kpi(spec: KpiSpec) -> None:
     scenario = {"sensors": {"gps": {"outages_s": [[20.0, 25.0]]}},
                 "metrics": {"settle_threshold_m": 10.0, "steady_window_s": None}}
     # runs of several kinds, so that every KPI's `when` selects at least one
-    metas = [{"scenario": scenario, "law_params": lp}
-             for lp in ({"lam_per_m": 0.0035}, {"lam_per_m": 0.0035, "ye_lim_m": 40.0},
-                        {"c1": 0.7, "c2": 0.002})]
+    from guidance.laws.surface import SlidingSurface
+    metas = [{"scenario": scenario, "law_params": lp,
+              "law": {"sliding_surface": None if surf is None else surf.to_dict()}}
+             for lp, surf in (
+                 ({"lam_per_m": 0.0035}, SlidingSurface.linear(0.0035)),
+                 ({"lam_per_m": 0.0035, "ye_lim_m": 40.0},
+                  SlidingSurface.linear(0.0035, ye_lim_m=40.0, chie_lim_rad=1.4)),
+                 ({"c1": 0.7, "c2": 0.002}, SlidingSurface(0.7, 0.002)),
+                 ({"l1_m": 150.0}, None))]
     st = KpiSettings()
     who = f"KPI {'/'.join(spec.names)} ({spec.module})"
     ran = 0
@@ -343,7 +354,11 @@ def run_info(meta: Mapping[str, Any] | None, df: pd.DataFrame | None = None,
         e = _engaged(df) if df is not None else None
         vertical = (e is not None and "s2" in e.columns
                     and bool(np.isfinite(e["s2"].to_numpy(dtype=float)).any()))
-    return RunInfo(sc, dict(lp), bool(vertical), str(status))
+    from guidance.laws.surface import SlidingSurface
+    law = meta.get("law")
+    surface = SlidingSurface.from_dict(law.get("sliding_surface")) if isinstance(law, Mapping) \
+        else None
+    return RunInfo(sc, dict(lp), bool(vertical), str(status), surface)
 
 
 #: Key of ``metrics.json`` that says why each undefined KPI is undefined (a string

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from guidance.laws import SlidingSurface
 from harness import kpi
 from harness.thesis import oracles
 from harness.thesis import programme as pg
@@ -203,7 +204,10 @@ def test_piecewise_crossing_metric_on_a_hand_made_log():
     t = np.arange(0.0, 100.0, 0.5)
     ye = -1000.0 + 10.0 * t                       # crosses -400 m at t = 60 s
     chi = np.where(t < 60.0, 1.4, 1.4 - 0.01 * (t - 60.0))
-    meta = {"scenario": {"metrics": {}}, "law_params": {"lam_per_m": 0.0035, "ye_lim_m": 400.0}}
+    # the law's declared surface (run.json's law.sliding_surface), as smc_piecewise declares it
+    surf = SlidingSurface.linear(0.0035, ye_lim_m=400.0, chie_lim_rad=1.4)
+    meta = {"scenario": {"metrics": {}}, "law_params": {"lam_per_m": 0.0035, "ye_lim_m": 400.0},
+            "law": {"sliding_surface": surf.to_dict()}}
     m = kpi.compute_metrics(_frame(t, ye_m=ye, chie_rad=chi), meta=meta)
     assert m["chie_at_ye_m400_deg"] == pytest.approx(math.degrees(1.4))
     assert m["max_chie_deg"] == pytest.approx(math.degrees(1.4))
@@ -218,7 +222,8 @@ def test_linear_reach_point_on_a_hand_made_log():
     lam, v = 0.0035, 35.0
     t = np.arange(0.0, 40.0, 0.1)
     ye = -800.0 + v * t
-    meta = {"scenario": {"metrics": {}}, "law_params": {"lam_per_m": lam, "k": 0.7}}
+    meta = {"scenario": {"metrics": {}}, "law_params": {"lam_per_m": lam, "k": 0.7},
+            "law": {"sliding_surface": SlidingSurface.linear(lam).to_dict()}}
     m = kpi.compute_metrics(_frame(t, ye_m=ye, chie_rad=np.full_like(t, math.pi / 2)),
                             meta=meta)
     y_reach = -(math.pi / 2 + kpi.REACH_S1) / lam
