@@ -36,7 +36,8 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .executor import GRACE_S, Stopped, StopRequested, _sigint_ignored, _timeout_record, fly_run
+from .executor import (GRACE_S, Stopped, StopRequested, _exit_text, _sigint_ignored,
+                       _timeout_record, fly_run)
 
 log = logging.getLogger(__name__)
 
@@ -159,17 +160,6 @@ class _Child:
                 c.close()
             except OSError:
                 pass
-
-
-def _exit_text(code: int | None) -> str:
-    if code is None:
-        return "still running"
-    if code < 0:
-        try:
-            return f"killed by signal {signal.Signals(-code).name}"
-        except ValueError:
-            return f"killed by signal {-code}"
-    return f"exit code {code}"
 
 
 _flying: dict[str, set[_Child]] = {}     # sweep token -> the children flying its runs

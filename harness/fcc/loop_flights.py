@@ -14,6 +14,19 @@ from harness.fcc.loop_analysis import AHRS_LATENCY_S
 from harness.jsbsim import airframe
 
 
+def _nav_from_truth(t_s: float, tr, **imu):
+    """A perfect navigation solution from the (delayed) truth ``tr``; ``imu`` adds the
+    specific-force fields a flight's loops read (the n_z loop, the a_y integrator)."""
+    from harness.messages import NavState
+    return NavState(t_s=t_s, lat_deg=tr.lat_deg, lon_deg=tr.lon_deg, alt_msl_m=tr.alt_msl_m,
+                    phi_rad=tr.phi_rad, theta_rad=tr.theta_rad, psi_rad=tr.psi_rad,
+                    p_rad_s=tr.p_rad_s, q_rad_s=tr.q_rad_s, r_rad_s=tr.r_rad_s,
+                    v_north_m_s=tr.v_north_m_s, v_east_m_s=tr.v_east_m_s,
+                    v_down_m_s=tr.v_down_m_s, vg_m_s=tr.vg_m_s, chi_rad=tr.chi_rad,
+                    gamma_rad=tr.gamma_rad, climb_rate_m_s=tr.climb_rate_m_s,
+                    tas_m_s=tr.tas_m_s, **imu)
+
+
 @dataclass(frozen=True)
 class StepRun:
     """Time history of one closed-loop step on JSBSim (SI; angles rad)."""
@@ -42,7 +55,7 @@ def nonlinear_step(params, channel: str, step: float, duration_s: float = 8.0,
     """
     from harness.fcc.autopilot import Autopilot
     from harness.jsbsim.adapter import JSBSimIO
-    from harness.messages import AutopilotReference, NavState
+    from harness.messages import AutopilotReference
 
     if channel not in ("roll", "pitch", "altitude", "airspeed", "nz"):
         raise ValueError(f"nonlinear_step: channel must be roll, pitch, altitude, airspeed or "
@@ -79,15 +92,8 @@ def nonlinear_step(params, channel: str, step: float, duration_s: float = 8.0,
         history.pop(0)
         tr = history[0]
         if k % n_in == 0:
-            nav = NavState(t_s=t, lat_deg=tr.lat_deg, lon_deg=tr.lon_deg,
-                           alt_msl_m=tr.alt_msl_m, phi_rad=tr.phi_rad, theta_rad=tr.theta_rad,
-                           psi_rad=tr.psi_rad, p_rad_s=tr.p_rad_s, q_rad_s=tr.q_rad_s,
-                           r_rad_s=tr.r_rad_s, v_north_m_s=tr.v_north_m_s,
-                           v_east_m_s=tr.v_east_m_s, v_down_m_s=tr.v_down_m_s,
-                           vg_m_s=tr.vg_m_s, chi_rad=tr.chi_rad, gamma_rad=tr.gamma_rad,
-                           climb_rate_m_s=tr.climb_rate_m_s, tas_m_s=tr.tas_m_s,
-                           **({"az_m_s2": tr.az_m_s2, "nz_g": -tr.az_m_s2 / G0_M_S2}
-                              if channel == "nz" else {}))
+            nav = _nav_from_truth(t, tr, az_m_s2=tr.az_m_s2, nz_g=-tr.az_m_s2 / G0_M_S2) \
+                if channel == "nz" else _nav_from_truth(t, tr)
             if k % n_out == 0:
                 ap.update_outer(ref, nav)
             cmd = ap.update_inner(ref, nav)
@@ -134,7 +140,7 @@ def fly_lateral(params, duration_s: float, phi_ref_rad: float = 0.0,
     """
     from harness.fcc.autopilot import Autopilot
     from harness.jsbsim.adapter import JSBSimIO
-    from harness.messages import AutopilotReference, NavState, SurfaceCommand
+    from harness.messages import AutopilotReference, SurfaceCommand
 
     fdm = airframe.new_fdm(base_dt_s)
     trim = airframe.trim_level(fdm, tas_m_s, alt_msl_m)
@@ -154,15 +160,8 @@ def fly_lateral(params, duration_s: float, phi_ref_rad: float = 0.0,
         history.pop(0)
         tr = history[0]
         if k % n_in == 0:
-            nav = NavState(t_s=t, lat_deg=tr.lat_deg, lon_deg=tr.lon_deg,
-                           alt_msl_m=tr.alt_msl_m, phi_rad=tr.phi_rad, theta_rad=tr.theta_rad,
-                           psi_rad=tr.psi_rad, p_rad_s=tr.p_rad_s, q_rad_s=tr.q_rad_s,
-                           r_rad_s=tr.r_rad_s, v_north_m_s=tr.v_north_m_s,
-                           v_east_m_s=tr.v_east_m_s, v_down_m_s=tr.v_down_m_s,
-                           vg_m_s=tr.vg_m_s, chi_rad=tr.chi_rad, gamma_rad=tr.gamma_rad,
-                           climb_rate_m_s=tr.climb_rate_m_s, tas_m_s=tr.tas_m_s,
-                           ax_m_s2=tr.ax_m_s2, ay_m_s2=tr.ay_m_s2, az_m_s2=tr.az_m_s2,
-                           nz_g=-tr.az_m_s2 / G0_M_S2)
+            nav = _nav_from_truth(t, tr, ax_m_s2=tr.ax_m_s2, ay_m_s2=tr.ay_m_s2,
+                                  az_m_s2=tr.az_m_s2, nz_g=-tr.az_m_s2 / G0_M_S2)
             if k % n_out == 0:
                 ap.update_outer(ref, nav)
             cmd = ap.update_inner(ref, nav)

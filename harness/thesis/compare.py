@@ -53,21 +53,11 @@ def _fmt(v: Any, unit: str = "") -> str:
     return f"{s} {unit}".strip()
 
 
-def _unit(t: tt.Target) -> str:
-    """The target's unit, or the one its metric name ends with."""
-    if t.unit:
-        return t.unit
-    for suffix, unit in (("_m_s", "m/s"), ("_deg", "deg"), ("_s", "s"), ("_m", "m")):
-        if t.metric.endswith(suffix):
-            return unit
-    return ""
-
-
 def _tol_text(t: tt.Target) -> str:
     if t.kind == "report":
         return "-"
     sym = {"abs": "±", "le": "≤ ref +", "ge": "≥ ref −"}[t.comparison]
-    return f"{sym}{_fmt(float(t.tolerance), _unit(t))}"
+    return f"{sym}{_fmt(float(t.tolerance), t.unit_text)}"
 
 
 def pinned_verdict(t: tt.Target, ours: float, verdict: str,
@@ -111,7 +101,7 @@ def compare(records: Sequence[Mapping[str, Any]],
         for t in targets:
             ours = rec.get("metrics", {}).get(t.metric, math.nan)
             ours = math.nan if ours is None else float(ours)
-            u = _unit(t)
+            u = t.unit_text
             ref = ("-" if t.reproduced or t.reference_value is None
                    else _fmt(float(t.reference_value), u))
             verdict, band = pinned_verdict(t, ours, t.verdict(ours), pins)

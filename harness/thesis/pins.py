@@ -67,18 +67,9 @@ def pinned_targets() -> tuple[tt.Target, ...]:
     return tuple(t for t in tt.ALL_TARGETS if not t.reproduced and t.kind == "compare")
 
 
-def _unit(t: tt.Target) -> str:
-    if t.unit:
-        return t.unit
-    for suffix, unit in (("_m_s", "m/s"), ("_deg", "deg"), ("_s", "s"), ("_m", "m")):
-        if t.metric.endswith(suffix):
-            return unit
-    return ""
-
-
 def floor_for(t: tt.Target) -> float:
     """Absolute floor of a target's margin (:data:`FLOORS`; 0.5 of the unit otherwise)."""
-    return FLOORS.get(_unit(t), (0.5, ""))[0]
+    return FLOORS.get(t.unit_text, (0.5, ""))[0]
 
 
 def compared_value(t: tt.Target, v: Any) -> float:
@@ -178,7 +169,7 @@ def make_pins(metrics: Mapping[str, Mapping[int, Mapping[str, Any]]]) -> list[di
         if bad:
             raise RuntimeError(f"pins: {t.scenario} {t.metric} is undefined for seeds {bad}")
         lo, hi, m = band(list(vals.values()), floor_for(t))
-        pins.append({"scenario": t.scenario, "metric": t.metric, "unit": _unit(t),
+        pins.append({"scenario": t.scenario, "metric": t.metric, "unit": t.unit_text,
                      "values": {str(s): v for s, v in sorted(vals.items())},
                      "mean": sum(vals.values()) / len(vals), "spread": max(vals.values())
                      - min(vals.values()), "low": lo, "high": hi, "margin": m,

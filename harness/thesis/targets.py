@@ -81,6 +81,16 @@ class Target:
         tol = self.tolerance if self.thesis_tolerance is None else self.thesis_tolerance
         return abs(v - self.thesis_value) > tol
 
+    @property
+    def unit_text(self) -> str:
+        """The target's unit, or the one its metric name ends with ('' if none)."""
+        if self.unit:
+            return self.unit
+        for suffix, unit in (("_m_s", "m/s"), ("_deg", "deg"), ("_s", "s"), ("_m", "m")):
+            if self.metric.endswith(suffix):
+                return unit
+        return ""
+
     def reference(self) -> float:
         """The value our run is checked against (NaN: a known difference with no
         independent value; then :meth:`check` compares with the thesis's number)."""
