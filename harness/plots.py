@@ -23,9 +23,22 @@ from guidance.units import RAD2DEG
 
 
 
+#: Figure margins, inches: room for the tick labels and axis label on the left, the x label
+#: below and the title above. Fixed margins instead of ``tight_layout``, which renders every
+#: text once more to measure it (0.4 s of the four figures of a run, as much as the flight).
+MARGIN_LEFT_IN, MARGIN_RIGHT_IN, MARGIN_BOTTOM_IN, MARGIN_TOP_IN = 0.85, 0.2, 0.6, 0.4
+#: Vertical gap between stacked axes, inches (their shared x axis has no tick labels).
+GAP_IN = 0.25
+
+
 def _save(fig, path: Path) -> Path:
     """Lay out, write at the report's resolution and release the figure."""
-    fig.tight_layout()
+    w_in, h_in = fig.get_size_inches()
+    n_rows = len(fig.axes) or 1
+    ax_h_in = (h_in - MARGIN_BOTTOM_IN - MARGIN_TOP_IN - GAP_IN * (n_rows - 1)) / n_rows
+    fig.subplots_adjust(left=MARGIN_LEFT_IN / w_in, right=1.0 - MARGIN_RIGHT_IN / w_in,
+                        bottom=MARGIN_BOTTOM_IN / h_in, top=1.0 - MARGIN_TOP_IN / h_in,
+                        hspace=GAP_IN / ax_h_in)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path

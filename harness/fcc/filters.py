@@ -2,8 +2,9 @@
 
 A compensator is a continuous transfer function in descending powers of s
 (:class:`ContinuousTF`), discretised at its loop rate by the bilinear (Tustin) transform
-without pre-warping (:func:`scipy.signal.cont2discrete`, ``method="bilinear"``; the
-coefficients are cached per (tf, dt) in the process), and run as a
+without pre-warping (the arithmetic of :func:`scipy.signal.cont2discrete`,
+``method="bilinear"``, without importing it; the coefficients are cached per (tf, dt) in
+the process), and run as a
 direct-form-II-transposed filter (:class:`DiscreteFilter`) that can start in the steady
 state of a constant input (a bumpless start at trim).
 """
@@ -149,11 +150,47 @@ class DiscreteFilter:
 @functools.lru_cache(maxsize=256)
 def _tustin(num: tuple[float, ...], den: tuple[float, ...],
             dt_s: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """Coefficients (b, a) of the Tustin discretisation, kept per process: every run of a
-    sweep builds the same few compensators, and cont2discrete took 1-3 ms each."""
-    from scipy import signal    # here, not at import: scipy.signal is 0.6 s of `run-scenario --help`
-    b, a, _ = signal.cont2discrete((num, den), dt_s, method="bilinear")
-    return tuple(np.ravel(b).tolist()), tuple(np.ravel(a).tolist())
+    """Coefficients (b, a) of the Tustin discretisation, kept per process.
+
+    The arithmetic of ``scipy.signal.cont2discrete((num, den), dt_s, method="bilinear")``
+    step by step (controller-canonical state space, the generalised bilinear transform with
+    α = ½, back to a transfer function through the characteristic polynomials), so that the
+    coefficients are the same to the last bit (tested against scipy on every compensator of
+    the harness and on random ones) without importing ``scipy.signal``, which costs 0.8 s of
+    CPU at start-up, half of a one-minute run.
+    """
+    d = np.trim_zeros(np.asarray(den, dtype=float), "f")
+    if d.size == 0:
+        raise ValueError("Tustin discretisation: the denominator is zero")
+    n = np.asarray(num, dtype=float) / d[0]
+    d = d / d[0]
+    lead = 0                                  # scipy's normalize: numerator zeros dropped
+    while lead < n.size - 1 and abs(n[lead]) <= 1e-14:
+        lead += 1
+    n = n[lead:]
+    k = d.size
+    if n.size > k:
+        raise ValueError(f"Tustin discretisation: improper transfer function {num}/{den}")
+    n = np.concatenate((np.zeros(k - n.size), n))
+    # controller canonical form (scipy.signal.tf2ss)
+    if k == 1:
+        a_c, b_c, c_c = np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1))
+    else:
+        a_c = np.r_[-d[None, 1:], np.eye(k - 2, k - 1)]
+        b_c = np.eye(k - 1, 1)
+        c_c = n[None, 1:] - np.outer(n[:1], d[1:])
+    d_c = np.array([[n[0]]])
+    # generalised bilinear transform, alpha = 1/2 (cont2discrete's "gbt")
+    eye = np.eye(a_c.shape[0])
+    ima = eye - 0.5 * dt_s * a_c
+    a_d = np.linalg.solve(ima, eye + 0.5 * dt_s * a_c)
+    b_d = np.linalg.solve(ima, dt_s * b_c)
+    c_d = np.linalg.solve(ima.transpose(), c_c.transpose()).transpose()
+    d_d = d_c + 0.5 * np.dot(c_c, b_d)
+    # back to b(z)/a(z) (scipy.signal.ss2tf)
+    a_z = np.poly(a_d)
+    b_z = np.poly(a_d - np.dot(b_d, c_d)) + (d_d[0] - 1) * a_z
+    return tuple(np.ravel(b_z).tolist()), tuple(np.ravel(a_z).tolist())
 
 
 # ---------------------------------------------------------------------------------------

@@ -1,5 +1,8 @@
 """Inner loops without JSBSim: discretisation, bumpless start, signs, limits, modes."""
+import dataclasses
 import math
+import subprocess
+import sys
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -9,6 +12,7 @@ from scipy import signal
 from harness.fcc.autopilot import (AirspeedLoopParams, Autopilot, ContinuousTF, DiscreteFilter,
                                  InnerLoopParams, YawLoopParams, thesis_pitch_loop,
                                  thesis_roll_loop)
+from harness.fcc.filters import _tustin
 from harness.messages import AutopilotReference, NavState
 
 DEG = math.pi / 180.0
@@ -67,6 +71,53 @@ def test_discrete_filter_matches_scipy_dlsim_and_keeps_dc_gain(tf):
     num, den, _ = signal.cont2discrete((tf.num, tf.den), dt, method="bilinear")
     _, y_ref = signal.dlsim((np.ravel(num), den, dt), u)
     np.testing.assert_allclose(y, np.ravel(y_ref), rtol=1e-9, atol=1e-12)
+
+
+def _compensators_of_the_harness():
+    """Every continuous compensator the default and thesis inner loops discretise."""
+    from harness.fcc.autopilot import InnerLoopParams
+    tfs = {}
+
+    def walk(obj, name):
+        if isinstance(obj, ContinuousTF):
+            tfs[name] = obj
+        elif dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+            for f in dataclasses.fields(obj):
+                walk(getattr(obj, f.name), f"{name}.{f.name}")
+
+    for label, params in (("default", InnerLoopParams()), ("thesis_roll", thesis_roll_loop()),
+                          ("thesis_pitch", thesis_pitch_loop())):
+        walk(params, label)
+    tfs["k1"] = k1_continuous()
+    return tfs
+
+
+def test_tustin_is_scipy_cont2discrete_to_the_last_bit():
+    # Independent computation: scipy.signal.cont2discrete(method="bilinear"), which the
+    # harness no longer imports at run time. Bit-for-bit, so that telemetry does not move.
+    rng = np.random.default_rng(7)
+    cases = [(tf.num, tf.den) for tf in _compensators_of_the_harness().values()]
+    assert len(cases) >= 8                     # the roll, pitch, yaw and n_z compensators
+    for _ in range(400):
+        k = int(rng.integers(1, 4))
+        m = int(rng.integers(1, k + 1))
+        cases.append((tuple(rng.normal(size=m) * 10 ** rng.uniform(-2, 2)),
+                      tuple(np.r_[rng.uniform(0.1, 3.0), rng.normal(size=k - 1)
+                                  * 10 ** rng.uniform(-2, 2)])))
+    for num, den in cases:
+        for dt in (0.005, 0.01, 0.02, 0.1):
+            b, a, _ = signal.cont2discrete((num, den), dt, method="bilinear")
+            ours = _tustin.__wrapped__(tuple(map(float, num)), tuple(map(float, den)), dt)
+            assert ours == (tuple(np.ravel(b).tolist()), tuple(np.ravel(a).tolist())), (num, den)
+
+
+def test_a_run_does_not_import_scipy():
+    # scipy.signal alone is 0.8 s of CPU at start-up; the flight path needs none of scipy
+    code = ("import sys, harness.sim.runner, harness.api, harness.cli; "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] == 'scipy'))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "[]"
 
 
 def test_reset_gives_steady_state():
