@@ -12,12 +12,16 @@ import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
 from harness.sim import logs
+from harness.sim.logs import TelemetryChecksumError
 from harness.config.scenario import Scenario, load_scenario, run_label
+
+if TYPE_CHECKING:
+    from harness.figure_process import FigureProcess
 
 
 @dataclass
@@ -89,10 +93,6 @@ class Run:
     reason: str = ""
 
 
-class TelemetryChecksumError(ValueError):
-    """``telemetry.parquet`` does not have the sha256 its run.json recorded."""
-
-
 def prepare_scenario(name_or_path: str | Path, *, seed: int | None = None,
                      overrides: Mapping[str, Any] | None = None) -> Scenario:
     """Load and validate a scenario with ``--set``-style overrides and an optional seed."""
@@ -106,7 +106,8 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
                  seed: int | None = None, overrides: Mapping[str, Any] | None = None,
                  plots: bool = True, runs_dir: str | Path | None = None,
                  on_progress: Callable[[float, float], None] | None = None,
-                 command_line: Sequence[str] | None = None) -> RunResult:
+                 command_line: Sequence[str] | None = None,
+                 figure_process: bool | FigureProcess = False) -> RunResult:
     """Fly a scenario and write its run directory.
 
     Parameters
@@ -124,25 +125,43 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
         Write the figure set.
     command_line : sequence of str, optional
         Recorded in run.json as ``command_line`` (default: this process's ``sys.argv``).
+    figure_process : bool or FigureProcess
+        Draw the figures in a child process started with the flight, or in the one given
+        (:mod:`harness.figure_process`: its imports overlap the flight; ``run-scenario``
+        starts it first of all). The same files either way; a child that fails is replaced
+        by drawing here. The caller's process is let go when this returns.
     """
     from harness.sim.runner import Runner   # heavy imports only when a run is made
-    sc = prepare_scenario(name_or_path, seed=seed, overrides=overrides)
-    if out_dir is None:
-        out = logs.new_run_dir(run_label(sc), None if runs_dir is None else Path(runs_dir))
-    else:
-        out = logs.prepare_out_dir(Path(out_dir))
-    provenance = {"overrides": {str(k): _plain_value(v) for k, v in (overrides or {}).items()},
-                  "command_line": [str(a) for a in (sys.argv if command_line is None
-                                                    else command_line)]}
+    drawer = None
+    if plots and figure_process is True:
+        from harness import figure_process as fp
+        drawer = fp.start()
+    elif plots and figure_process:
+        drawer = figure_process
     try:
-        outcome = Runner(sc, out, on_progress=on_progress, provenance=provenance).run()
-    except BaseException:
-        logs.release_out_dir(out)        # a run that never started leaves no claim behind
-        raise
-    figs: list[Path] = []
-    if plots and outcome.rows:
-        from harness.plots import plot_run
-        figs = plot_run(out)
+        sc = prepare_scenario(name_or_path, seed=seed, overrides=overrides)
+        if out_dir is None:
+            out = logs.new_run_dir(run_label(sc), None if runs_dir is None else Path(runs_dir))
+        else:
+            out = logs.prepare_out_dir(Path(out_dir))
+        provenance = {"overrides": {str(k): _plain_value(v)
+                                    for k, v in (overrides or {}).items()},
+                      "command_line": [str(a) for a in (sys.argv if command_line is None
+                                                        else command_line)]}
+        try:
+            outcome = Runner(sc, out, on_progress=on_progress, provenance=provenance).run()
+        except BaseException:
+            logs.release_out_dir(out)        # a run that never started leaves no claim behind
+            raise
+        figs: list[Path] | None = []
+        if plots and outcome.rows:
+            figs = drawer.plot(out) if drawer is not None else None
+            if figs is None:
+                from harness.plots import plot_run
+                figs = plot_run(out)
+    finally:
+        if drawer is not None:
+            drawer.cancel()
     return RunResult(out, outcome.status, outcome.reason, logs.metric_values(outcome.metrics),
                      sc, figs, outcome.wall_time_s)
 

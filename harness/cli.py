@@ -102,6 +102,10 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
         _parser().print_usage(sys.stderr)
         print("run-scenario: error: give a scenario name or path (or --list)", file=sys.stderr)
         return 2
+    drawer = None
+    if not args.no_plots:       # first, so that its imports overlap ours and the flight
+        from harness import figure_process
+        drawer = figure_process.start()
     from harness.api import run_scenario
     from harness.sim.logs import describe_os_error
     progress = TerminalProgress() if sys.stderr.isatty() else None
@@ -111,7 +115,7 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
                            overrides=overrides, plots=not args.no_plots,
                            command_line=["run-scenario", *(sys.argv[1:] if argv is None
                                                            else argv)],
-                           on_progress=progress)
+                           on_progress=progress, figure_process=drawer or False)
     except (ScenarioError, ValueError) as exc:
         if progress is not None:
             progress.close()
@@ -125,6 +129,8 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
     finally:
         if progress is not None:
             progress.close()
+        if drawer is not None:
+            drawer.cancel()
     sc = res.scenario
     print(f"scenario  {sc.name}  ({sc.description})")
     print(f"law       {sc.guidance.law}  seed {sc.sim.seed}  duration {sc.sim.duration_s:g} s"

@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import matplotlib
@@ -20,7 +21,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from guidance.units import RAD2DEG
+from harness.sim import logs
 
+#: A run's telemetry as the figures read it: column name -> numpy array (no pandas, so that
+#: drawing needs neither its import nor a DataFrame; a DataFrame works too).
+Columns = dict
 
 
 #: Figure margins, inches: room for the tick labels and axis label on the left, the x label
@@ -50,8 +55,35 @@ def _surface(meta: dict):
     return SlidingSurface.from_dict((meta.get("law") or {}).get("sliding_surface"))
 
 
-def _engaged(df):
-    return df[df["guidance_engaged"]] if "guidance_engaged" in df.columns else df
+def _engaged(df) -> Columns:
+    if "guidance_engaged" not in df:
+        return df
+    mask = np.asarray(df["guidance_engaged"], dtype=bool)
+    return {k: np.asarray(v)[mask] for k, v in df.items()}
+
+
+def load_columns(run_dir: str | Path) -> tuple[Columns, dict]:
+    """A run directory's telemetry as :data:`Columns` and its run.json, as
+    :func:`harness.api.load_run` reads them (checksum checked; a run that never closed its
+    files is read from its journal up to its last whole batch), without pandas."""
+    import json
+
+    import pyarrow.parquet as pq
+
+    p = Path(run_dir)
+    meta = json.loads((p / logs.RUN_FILE).read_text()) if (p / logs.RUN_FILE).is_file() else {}
+    tel = p / logs.TELEMETRY_FILE
+    if tel.is_file():
+        want = meta.get("telemetry_sha256")
+        if want and logs.file_sha256(tel) != want:
+            raise logs.TelemetryChecksumError(f"{tel}: sha256 does not match run.json's "
+                                         "telemetry_sha256: the file was changed or damaged")
+        table = pq.ParquetFile(tel).read()   # not read_table: it imports pyarrow.dataset (0.25 s)
+    elif (p / logs.PARTIAL_TELEMETRY_FILE).is_file():
+        table = logs.read_partial_telemetry(p / logs.PARTIAL_TELEMETRY_FILE)
+    else:
+        raise ValueError(f"{p}: not a run directory (no {logs.TELEMETRY_FILE})")
+    return {n: table.column(n).to_numpy() for n in table.column_names}, meta
 
 
 def plot_ground_track(df, meta: dict, path: Path) -> Path:
@@ -69,7 +101,7 @@ def plot_ground_track(df, meta: dict, path: Path) -> Path:
                 lo["center_north_m"] + lo["radius_m"] * np.cos(a), "k--", lw=1,
                 label="loiter circle")
     ax.plot(df["east_m"], df["north_m"], "b-", lw=1.5, label="flown (truth)")
-    ax.plot(df["east_m"].iloc[0], df["north_m"].iloc[0], "bs", label="start")
+    ax.plot(df["east_m"][0], df["north_m"][0], "bs", label="start")
     ax.set_xlabel("east, m")
     ax.set_ylabel("north, m")
     ax.set_aspect("equal", adjustable="datalim")
@@ -102,13 +134,13 @@ def plot_phase_portrait(df, meta: dict, path: Path) -> Path | None:
         return None
     e = _engaged(df)
     fig, ax = plt.subplots(figsize=(7, 5))
-    ye = e["ye_m"].to_numpy()
+    ye = np.asarray(e["ye_m"])
     span = np.nanmax(np.abs(ye)) if np.isfinite(ye).any() else 100.0
     y = np.linspace(-1.1 * span, 1.1 * span, 400)
     ax.plot(y, surface.chie_rad(y) * RAD2DEG, "k--", label=f"s1 = 0: {surface.equation}")
     ax.plot(ye, e["chie_rad"] * RAD2DEG, "b-", label="flown")
-    if len(e):
-        ax.plot(ye[0], e["chie_rad"].iloc[0] * RAD2DEG, "bs", label="engage")
+    if len(ye):
+        ax.plot(ye[0], e["chie_rad"][0] * RAD2DEG, "bs", label="engage")
     ax.set_xlabel("y_e, m")
     ax.set_ylabel("χ_e, deg")
     ax.grid(True, alpha=0.3)
@@ -153,14 +185,13 @@ def plot_vertical(df, meta: dict, path: Path) -> Path:
 
 def has_vertical(df, meta: dict) -> bool:
     """Whether the run had vertical guidance (a law with the longitudinal axis)."""
-    return "s2" in df.columns and bool(np.isfinite(df["s2"].to_numpy(dtype=float)).any())
+    return "s2" in df and bool(np.isfinite(np.asarray(df["s2"], dtype=float)).any())
 
 
 def plot_run(run_dir: str | Path) -> list[Path]:
     """Write the figure set of a run directory; returns the files written."""
-    from harness.api import load_run
-    run = load_run(run_dir)
-    df, meta, d = run.telemetry, run.meta, Path(run_dir)
+    df, meta = load_columns(run_dir)
+    d = Path(run_dir)
     out = [plot_ground_track(df, meta, d / "ground_track.png"),
            plot_errors(df, meta, d / "errors.png"),
            plot_phase_portrait(df, meta, d / "phase_portrait.png"),
@@ -168,3 +199,37 @@ def plot_run(run_dir: str | Path) -> list[Path]:
     if has_vertical(df, meta):
         out.append(plot_vertical(df, meta, d / "vertical.png"))
     return [p for p in out if p is not None]
+
+
+def _serve() -> int:
+    """``python -m harness.plots --serve``: the child of :mod:`harness.figure_process`.
+
+    Imports what drawing needs and draws a small figure (fonts, the PNG writer) while the
+    parent flies, then reads one run directory from standard input, draws its figures and
+    prints their paths, a line each. An empty input (the parent gave up) draws nothing.
+    """
+    import io
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C is the flight's; it sends the run
+    import pyarrow.parquet  # noqa: F401  (what load_columns reads with, imported now)
+    fig, ax = plt.subplots(figsize=(1, 1))
+    ax.plot([0.0, 1.0], [0.0, 1.0], label="x")
+    ax.set_title("x")
+    ax.legend()
+    fig.savefig(io.BytesIO(), dpi=20)
+    plt.close(fig)
+    line = sys.stdin.readline().strip()
+    if not line:
+        return 0
+    for p in plot_run(line):
+        print(p)
+    return 0
+
+
+if __name__ == "__main__":
+    if sys.argv[1:] != ["--serve"]:
+        print("usage: python -m harness.plots --serve   (a child of run-scenario)",
+              file=sys.stderr)
+        sys.exit(2)
+    sys.exit(_serve())

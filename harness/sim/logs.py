@@ -65,6 +65,10 @@ _ARROW_TYPES = {"f8": pa.float64(), "i8": pa.int64(), "b1": pa.bool_()}
 _IPC_OPTIONS = pa.ipc.IpcWriteOptions(compression="lz4")
 
 
+class TelemetryChecksumError(ValueError):
+    """``telemetry.parquet`` does not have the sha256 its run.json recorded."""
+
+
 class TelemetryWriter:
     """Incremental telemetry writer for fixed columns: a journal while the run flies, one
     Parquet file when it ends.
