@@ -112,6 +112,12 @@ class Navigator:
         self._fix_t: float | None = None                # t_s of the fix in the anchor
         self._last_valid_fix_t = -math.inf
         self._has_accel = "accel" in sensors.sensors   # the IMU accelerometer, if in the run
+        # the sensors read at every update, looked up once (SensorSuite.latest, inlined)
+        self._ahrs = sensors.sensors["ahrs"]
+        self._air = sensors.sensors["airspeed"]
+        self._gps = sensors.sensors["gps"]
+        self._alti = None if self._gps_alt else sensors.sensors["altimeter"]
+        self._accel = sensors.sensors["accel"] if self._has_accel else None
 
     def ready(self, t_s: float) -> bool:
         """True once attitude, a position fix and (per altitude source) altitude exist."""
@@ -150,11 +156,17 @@ class Navigator:
             climbing); ``gps_valid`` False once the newest valid fix is older than
             ``params.gps_timeout_s``.
         """
-        latest = self.sensors.latest
         nan = math.nan
         isfinite = math.isfinite
-        ahrs = latest("ahrs", t_s)
-        air = latest("airspeed", t_s)
+        limit = t_s + TIME_EPS_S
+        # SensorSuite.latest(name, t_s) of each sensor, inlined: a new sample is delivered
+        # only when the head of its queue is due (the same test as Sensor.latest)
+        s = self._ahrs
+        dq = s.queue
+        ahrs = s.latest(t_s) if dq and dq[0][0] <= limit else s.delivered
+        s = self._air
+        dq = s.queue
+        air = s.latest(t_s) if dq and dq[0][0] <= limit else s.delivered
         tas = air.tas_m_s if air is not None else nan
 
         if ahrs is not None and ahrs.velocity_valid:
@@ -182,7 +194,9 @@ class Navigator:
         while hist and hist[0][0] < t_old:
             hist.popleft()
 
-        fix = latest("gps", t_s)
+        s = self._gps
+        dq = s.queue
+        fix = s.latest(t_s) if dq and dq[0][0] <= limit else s.delivered
         if fix is not None and fix.valid and fix.t_s != self._fix_t:
             self._fix_t = fix.t_s
             self._last_valid_fix_t = fix.t_s
@@ -203,7 +217,9 @@ class Navigator:
         if self._gps_alt:
             alt, climb = gps_alt, -vd
         else:
-            alti = latest("altimeter", t_s)
+            s = self._alti
+            dq = s.queue
+            alti = s.latest(t_s) if dq and dq[0][0] <= limit else s.delivered
             if alti is not None:
                 alt, climb = alti.alt_msl_m, alti.climb_rate_m_s
             else:
@@ -217,7 +233,12 @@ class Navigator:
             phi = theta = psi = p = q = r = nan
         # positional, in NavState's field order (cheaper than keywords at 50 Hz)
         # body specific force from the IMU accelerometer (NaN without one, or in an outage)
-        acc = latest("accel", t_s) if self._has_accel else None
+        s = self._accel
+        if s is not None:
+            dq = s.queue
+            acc = s.latest(t_s) if dq and dq[0][0] <= limit else s.delivered
+        else:
+            acc = None
         if acc is not None:
             ax, ay, az = acc.ax_m_s2, acc.ay_m_s2, acc.az_m_s2
         else:
