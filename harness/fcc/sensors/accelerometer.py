@@ -82,8 +82,11 @@ class Accelerometer(Sensor):
     def noise_on(self) -> bool:
         return self.params.noise_std_m_s2 > 0.0
 
-    def measure(self, truth) -> AccelSample:
-        return self._measure(truth.t_s, truth.ax_m_s2, truth.ay_m_s2, truth.az_m_s2)
+    def setup(self) -> None:
+        self._next_row = self.noise.next_row
+
+    def measure(self, truth) -> tuple:
+        return (truth.t_s, truth.ax_m_s2, truth.ay_m_s2, truth.az_m_s2, self._next_row())
 
     def sample_fields(self, t_s: float, ax_m_s2: float, ay_m_s2: float, az_m_s2: float) -> None:
         """:meth:`sample` from just the truth the accelerometer measures (the 100 Hz hot path).
@@ -95,11 +98,15 @@ class Accelerometer(Sensor):
         ax_m_s2, ay_m_s2, az_m_s2 : float
             True body specific force, m/s² (x forward, y right, z down).
         """
-        self.queue.append((t_s + self.latency_s, self._measure(t_s, ax_m_s2, ay_m_s2, az_m_s2)))
+        self.queue.append((t_s + self.latency_s, (t_s, ax_m_s2, ay_m_s2, az_m_s2,
+                                                  self._next_row())))
 
-    def _measure(self, t: float, ax_t: float, ay_t: float, az_t: float) -> AccelSample:
+    def deliver(self, item: tuple) -> AccelSample:
+        """The sample of a queued (truth, noise row) item. Built only when read, as the
+        AHRS packet (at 100 Hz sampling and 50 Hz reading half are never read): a sample
+        depends only on its own truth, noise row and time, so the values are the same."""
+        t, ax_t, ay_t, az_t, n = item
         p = self.params
-        n = self.noise.next_row()
         b = p.bias_m_s2
         if self.stepped:
             b = tuple(self.bias(f, b[i], t) for i, f in enumerate(self.bias_fields))
