@@ -16,7 +16,7 @@ from . import ardupilot, lateral, vertical
 from .params import airframe_fields, build
 from .registry import (ENTRY_POINT_GROUP, LAWS, LawSpec, law, register_law,  # noqa: F401
                        resolve_law)
-from .surface import SlidingSurface
+from .surface import SlidingSurface, VerticalSurface
 
 _LAT = frozenset({"lateral"})
 _LON = frozenset({"longitudinal"})
@@ -28,6 +28,10 @@ def _atan_surface(p) -> SlidingSurface:
 
 def _linear_surface(p) -> SlidingSurface:
     return SlidingSurface.linear(p.lam_per_m)                         # (4.1)
+
+
+def _vertical_surface(p) -> VerticalSurface:
+    return VerticalSurface(p.c3, p.c4)                                 # (5.5)
 
 
 def _piecewise_surface(p) -> SlidingSurface:
@@ -50,9 +54,9 @@ for _spec in (
             "ArduPilot AP_L1_Control: a = 4 zeta^2 Vg^2/L1 sin(eta), L1 = zeta T Vg/pi; "
             "loiter: capture / radial PD + centripetal", memory=ardupilot.xtrack_memory),
     LawSpec("smc_longitudinal", vertical.SmcLongitudinalParams, vertical.smc_longitudinal, _LON,
-            "(5.5) on s2, vertical line of (7.5)"),
+            "(5.5) on s2, vertical line of (7.5)", vertical_surface=_vertical_surface),
     LawSpec("smc_3d", vertical.Smc3dParams, vertical.smc_3d, _LAT | _LON, "(7.5)",
-            _atan_surface),
+            _atan_surface, vertical_surface=_vertical_surface),
 ):
     register_law(_spec)
 #: Names of the laws the package ships (the registry may hold more).
@@ -96,5 +100,6 @@ def get_law(name: str, *, source: str = "<law>") -> LawSpec:
     return resolve_law(name, source=source)
 
 
-__all__ = ["LawSpec", "LAWS", "BUILTIN_LAWS", "PRESETS", "SlidingSurface", "ENTRY_POINT_GROUP",
+__all__ = ["LawSpec", "LAWS", "BUILTIN_LAWS", "PRESETS", "SlidingSurface", "VerticalSurface",
+           "ENTRY_POINT_GROUP",
            "make_params", "get_law", "resolve_law", "register_law", "law", "airframe_fields"]

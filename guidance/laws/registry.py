@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from importlib import metadata
 from typing import Any, Callable
 
-from .surface import SlidingSurface
+from .surface import SlidingSurface, VerticalSurface
 
 #: Entry-point group through which installed packages publish laws.
 ENTRY_POINT_GROUP = "yak54_harness.laws"
@@ -59,6 +59,9 @@ class LawSpec:
         state advanced by the ``dt_s`` since its previous step (0 at the first); the state is
         a field of the parameter dataclass, so the law itself stays a pure function. None
         (most laws): the parameters never change in a run.
+    vertical_surface : callable or None
+        ``vertical_surface(params) -> VerticalSurface | None``: the vertical sliding surface
+        s2 = 0 of (5.5) of the law with these parameters; None for a law without one.
     """
 
     name: str
@@ -68,6 +71,7 @@ class LawSpec:
     equation: str = ""
     surface: Callable[[Any], SlidingSurface | None] | None = None
     memory: Callable[..., Any] | None = None
+    vertical_surface: Callable[[Any], VerticalSurface | None] | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "axes", frozenset(self.axes))
@@ -90,13 +94,25 @@ class LawSpec:
                              f"None, got {type(s).__name__}")
         return s
 
+    def vertical_sliding_surface(self, params) -> VerticalSurface | None:
+        """The declared vertical sliding surface for ``params``, or None."""
+        if self.vertical_surface is None:
+            return None
+        s = self.vertical_surface(params)
+        if s is not None and not isinstance(s, VerticalSurface):
+            raise ValueError(f"law {self.name!r}: vertical_surface() must return a "
+                             f"VerticalSurface or None, got {type(s).__name__}")
+        return s
+
     def describe(self, params=None) -> dict[str, Any]:
-        """Plain description for run.json: name, import path, equation, axes, surface."""
+        """Plain description for run.json: name, import path, equation, axes, surfaces."""
         surf = self.sliding_surface(params) if params is not None else None
+        vsurf = self.vertical_sliding_surface(params) if params is not None else None
         return {"name": self.name, "import_path": self.import_path, "equation": self.equation,
                 "axes": sorted(self.axes), "params_type": (f"{self.params_type.__module__}."
                                                            f"{self.params_type.__qualname__}"),
-                "sliding_surface": None if surf is None else surf.to_dict()}
+                "sliding_surface": None if surf is None else surf.to_dict(),
+                "vertical_sliding_surface": None if vsurf is None else vsurf.to_dict()}
 
 
 def _spec_problem(spec: LawSpec) -> str:
@@ -112,6 +128,8 @@ def _spec_problem(spec: LawSpec) -> str:
         return f"surface must be callable or None, got {spec.surface!r}"
     if spec.memory is not None and not callable(spec.memory):
         return f"memory must be callable or None, got {spec.memory!r}"
+    if spec.vertical_surface is not None and not callable(spec.vertical_surface):
+        return f"vertical_surface must be callable or None, got {spec.vertical_surface!r}"
     return ""
 
 

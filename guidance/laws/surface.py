@@ -115,3 +115,46 @@ class SlidingSurface:
         chi = d.get("chie_lim_rad")
         return cls(float(d["c1"]), float(d["c2_per_m"]), d.get("form", "atan"),
                    math.inf if lim is None else float(lim), math.nan if chi is None else float(chi))
+
+
+@dataclass(frozen=True)
+class VerticalSurface:
+    """The vertical sliding surface s2 = γe − c3 atan(c4 ze) (5.5), (7.2): z_e > 0 below the
+    path, where the surface asks for a climb (γe > 0).
+
+    Attributes
+    ----------
+    c3 : float
+        Gain of the arctangent (dimensionless, 0 < c3 ≤ 1).
+    c4_per_m : float
+        c4, 1/m.
+    """
+
+    c3: float
+    c4_per_m: float
+
+    def __post_init__(self):
+        for name in ("c3", "c4_per_m"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"VerticalSurface.{name} must be a finite number, got {v!r}")
+
+    def gammae_rad(self, ze_m):
+        """Flight-path error on the surface (s2 = 0) at normal error ``ze_m``, rad."""
+        return self.c3 * np.arctan(self.c4_per_m * np.asarray(ze_m, dtype=float))
+
+    @property
+    def equation(self) -> str:
+        """The surface as text, e.g. ``s2 = gamma_e - 0.17 atan(0.69 z_e)``."""
+        return f"s2 = gamma_e - {self.c3:g} atan({self.c4_per_m:g} z_e)"
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values for run.json (with the equation text)."""
+        return {**asdict(self), "equation": self.equation}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any] | None) -> "VerticalSurface | None":
+        """Inverse of :meth:`to_dict`; None gives None."""
+        if not d:
+            return None
+        return cls(float(d["c3"]), float(d["c4_per_m"]))

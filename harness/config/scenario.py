@@ -608,6 +608,12 @@ def law_params(sc: Scenario):
     names = {f.name for f in dc_fields(spec.params_type)}
     if "phi_max_rad" in names and "phi_max_rad" not in values:
         values["phi_max_rad"] = sc.guidance.phi_ref_limit_rad
+    if sc.autopilot.loops.theta_ref_limits == "envelope":
+        # the law's θ_ref limits are the harness's (autopilot.loops.theta_ref_limits)
+        lo, hi = theta_ref_limits_rad(sc)
+        for f, v in (("theta_min_rad", lo), ("theta_max_rad", hi)):
+            if f in names and f not in values:
+                values[f] = v
     need = {f: key for f, key in airframe_fields(spec.params_type).items() if f not in values}
     if need:
         from harness.jsbsim.airframe import airframe_constants
@@ -621,6 +627,44 @@ def law_params(sc: Scenario):
                                     f"guidance.params.{f}")
             values[f] = v
     return make_params(spec, values, source=sc.source or "scenario", table="guidance.params")
+
+
+def theta_ref_limits_rad(sc: Scenario) -> tuple[float, float]:
+    """(θ_ref min, max), rad, that the autopilot and the vertical law fly.
+
+    ``autopilot.loops.theta_ref_limits = "fixed"``: the file's ``theta_ref_min/max``.
+    ``"envelope"``: :func:`guidance.design.longitudinal.theta_ref_limits`, i.e.
+    γmin + α(n_min) and γmax + α(n_max) with γ within [−20°, 30°] (section 7.3.1), the load
+    factor within the law's ``[n_min, n_max]`` (the n_z loop's ``[nz_min_g, nz_max_g]`` for a
+    law without them), α from the airframe model's lift curve (mass, S, CLα, CL0) at the
+    scenario's initial airspeed (the speed the throttle loop holds; Table 7.1 is designed at
+    35 m/s) and the ISA density at its start altitude, within ``limits.alpha_max``.
+    """
+    loops = sc.autopilot.loops
+    if loops.theta_ref_limits == "fixed":
+        return loops.theta_ref_min_rad, loops.theta_ref_max_rad
+    from dataclasses import fields as dc_fields
+
+    from guidance.design.longitudinal import theta_ref_limits
+    from harness.jsbsim.airframe import airframe_constants
+    from harness.jsbsim.validation.trim import isa_density_kg_m3
+    spec = law_spec(sc)
+    defaults = {f.name: f.default for f in dc_fields(spec.params_type)}
+    given = dict(sc.guidance.params)
+    n_lo = given.get("n_min", defaults.get("n_min", loops.nz.nz_min_g))
+    n_hi = given.get("n_max", defaults.get("n_max", loops.nz.nz_max_g))
+    c = airframe_constants(aircraft_folder(sc))
+    air = {k: given.get(k, getattr(c, k)) for k in ("mass_kg", "s_ref_m2", "cl_alpha_per_rad",
+                                                    "cl0")}
+    qbar = 0.5 * isa_density_kg_m3(_start_alt_msl_m(sc)) * sc.initial.tas_m_s ** 2
+    try:
+        lim = theta_ref_limits(**air, qbar_pa=qbar, n_min=float(n_lo), n_max=float(n_hi),
+                               alpha_max_rad=sc.limits.alpha_max_rad)
+    except ValueError as exc:
+        raise ScenarioError(f"{sc.source or 'scenario'}: field 'autopilot.loops."
+                            f"theta_ref_limits': expected an envelope the airframe's lift curve "
+                            f"gives limits for, got 'envelope' ({exc})") from None
+    return lim.theta_min_rad, lim.theta_max_rad
 
 
 def law_surface(sc: Scenario):

@@ -390,7 +390,14 @@ class InnerLoopParams:
     phi_ref_max_rad : float
         Roll-reference limit, rad (35° in the thesis, section 6.3).
     theta_ref_min_rad, theta_ref_max_rad : float
-        Pitch-reference limits, rad.
+        Pitch-reference limits, rad (with ``theta_ref_limits = "fixed"``; −15° / +20°, the
+        harness's setting before issue 10).
+    theta_ref_limits : {"fixed", "envelope"}
+        ``"fixed"`` (default): the two fields above. ``"envelope"``: the harness replaces
+        them, and the vertical law's own ``theta_min_rad`` / ``theta_max_rad`` unless the
+        scenario sets those, by γmin + α(n_min) and γmax + α(n_max) of section 7.3.1 on the
+        airframe's lift curve (:func:`harness.config.scenario.theta_ref_limits_rad`,
+        :func:`guidance.design.longitudinal.theta_ref_limits`; docs/inner_loops.md).
     aileron_limit_rad, elevator_limit_rad, rudder_limit_rad : float
         Command limits, rad (the YAK-54 model's surface stops are ±25°).
     """
@@ -405,6 +412,7 @@ class InnerLoopParams:
     phi_ref_max_rad: float = 35.0 * DEG2RAD
     theta_ref_min_rad: float = -15.0 * DEG2RAD
     theta_ref_max_rad: float = 20.0 * DEG2RAD
+    theta_ref_limits: Literal["fixed", "envelope"] = "fixed"
     aileron_limit_rad: float = 25.0 * DEG2RAD
     elevator_limit_rad: float = 25.0 * DEG2RAD
     rudder_limit_rad: float = 25.0 * DEG2RAD
@@ -424,6 +432,9 @@ class InnerLoopParams:
                                  f"{hi * RAD2DEG:g}] deg, got {v * RAD2DEG:.6g} deg")
         if not (self.theta_ref_min_rad < self.theta_ref_max_rad):
             raise ValueError("InnerLoopParams: theta_ref_min_rad must be < theta_ref_max_rad")
+        if self.theta_ref_limits not in ("fixed", "envelope"):
+            raise ValueError(f"InnerLoopParams.theta_ref_limits must be 'fixed' or 'envelope', "
+                             f"got {self.theta_ref_limits!r}")
         if self.pitch_mode not in ("theta", "nz"):
             raise ValueError(f"InnerLoopParams.pitch_mode must be 'theta' or 'nz', "
                              f"got {self.pitch_mode!r}")

@@ -209,3 +209,65 @@ def _metrics_3d(e: pd.DataFrame, t: np.ndarray, legs: np.ndarray,
     out["max_theta_ref_deg"], out["min_theta_ref_deg"] = _finite_max(th), _finite_min(th)
     out["max_phi_ref_deg"], out["min_phi_ref_deg"] = _finite_max(ph), _finite_min(ph)
     return out
+
+
+# ---- section 7.3.1, Table 7.1: the vertical surface flown against its design length (7.12)
+
+#: |ze| at which (7.12)'s integral ends, m ("close to zero (say within 1 m)", section 5.4.2).
+DESIGN_END_ZE_M = 1.0
+
+
+def has_vertical_surface_on_one_leg(run: RunInfo) -> bool:
+    """``when`` of the Table 7.1 KPIs: the law declares the vertical surface s2 of (5.5) and
+    the mission is one straight leg (two waypoints, no loiter), the path of Fig. 5.9."""
+    m = run.scenario.get("mission") or {}
+    return (run.vertical_surface is not None and len(m.get("waypoints") or ()) == 2
+            and not m.get("loiter"))
+
+
+_LEN = {
+    "design_length_m": ("m", "(7.12) length |integral dz / sin(c3 atan(c4 z))| from the ze at "
+                        f"engagement to |z| = {DESIGN_END_ZE_M:g} m, for the law's declared "
+                        "(c3, c4) (guidance.design.longitudinal.designed_length_m)"),
+    "flown_length_m": ("m", "arc length of the flown (truth) trajectory, integral of "
+                       "Vg / cos(gamma) dt, from engagement to the first "
+                       f"|ze| <= {DESIGN_END_ZE_M:g} m, the end point of (7.12)"),
+    "design_length_ratio": ("", "flown_length_m / design_length_m (1: the design's length)"),
+    "steady_ze_after_reach_max_m": ("m", f"largest |ze| from {STEADY_AFTER_LEG_S:g} s after "
+                                    f"the first |ze| <= {DESIGN_END_ZE_M:g} m to the end of "
+                                    "the run"),
+}
+
+
+@kpi(_LEN, columns=("t_s", "ze_m", "vg_m_s", "gamma_rad"),
+     when=has_vertical_surface_on_one_leg, steady=("steady_ze_after_reach_max_m",))
+def _design_length(df, run, st):
+    """(7.12) is ``∫ dz / sin γe`` on the surface, and |dz / sin γe| = V dt = ds: the length
+    the aircraft flies along its own trajectory (not the distance along the path, which
+    would be ``∫ cot γe dz``). So the flown length is the arc length of the truth trajectory,
+    ∫ Vg / cos γ dt (Vg the horizontal ground speed, γ the flight-path angle; trapezoids on
+    the 50 Hz log), from engagement until ze, as guidance saw it, first reaches the same 1 m
+    end point."""
+    from guidance.design.longitudinal import designed_length_m
+    out = {k: _NAN1 for k in _LEN}
+    e = _engaged_rows(df)
+    if not len(e):
+        return out
+    ze = e["ze_m"].to_numpy(dtype=float)
+    z0 = float(ze[0])
+    if not (math.isfinite(z0) and abs(z0) > DESIGN_END_ZE_M):
+        return out
+    vs = run.vertical_surface
+    out["design_length_m"] = designed_length_m(z0, vs.c3, vs.c4_per_m, z_end_m=DESIGN_END_ZE_M)
+    hit = np.flatnonzero(np.abs(ze) <= DESIGN_END_ZE_M)
+    if not len(hit):
+        return out
+    k = int(hit[0])
+    t = e["t_s"].to_numpy(dtype=float)
+    speed = e["vg_m_s"].to_numpy(dtype=float) / np.cos(e["gamma_rad"].to_numpy(dtype=float))
+    out["flown_length_m"] = float(np.trapezoid(speed[:k + 1], t[:k + 1]))
+    out["design_length_ratio"] = out["flown_length_m"] / out["design_length_m"]
+    after = t >= t[k] + STEADY_AFTER_LEG_S
+    if after.any():
+        out["steady_ze_after_reach_max_m"] = _finite_max(np.abs(ze[after]))
+    return out

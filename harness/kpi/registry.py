@@ -64,6 +64,9 @@ class RunInfo:
         The lateral sliding surface the law declares (``run.json``'s
         ``law.sliding_surface``), None for a law without one: KPIs about a surface read it
         here, never from parameter names.
+    vertical_surface : guidance.laws.VerticalSurface or None
+        The vertical sliding surface s2 = 0 the law declares (``run.json``'s
+        ``law.vertical_sliding_surface``), None for a law without one.
     """
 
     scenario: Mapping[str, Any] = field(default_factory=dict)
@@ -71,6 +74,7 @@ class RunInfo:
     vertical: bool = False
     status: str = COMPLETED
     surface: Any = None
+    vertical_surface: Any = None
 
 
 @dataclass(frozen=True)
@@ -271,7 +275,7 @@ def check_kpi(spec: KpiSpec) -> None:
     scenario = {"sensors": {"gps": {"outages_s": [[20.0, 25.0]]}},
                 "metrics": {"settle_threshold_m": 10.0, "steady_window_s": None}}
     # runs of several kinds, so that every KPI's `when` selects at least one
-    from guidance.laws.surface import SlidingSurface
+    from guidance.laws.surface import SlidingSurface, VerticalSurface
     metas = [{"scenario": scenario, "law_params": lp,
               "law": {"sliding_surface": None if surf is None else surf.to_dict()}}
              for lp, surf in (
@@ -280,6 +284,11 @@ def check_kpi(spec: KpiSpec) -> None:
                   SlidingSurface.linear(0.0035, ye_lim_m=40.0, chie_lim_rad=1.4)),
                  ({"c1": 0.7, "c2": 0.002}, SlidingSurface(0.7, 0.002)),
                  ({"l1_m": 150.0}, None))]
+    # a vertical law on one straight leg (the Table 7.1 runs)
+    metas.append({"scenario": {**scenario, "mission": {"waypoints": [{}, {}]}},
+                  "law_params": {"c3": 0.34, "c4": 0.32},
+                  "law": {"sliding_surface": None,
+                          "vertical_sliding_surface": VerticalSurface(0.34, 0.32).to_dict()}})
     st = KpiSettings()
     who = f"KPI {'/'.join(spec.names)} ({spec.module})"
     ran = 0
@@ -354,11 +363,13 @@ def run_info(meta: Mapping[str, Any] | None, df: pd.DataFrame | None = None,
         e = _engaged(df) if df is not None else None
         vertical = (e is not None and "s2" in e.columns
                     and bool(np.isfinite(e["s2"].to_numpy(dtype=float)).any()))
-    from guidance.laws.surface import SlidingSurface
+    from guidance.laws.surface import SlidingSurface, VerticalSurface
     law = meta.get("law")
     surface = SlidingSurface.from_dict(law.get("sliding_surface")) if isinstance(law, Mapping) \
         else None
-    return RunInfo(sc, dict(lp), bool(vertical), str(status), surface)
+    vsurface = (VerticalSurface.from_dict(law.get("vertical_sliding_surface"))
+                if isinstance(law, Mapping) else None)
+    return RunInfo(sc, dict(lp), bool(vertical), str(status), surface, vsurface)
 
 
 #: Key of ``metrics.json`` that says why each undefined KPI is undefined (a string

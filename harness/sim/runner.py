@@ -27,6 +27,7 @@ import numpy as np
 from guidance.messages import GuidanceCommand, MeasuredMotion, PathErrors
 from guidance.path_manager import PathManager
 from harness.config.scenario import (Scenario, ScenarioError, aircraft_folder, law_params,
+                                     theta_ref_limits_rad,
                                      law_spec, to_plain)
 from harness.fcc.autopilot import Autopilot
 from harness.fcc.navigation import Navigator
@@ -161,7 +162,9 @@ class Runner:
         self.nav = Navigator(sc.navigation, self.sensors)
         self.pm = PathManager(self.mission)
         ap = sc.autopilot
-        loops = replace(ap.loops, phi_ref_max_rad=sc.guidance.phi_ref_limit_rad)
+        th_lo, th_hi = theta_ref_limits_rad(sc)      # fixed, or from the envelope
+        loops = replace(ap.loops, phi_ref_max_rad=sc.guidance.phi_ref_limit_rad,
+                        theta_ref_min_rad=th_lo, theta_ref_max_rad=th_hi)
         self.inner = Autopilot(loops, self.trim, inner_dt_s=1.0 / sc.rates.inner_loop_hz,
                                outer_dt_s=1.0 / sc.rates.longitudinal_guidance_hz)
         self.throttle_fixed = (NAN if ap.throttle_mode == "airspeed" else

@@ -75,3 +75,41 @@ def circle_offset_no_ff_m(radius_m: float, vg_m_s: float, c1: float, c2_per_m: f
     if gap(hi) < 0.0:
         return math.nan
     return float(brentq(gap, 1e-6, hi))
+
+
+def vertical_reach_length_m(z0_m: float, gammap_rad: float, c3: float, c4_per_m: float,
+                            k_delta: float, k_prop: float, eps: float, v_m_s: float,
+                            n_min: float = 0.0, n_max: float = 2.0, z_end_m: float = 1.0,
+                            dt_s: float = 0.001, t_max_s: float = 200.0) -> float:
+    """Length flown by the longitudinal law (5.5) on the design model (3.25) from a start
+    parallel to the path (γe = 0) at normal error ``z0_m`` until |z| ≤ ``z_end_m``, m.
+
+    A point mass at constant speed with an ideal lift response: że = −V sin γe,
+    γ̇ = (g/V)(n − cos γ), γ = γp + γe, and the law's load factor
+    n = [g cos γ − c3c4/(1 + c4²z²) V² sin γe − V (kΔ sat(s2/ε) + k s2)] / g within
+    [n_min, n_max], s2 = γe − c3 atan(c4 z), integrated by RK4. Unlike (7.12), which starts
+    on the surface, this includes the reaching phase: turning from γe = 0 onto the surface
+    at no more than n_max g is what a start parallel to the path costs, whatever the inner
+    loops. Returns NaN if the end is not reached within ``t_max_s``.
+    """
+    g = G0_M_S2
+
+    def deriv(z, ge):
+        s2 = ge - c3 * math.atan(c4_per_m * z)
+        sat = max(-1.0, min(1.0, s2 / eps))
+        a = (g * math.cos(gammap_rad + ge) - c3 * c4_per_m / (1.0 + (c4_per_m * z) ** 2)
+             * v_m_s ** 2 * math.sin(ge) - v_m_s * (k_delta * sat + k_prop * s2))
+        n = max(n_min, min(n_max, a / g))
+        return -v_m_s * math.sin(ge), g / v_m_s * (n - math.cos(gammap_rad + ge))
+
+    z, ge = float(z0_m), 0.0
+    for i in range(int(round(t_max_s / dt_s))):
+        if abs(z) <= z_end_m:
+            return v_m_s * i * dt_s
+        k1 = deriv(z, ge)
+        k2 = deriv(z + 0.5 * dt_s * k1[0], ge + 0.5 * dt_s * k1[1])
+        k3 = deriv(z + 0.5 * dt_s * k2[0], ge + 0.5 * dt_s * k2[1])
+        k4 = deriv(z + dt_s * k3[0], ge + dt_s * k3[1])
+        z += dt_s / 6.0 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        ge += dt_s / 6.0 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+    return math.nan

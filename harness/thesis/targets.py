@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from harness.kpi import (RECOVERY_FRACTION, REACH_S1, S1_ACCURACY,  # noqa: F401 (re-exported)
                          STEADY_AFTER_LEG_S)
 from harness.thesis.oracles import (circle_offset_no_ff_m, on_surface_roll_peak,  # noqa: F401
-                                    on_surface_time_s)
+                                    on_surface_time_s, vertical_reach_length_m)
 
 
 @dataclass(frozen=True)
@@ -440,6 +440,89 @@ PROGRAMME_TARGETS: tuple[Target, ...] = (
            1.0, "the 35 deg roll limit; 1 deg of reading", reproduced=False,
            difference=_DIST_PHI, unit="deg"),
 )
+
+
+# ---- section 7.3.1, Table 7.1: one flight per row (scenarios/lon_*.toml), law (5.5) with the
+# row's best (c3, c4) and the reaching gains of section 7.5.1, the n_z loop unscaled.
+
+def table_7_1_scenario(z0_m: float, gammap_deg: float) -> str:
+    """Scenario name of a Table 7.1 row: ``lon_<p|m><|z0|>m_gp<m?><|gp|>`` (p above zero)."""
+    side = "m" if z0_m < 0 else "p"
+    gp = ("m" if gammap_deg < 0 else "") + f"{abs(gammap_deg):g}"
+    return f"lon_{side}{abs(z0_m):g}m_gp{gp}"
+
+
+#: Issue 10's bound on the length flown, as a fraction of the (7.12) design length.
+DESIGN_LENGTH_TOL = 0.15
+#: Issue 10's bound on |ze| after convergence, m.
+STEADY_ZE_BOUND_M = 2.0
+#: Reaching gains of section 7.5.1 the scenarios fly (kDelta2, k2, eps2) and Table 7.1's speed.
+_GAINS_7_5_1 = (1.2, 0.5, 0.4)
+_V_TABLE_M_S = 35.0
+#: Rows the issue's bounds are not met on, with the cause (measured on seeds 1-5).
+_LENGTH_MISSED = {(100.0, -10.0)}
+_STEADY_MISSED = {(200.0, 10.0)}
+
+
+def _reach_ratio(z0: float, gp: float, c3: float, c4: float) -> float:
+    from guidance.design.longitudinal import designed_length_m
+    return (vertical_reach_length_m(z0, math.radians(gp), c3, c4, *_GAINS_7_5_1, _V_TABLE_M_S)
+            / designed_length_m(z0, c3, c4))
+
+
+_LEN_SRC = "section 7.3.1, Table 7.1 and (7.12): the design's own length"
+_LEN_REASON = ("issue 10's bound: the flown length within 15 % of the (7.12) length. (7.12) "
+               "starts on the surface; the flights start parallel to the path (gamma_e = 0), so "
+               "the reaching phase adds to it")
+_STEADY_SRC = ("issue 10's bound (section 7.3.1 ends (7.12) at |z| = 1 m and gives no steady "
+               "figure; the 3-D runs of section 7.5.2 hold < 1 m)")
+_STEADY_REASON = ("a bound: the 1 m end point of (7.12) plus about 1 m for the barometric "
+                  "altimeter the vertical error is read on")
+_CYCLE = ("the law's load factor through the n_z loop at command gain 1 (the setting that flies "
+          "the lengths) cycles between the loop's 0 and 2 g clamps near the path, period "
+          "about 4 s and +/-1.5 m (the outer loop of (5.5)'s near-path PD has no phase margin "
+          "at the gains of section 7.5.1, docs/inner_loops.md); read on the barometric "
+          "altimeter (up to ~2 m of its own error) the cycle peaks at 2.0-2.5 m on this row "
+          "(seeds 1-5: 2.45, 2.26, 2.18, 1.96, 2.32 m)")
+
+
+def _table_7_1_targets() -> tuple[Target, ...]:
+    from guidance.design.longitudinal import TABLE_7_1
+    out = []
+    for z0, gp, (c3, c4), _length, _ in TABLE_7_1:
+        sc = table_7_1_scenario(z0, gp)
+        if (z0, gp) in _LENGTH_MISSED:
+            ref = _reach_ratio(z0, gp, c3, c4)
+            out.append(Target(
+                sc, "design_length_ratio", 1.0, _LEN_SRC, 0.04,
+                "the 6-DoF against the point mass (harness.thesis.oracles."
+                "vertical_reach_length_m): the point mass flies 35 m/s throughout, the 6-DoF "
+                "slows to 27-31 m/s in the pull-ups and speeds up in the dives (measured), which "
+                "moves the turn radius V^2 / (g dn) of the reaching phase; over the twelve rows "
+                "the 6-DoF is within -0.035..+0.01 of the point mass",
+                reproduced=False, reference_value=ref, thesis_tolerance=DESIGN_LENGTH_TOL,
+                difference=(f"the 15 % bound cannot be met from a start parallel to the path: "
+                            f"the row's pair asks for gamma_e = c3 atan(c4 z0) = "
+                            f"{math.degrees(c3 * math.atan(c4 * z0)):.0f} deg at once, and "
+                            f"turning onto the surface at no more than 2 g costs length that "
+                            f"(7.12), integrated on the surface, does not count. Law (5.5) on "
+                            f"the design model (3.25) with an ideal lift response (the "
+                            f"independent value) flies {ref:.3f} x the (7.12) length; the "
+                            f"other rows' pairs ask for less at the start"), unit=""))
+        else:
+            out.append(Target(sc, "design_length_ratio", 1.0, _LEN_SRC, DESIGN_LENGTH_TOL,
+                              _LEN_REASON, comparison="le", unit=""))
+        if (z0, gp) in _STEADY_MISSED:
+            out.append(Target(sc, "steady_ze_after_reach_max_m", STEADY_ZE_BOUND_M, _STEADY_SRC,
+                              0.0, _STEADY_REASON, comparison="le", reproduced=False,
+                              difference=_CYCLE, unit="m"))
+        else:
+            out.append(Target(sc, "steady_ze_after_reach_max_m", STEADY_ZE_BOUND_M, _STEADY_SRC,
+                              0.0, _STEADY_REASON, comparison="le", unit="m"))
+    return tuple(out)
+
+
+PROGRAMME_TARGETS = PROGRAMME_TARGETS + _table_7_1_targets()
 
 
 @dataclass(frozen=True)
