@@ -154,7 +154,8 @@ def register_law(spec: LawSpec | Callable, *, replace: bool = False) -> LawSpec:
 
 def law(params_type: type, *, axes, equation: str = "",
         surface: Callable[[Any], SlidingSurface | None] | None = None,
-        name: str | None = None) -> Callable:
+        name: str | None = None,
+        vertical_surface: Callable[[Any], VerticalSurface | None] | None = None) -> Callable:
     """Decorator: declare a function as a guidance law (its spec is ``fn.law_spec``).
 
     >>> @law(MyParams, axes={"lateral"}, equation="my (1)", surface=None)   # doctest: +SKIP
@@ -165,7 +166,7 @@ def law(params_type: type, *, axes, equation: str = "",
     """
     def deco(fn):
         fn.law_spec = LawSpec(name or fn.__name__, params_type, fn, frozenset(axes), equation,
-                              surface)
+                              surface, vertical_surface=vertical_surface)
         return fn
     return deco
 

@@ -1,4 +1,6 @@
-"""The lateral sliding surface a law declares: s1 = 0 as a curve χe(ye) in the phase plane.
+"""The sliding surfaces a law declares: the lateral s1 = 0 as a curve χe(ye) in the phase
+plane (:class:`SlidingSurface`), and the vertical s2 = 0 of (5.5) as γe(ze)
+(:class:`VerticalSurface`).
 
 A law that has a sliding surface says so on its :class:`guidance.laws.LawSpec`
 (``surface=fn(params) -> SlidingSurface | None``); the harness uses the declared surface to

@@ -63,7 +63,10 @@ class LiftToPitchParams(Checked):
     within [theta_min_rad, theta_max_rad], and the airframe's lift curve
     L = (CL0 + CLα α) q̄ S with its mass m: airframe constants without a default, filled by
     the harness from the loaded aircraft model (the YAK-54: m 11 kg (Table 6.1), S 1.0126 m²,
-    CLα 4.5465 /rad, CL0 0.147 (Appendix A, Table 1)).
+    CLα 4.5465 /rad, CL0 0.147 (Appendix A, Table 1)). The θ_ref defaults (−25°, +30°) are
+    the law's own; a scenario with ``autopilot.loops.theta_ref_limits = "envelope"`` sets both
+    to the autopilot's envelope limits (γmin + α(n_min), γmax + α(n_max), section 7.3.1,
+    :func:`guidance.design.longitudinal.theta_ref_limits`), so the two agree.
     """
 
     n_min: float = param(0.0, -3.0, 1.0)
