@@ -499,7 +499,7 @@ def _table_7_1_targets() -> tuple[Target, ...]:
                 "vertical_reach_length_m): the point mass flies 35 m/s throughout, the 6-DoF "
                 "slows to 27-31 m/s in the pull-ups and speeds up in the dives (measured), which "
                 "moves the turn radius V^2 / (g dn) of the reaching phase; over the twelve rows "
-                "the 6-DoF is within -0.035..+0.01 of the point mass",
+                "the 6-DoF is within -0.036..+0.028 of the point mass (seeds 1-5)",
                 reproduced=False, reference_value=ref, thesis_tolerance=DESIGN_LENGTH_TOL,
                 difference=(f"the 15 % bound cannot be met from a start parallel to the path: "
                             f"the row's pair asks for gamma_e = c3 atan(c4 z0) = "
