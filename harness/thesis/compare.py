@@ -48,6 +48,8 @@ def _fmt(v: Any, unit: str = "") -> str:
         return "n/a"
     if isinstance(v, float):
         s = f"{v:.3g}" if abs(v) < 0.1 and v != 0 else f"{v:.1f}" if abs(v) < 1000 else f"{v:.0f}"
+        if not unit and 0.1 <= abs(v) < 10:
+            s = f"{v:.3g}"      # a ratio: 1.17 against 1.15 must not both read 1.2
     else:
         s = str(v)
     return f"{s} {unit}".strip()
