@@ -28,6 +28,69 @@ def _dutch_roll(model: LinearModel, yaw_gain: float) -> tuple[float, float]:
     return abs(e), -e.real / abs(e)
 
 
+def _fitted_doublet(run) -> tuple[float, float]:
+    """ωn, ζ of one damped sinusoid fitted to a flown doublet's β, over the window that
+    :func:`harness.fcc.loop_analysis.linear_doublet_damping` fits on the linear model."""
+    from harness.fcc.loop_analysis import (DOUBLET_FIT_FROM_S, DOUBLET_FIT_SAMPLES,
+                                           damping_from_free_response)
+    keep = run.t_s >= DOUBLET_FIT_FROM_S
+    return damping_from_free_response(run.t_s[keep][:DOUBLET_FIT_SAMPLES],
+                                      run.beta_rad[keep][:DOUBLET_FIT_SAMPLES])
+
+
+def yaw_channel_tables(params) -> list[str]:
+    """The two yaw-channel tables of docs/inner_loops.md (item 5), as Markdown lines:
+    linearised Dutch roll and rudder-loop margins, flown doublets and the steady 30° bank on
+    JSBSim at 30, 35 and 40 m/s (what ``tests/harness/test_yaw_channel.py`` asserts)."""
+    from dataclasses import replace
+
+    from guidance.units import G0_M_S2
+    from harness.fcc.autopilot import YawLoopParams
+    from harness.fcc.loop_analysis import (DOUBLET, dutch_roll, linear_doublet_damping,
+                                           loop_margins, turn_feedforward, yaw_loop)
+    from harness.fcc.loop_flights import fly_lateral
+
+    nyq = 0.999 * math.pi / 0.02
+    y = params.yaw
+    damper = replace(params, yaw=YawLoopParams(
+        mode="damper", yaw_damper_gain_rad_per_rad_s=y.yaw_damper_gain_rad_per_rad_s))
+    off = replace(params, yaw=YawLoopParams(mode="off"))
+    first = ["| TAS m/s | K_ff rad/(rad/s) | k_r | ζ DR open (lin.) | ωn / ζ DR closed (lin.) "
+             "| ζ flown doublet 5° / 2° | rudder loop GM dB (rad/s) / PM deg (rad/s) "
+             "| damper path GM dB | 30° bank max \\|a_y\\| g | tan φ/(Vg χ̇/g) − 1 |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    second = ["| TAS m/s | linearised, fitted ωn / ζ | flown 10° ωn / ζ | flown − lin. "
+              "| flown 5° ζ (− lin.) | modal ζ (`dutch_roll`) |", "|---|---|---|---|---|---|"]
+    for tas in (30.0, 35.0, 40.0):
+        model = linearise(tas)
+        k_r, _, _ = y.gains(tas)
+        _, z_open = dutch_roll(model, off)
+        wn, zeta = dutch_roll(model, params)
+        mg = loop_margins(yaw_loop(model, params, 0.02), omega_max=nyq)
+        md = loop_margins(yaw_loop(model, damper, 0.02), omega_max=nyq)
+        _, z5 = _fitted_doublet(fly_lateral(params, 5.0, doublet=(1.0, 0.15, 5.0 * DEG2RAD),
+                                            tas_m_s=tas))
+        _, z2 = _fitted_doublet(fly_lateral(params, 5.0, doublet=(1.0, 0.15, 2.0 * DEG2RAD),
+                                            tas_m_s=tas))
+        wn10, z10 = _fitted_doublet(fly_lateral(params, 5.0, doublet=DOUBLET, tas_m_s=tas))
+        wn_lin, z_lin = linear_doublet_damping(model, params)
+        bank = fly_lateral(params, 45.0, phi_ref_rad=30.0 * DEG2RAD, tas_m_s=tas)
+        k = bank.t_s > 30.0
+        chidot = np.gradient(bank.chi_rad, bank.t_s)
+        ay_g = np.abs(bank.ay_m_s2[k]).max() / G0_M_S2
+        rel = (np.tan(bank.phi_rad[k]).mean()
+               / (bank.vg_m_s[k] * chidot[k] / G0_M_S2).mean() - 1.0)
+        first.append(f"| {tas:.0f} | {turn_feedforward(model):.3f} | {k_r:.2f} | {z_open:.3f} "
+                     f"| {wn:.2f} / {zeta:.3f} | {z5:.3f} / {z2:.3f} "
+                     f"| {mg.gain_margin_db:.1f} ({mg.phase_crossover_rad_s:.2f}) / "
+                     f"{mg.phase_margin_deg:.1f} ({mg.gain_crossover_rad_s:.3f}) "
+                     f"| {md.gain_margin_db:.1f} ({md.phase_crossover_rad_s:.2f}) "
+                     f"| {ay_g:.4f} | {rel:+.4f} |")
+        second.append(f"| {tas:.0f} | {wn_lin:.2f} / {z_lin:.3f} | {wn10:.2f} / {z10:.3f} "
+                      f"| {z10 - z_lin:+.3f} | {z5:.3f} ({z5 - z_lin:+.3f}) | {zeta:.3f} |")
+    return first + [""] + second
+
+
 def main(argv=None) -> int:
     """Print the margins/step table of docs/inner_loops.md and write its figures."""
     import argparse
@@ -82,6 +145,9 @@ def main(argv=None) -> int:
     for k in (0.0, 0.05, 0.1, 0.2):
         wn, zeta = _dutch_roll(m35, k)
         print(f"  k = {k:.2f} rad/(rad/s): ωn = {wn:.2f} rad/s, ζ = {zeta:.3f}")
+    print()
+    print("Yaw channel (default YawLoopParams), linearised and flown on JSBSim:")
+    print("\n".join(yaw_channel_tables(new)))
 
     # Figures: nonlinear steps, old vs new roll; pitch, altitude, airspeed.
     fig, axes = plt.subplots(2, 2, figsize=(10, 7))
