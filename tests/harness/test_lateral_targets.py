@@ -8,8 +8,12 @@ that closing it fails here too and the table in the docs is updated with it.
 """
 from __future__ import annotations
 
+import math
+
+import numpy as np
 import pytest
 
+from guidance.laws.lateral import SmcLateralParams
 from harness.api import run_scenario
 
 pytestmark = pytest.mark.sweep
@@ -18,6 +22,13 @@ pytestmark = pytest.mark.sweep
 #: GPS noise (seed to seed 0.1-0.4 s); steady bands move ~0.3 m with the noise.
 PIN_SETTLE_S = 0.3
 PIN_BAND_M = 0.5
+#: Settle times with the GPS's noise off against (6.34)'s on-surface time: the KPI is read
+#: on the navigation's 4 Hz fixes (0.05-0.15 s steps at the band's closing rate of 4 m/s).
+SURFACE_TIME_TOL_S = 0.2
+#: How much earlier the skidding turn (rudder at trim) settles than the surface's time
+#: (measured 0.66-0.70 s on seeds 1-3 without GPS noise).
+SKID_LEAD_MIN_S = 0.5
+NOISE_FREE_GPS = {"sensors.gps.horizontal_noise_std_m": 0.0}
 
 # (scenario, metric, seed, issue target (upper bound), pinned value if missed, or None)
 LATERAL = [
@@ -72,3 +83,29 @@ def test_park_l1_reading_on_the_800_m_circle(tmp_path):
     value = _metric(tmp_path, "circle_800m_park", 1, "steady_ye_max_m",
                     {"guidance.params.l1_m": 500.0})
     assert value == pytest.approx(3.0, abs=PIN_BAND_M)
+
+
+def on_surface_settle_time_s(ye0_m: float, band_m: float, vg_m_s: float,
+                             p: SmcLateralParams) -> float:
+    """Time for (6.34) to bring ye from ``ye0_m`` to ``band_m`` on its own sliding surface
+    s1 = 0: χe = −c1 atan(c2 ye), ẏe = Vg sin χe, so T = ∫ dy / (Vg sin(c1 atan(c2 y))), s."""
+    y = np.linspace(band_m, ye0_m, 20001)
+    return float(np.trapezoid(1.0 / (vg_m_s * np.sin(p.c1 * np.arctan(p.c2 * y))), y))
+
+
+def test_coordinated_straight_500m_settles_at_the_laws_own_surface_time(tmp_path):
+    """Why the straight run settles later with the yaw channel (docs/inner_loops.md, "Why the
+    straight runs settle later"): with the GPS's noise off, the coordinated aircraft follows
+    (6.34)'s sliding surface and settles at the surface's own time from 500 m (19.65 s at
+    35 m/s; flown 19.65 s); with the rudder at trim the turn skids (a_y ≈ −0.02 g: 4 % less
+    course rate per degree of bank), χe stays steeper than the surface and the run settles
+    0.7 s earlier (18.95 s), which is where the pre-yaw-channel 18.85 s comes from."""
+    t_surface = on_surface_settle_time_s(500.0, 10.0, 35.0, SmcLateralParams())
+    assert t_surface == pytest.approx(19.65, abs=0.01)
+    coordinated = _metric(tmp_path / "coordinated", "straight_500m", 1, "settle_time_10m_s",
+                          NOISE_FREE_GPS)
+    off = _metric(tmp_path / "off", "straight_500m", 1, "settle_time_10m_s",
+                  {**NOISE_FREE_GPS, "autopilot.loops.yaw.mode": "off"})
+    assert math.isfinite(coordinated) and math.isfinite(off)
+    assert coordinated == pytest.approx(t_surface, abs=SURFACE_TIME_TOL_S)
+    assert off <= t_surface - SKID_LEAD_MIN_S
