@@ -201,29 +201,38 @@ def plot_run(run_dir: str | Path) -> list[Path]:
     return [p for p in out if p is not None]
 
 
-def _serve() -> int:
-    """``python -m harness.plots --serve``: the child of :mod:`harness.figure_process`.
+def _serve(inp=None, out=None) -> int:
+    """The drawing child of :mod:`harness.figure_process` (``python -m harness.plots --serve``
+    reads ``inp``/``out`` = standard input/output).
 
-    Imports what drawing needs and draws a small figure (fonts, the PNG writer) while the
-    parent flies, then reads one run directory from standard input, draws its figures and
-    prints their paths, a line each. An empty input (the parent gave up) draws nothing.
+    Imports what drawing needs and draws a figure like the run's (fonts, glyphs, the PNG
+    writer) while the parent flies, then reads one run directory from ``inp``, draws its
+    figures and writes their paths to ``out``, a line each. An empty input (the parent gave
+    up) draws nothing.
     """
     import io
     import signal
 
+    inp = sys.stdin if inp is None else inp
+    out = sys.stdout if out is None else out
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C is the flight's; it sends the run
     import pyarrow.parquet  # noqa: F401  (what load_columns reads with, imported now)
-    fig, ax = plt.subplots(figsize=(1, 1))
-    ax.plot([0.0, 1.0], [0.0, 1.0], label="x")
-    ax.set_title("x")
-    ax.legend()
-    fig.savefig(io.BytesIO(), dpi=20)
-    plt.close(fig)
-    line = sys.stdin.readline().strip()
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    x = np.linspace(0.0, 1.0, 50)
+    a1.plot(x, x, "b-", label="φ_ref, χ_e, δa, γ_e, θ_ref")
+    a1.grid(True, alpha=0.3)
+    a1.legend(loc="best")
+    a1.set_title("s1 = 0: χ_e = −0.7 atan(0.002 y_e)")
+    a2.plot(x, -x, "r-")
+    a2.set_xlabel("t, s")
+    a2.set_ylabel("χ_e, deg")
+    _save(fig, io.BytesIO())
+    line = inp.readline().strip()
     if not line:
         return 0
     for p in plot_run(line):
-        print(p)
+        print(p, file=out)
+    out.flush()
     return 0
 
 

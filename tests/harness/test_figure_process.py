@@ -1,9 +1,12 @@
 """The run's figures drawn by a child process (run-scenario) are the in-process figures."""
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
+
+import pytest
 
 from harness import figure_process
 from harness.api import run_scenario
@@ -16,7 +19,21 @@ def _figure_bytes(paths):
     return {p.name: p.read_bytes() for p in paths}
 
 
-def test_the_child_draws_the_same_files_as_the_process(tmp_path):
+@pytest.fixture(params=["fork", "spawn"])
+def how(request, monkeypatch):
+    """Both ways of starting the child: a fork of this process, or a fresh interpreter."""
+    if request.param == "fork" and not figure_process._can_fork():
+        pytest.skip("no fork here")
+    if request.param == "spawn":
+        monkeypatch.setattr(figure_process, "_can_fork", lambda: False)
+    return request.param
+
+
+def _child_pid(drawer) -> int:
+    return drawer._pid if drawer._pid is not None else drawer._proc.pid
+
+
+def test_the_child_draws_the_same_files_as_the_process(tmp_path, how):
     fly(tmp_path / "a", duration_s=6.0)
     shutil.copytree(tmp_path / "a", tmp_path / "b")
     here = plot_run(tmp_path / "a")
@@ -29,18 +46,19 @@ def test_the_child_draws_the_same_files_as_the_process(tmp_path):
     assert len(here) >= 3                                   # track, errors, roll (+ portrait)
 
 
-def test_a_cancelled_child_exits_and_draws_nothing(tmp_path):
+def test_a_cancelled_child_exits_and_draws_nothing(tmp_path, how):
     fly(tmp_path, duration_s=4.0)
     drawer = figure_process.start()
-    proc = drawer._proc
+    pid = _child_pid(drawer)
     drawer.cancel()
-    assert proc.returncode == 0
+    with pytest.raises(ProcessLookupError):                 # gone, and reaped
+        os.kill(pid, 0)
     assert not list(tmp_path.glob("*.png"))
     drawer.cancel()                                         # twice is harmless
     assert drawer.plot(tmp_path) is None                    # nothing left to ask
 
 
-def test_a_failing_child_gives_none_and_the_caller_draws(tmp_path, monkeypatch):
+def test_a_failing_child_gives_none_and_the_caller_draws(tmp_path, monkeypatch, how):
     drawer = figure_process.start()
     assert drawer.plot(tmp_path / "not_a_run") is None      # the child exited non-zero
     # run_scenario then draws in its own process: the run still has its figures
