@@ -1,12 +1,14 @@
 """Sweep throughput: runs per minute for 1 and 2 local workers and a 2-worker local Dask cluster.
 
     python benchmarks/bench_sweeps.py [--runs 16] [--duration 120] [--scenario straight_108m]
+                                      [--repeat 3]
 
 Each engine flies the same sweep (``--runs`` runs of ``--scenario``, ``--duration`` simulated
 seconds each, initial cross-track errors spread so no two runs are alike) through
 :func:`harness.batch.run_sweep`; the figure is the sweep's wall time, starting the workers
-(and, for Dask, the ``LocalCluster``) included, as a user sees it. The speed-ups are against
-one local worker. CPU s/run is the CPU time of this process and all its descendants (workers,
+(and, for Dask, the ``LocalCluster``) included, as a user sees it, the best of ``--repeat``
+passes that alternate between the engines (no sampler thread runs in them). The speed-ups are
+against one local worker. CPU and RSS come from one more pass per engine with the sampler. CPU s/run is the CPU time of this process and all its descendants (workers,
 run processes; sampled, so a process's last 0.2 s may be missed) per run: unlike wall time, it
 does not grow when other processes share the cores. Peak RSS is sampled every 0.2 s over this process's descendants: the local
 executor's workers, the Dask workers and their run processes (a Dask worker slot costs both).
@@ -101,30 +103,43 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=16)
     ap.add_argument("--duration", type=float, default=120.0, help="simulated s per run")
     ap.add_argument("--scenario", default="straight_108m")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="timed passes per engine, alternating (the best is reported)")
     args = ap.parse_args()
     sw = bench_sweep(args.runs, args.scenario, args.duration)
     engines = [("local, 1 worker", {"workers": 1}),
                ("local, 2 workers", {"workers": 2}),
                ("Dask LocalCluster, 2 workers", {"workers": 2, "cluster": "local"})]
     print(f"{args.runs} runs of {args.scenario}, {args.duration:g} s simulated each; "
-          f"{os.cpu_count()} CPUs")
+          f"{os.cpu_count()} CPUs; wall: best of {args.repeat} alternating passes without the "
+          "RSS sampler; CPU and RSS: one more pass with it")
     rows, tables = [], []
+    walls: dict[str, list[float]] = {name: [] for name, _ in engines}
+    loads: dict[str, list[float]] = {name: [] for name, _ in engines}
     with tempfile.TemporaryDirectory() as d:
+        for r in range(args.repeat):      # alternately, so a busy spell hits every engine
+            for k, (name, kw) in enumerate(engines):
+                loads[name].append(os.getloadavg()[0])
+                t0 = time.perf_counter()
+                res = run_sweep(sw, out_dir=Path(d) / f"t{r}-{k}", progress=False, **kw)
+                walls[name].append(time.perf_counter() - t0)
+                loads[name].append(os.getloadavg()[0])
+                if r == 0:
+                    tables.append(res.table)
         for k, (name, kw) in enumerate(engines):
-            load0 = os.getloadavg()[0]
             with RssSampler() as rss:
-                t0, c0 = time.perf_counter(), time.process_time()
+                c0 = time.process_time()
                 res = run_sweep(sw, out_dir=Path(d) / f"e{k}", progress=False, **kw)
-                wall = time.perf_counter() - t0
                 cpu = time.process_time() - c0    # this process: client (and LocalCluster)
             cpu += sum(rss.cpu_s.values())
             n_ok = int((res.table["status"] == "completed").sum())
-            rows.append((name, wall, 60.0 * args.runs / wall, rss.by_kind(), load0,
-                         os.getloadavg()[0], n_ok, cpu / args.runs))
+            wall = min(walls[name])
+            rows.append((name, wall, 60.0 * args.runs / wall, rss.by_kind(), min(loads[name]),
+                         max(loads[name]), n_ok, cpu / args.runs))
             tables.append(res.table)
     base = rows[0][2]
     print(f"{'engine':30s} {'wall s':>7s} {'runs/min':>9s} {'speed-up':>9s} {'CPU s/run':>9s}  "
-          f"peak RSS per process, MB            load avg (1 min) before/after")
+          f"peak RSS per process, MB            load avg (1 min) min/max")
     for name, wall, rpm, kinds, l0, l1, n_ok, cpu_run in rows:
         mem = "; ".join(f"{kind} {', '.join(f'{v:.0f}' for v in sorted(vals))}"
                         for kind, vals in sorted(kinds.items()))
@@ -136,7 +151,8 @@ def main() -> None:
     same = [c for c in tables[0].columns if "wall" not in c]
     ident = all(t.columns.tolist() == tables[0].columns.tolist()
                 and t[same].equals(tables[0][same]) for t in tables[1:])
-    print(f"metrics tables of the three engines identical but for wall time: {ident}")
+    print(f"metrics tables of the three engines (and of every pass) identical but for wall "
+          f"time: {ident}")
     print("(the machine's load average is printed beside each figure: on a shared machine "
           "other processes take cores from the workers, so speed-ups are lower than idle)")
 
