@@ -5,7 +5,7 @@ Sections: the run statuses and every gate's verdict (probabilistic gates with es
 and n); for each reported KPI (those the gates name, then the sweep's ``report_kpis``) a
 histogram and an empirical CDF with the gate lines, the worst runs with links to their folders
 and figures (drawn here for those runs, :func:`harness.plots.plot_run`), the KPI against each
-dispersed parameter, the rank sensitivities (Spearman and PRCC, :mod:`.stats`) as a table and
+dispersed parameter, the sensitivities (Spearman, PRCC and the correlation ratio η², :mod:`.stats`) as a table and
 a bar chart, and, when a ``montecarlo`` block flies several variants on the same draws, the
 paired comparison: per-draw differences, the exact sign test and the Wilcoxon signed-rank
 test.
@@ -141,28 +141,38 @@ def _fig_scatter(kpi, params, table, path) -> None:
     plt.close(fig)
 
 
-def _sensitivities(kpi, params, rows) -> tuple[list[float], list[float]]:
+def _sensitivities(kpi, params, rows) -> tuple[list[float], list[float], list[tuple]]:
+    """Spearman, PRCC and the correlation ratio (η², its no-effect level) of ``kpi`` with
+    each parameter, over the completed runs of ``rows``."""
     ok = rows["status"] == "completed"
     y = rows.loc[ok, kpi].to_numpy(float)
     X = rows.loc[ok, params].to_numpy(float) if params else np.empty((len(y), 0))
     rho = [stats.spearman(X[:, j], y) for j in range(len(params))]
     pr = list(stats.prcc(X, y)) if params else []
-    return rho, pr
+    eta = [stats.correlation_ratio(X[:, j], y) for j in range(len(params))]
+    return rho, pr, eta
 
 
 def _fig_bars(kpi, params, sens, path) -> None:
     import matplotlib.pyplot as plt
-    fig, a = plt.subplots(figsize=(8, 0.35 * len(params) + 1.2))
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 0.35 * len(params) + 1.2), sharey=True)
     y = np.arange(len(params))
     h = 0.8 / max(1, len(sens))
-    for i, (label, (rho, pr)) in enumerate(sens.items()):
+    for i, (label, (rho, pr, eta)) in enumerate(sens.items()):
         a.barh(y + i * h, np.nan_to_num(pr), height=h, label=f"PRCC {label}")
+        b.barh(y + i * h, np.nan_to_num([e for e, _ in eta]), height=h, label=f"η² {label}")
+    null = max((z for _, (_, _, eta) in sens.items() for _, z in eta if z == z), default=None)
+    if null is not None:
+        b.axvline(null, color="k", lw=0.8, ls="--", label="no-effect level")
     a.set_yticks(y + h * (len(sens) - 1) / 2, params, fontsize=7)
     a.axvline(0, color="k", lw=0.6)
     a.set_xlim(-1, 1)
     a.set_xlabel(f"partial rank correlation with {kpi}")
-    a.grid(alpha=0.3, axis="x")
-    a.legend(fontsize=7)
+    b.set_xlim(0, 1)
+    b.set_xlabel(f"correlation ratio η² of {kpi} (any shape)")
+    for ax in (a, b):
+        ax.grid(alpha=0.3, axis="x")
+        ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
@@ -318,17 +328,26 @@ def write_report(out_dir: str | Path, sw, table, verdicts: Sequence[GateVerdict]
             h.append(f"<h3>{_e(kpi)} against each dispersed parameter</h3>"
                      f"<img src='{f}' alt='scatter'>")
             sens = {label: _sensitivities(kpi, params, rows) for label, rows in _groups(table)}
-            h.append("<h3>Rank sensitivities</h3><table><tr><th>parameter</th>"
+            nulls = sorted({f"{z:.3f}" for _, _, eta in sens.values() for _, z in eta
+                            if z == z})
+            h.append("<h3>Sensitivities</h3><p>Spearman and PRCC see an effect only where it "
+                     "grows or falls with the parameter; the correlation ratio η² (the share "
+                     "of the KPI's variance that the parameter alone explains, from "
+                     f"{stats.CORRELATION_RATIO_BINS} equal-count bins) sees any shape, e.g. "
+                     "a KPI that grows with |x − x<sub>0</sub>| either side of x<sub>0</sub>. "
+                     "By chance alone η² is about the no-effect level "
+                     f"({_e(', '.join(nulls)) or 'n/a'}).</p>"
+                     "<table><tr><th>parameter</th>"
                      + "".join(f"<th>Spearman {_e(lb)}</th><th>PRCC {_e(lb)}</th>"
-                               for lb in sens) + "</tr>")
+                               f"<th>η² {_e(lb)}</th>" for lb in sens) + "</tr>")
             for j, p in enumerate(params):
                 h.append(f"<tr><td>{_e(p)}</td>" + "".join(
-                    f"<td>{_fmt(rho[j])}</td><td>{_fmt(pr[j])}</td>"
-                    for rho, pr in sens.values()) + "</tr>")
+                    f"<td>{_fmt(rho[j])}</td><td>{_fmt(pr[j])}</td><td>{_fmt(eta[j][0])}</td>"
+                    for rho, pr, eta in sens.values()) + "</tr>")
             h.append("</table>")
             f = f"{REPORT_DIR}/kpi{i}_prcc.png"
             _fig_bars(kpi, params, sens, out / f)
-            h.append(f"<img src='{f}' alt='PRCC bars'>")
+            h.append(f"<img src='{f}' alt='PRCC and correlation-ratio bars'>")
     # ---- paired comparison
     paired = _paired(table, kpis)
     if paired:

@@ -173,3 +173,34 @@ def prcc(X: np.ndarray, y: Sequence[float]) -> np.ndarray:
         if ex.std() > 0 and ey.std() > 0:
             out[j] = float(np.corrcoef(ex, ey)[0, 1])
     return out
+
+
+#: Quantile bins of a parameter for :func:`correlation_ratio`.
+CORRELATION_RATIO_BINS = 10
+
+
+def correlation_ratio(x: Sequence[float], y: Sequence[float],
+                      bins: int = CORRELATION_RATIO_BINS) -> tuple[float, float]:
+    """First-order sensitivity of y to x from the sample itself: the correlation ratio
+    η² = Var(E[y | x]) / Var(y), E[y | x] estimated as the mean of y in ``bins`` equal-count
+    bins of x (the given-data estimator of the first-order variance-based index). Unlike
+    Spearman and PRCC it does not need the effect to be monotone: y = |x − x0| has a rank
+    correlation near 0 and an η² near 1.
+
+    Returns (η², the no-effect level): for y independent of x, η² is about (b − 1)/(n − 1)
+    with b the bins that hold points and n the finite pairs, which is what a sample of this
+    size gives by chance. NaN for both when x is constant, y has no variance, or n < 2 bins.
+    """
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    m = np.isfinite(x) & np.isfinite(y)
+    x, y = x[m], y[m]
+    n = len(x)
+    if n < 2 * bins or np.ptp(x) == 0 or np.var(y) == 0:
+        return math.nan, math.nan
+    edges = np.unique(np.quantile(x, np.linspace(0.0, 1.0, bins + 1)))
+    k = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, len(edges) - 2)
+    used = np.unique(k)
+    counts = np.array([(k == b).sum() for b in used], float)
+    means = np.array([y[k == b].mean() for b in used])
+    eta2 = float((counts * (means - y.mean()) ** 2).sum() / ((y - y.mean()) ** 2).sum())
+    return eta2, (len(used) - 1) / (n - 1)

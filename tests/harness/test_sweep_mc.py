@@ -114,6 +114,26 @@ def test_paired_tests_and_rank_sensitivities():
     assert stats.wilcoxon_test(rng.normal(1.0, 0.3, 40)) < 1e-6
 
 
+def test_correlation_ratio_sees_what_rank_correlations_miss():
+    rng = np.random.default_rng(3)
+    x = rng.uniform(0.9, 1.1, 250)            # e.g. a ground-speed scale about 1
+    v_shape = np.abs(x - 1.0) + 0.002 * rng.standard_normal(250)
+    eta, null = stats.correlation_ratio(x, v_shape)
+    assert abs(stats.spearman(x, v_shape)) < 0.2 and abs(stats.prcc(x[:, None], v_shape)[0]) < 0.2
+    assert eta > 0.8 and null == pytest.approx(9 / 249)      # 10 bins, 250 points
+    # no effect: about the no-effect level (its mean is (b - 1)/(n - 1); 5x is far out)
+    etas = [stats.correlation_ratio(rng.random(250), rng.random(250))[0] for _ in range(50)]
+    assert np.mean(etas) == pytest.approx(null, rel=0.35) and max(etas) < 5 * null
+    # independent value: with a two-valued x the bins are its two groups, and the ratio is
+    # the squared (point-biserial) Pearson correlation of y with x
+    g = np.repeat([0.0, 1.0], 125)
+    y = g + rng.standard_normal(250)
+    eta2, _ = stats.correlation_ratio(g, y, bins=2)
+    assert eta2 == pytest.approx(np.corrcoef(g, y)[0, 1] ** 2, rel=1e-12)
+    assert stats.correlation_ratio(np.ones(50), y[:50]) == (pytest.approx(np.nan, nan_ok=True),
+                                                         pytest.approx(np.nan, nan_ok=True))
+
+
 # ------------------------------------------------------------------------------ dispersions
 def test_distributions_samplers_and_seeds():
     ds = [Dispersion("a", "uniform", (("low", -2.0), ("high", 3.0))),
@@ -311,7 +331,7 @@ def test_small_mc_lateral_sweep_report_and_bounds(tmp_path, capsys):
     settle = next(v for v in res.verdicts if v.gate == "settle_25s")
     assert settle.n == 10 and not settle.passed and settle.bound < 0.95
     html = (tmp_path / "mc" / "report.html").read_text()
-    for part in ("Gates", "Worst runs", "Rank sensitivities", "Paired comparison",
+    for part in ("Gates", "Worst runs", "Sensitivities", "η²", "Paired comparison",
                  "settle_time_10m_s", "wind.speed_m_s", "faults.aero_factors.Cm"):
         assert part in html, part
     pngs = sorted(p.name for p in (tmp_path / "mc" / "report").glob("*.png"))
