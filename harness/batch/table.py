@@ -21,6 +21,10 @@ MC_COLUMNS = ("draw", "variant")
 #: Columns that differ between two flights of the same sweep (not part of its result).
 WALL_COLUMNS = ("wall_time_s",)
 
+#: Largest integer every float64 holds exactly (2**53); an override column with larger
+#: integers is stored as integers.
+FLOAT_EXACT_INT = 2 ** 53
+
 METRICS_FILE = "metrics.parquet"
 PLAN_FILE = "sweep.json"
 GATES_FILE = "gates.json"
@@ -53,15 +57,22 @@ def metrics_table(runs: Sequence[RunSpec], results: Sequence[dict], root: Path):
         rows.append(row)
     df = pd.DataFrame(rows)
     for k in ov_keys:     # one Parquet type per override column
-        vals = [v for v in df[k] if v is not None]
-        if vals and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
-            df[k] = pd.array([math.nan if v is None else float(v) for v in df[k]],
+        raw = [row[k] for row in rows]            # as given (the frame made ints with None floats)
+        vals = [v for v in raw if v is not None]
+        if vals and all(isinstance(v, int) and not isinstance(v, bool) for v in vals) \
+                and any(abs(v) > FLOAT_EXACT_INT for v in vals):
+            # integers a float cannot hold exactly (a Monte Carlo draw's 63-bit sim.seed):
+            # kept as integers, so that a run can be flown again from its row
+            df[k] = pd.array(raw, dtype="Int64")
+        elif vals and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                          for v in vals):
+            df[k] = pd.array([math.nan if v is None else float(v) for v in raw],
                              dtype="float64")
         elif vals and all(isinstance(v, bool) for v in vals):
-            df[k] = pd.array(list(df[k]), dtype="boolean")
+            df[k] = pd.array(raw, dtype="boolean")
         else:
             df[k] = [None if v is None else (v if isinstance(v, str) else json.dumps(v))
-                     for v in df[k]]
+                     for v in raw]
     metric_cols = [c for c in df.columns
                    if c not in BASE_COLUMNS and c not in ov_keys and c not in MC_COLUMNS]
     for c in metric_cols:

@@ -262,6 +262,22 @@ def test_metrics_table_one_row_per_run_with_override_columns(tmp_path):
     assert back["initial.ye_m"].dtype == "float64"
 
 
+def test_a_monte_carlo_seed_survives_the_table(tmp_path):
+    # 63-bit seeds (harness.batch.dispersions) are not float64-exact: 6586938710592341641
+    # would come back as ...2016 and re-flying the row would fly another run
+    s = _sweep(scenarios=["straight_108m"], grids=[
+        {"name": "g", "scenarios": ["straight_108m"],
+         "params": {"sim.seed": [6586938710592341641, 3], "initial.ye_m": [100, 200]}}])
+    runs = s.runs()
+    df, _ = sw.metrics_table(runs, [job_ok("", {"x": 1.0}, "")] * len(runs), tmp_path)
+    df.to_parquet(tmp_path / "m.parquet")
+    back = pd.read_parquet(tmp_path / "m.parquet")
+    want = [r.overrides.get("sim.seed") for r in runs]
+    got = [None if pd.isna(v) else int(v) for v in back["sim.seed"]]
+    assert got == want and 6586938710592341641 in got
+    assert back["initial.ye_m"].dtype == "float64"       # small integers stay plain numbers
+
+
 # ------------------------------------------------------------------------------ real runs
 #: A c2 four times too small: on its own surface (6.34) then needs 46 s from 500 m and
 #: 17 s from 108 m (integral of dy / (Vg sin(c1 atan(c2 y))) from 10 m, Vg 35 m/s), far
