@@ -237,11 +237,23 @@ class YawLoopParams:
             raise ValueError("YawLoopParams.ay_integral_limit_rad must be >= 0 rad")
 
     def gains(self, tas_m_s: float) -> tuple[float, float, float]:
-        """(k_r, K_ff, k_ay) at airspeed ``tas_m_s`` (linear in V, held at the ends)."""
-        v = self.schedule_tas_m_s
-        return tuple(_interp(tas_m_s, v, g) for g in (
-            self.yaw_damper_gain_rad_per_rad_s, self.turn_feedforward_rad_per_rad_s,
-            self.ay_integral_gain_rad_per_m_s))
+        """(k_r, K_ff, k_ay) at airspeed ``tas_m_s`` (linear in V, held at the ends).
+
+        The three tables of :func:`_interp` looked up together (one search for the segment,
+        the same arithmetic per table), at the 50 Hz inner-loop rate."""
+        xs = self.schedule_tas_m_s
+        a, b, c = (self.yaw_damper_gain_rad_per_rad_s, self.turn_feedforward_rad_per_rad_s,
+                   self.ay_integral_gain_rad_per_m_s)
+        x = tas_m_s if math.isfinite(tas_m_s) else xs[len(xs) // 2]
+        if x <= xs[0]:
+            return a[0], b[0], c[0]
+        for i in range(len(xs) - 1):
+            x1 = xs[i + 1]
+            if x <= x1:
+                dx, d = x - xs[i], x1 - xs[i]
+                return (a[i] + (a[i + 1] - a[i]) * dx / d, b[i] + (b[i + 1] - b[i]) * dx / d,
+                        c[i] + (c[i + 1] - c[i]) * dx / d)
+        return a[-1], b[-1], c[-1]
 
 
 def _interp(x: float, xs: tuple[float, ...], ys: tuple[float, ...]) -> float:

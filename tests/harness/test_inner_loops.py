@@ -292,3 +292,18 @@ def test_bad_params_raise():
         ContinuousTF((1.0, 2.0, 3.0), (1.0, 1.0))
     with pytest.raises(ValueError, match="inner_dt_s"):
         Autopilot(InnerLoopParams(), FakeTrim(), inner_dt_s=0.0)
+
+
+def test_yaw_gain_schedule_is_the_piecewise_linear_table_of_each_gain():
+    # independent computation: numpy's interp (held at the ends), and the one-table look-up
+    from harness.fcc.autopilot import _interp
+    p = YawLoopParams()
+    v = p.schedule_tas_m_s
+    tables = (p.yaw_damper_gain_rad_per_rad_s, p.turn_feedforward_rad_per_rad_s,
+              p.ay_integral_gain_rad_per_m_s)
+    for x in list(np.linspace(v[0] - 5.0, v[-1] + 5.0, 2001)) + list(v):
+        got = p.gains(x)
+        assert got == tuple(_interp(x, v, g) for g in tables)        # bit for bit
+        assert got == pytest.approx(tuple(np.interp(x, v, g) for g in tables), abs=1e-12)
+    mid = v[len(v) // 2]
+    assert p.gains(math.nan) == p.gains(mid) == p.gains(math.inf)   # no airspeed: the middle

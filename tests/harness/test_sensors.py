@@ -273,3 +273,42 @@ def test_bad_parameters_raise_value_error_naming_the_field(make, word):
 def test_unknown_sensor_name():
     with pytest.raises(ValueError, match="unknown sensor"):
         suite().sample("lidar", make_truth())
+
+
+@pytest.mark.parametrize("case", ["default", "nan_rate", "no_attitude_quantum", "outage"])
+def test_ahrs_packet_is_truth_plus_error_quantised_field_by_field(case):
+    # Independent of the packet code's fast path: each field rebuilt here as
+    # quantise(truth + noise, q) with the suite's own noise row, including a non-finite
+    # field (quantise leaves it) and a zero quantum (no rounding).
+    from harness.fcc.sensors.base import quantise
+    from guidance.units import wrap_pi
+    kw = {"attitude_quantum_rad": 0.0} if case == "no_attitude_quantum" else {}
+    gps = GpsParams(outages_s=((0.0, 1.0),)) if case == "outage" else GpsParams()
+    s = suite(SensorParams(ahrs=AhrsParams(latency_s=0.0, **kw), gps=gps), seed=4)
+    ahrs = s.sensors["ahrs"]
+    p = ahrs.params
+    for k in range(200):
+        tr = make_truth(k * 0.01, phi_rad=3.1 + 0.001 * k, psi_rad=-3.0 - 0.002 * k,
+                        q_rad_s=math.nan if case == "nan_rate" else -0.02)
+        ahrs.sample(tr)
+        item = ahrs.queue[-1][1]
+        n = item[-1]
+        got = s.latest("ahrs", tr.t_s)
+        want_att = (quantise(wrap_pi(tr.phi_rad + p.attitude_noise_std_rad * n[0]),
+                             p.attitude_quantum_rad),
+                    quantise(tr.theta_rad + p.attitude_noise_std_rad * n[1],
+                             p.attitude_quantum_rad),
+                    wrap_pi(quantise(wrap_pi(tr.psi_rad + p.heading_noise_std_rad * n[2]),
+                                     p.attitude_quantum_rad)))
+        want_rate = tuple(quantise(x + p.rate_noise_std_rad_s * n[3 + i], p.rate_quantum_rad_s)
+                          for i, x in enumerate((tr.p_rad_s, tr.q_rad_s, tr.r_rad_s)))
+        assert (got.phi_rad, got.theta_rad, got.psi_rad) == want_att
+        assert (got.p_rad_s, got.r_rad_s) == (want_rate[0], want_rate[2])
+        assert got.q_rad_s == want_rate[1] or (math.isnan(got.q_rad_s)
+                                               and math.isnan(want_rate[1]))
+        if case == "outage" and tr.t_s < 1.0 - 1e-9:
+            assert not got.velocity_valid and math.isnan(got.v_north_m_s)
+        else:
+            want_v = quantise(tr.v_north_m_s * s.params.groundspeed_scale
+                              + p.velocity_noise_std_m_s * n[6], p.velocity_quantum_m_s)
+            assert got.velocity_valid and got.v_north_m_s == want_v

@@ -150,21 +150,43 @@ class Ahrs(Sensor):
         theta = theta_t + att_b[1] + sa * n[1]
         psi = psi_t + att_b[2] + p.heading_noise_std_rad * n[2]
         velocity_valid = not (self._outages and in_windows(self._outages, t))
+        p_m = p_t + rate_b[0] + sr * n[3]
+        q_m = q_t + rate_b[1] + sr * n[4]
+        r_m = r_t + rate_b[2] + sr * n[5]
+        phi = wrap_pi(phi)
+        psi = wrap_pi(psi)
         if velocity_valid:
             gs = self._gs
-            vn = quantise(vn_t * gs + vel_b[0] + sv * n[6], qv)
-            ve = quantise(ve_t * gs + vel_b[1] + sv * n[7], qv)
-            vd = quantise(vd_t + vel_b[2] + sv * n[8], qv)
+            vn = vn_t * gs + vel_b[0] + sv * n[6]
+            ve = ve_t * gs + vel_b[1] + sv * n[7]
+            vd = vd_t + vel_b[2] + sv * n[8]
+        if qa > 0.0 and qr > 0.0 and qv > 0.0:
+            # quantise() written out (the 100 Hz hot path): the same q·round(x/q), and
+            # quantise() itself wherever a value is not finite (round raises there)
+            try:
+                out = (qa * round(phi / qa), qa * round(theta / qa),
+                       wrap_pi(qa * round(psi / qa)), qr * round(p_m / qr),
+                       qr * round(q_m / qr), qr * round(r_m / qr))
+                if velocity_valid:
+                    vel = (qv * round(vn / qv), qv * round(ve / qv), qv * round(vd / qv))
+            except (ValueError, OverflowError):
+                out = None
+            if out is not None:
+                if not velocity_valid:
+                    vel = (math.nan, math.nan, math.nan)
+                return AhrsSample(t, *out, *vel, velocity_valid)
+        if velocity_valid:
+            vn, ve, vd = quantise(vn, qv), quantise(ve, qv), quantise(vd, qv)
         else:
             vn = ve = vd = math.nan
         return AhrsSample(
             t,
-            quantise(wrap_pi(phi), qa),
+            quantise(phi, qa),
             quantise(theta, qa),
-            wrap_pi(quantise(wrap_pi(psi), qa)),
-            quantise(p_t + rate_b[0] + sr * n[3], qr),
-            quantise(q_t + rate_b[1] + sr * n[4], qr),
-            quantise(r_t + rate_b[2] + sr * n[5], qr),
+            wrap_pi(quantise(psi, qa)),
+            quantise(p_m, qr),
+            quantise(q_m, qr),
+            quantise(r_m, qr),
             vn, ve, vd, velocity_valid)
 
     @classmethod
