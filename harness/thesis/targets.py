@@ -244,8 +244,11 @@ _NOM_STEADY = ("the steady window starts 20 s after engagement, on the first leg
                "30 m start offset is still reaching and sliding onto s1 = 0 (near the path "
                "c1 c2 Vg = 0.049 /s, a 20 s time constant): the steady maximum is there "
                "(test_cause_3d_nominal_steady_error_is_the_start_offset); after the first leg "
-               "change it is ~9 m lateral and ~3 m vertical, above 1 m because of the vertical "
-               "limit cycle (" + _VERT_CYCLE[:60] + "...)")
+               "change it is 6-8 m lateral and 1.3-1.6 m vertical (seeds 1-3): each 400 m arc "
+               "entry lets chi_e reach ~3 deg in the 0.5 s roll-in, which the thesis's lateral "
+               "gains take out slowly (reaching kDelta1/eps1 + k1 = 0.091 /s, sliding "
+               "c1 c2 Vg = 0.049 /s; c2 0.006 with k1 0.3, flown for comparison, gives 3.3 m), "
+               "and the vertical channel's residual cycle (" + _VERT_CYCLE[:60] + "...)")
 _NOM_PEAK = ("each 400 m arc entry costs 10-28 m: the roll-in lag and the uncoordinated "
              "turn's side force (as on the (6.35) circles) against the weak correction near the "
              "path (kDelta1/eps1 + k1 = 0.091 /s), plus the vertical limit cycle's gamma_e; "

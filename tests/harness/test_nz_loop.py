@@ -158,13 +158,9 @@ def test_nz_step_on_jsbsim_rises_within_a_fifth_of_a_second():
     assert sm.overshoot_pct < 50.0       # measured 37 % (docs/inner_loops.md)
 
 
-#: Issue 10's target for the 3-D vertical error, m.
+#: Issue 10's target for the 3-D vertical error, m (3d_nominal flies the default sensors:
+#: altitude from the barometric altimeter).
 ZE_TARGET_M = 2.0
-#: Seed 2 does not meet it (2.34 m, docs/inner_loops.md, load-factor loop). It is pinned
-#: instead, so that getting worse still fails: the measured value plus the pins' GPS floor
-#: (harness/thesis/pins.py: 2 m, the GPS's 1.7 m 1-sigma error).
-ZE_SEED2_MEASURED_M = 2.34
-ZE_PIN_FLOOR_M = 2.0
 
 
 @pytest.mark.sweep
@@ -174,8 +170,4 @@ def test_3d_nominal_steady_vertical_error_within_2_m(tmp_path, seed):
     res = run_scenario("3d_nominal", out_dir=tmp_path, plots=False,
                        overrides={"sim.seed": seed})
     assert res.status == "completed"
-    v = res.metrics["steady_ze_max_m"]
-    if seed == 2:    # target not met: our own value pinned, a regression fails
-        assert v <= ZE_SEED2_MEASURED_M + ZE_PIN_FLOOR_M, v
-    else:
-        assert v <= ZE_TARGET_M, v
+    assert res.metrics["steady_ze_max_m"] <= ZE_TARGET_M, res.metrics["steady_ze_max_m"]
