@@ -27,6 +27,12 @@ from harness.sim import logs
 #: drawing needs neither its import nor a DataFrame; a DataFrame works too).
 Columns = dict
 
+#: The telemetry columns the figures draw (:func:`load_columns` reads only these: a 3600 s
+#: run's whole file is ~110 MB of floats, these ~20 MB).
+FIGURE_COLUMNS = ("t_s", "north_m", "east_m", "ye_m", "chie_rad", "guidance_engaged",
+                  "phi_ref_rad", "phi_rad", "aileron_rad", "s2", "ze_m", "gammae_rad",
+                  "theta_ref_rad", "theta_rad")
+
 
 #: Figure margins, inches: room for the tick labels and axis label on the left, the x label
 #: below and the title above. Fixed margins instead of ``tight_layout``, which renders every
@@ -63,7 +69,7 @@ def _engaged(df) -> Columns:
 
 
 def load_columns(run_dir: str | Path) -> tuple[Columns, dict]:
-    """A run directory's telemetry as :data:`Columns` and its run.json, as
+    """A run directory's :data:`FIGURE_COLUMNS` as :data:`Columns` and its run.json, read as
     :func:`harness.api.load_run` reads them (checksum checked; a run that never closed its
     files is read from its journal up to its last whole batch), without pandas."""
     import json
@@ -78,12 +84,14 @@ def load_columns(run_dir: str | Path) -> tuple[Columns, dict]:
         if want and logs.file_sha256(tel) != want:
             raise logs.TelemetryChecksumError(f"{tel}: sha256 does not match run.json's "
                                          "telemetry_sha256: the file was changed or damaged")
-        table = pq.ParquetFile(tel).read()   # not read_table: it imports pyarrow.dataset (0.25 s)
+        pf = pq.ParquetFile(tel)      # not read_table: it imports pyarrow.dataset (0.25 s)
+        table = pf.read(columns=[c for c in FIGURE_COLUMNS if c in pf.schema_arrow.names])
     elif (p / logs.PARTIAL_TELEMETRY_FILE).is_file():
         table = logs.read_partial_telemetry(p / logs.PARTIAL_TELEMETRY_FILE)
     else:
         raise ValueError(f"{p}: not a run directory (no {logs.TELEMETRY_FILE})")
-    return {n: table.column(n).to_numpy() for n in table.column_names}, meta
+    return {n: table.column(n).to_numpy() for n in table.column_names
+            if n in FIGURE_COLUMNS}, meta
 
 
 def plot_ground_track(df, meta: dict, path: Path) -> Path:
