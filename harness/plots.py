@@ -40,6 +40,9 @@ FIGURE_COLUMNS = ("t_s", "north_m", "east_m", "ye_m", "chie_rad", "guidance_enga
 MARGIN_LEFT_IN, MARGIN_RIGHT_IN, MARGIN_BOTTOM_IN, MARGIN_TOP_IN = 0.85, 0.2, 0.6, 0.4
 #: Vertical gap between stacked axes, inches (their shared x axis has no tick labels).
 GAP_IN = 0.25
+#: Titles sit at the top of their axes. Given explicitly, matplotlib does not work out at each
+#: draw whether tick labels above the axes push the title up (none here: 25 ms a title).
+TITLE_Y = 1.0
 
 
 def _save(fig, path: Path) -> Path:
@@ -115,7 +118,7 @@ def plot_ground_track(df, meta: dict, path: Path) -> Path:
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best")
-    ax.set_title(f"{meta.get('scenario_name', '')}: ground track")
+    ax.set_title(f"{meta.get('scenario_name', '')}: ground track", y=TITLE_Y)
     return _save(fig, path)
 
 
@@ -131,7 +134,7 @@ def plot_errors(df, meta: dict, path: Path) -> Path:
     a2.set_ylabel("χ_e, deg")
     a2.set_xlabel("t, s")
     a2.grid(True, alpha=0.3)
-    a1.set_title(f"{meta.get('scenario_name', '')}: cross-track and course errors")
+    a1.set_title(f"{meta.get('scenario_name', '')}: cross-track and course errors", y=TITLE_Y)
     return _save(fig, path)
 
 
@@ -153,7 +156,7 @@ def plot_phase_portrait(df, meta: dict, path: Path) -> Path | None:
     ax.set_ylabel("χ_e, deg")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best")
-    ax.set_title(f"{meta.get('scenario_name', '')}: phase portrait")
+    ax.set_title(f"{meta.get('scenario_name', '')}: phase portrait", y=TITLE_Y)
     return _save(fig, path)
 
 
@@ -169,7 +172,7 @@ def plot_roll(df, meta: dict, path: Path) -> Path:
     a2.set_ylabel("δa, deg")
     a2.set_xlabel("t, s")
     a2.grid(True, alpha=0.3)
-    a1.set_title(f"{meta.get('scenario_name', '')}: roll reference, roll and aileron")
+    a1.set_title(f"{meta.get('scenario_name', '')}: roll reference, roll and aileron", y=TITLE_Y)
     return _save(fig, path)
 
 
@@ -187,7 +190,7 @@ def plot_vertical(df, meta: dict, path: Path) -> Path:
     axs[2].legend(loc="best")
     for a in axs:
         a.grid(True, alpha=0.3)
-    axs[0].set_title(f"{meta.get('scenario_name', '')}: vertical errors and pitch")
+    axs[0].set_title(f"{meta.get('scenario_name', '')}: vertical errors and pitch", y=TITLE_Y)
     return _save(fig, path)
 
 
@@ -230,7 +233,7 @@ def _serve(inp=None, out=None) -> int:
     a1.plot(x, x, "b-", label="φ_ref, χ_e, δa, γ_e, θ_ref")
     a1.grid(True, alpha=0.3)
     a1.legend(loc="best")
-    a1.set_title("s1 = 0: χ_e = −0.7 atan(0.002 y_e)")
+    a1.set_title("s1 = 0: χ_e = −0.7 atan(0.002 y_e)", y=TITLE_Y)
     a2.plot(x, -x, "r-")
     a2.set_xlabel("t, s")
     a2.set_ylabel("χ_e, deg")
