@@ -113,11 +113,17 @@ class Navigator:
         self._last_valid_fix_t = -math.inf
         self._has_accel = "accel" in sensors.sensors   # the IMU accelerometer, if in the run
         # the sensors read at every update, looked up once (SensorSuite.latest, inlined)
-        self._ahrs = sensors.sensors["ahrs"]
-        self._air = sensors.sensors["airspeed"]
-        self._gps = sensors.sensors["gps"]
-        self._alti = None if self._gps_alt else sensors.sensors["altimeter"]
-        self._accel = sensors.sensors["accel"] if self._has_accel else None
+        def sensor(name):
+            try:
+                return sensors.sensors[name]
+            except KeyError:
+                raise ValueError(f"Navigator needs the sensor {name!r}; the run has "
+                                 f"{list(sensors.sensors)}") from None
+        self._ahrs = sensor("ahrs")
+        self._air = sensor("airspeed")
+        self._gps = sensor("gps")
+        self._alti = None if self._gps_alt else sensor("altimeter")
+        self._accel = sensor("accel") if self._has_accel else None
 
     def ready(self, t_s: float) -> bool:
         """True once attitude, a position fix and (per altitude source) altitude exist."""
