@@ -236,11 +236,17 @@ _LEN = {
     "steady_ze_after_reach_max_m": ("m", f"largest |ze| from {STEADY_AFTER_LEG_S:g} s after "
                                     f"the first |ze| <= {DESIGN_END_ZE_M:g} m to the end of "
                                     "the run"),
+    "steady_nz_max_g": ("g", "largest true load factor (nz_g) over the same window as "
+                        "steady_ze_after_reach_max_m: against the 2 g structural bound of "
+                        "section 7.3.1, which a small |ze| can hide when the vertical channel "
+                        "limit-cycles"),
+    "steady_nz_min_g": ("g", "smallest true load factor (nz_g) over the same window"),
 }
 
 
-@kpi(_LEN, columns=("t_s", "ze_m", "vg_m_s", "gamma_rad"),
-     when=has_vertical_surface_on_one_leg, steady=("steady_ze_after_reach_max_m",))
+@kpi(_LEN, columns=("t_s", "ze_m", "vg_m_s", "gamma_rad", "nz_g"),
+     when=has_vertical_surface_on_one_leg,
+     steady=("steady_ze_after_reach_max_m", "steady_nz_max_g", "steady_nz_min_g"))
 def _design_length(df, run, st):
     """(7.12) is ``∫ dz / sin γe`` on the surface, and |dz / sin γe| = V dt = ds: the length
     the aircraft flies along its own trajectory (not the distance along the path, which
@@ -270,4 +276,7 @@ def _design_length(df, run, st):
     after = t >= t[k] + STEADY_AFTER_LEG_S
     if after.any():
         out["steady_ze_after_reach_max_m"] = _finite_max(np.abs(ze[after]))
+        nz = e["nz_g"].to_numpy(dtype=float)[after]
+        out["steady_nz_max_g"] = _finite_max(nz)
+        out["steady_nz_min_g"] = _finite_min(nz)
     return out

@@ -489,6 +489,23 @@ _CYCLE = ("the law's load factor through the n_z loop at command gain 1 (the set
           "(seeds 1-5: 2.45, 2.26, 2.18, 1.96, 2.32 m)")
 
 
+#: The structural bound of the Table 7.1 designs, g (section 7.3.1; (7.14)-(7.16)).
+STRUCTURAL_NZ_MAX_G = 2.0
+_NZ_SRC = ("section 7.3.1: 'a maximum allowable structural loading of 2 g', the bound of the "
+           "load factor (7.14)-(7.16) every Table 7.1 design is computed under")
+_NZ_CYCLE = ("after reaching, the vertical channel does not settle: the law's load factor "
+             "through the n_z loop at command gain 1 flips between its 0 and 2 g clamps, "
+             "period about 4 s, and the loop overshoots both ways, so the true load factor "
+             "swings between about -0.6 and +2.6 g for the rest of the flight while |ze| stays "
+             "within 1-2.5 m (seed 1 of (200, 10): -0.59..+2.59 g over the last 30 s; 7-9.5 s "
+             "of each flight above 2.4 g). The outer loop of (5.5)'s near-path PD has no "
+             "phase margin at the gains of section 7.5.1 through this loop "
+             "(docs/inner_loops.md, 'Outer loop'); a command gain below 1 narrows the swing "
+             "(0.5: +0.1..+1.9 g; 0.3: +0.5..+1.5 g) but lengthens the flights (ratio up to "
+             "1.27 and 1.43 on (100, 0)) and does not remove the cycle. The length ratios of "
+             "these rows are therefore flown with the structural bound exceeded after reaching")
+
+
 def _table_7_1_targets() -> tuple[Target, ...]:
     from guidance.design.longitudinal import TABLE_7_1
     out = []
@@ -522,6 +539,9 @@ def _table_7_1_targets() -> tuple[Target, ...]:
         else:
             out.append(Target(sc, "steady_ze_after_reach_max_m", STEADY_ZE_BOUND_M, _STEADY_SRC,
                               0.0, _STEADY_REASON, comparison="le", unit="m"))
+        out.append(Target(sc, "steady_nz_max_g", STRUCTURAL_NZ_MAX_G, _NZ_SRC, 0.0,
+                          "a bound the thesis states", comparison="le", reproduced=False,
+                          difference=_NZ_CYCLE, unit="g"))
     return tuple(out)
 
 

@@ -115,8 +115,11 @@ def _on_surface_log(z0: float, c3: float, c4: float, v: float = 35.0, gp_deg: fl
         k3 = f(z[i - 1] + dt / 2 * k2); k4 = f(z[i - 1] + dt * k3)   # noqa: E702
         z[i] = z[i - 1] + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     gamma = gp_deg * DEG2RAD + c3 * np.arctan(c4 * z)
+    # the point-mass load factor of that flight path: n = cos γ + (V / g) dγ/dt
+    nz = np.cos(gamma) + v / G0_M_S2 * np.gradient(gamma, t)
     return pd.DataFrame({"t_s": t, "guidance_engaged": True, "lat_guidance_t_s": t,
-                         "ze_m": z, "vg_m_s": v * np.cos(gamma), "gamma_rad": gamma})
+                         "ze_m": z, "vg_m_s": v * np.cos(gamma), "gamma_rad": gamma,
+                         "nz_g": nz})
 
 
 def _kpis(df: pd.DataFrame, c3: float, c4: float) -> dict:
@@ -133,6 +136,13 @@ def test_a_flight_on_the_surface_flies_the_7_12_length(z0, gp, pair):
     assert m["design_length_ratio"] == pytest.approx(1.0, abs=RATIO_EPS)
     # on the surface ze decays monotonically: after the 1 m end point it stays inside 1 m
     assert m["steady_ze_after_reach_max_m"] <= DESIGN_END_ZE_M
+    # and the load factor is the log's own, within the window after it: near the path the
+    # surface's flight-path rate is tiny, so n = cos γ (physics of the log, not a tolerance
+    # fitted to a flight)
+    after = np.abs(_on_surface_log(z0, *pair, gp_deg=gp)["ze_m"].to_numpy()) <= DESIGN_END_ZE_M
+    assert after.any()
+    assert m["steady_nz_max_g"] <= 1.0 + 1e-3 and m["steady_nz_min_g"] >= math.cos(
+        math.radians(abs(gp))) - 1e-3
 
 
 def test_a_detour_shows_in_the_ratio_and_the_kpi_keeps_to_one_leg():
