@@ -30,14 +30,13 @@ import tarfile
 import tempfile
 import threading
 import time
-import traceback
 import uuid
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from .executor import (GRACE_S, Stopped, StopRequested, _exit_text, _sigint_ignored,
-                       _timeout_record, fly_run)
+                       _timeout_record, error_record, fly_run, run_job)
 
 log = logging.getLogger(__name__)
 
@@ -66,20 +65,12 @@ def _watch_parent(parent_pid: int) -> None:
             os._exit(1)
 
 
-def _error_record(exc: BaseException, t0: float) -> dict[str, Any]:
-    """The local executor's ``error`` record: the exception and where it was raised."""
-    where = traceback.extract_tb(exc.__traceback__)[-1:]
-    at = f" [at {Path(where[0].filename).name}:{where[0].lineno}]" if where else ""
-    return {"status": "error", "reason": f"{type(exc).__name__}: {exc}{at}",
-            "wall_time_s": time.perf_counter() - t0, "metrics": {}}
-
-
 def _child_main(job_fd: int, result_fd: int) -> None:
     """Child process: receive ``(run_fn, scenario, overrides, out_dir, options, log_level)``
     jobs until None or EOF; answer ``("start", None)`` then ``("done", result)`` for each."""
     from multiprocessing.connection import Connection
 
-    from harness.log import ENV_LEVEL, run_log
+    from harness.log import ENV_LEVEL
     os.environ.setdefault("JSBSIM_DEBUG", "0")
     threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True).start()
     jobs = Connection(job_fd, writable=False)
@@ -91,7 +82,7 @@ def _child_main(job_fd: int, result_fd: int) -> None:
         except (EOFError, OSError):
             return
         except BaseException as exc:   # noqa: BLE001 - e.g. run_fn not importable here
-            results.send(("done", _error_record(exc, t0)))
+            results.send(("done", error_record(exc, t0)))
             continue
         if job is None:
             return
@@ -99,14 +90,7 @@ def _child_main(job_fd: int, result_fd: int) -> None:
         if log_level:
             os.environ[ENV_LEVEL] = log_level
         results.send(("start", None))     # the run's wall-clock limit counts from here
-        t0 = time.perf_counter()
-        stop = False
-        try:
-            with run_log(out_dir):           # this run's records, JSBSim's too, in run.log
-                out = run_fn(scenario, overrides, out_dir, **options)
-        except BaseException as exc:   # noqa: BLE001 - recorded, the sweep goes on
-            out = _error_record(exc, t0)
-            stop = isinstance(exc, (KeyboardInterrupt, SystemExit))
+        out, stop = run_job(run_fn, scenario, overrides, out_dir, options)
         results.send(("done", out))
         if stop:
             return

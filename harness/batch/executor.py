@@ -122,6 +122,29 @@ def fly_run(scenario: str, overrides: Mapping[str, Any], out_dir: str, *,
             "thesis_section": res.scenario.thesis_section}
 
 
+def error_record(exc: BaseException, t0: float) -> dict[str, Any]:
+    """The ``error`` record of a run that raised: the exception and where it was raised."""
+    where = traceback.extract_tb(exc.__traceback__)[-1:]
+    at = f" [at {Path(where[0].filename).name}:{where[0].lineno}]" if where else ""
+    return {"status": "error", "reason": f"{type(exc).__name__}: {exc}{at}",
+            "wall_time_s": time.perf_counter() - t0, "metrics": {}}
+
+
+def run_job(run_fn, scenario, overrides, out_dir, options) -> tuple[dict, bool]:
+    """Fly one job in this worker process, its records (JSBSim's too) in its ``run.log``.
+
+    Returns ``(record, stop)``: ``run_fn``'s record, or :func:`error_record` if it raised;
+    ``stop`` is True when the worker must end after it (KeyboardInterrupt, SystemExit).
+    The local workers and the Dask engine's run processes both fly their jobs through here.
+    """
+    t0 = time.perf_counter()
+    try:
+        with run_log(out_dir):
+            return run_fn(scenario, overrides, out_dir, **options), False
+    except BaseException as exc:   # noqa: BLE001 - recorded, the sweep goes on
+        return error_record(exc, t0), isinstance(exc, (KeyboardInterrupt, SystemExit))
+
+
 def _worker(conn, run_fn) -> None:
     """Worker process: receive (index, scenario, overrides, out_dir, options) jobs until None
     or EOF; each runs ``run_fn(scenario, overrides, out_dir, **options)``."""
@@ -140,17 +163,7 @@ def _worker(conn, run_fn) -> None:
             return
         idx, scenario, overrides, out_dir, options = job
         conn.send(("start", idx, None))     # the run's wall-clock limit counts from here
-        t0 = time.perf_counter()
-        stop = False
-        try:
-            with run_log(out_dir):           # this run's records, JSBSim's too, in run.log
-                out = run_fn(scenario, overrides, out_dir, **options)
-        except BaseException as exc:   # noqa: BLE001 - recorded, the sweep goes on
-            where = traceback.extract_tb(exc.__traceback__)[-1:]
-            at = f" [at {Path(where[0].filename).name}:{where[0].lineno}]" if where else ""
-            out = {"status": "error", "reason": f"{type(exc).__name__}: {exc}{at}",
-                   "wall_time_s": time.perf_counter() - t0, "metrics": {}}
-            stop = isinstance(exc, (KeyboardInterrupt, SystemExit))
+        out, stop = run_job(run_fn, scenario, overrides, out_dir, options)
         conn.send(("done", idx, out))
         if stop:
             return

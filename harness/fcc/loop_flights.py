@@ -38,6 +38,34 @@ class StepRun:
     step: float
 
 
+def _rig(params, tas_m_s: float, alt_msl_m: float, base_dt_s: float, inner_dt_s: float,
+         outer_dt_s: float):
+    """The YAK-54 trimmed level at ``tas_m_s`` and an autopilot handed over to at trim:
+    ``(fdm, trim, io, autopilot, base ticks per inner step, base ticks per outer step)``."""
+    from harness.fcc.autopilot import Autopilot
+    from harness.jsbsim.adapter import JSBSimIO
+    fdm = airframe.new_fdm(base_dt_s)
+    trim = airframe.trim_level(fdm, tas_m_s, alt_msl_m)
+    io = JSBSimIO(fdm, airframe.DEFAULT_LAT_DEG, airframe.DEFAULT_LON_DEG, alt_msl_m)
+    ap = Autopilot(params, trim, inner_dt_s=inner_dt_s, outer_dt_s=outer_dt_s)
+    return fdm, trim, io, ap, round(inner_dt_s / base_dt_s), round(outer_dt_s / base_dt_s)
+
+
+def _flown(fdm, io, duration_s: float, base_dt_s: float, sensor_delay_s: float):
+    """Step JSBSim for ``duration_s``; at each base tick ``k`` yield ``(k, t, delayed, now)``:
+    the truth ``sensor_delay_s`` ago (what the autopilot reads) and the truth now. The caller
+    acts on the tick before the model advances to the next."""
+    n_steps = round(duration_s / base_dt_s)
+    history = [io.truth(0.0)] * (round(sensor_delay_s / base_dt_s) + 1)
+    for k in range(n_steps + 1):
+        t = k * base_dt_s
+        history.append(io.truth(t))
+        history.pop(0)
+        yield k, t, history[0], history[-1]
+        if k < n_steps:
+            fdm.run()
+
+
 def nonlinear_step(params, channel: str, step: float, duration_s: float = 8.0,
                    tas_m_s: float = 35.0, alt_msl_m: float = airframe.DEFAULT_ALT_MSL_M,
                    base_dt_s: float = 0.005, inner_dt_s: float = 0.02,
@@ -53,8 +81,6 @@ def nonlinear_step(params, channel: str, step: float, duration_s: float = 8.0,
     Throttle is held at trim except in the airspeed step; the altitude loop holds the
     trim altitude except in the pitch and n_z steps.
     """
-    from harness.fcc.autopilot import Autopilot
-    from harness.jsbsim.adapter import JSBSimIO
     from harness.messages import AutopilotReference
 
     if channel not in ("roll", "pitch", "altitude", "airspeed", "nz"):
@@ -63,12 +89,8 @@ def nonlinear_step(params, channel: str, step: float, duration_s: float = 8.0,
     if channel == "nz" and params.pitch_mode != "nz":
         from dataclasses import replace
         params = replace(params, pitch_mode="nz")
-    fdm = airframe.new_fdm(base_dt_s)
-    trim = airframe.trim_level(fdm, tas_m_s, alt_msl_m)
-    io = JSBSimIO(fdm, airframe.DEFAULT_LAT_DEG, airframe.DEFAULT_LON_DEG, alt_msl_m)
-    ap = Autopilot(params, trim, inner_dt_s=inner_dt_s, outer_dt_s=outer_dt_s)
-    n_in = round(inner_dt_s / base_dt_s)
-    n_out = round(outer_dt_s / base_dt_s)
+    fdm, trim, io, ap, n_in, n_out = _rig(params, tas_m_s, alt_msl_m, base_dt_s, inner_dt_s,
+                                          outer_dt_s)
     ref = AutopilotReference(
         phi_ref_rad=step if channel == "roll" else 0.0,
         theta_ref_rad=trim.theta_rad + step if channel == "pitch" else math.nan,
@@ -82,15 +104,8 @@ def nonlinear_step(params, channel: str, step: float, duration_s: float = 8.0,
     cmd_pick = {"roll": "aileron_rad", "pitch": "elevator_rad", "altitude": "elevator_rad",
                 "airspeed": "throttle_norm", "nz": "elevator_rad"}[channel]
     ts, ys, us = [], [], []
-    n_steps = round(duration_s / base_dt_s)
-    n_delay = round(sensor_delay_s / base_dt_s)
     y0 = 1.0 if channel == "nz" else pick(io.truth(0.0))   # n_z from 1 g (trim)
-    history = [io.truth(0.0)] * (n_delay + 1)
-    for k in range(n_steps + 1):
-        t = k * base_dt_s
-        history.append(io.truth(t))
-        history.pop(0)
-        tr = history[0]
+    for k, t, tr, now in _flown(fdm, io, duration_s, base_dt_s, sensor_delay_s):
         if k % n_in == 0:
             nav = _nav_from_truth(t, tr, az_m_s2=tr.az_m_s2, nz_g=-tr.az_m_s2 / G0_M_S2) \
                 if channel == "nz" else _nav_from_truth(t, tr)
@@ -99,10 +114,8 @@ def nonlinear_step(params, channel: str, step: float, duration_s: float = 8.0,
             cmd = ap.update_inner(ref, nav)
             io.write_surfaces(cmd)
             ts.append(t)
-            ys.append(pick(history[-1]))
+            ys.append(pick(now))
             us.append(getattr(cmd, cmd_pick))
-        if k < n_steps:
-            fdm.run()
     return StepRun(t_s=np.array(ts), y=np.array(ys), command=np.array(us), y0=y0, step=step)
 
 
@@ -138,27 +151,14 @@ def fly_lateral(params, duration_s: float, phi_ref_rad: float = 0.0,
     delayed by ``sensor_delay_s``, no noise: the run shows the loops, the servos and the
     airframe.
     """
-    from harness.fcc.autopilot import Autopilot
-    from harness.jsbsim.adapter import JSBSimIO
     from harness.messages import AutopilotReference, SurfaceCommand
 
-    fdm = airframe.new_fdm(base_dt_s)
-    trim = airframe.trim_level(fdm, tas_m_s, alt_msl_m)
-    io = JSBSimIO(fdm, airframe.DEFAULT_LAT_DEG, airframe.DEFAULT_LON_DEG, alt_msl_m)
-    ap = Autopilot(params, trim, inner_dt_s=inner_dt_s, outer_dt_s=outer_dt_s)
-    n_in = round(inner_dt_s / base_dt_s)
-    n_out = round(outer_dt_s / base_dt_s)
+    fdm, trim, io, ap, n_in, n_out = _rig(params, tas_m_s, alt_msl_m, base_dt_s, inner_dt_s,
+                                          outer_dt_s)
     ref = AutopilotReference(phi_ref_rad=phi_ref_rad, alt_ref_m=trim.alt_msl_m,
                              tas_ref_m_s=trim.tas_m_s)
-    n_steps = round(duration_s / base_dt_s)
-    n_delay = round(sensor_delay_s / base_dt_s)
-    history = [io.truth(0.0)] * (n_delay + 1)
     rows = []
-    for k in range(n_steps + 1):
-        t = k * base_dt_s
-        history.append(io.truth(t))
-        history.pop(0)
-        tr = history[0]
+    for k, t, tr, now in _flown(fdm, io, duration_s, base_dt_s, sensor_delay_s):
         if k % n_in == 0:
             nav = _nav_from_truth(t, tr, ax_m_s2=tr.ax_m_s2, ay_m_s2=tr.ay_m_s2,
                                   az_m_s2=tr.az_m_s2, nz_g=-tr.az_m_s2 / G0_M_S2)
@@ -171,11 +171,8 @@ def fly_lateral(params, duration_s: float, phi_ref_rad: float = 0.0,
                 cmd = SurfaceCommand(cmd.aileron_rad, cmd.elevator_rad, cmd.rudder_rad + extra,
                                      cmd.throttle_norm)
             io.write_surfaces(cmd)
-            now = history[-1]
             rows.append((t, now.phi_rad, now.beta_rad, now.r_rad_s, now.ay_m_s2, now.chi_rad,
                          now.vg_m_s, now.tas_m_s, cmd.rudder_rad))
-        if k < n_steps:
-            fdm.run()
     a = np.array(rows)
     return LateralRun(t_s=a[:, 0], phi_rad=a[:, 1], beta_rad=a[:, 2], r_rad_s=a[:, 3],
                       ay_m_s2=a[:, 4], chi_rad=np.unwrap(a[:, 5]), vg_m_s=a[:, 6],
