@@ -149,13 +149,20 @@ def test_thesis_vertical_gains_cannot_be_flown_through_the_nz_loop_and_the_comma
 
 
 # ---------------------------------------------------------------------------- JSBSim
+#: Overshoot of the 0.3 g step at 35 m/s, %, as flown (loop_flights.nonlinear_step).
+NZ_STEP_OVERSHOOT_PCT = 37.39
+
+
 def test_nz_step_on_jsbsim_rises_within_a_fifth_of_a_second():
     """0.3 g step at 35 m/s, truth with the AHRS delay: 10-90 % rise and the tracked value."""
     run = lf.nonlinear_step(_nz_params(), "nz", 0.3, duration_s=2.0, tas_m_s=35.0)
     sm = la.step_metrics(run.t_s, run.y, run.y0)
     assert sm.rise_time_s < 0.2
     assert (sm.final_value - 1.0) / 0.3 == pytest.approx(1.0, abs=0.06)
-    assert sm.overshoot_pct < 50.0       # measured 37 % (docs/inner_loops.md)
+    # no physics bounds the overshoot (it is the feed-forward's, docs/inner_loops.md): our
+    # own value of this deterministic, noise-free flight is pinned, so a change either way
+    # fails; the band is a 1 % point allowance for floating-point differences between builds
+    assert sm.overshoot_pct == pytest.approx(NZ_STEP_OVERSHOOT_PCT, abs=1.0)
 
 
 #: Issue 10's target for the 3-D vertical error, m (3d_nominal flies the default sensors:

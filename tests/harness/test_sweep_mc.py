@@ -121,7 +121,10 @@ def test_correlation_ratio_sees_what_rank_correlations_miss():
     eta, null = stats.correlation_ratio(x, v_shape)
     assert abs(stats.spearman(x, v_shape)) < 0.2 and abs(stats.prcc(x[:, None], v_shape)[0]) < 0.2
     assert eta > 0.8 and null == pytest.approx(9 / 249)      # 10 bins, 250 points
-    # no effect: about the no-effect level (its mean is (b - 1)/(n - 1); 5x is far out)
+    # no effect: with y independent of x, (n - 1) eta^2 is about chi-square with b - 1 = 9
+    # degrees of freedom, so eta^2 has mean 9/249 = 0.036 and sd sqrt(2*9)/249 = 0.017. The
+    # mean of 50 draws then has an sd of 0.0024 (rel 0.067): rel 0.35 is 5 of those; and
+    # 5 x the level is chi-square 45 on 9 degrees of freedom, p ~ 1e-6 per draw
     etas = [stats.correlation_ratio(rng.random(250), rng.random(250))[0] for _ in range(50)]
     assert np.mean(etas) == pytest.approx(null, rel=0.35) and max(etas) < 5 * null
     # independent value: with a two-valued x the bins are its two groups, and the ratio is
