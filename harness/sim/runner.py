@@ -319,7 +319,7 @@ class Runner:
         nav_update, pm_update = self.nav.update, self.pm.update
         update_outer, update_inner = self.inner.update_outer, self.inner.update_inner
         read_truth, ahrs_truth, imu_truth = io.truth, io.ahrs_truth, io.imu_truth
-        state_finite = io.state_finite
+        state_finite, alt_agl = io.state_finite, io.alt_agl_m
         write_surfaces, append = io.write_surfaces, writer.append
         check_end, truth_finite = self._check_end, self._state_finite
         make_row = functools.partial(telemetry_row, self.io, self.lon_law)
@@ -426,14 +426,17 @@ class Runner:
                         surf = update_inner(ref, nav)
                         write_surfaces(surf)
                 if tel_due:
+                    # a truth read for the sensors has been checked finite already (above)
+                    finite_known = truth is not None
                     if truth is None:
                         truth = read_truth(t)
                     sensor_values = sensor_telemetry(t)   # GPS: the newest *valid* fix
                     self._t_last = t
+                    agl = alt_agl()           # read once: the row logs it, the end check uses it
                     append(make_row(truth, nav, err, engaged, cmd_lat, cmd_lon, phi_ref,
                                     theta_ref, alt_ref, surf, t_lat, t_lon, t_inner,
-                                    sensor_values))
-                    end = check_end(truth, err, engaged, lim)
+                                    sensor_values, agl))
+                    end = check_end(truth, err, engaged, lim, agl, finite_known)
                     if end is not None:
                         return "terminated", end, t
                     if tick % progress_every == 0 and self.on_progress is not None:
@@ -452,11 +455,14 @@ class Runner:
                              + tr.psi_rad + tr.p_rad_s + tr.q_rad_s + tr.r_rad_s + tr.tas_m_s
                              + tr.alpha_rad + tr.beta_rad)
 
-    def _check_end(self, tr, err, engaged, lim) -> str | None:
-        """Reason to terminate now, or None."""
-        if not self._state_finite(tr):
+    def _check_end(self, tr, err, engaged, lim, agl: float | None = None,
+                   finite_known: bool = False) -> str | None:
+        """Reason to terminate now, or None. ``agl``: the height above terrain if already
+        read this tick; ``finite_known``: ``tr`` has been checked finite this tick."""
+        if not finite_known and not self._state_finite(tr):
             return f"nan: non-finite aircraft state at t = {tr.t_s:.2f} s"
-        agl = self.io.alt_agl_m()
+        if agl is None:
+            agl = self.io.alt_agl_m()
         if agl < lim.alt_min_agl_m:
             return (f"ground impact: height {agl:.1f} m above terrain < "
                     f"alt_min_agl_m = {lim.alt_min_agl_m:g} m at t = {tr.t_s:.2f} s")

@@ -68,12 +68,13 @@ def columns(sensor_columns) -> tuple[tuple[str, str], ...]:
 
 
 def row(io, lon_law, tr, nav, err, engaged, cmd_lat, cmd_lon, phi_ref, theta_ref, alt_ref,
-    surf, t_lat, t_lon, t_inner, sensor_values) -> list[float]:
+    surf, t_lat, t_lon, t_inner, sensor_values, alt_agl_m=None) -> list[float]:
     """One telemetry row, in :func:`columns` order.
 
     ``io`` is the run's JSBSim adapter (surface positions, height above terrain), ``lon_law``
     whether the law commands the longitudinal axis (then ``s2`` is its own, else the lateral
-    command's), ``tr`` the truth now; the rest are the blocks' latest outputs.
+    command's), ``tr`` the truth now; the rest are the blocks' latest outputs, and
+    ``alt_agl_m`` the height above terrain now if the caller has read it (else read here).
     """
     a, e, r = io.surfaces()
     if err is None:
@@ -100,7 +101,7 @@ def row(io, lon_law, tr, nav, err, engaged, cmd_lat, cmd_lon, phi_ref, theta_ref
         surf.aileron_rad, surf.elevator_rad, surf.rudder_rad, surf.throttle_norm,
         a, e, r,
         1.0 if engaged else 0.0, chip, he, alt_ref,
-        io.alt_agl_m(), tr.nz_g, tr.qbar_pa,
+        io.alt_agl_m() if alt_agl_m is None else alt_agl_m, tr.nz_g, tr.qbar_pa,
         *nv,
         tr.ay_m_s2, NAN if nav is None else nav.nz_g,
         cmd_lon.nz_ref_g if engaged and lon_law else NAN,
