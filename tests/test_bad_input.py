@@ -94,12 +94,7 @@ def test_bad_input_is_one_line_exit_2_and_loses_nothing(case, earlier):
     work, before = earlier
     _, argv, code, needles = case
     r = _cli("-m", "harness.cli", *argv(work), cwd=work)
-    err = r.stderr.strip()
-    assert r.returncode == code, (r.returncode, err)
-    assert "Traceback" not in r.stderr and "Traceback" not in r.stdout
-    assert len(err.splitlines()) == 1, err
-    for n in needles:
-        assert n in err, (n, err)
+    _check_one_line(r, code, needles)
     assert _digest(work / "runs" / "earlier") == before         # nothing earlier touched
     from harness.api import load_run
     assert len(load_run(work / "runs" / "earlier").telemetry) > 0

@@ -117,14 +117,25 @@ def _fig_dist(kpi, table, gates, verdicts, path) -> None:
     plt.close(fig)
 
 
+def _panels(n: int, max_cols: int, w_in: float, h_in: float):
+    """A figure of ``n`` panels in rows of at most ``max_cols``, each ``w_in`` x ``h_in``
+    inches: ``(fig, the n axes in reading order)``; the grid's spare cells are blank."""
+    import matplotlib.pyplot as plt
+    cols = min(max_cols, n)
+    rows_n = math.ceil(n / cols)
+    fig, axs = plt.subplots(rows_n, cols, figsize=(w_in * cols, h_in * rows_n), squeeze=False)
+    cells = [axs[j // cols][j % cols] for j in range(rows_n * cols)]
+    for a in cells[n:]:
+        a.axis("off")
+    return fig, cells[:n]
+
+
 def _fig_scatter(kpi, params, table, path) -> None:
     import matplotlib.pyplot as plt
     n = len(params)
-    cols = min(4, n)
-    rows_n = math.ceil(n / cols)
-    fig, axs = plt.subplots(rows_n, cols, figsize=(3.2 * cols, 2.6 * rows_n), squeeze=False)
+    fig, panels = _panels(n, 4, 3.2, 2.6)
     for j, p in enumerate(params):
-        a = axs[j // cols][j % cols]
+        a = panels[j]
         for label, rows in _groups(table):
             ok = rows["status"] == "completed"
             a.plot(rows.loc[ok, p], rows.loc[ok, kpi], ".", ms=3, alpha=0.6, label=label)
@@ -132,10 +143,8 @@ def _fig_scatter(kpi, params, table, path) -> None:
         a.set_ylabel(kpi, fontsize=7)
         a.tick_params(labelsize=7)
         a.grid(alpha=0.3)
-    for j in range(n, rows_n * cols):
-        axs[j // cols][j % cols].axis("off")
-    if axs[0][0].get_legend_handles_labels()[0] and len(_groups(table)) > 1:
-        axs[0][0].legend(fontsize=6)
+    if panels[0].get_legend_handles_labels()[0] and len(_groups(table)) > 1:
+        panels[0].legend(fontsize=6)
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
@@ -210,19 +219,15 @@ def _paired(table, kpis) -> list[dict]:
 def _fig_paired(entries, path) -> None:
     import matplotlib.pyplot as plt
     n = len(entries)
-    cols = min(3, n)
-    rows_n = math.ceil(n / cols)
-    fig, axs = plt.subplots(rows_n, cols, figsize=(3.6 * cols, 2.8 * rows_n), squeeze=False)
+    fig, panels = _panels(n, 3, 3.6, 2.8)
     for j, e in enumerate(entries):
-        a = axs[j // cols][j % cols]
+        a = panels[j]
         if e["d"].size:
             a.hist(e["d"], bins=min(40, max(5, e["d"].size // 5)))
         a.axvline(0, color="k", lw=0.8)
         a.set_title(f"{e['kpi']}: {e['b']} - {e['a']}", fontsize=8)
         a.tick_params(labelsize=7)
         a.grid(alpha=0.3)
-    for j in range(n, rows_n * cols):
-        axs[j // cols][j % cols].axis("off")
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
