@@ -14,13 +14,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import pandas as pd
-
 from harness.sim import logs
 from harness.sim.logs import TelemetryChecksumError
 from harness.config.scenario import Scenario, load_scenario, run_label
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from harness.figure_process import FigureProcess
 
 
@@ -149,7 +149,9 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
                       "command_line": [str(a) for a in (sys.argv if command_line is None
                                                         else command_line)]}
         try:
-            outcome = Runner(sc, out, on_progress=on_progress, provenance=provenance).run()
+            # the figures start as soon as the telemetry is complete, beside the metrics
+            outcome = Runner(sc, out, on_progress=on_progress, provenance=provenance,
+                             on_telemetry=None if drawer is None else drawer.send).run()
         except BaseException:
             logs.release_out_dir(out)        # a run that never started leaves no claim behind
             raise
@@ -212,6 +214,7 @@ def load_run(run_dir: str | Path, *, verify: bool = True) -> Run:
                     f"{tel}: sha256 {got[:16]}... does not match run.json's telemetry_sha256 "
                     f"{want[:16]}...: the file was changed or damaged after the run "
                     "(load_run(..., verify=False) reads it anyway)")
+        import pandas as pd   # here: a run flown through this module needs no pandas
         df = pd.read_parquet(tel)
     elif partial.is_file():
         df = logs.read_partial_telemetry(partial).to_pandas()

@@ -6,11 +6,12 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import math
+import os
 import sys
 
 from harness import log
-from harness.config.scenario import ScenarioError, list_scenarios, parse_override
 
 #: Metrics shown in the one-screen summary, with their display format.
 SUMMARY_METRICS = (
@@ -92,6 +93,12 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
     """
     args = _parser().parse_args(argv)
     log.configure(args.log_level)
+    drawer = None
+    if not args.list and args.scenario and not args.no_plots:
+        # first of all, so that the child's imports (matplotlib) overlap ours and the flight
+        from harness import figure_process
+        drawer = figure_process.start()
+    from harness.config.scenario import ScenarioError, list_scenarios, parse_override
     if args.list:
         rows = list_scenarios()
         width = max((len(n) for n, _ in rows), default=0)
@@ -102,10 +109,6 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
         _parser().print_usage(sys.stderr)
         print("run-scenario: error: give a scenario name or path (or --list)", file=sys.stderr)
         return 2
-    drawer = None
-    if not args.no_plots:       # first, so that its imports overlap ours and the flight
-        from harness import figure_process
-        drawer = figure_process.start()
     from harness.api import run_scenario
     from harness.sim.logs import describe_os_error
     progress = TerminalProgress() if sys.stderr.isatty() else None
@@ -147,5 +150,18 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
     return {"completed": 0, "terminated": 1, "interrupted": 130}.get(res.status, 1)
 
 
+def main() -> None:
+    """The ``run-scenario`` command: :func:`run_scenario_main`, then out of the process at
+    once. Everything the run writes is closed by then (telemetry, run.json, metrics.json, the
+    figures the child drew); what is skipped is the interpreter's tear-down of the flight's
+    modules and objects, 0.2 s of the command's 1.5. A run that raises leaves the usual way,
+    with its traceback."""
+    code = run_scenario_main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    logging.shutdown()
+    os._exit(code)
+
+
 if __name__ == "__main__":   # python -m harness.cli
-    sys.exit(run_scenario_main())
+    main()

@@ -5,6 +5,8 @@
 does the imports and a warm-up drawing (fonts, glyphs, the PNG writer) on another core while
 the flight flies, then draws the figures of the run directory it is sent with
 :func:`harness.plots.plot_run`: the same files, byte for byte, as drawing them in the process.
+:func:`harness.api.run_scenario` sends the run as soon as its telemetry is complete
+(:meth:`FigureProcess.send`), so the child draws while the command computes the metrics.
 
 Where the operating system forks (Linux), the child is a fork of the command before its
 flight (it starts with Python, numpy and the harness already imported); elsewhere it is
@@ -43,6 +45,7 @@ class FigureProcess:
         self._proc: subprocess.Popen | None = None
         self._to_child: int | None = None
         self._from_child: int | None = None
+        self._sent = False               # the run directory has gone to the child (send)
         if _can_fork():
             self._fork()
         else:
@@ -86,8 +89,28 @@ class FigureProcess:
             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env)
 
     # -- talking to it --------------------------------------------------------------------
+    def send(self, run_dir: Path) -> None:
+        """Give the child ``run_dir`` now, so that it starts drawing while the caller goes on
+        (the run's metrics); :meth:`plot` collects the files. Once only; a child that cannot
+        be written to is left for :meth:`plot` to find failed."""
+        if self._sent:
+            return
+        self._sent = True
+        text = f"{Path(run_dir).resolve()}\n"
+        try:
+            if self._proc is not None and self._proc.stdin is not None:
+                self._proc.stdin.write(text)
+                self._proc.stdin.flush()
+            elif self._to_child is not None:
+                os.write(self._to_child, text.encode())
+        except (OSError, ValueError):
+            pass
+
     def _exchange(self, text: str, timeout_s: float) -> tuple[int | None, str]:
-        """Send ``text`` and end the input; the child's exit code (None: given up) and output."""
+        """Send ``text`` (nothing if :meth:`send` has sent the run) and end the input; the
+        child's exit code (None: given up) and output."""
+        if self._sent:
+            text = ""
         if self._proc is not None:
             proc, self._proc = self._proc, None
             try:
@@ -133,8 +156,8 @@ class FigureProcess:
                 os.close(from_r)
 
     def plot(self, run_dir: Path) -> list[Path] | None:
-        """The figure files the child drew for ``run_dir``; None if it failed (then the
-        caller draws them itself)."""
+        """The figure files the child drew for ``run_dir`` (sent now, unless :meth:`send`
+        sent it); None if it failed (then the caller draws them itself)."""
         rc, out = self._exchange(f"{Path(run_dir).resolve()}\n", DRAW_TIMEOUT_S)
         if rc != 0:
             return None

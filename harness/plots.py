@@ -93,8 +93,32 @@ def load_columns(run_dir: str | Path) -> tuple[Columns, dict]:
         table = logs.read_partial_telemetry(p / logs.PARTIAL_TELEMETRY_FILE)
     else:
         raise ValueError(f"{p}: not a run directory (no {logs.TELEMETRY_FILE})")
-    return {n: table.column(n).to_numpy() for n in table.column_names
+    return {n: _numpy(table.column(n)) for n in table.column_names
             if n in FIGURE_COLUMNS}, meta
+
+
+def _numpy(column) -> np.ndarray:
+    """A telemetry column (float64, int64 or bool, no nulls: what the writer writes) as a
+    numpy array, read from its Arrow buffers. Arrow's own ``to_numpy`` imports pandas (and
+    pyarrow.compute) first, 0.35 s of a one-minute run's drawing; a column with nulls, or of
+    another type, still goes through it."""
+    import pyarrow as pa
+
+    kinds = {pa.float64(): np.float64, pa.int64(): np.int64}
+    parts = []
+    for chunk in column.chunks:
+        n, off = len(chunk), chunk.offset
+        if chunk.null_count or (chunk.type not in kinds and chunk.type != pa.bool_()):
+            return column.to_numpy()
+        buf = chunk.buffers()[1]
+        if chunk.type == pa.bool_():
+            bits = np.unpackbits(np.frombuffer(buf, dtype=np.uint8), bitorder="little")
+            parts.append(bits[off:off + n].astype(bool))
+        else:
+            parts.append(np.frombuffer(buf, dtype=kinds[chunk.type], count=n, offset=off * 8))
+    if not parts:
+        return column.to_numpy()
+    return np.concatenate(parts) if len(parts) > 1 else parts[0].copy()
 
 
 def plot_ground_track(df, meta: dict, path: Path) -> Path:

@@ -135,15 +135,22 @@ class TelemetryWriter:
             self.flush()
 
     def _batch(self, block: np.ndarray) -> pa.RecordBatch:
+        # Arrow arrays straight from the numpy buffers (no nulls: NaN stays a float NaN, as
+        # pa.array(col) gives), not through pa.array, which imports pandas to ask whether
+        # the column is one of its types: 0.2 s in the middle of a flight that needs none
+        n = len(block)
         arrays = []
         for j, kind in enumerate(self.kinds):
             col = block[:, j]
             if kind == "f8":
-                arrays.append(pa.array(col, type=pa.float64()))
+                data = np.ascontiguousarray(col)
+                arrays.append(pa.Array.from_buffers(pa.float64(), n, [None, pa.py_buffer(data)]))
             elif kind == "i8":
-                arrays.append(pa.array(col.astype(np.int64), type=pa.int64()))
+                data = col.astype(np.int64)
+                arrays.append(pa.Array.from_buffers(pa.int64(), n, [None, pa.py_buffer(data)]))
             else:
-                arrays.append(pa.array(col != 0.0, type=pa.bool_()))
+                bits = np.packbits(col != 0.0, bitorder="little")
+                arrays.append(pa.Array.from_buffers(pa.bool_(), n, [None, pa.py_buffer(bits)]))
         return pa.RecordBatch.from_arrays(arrays, schema=self.schema)
 
     def flush(self) -> None:

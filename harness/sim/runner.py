@@ -34,7 +34,6 @@ from harness.fcc.navigation import Navigator
 from harness.fcc.sensors import SensorSuite
 from harness.jsbsim.adapter import JSBSimIO
 from harness.jsbsim.airframe import TrimError, airframe_constants, new_fdm, trim_level
-from harness.kpi import metrics_of_telemetry_file
 from harness.messages import AutopilotReference, NavState, SurfaceCommand
 from harness.sim import disturbances, logs
 from harness.sim.initial import InitialPose, build_mission, initial_pose  # noqa: F401
@@ -107,12 +106,19 @@ class Runner:
     provenance : mapping, optional
         Recorded in run.json as given: how the run was asked for (``overrides``,
         ``command_line``).
+    on_telemetry : callable, optional
+        Called as ``on_telemetry(out_dir)`` once ``telemetry.parquet`` is complete, before
+        the metrics are computed and run.json is finished (the figures of
+        :mod:`harness.figure_process` start from it; they read only the telemetry and the
+        run's description, which run.json holds from the start).
     """
 
     def __init__(self, scenario: Scenario, out_dir: Path,
                  on_progress: Callable[[float, float], None] | None = None,
-                 provenance: dict[str, Any] | None = None):
+                 provenance: dict[str, Any] | None = None,
+                 on_telemetry: Callable[[Path], None] | None = None):
         self.sc = sc = scenario
+        self.on_telemetry = on_telemetry
         self.out_dir = Path(out_dir)
         self.on_progress = on_progress
         self.provenance = dict(provenance or {})
@@ -257,7 +263,11 @@ class Runner:
             wall = time.perf_counter() - wall0
             metrics: dict[str, float] = {}
             if writer.complete and writer.rows:
-                # every registered KPI (harness.kpi), reading only the columns they declare
+                if self.on_telemetry is not None:
+                    self.on_telemetry(self.out_dir)
+                # every registered KPI (harness.kpi), reading only the columns they declare;
+                # imported here, with pandas: a process that only flies never needs them
+                from harness.kpi import metrics_of_telemetry_file
                 metrics = metrics_of_telemetry_file(
                     self.out_dir / logs.TELEMETRY_FILE,
                     settle_threshold_m=sc.metrics.settle_threshold_m,

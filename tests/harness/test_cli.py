@@ -64,3 +64,27 @@ def test_terminal_progress_shows_time_rate_and_end_after_a_few_seconds():
     assert out.getvalue().endswith("\n")
     prog.close()                      # closing twice writes one newline
     assert out.getvalue().count("\n") == 1
+
+
+def test_the_command_leaves_at_once_with_its_code_and_complete_files(tmp_path):
+    """``run-scenario`` (harness.cli:main) leaves through os._exit after the run: its exit
+    code, its printed summary and every file the run writes are there; bad input still
+    exits 2 with one line."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "harness.cli", "straight_108m", "--out", str(out),
+           "--set", "sim.duration_s=4"]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "status    completed" in done.stdout and done.stdout.rstrip().endswith(")")
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["status"] == "completed" and meta["telemetry_sha256"]
+    assert json.loads((out / "metrics.json").read_text())["status"] == "completed"
+    assert {"ground_track.png", "errors.png", "roll.png"} <= {p.name for p in out.iterdir()}
+    assert load_run(out).telemetry["t_s"].iloc[-1] == 4.0
+    bad = subprocess.run([sys.executable, "-m", "harness.cli", "straight_108m", "--set",
+                          "sim.nope=1"], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+    assert "Traceback" not in bad.stderr

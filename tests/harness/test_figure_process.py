@@ -1,6 +1,7 @@
 """The run's figures drawn by a child process (run-scenario) are the in-process figures."""
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -73,3 +74,55 @@ def test_the_serve_mode_refuses_other_arguments():
     out = subprocess.run([sys.executable, "-m", "harness.plots"], capture_output=True,
                          text=True)
     assert out.returncode == 2 and "--serve" in out.stderr
+
+
+def test_figures_start_when_the_telemetry_closes_and_match_the_process(tmp_path, monkeypatch,
+                                                                       how):
+    """run_scenario sends the run to the child as soon as telemetry.parquet is complete
+    (Runner's on_telemetry), before metrics.json exists and before run.json is final; the
+    child's figures are still the in-process ones, byte for byte, and the run ends as usual."""
+    seen = []
+    send = figure_process.FigureProcess.send
+
+    def spy(self, run_dir):
+        seen.append(((run_dir / "telemetry.parquet").is_file(),
+                     (run_dir / "metrics.json").exists()))
+        send(self, run_dir)
+    monkeypatch.setattr(figure_process.FigureProcess, "send", spy)
+    ov = {"sim.duration_s": 6.0}
+    child = run_scenario("straight_108m", out_dir=tmp_path / "a", overrides=ov,
+                         figure_process=True)
+    here = run_scenario("straight_108m", out_dir=tmp_path / "b", overrides=ov)
+    assert seen == [(True, False)]                  # sent once, telemetry done, no metrics yet
+    assert _figure_bytes(child.plots) == _figure_bytes(here.plots)
+    assert [p.parent for p in child.plots] == [(tmp_path / "a").resolve()] * len(child.plots)
+    meta = json.loads((tmp_path / "a" / "run.json").read_text())
+    assert meta["status"] == "completed" and meta["telemetry_sha256"]
+    assert child.metrics == here.metrics
+
+
+def test_the_figures_and_the_flight_need_no_pandas(tmp_path):
+    """A fresh interpreter flies a run to its complete telemetry, and another reads the run's
+    figure columns, without importing pandas (Arrow's pa.array and to_numpy import it:
+    0.2-0.35 s on each side of run-scenario); the metrics, which use it, come after."""
+    fly_code = (
+        "import sys\n"
+        "from pathlib import Path\n"
+        "from harness.api import prepare_scenario\n"
+        "from harness.sim.runner import Runner\n"
+        "sc = prepare_scenario('straight_108m', overrides={'sim.duration_s': 3.0})\n"
+        "out = Path(sys.argv[1]); out.mkdir()\n"
+        "seen = []\n"
+        "Runner(sc, out, on_telemetry=lambda d: seen.append('pandas' in sys.modules)).run()\n"
+        "print(seen)\n")
+    read_code = (
+        "import sys\n"
+        "from harness.plots import load_columns\n"
+        "cols, meta = load_columns(sys.argv[1])\n"
+        "print('pandas' in sys.modules, len(cols['t_s']), cols['guidance_engaged'].dtype)\n")
+    run = str(tmp_path / "r")
+    outs = [subprocess.run([sys.executable, "-c", code, run], capture_output=True, text=True,
+                           timeout=120) for code in (fly_code, read_code)]
+    assert all(o.returncode == 0 for o in outs), [o.stderr for o in outs]
+    assert outs[0].stdout.split() == ["[False]"]
+    assert outs[1].stdout.split() == ["False", "151", "bool"]

@@ -83,3 +83,33 @@ def test_git_commit_of_the_checkout():
     got = logs.git_commit()
     after = head()                      # the shared checkout may gain a commit meanwhile
     assert re.fullmatch(r"[0-9a-f]{40}", got) and got in (before, after)
+
+
+def test_journal_batches_hold_the_arrays_pa_array_gives():
+    """TelemetryWriter builds its Arrow arrays from the numpy buffers (pa.array imports pandas);
+    they hold the same values, types and validity as pa.array of the same columns: floats with
+    NaN and infinities, negative integers, booleans, over a block whose length is not a
+    multiple of 8 (the bit-packed booleans' padding)."""
+    import math
+
+    import numpy as np
+    import pyarrow as pa
+
+    from harness.sim.logs import TelemetryWriter
+
+    rng = np.random.default_rng(7)
+    block = np.column_stack([rng.normal(size=13), rng.integers(-3, 9, 13).astype(float),
+                             (rng.random(13) > 0.5).astype(float)])
+    block[2, 0], block[5, 0], block[9, 0] = math.nan, math.inf, -math.inf
+    w = TelemetryWriter.__new__(TelemetryWriter)          # _batch only: no files
+    w.kinds = ["f8", "i8", "b1"]
+    w.schema = pa.schema([("x_m", pa.float64()), ("leg", pa.int64()), ("ok", pa.bool_())])
+    got = w._batch(block)
+    want = [pa.array(block[:, 0]), pa.array(block[:, 1].astype(np.int64)),
+            pa.array(block[:, 2] != 0.0)]
+    got.validate(full=True)
+    for a, b in zip(got.columns, want):
+        assert a.type == b.type and a.null_count == b.null_count == 0
+        assert a.to_pylist()[:2] == b.to_pylist()[:2]
+        np.testing.assert_array_equal(a.to_numpy(zero_copy_only=False),
+                                      b.to_numpy(zero_copy_only=False))
