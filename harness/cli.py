@@ -150,13 +150,16 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
     return {"completed": 0, "terminated": 1, "interrupted": 130}.get(res.status, 1)
 
 
-def main() -> None:
-    """The ``run-scenario`` command: :func:`run_scenario_main`, then out of the process at
-    once. Everything the run writes is closed by then (telemetry, run.json, metrics.json, the
-    figures the child drew); what is skipped is the interpreter's tear-down of the flight's
-    modules and objects, 0.2 s of the command's 1.5. A run that raises leaves the usual way,
-    with its traceback."""
-    code = run_scenario_main()
+def main(argv: list[str] | None = None) -> int:
+    """The ``run-scenario`` command: :func:`run_scenario_main`, then, when it is the command
+    itself (``argv`` None), out of the process at once. Everything the run writes is closed
+    by then (telemetry, run.json, metrics.json, the figures the child drew); what is skipped
+    is the interpreter's tear-down of the flight's modules and objects, 0.2 s of the
+    command's wall time. A run that raises leaves the usual way, with its traceback; given
+    ``argv`` (a caller in Python), it returns the exit code."""
+    code = run_scenario_main(argv)
+    if argv is not None:
+        return code
     sys.stdout.flush()
     sys.stderr.flush()
     logging.shutdown()
