@@ -430,10 +430,54 @@ def nz_loop(model: LinearModel, params, dt_s: float, sensor_delay_s: float = AHR
     return L_q, L, T
 
 
+def measurement_response(omega: np.ndarray, delay_s: float, hold_dt_s: float = 0.0) -> np.ndarray:
+    """A measurement path: its delivery delay and, for ``hold_dt_s`` > 0, the sample-and-hold
+    of a sensor sampling every ``hold_dt_s`` (:func:`zoh_response`; 0: no hold)."""
+    omega = np.asarray(omega, dtype=float)
+    out = np.exp(-1j * omega * delay_s)
+    return out * zoh_response(omega, hold_dt_s) if hold_dt_s > 0.0 else out
+
+
+def vertical_feedback_paths(altitude_source: str = "altimeter",
+                            altimeter: AltimeterParams | None = None,
+                            ahrs: AhrsParams | None = None) -> dict[str, float]:
+    """Delays and holds of the height and climb-rate paths the law (5.5)/(7.5) is fed, as
+    the navigation forms them (:mod:`harness.fcc.navigation`, the runner's
+    ``MeasuredMotion``), for :func:`vertical_guidance_loop`'s keyword arguments.
+
+    * ḣ: the law's γ, hence γe = γ − γp and ḣ = V γe, is ``atan2(−v_D, Vg)`` of the AHRS's
+      GPS-aided velocity (100 Hz, 10 ms) whatever the altitude source (the altimeter's rate
+      of climb, ``NavState.climb_rate_m_s``, reaches no law or loop). All blocks run on
+      one time grid from t = 0, so at a law tick the newest AHRS packet is exactly its
+      latency old: a pure delay, no hold.
+    * h, ``"altimeter"``: the altimeter's altitude, sampled at its ``rate_hz``, delivered
+      ``latency_s`` later and held: the latency and the altimeter's sample-and-hold (mean age
+      ``latency_s`` + T/2; at a 10 Hz law, in phase with the 10 Hz altimeter, the age is
+      exactly 0.1 s = 50 ms + T/2 at every tick, the same phase).
+    * h, ``"gps"``: the 4 Hz fix carried forward by integrating the AHRS v_D (latency
+      compensated through the displacement history), so between fixes h follows the AHRS
+      velocity: the AHRS latency, as ``nav_delay_s`` had it (the navigator's end-point
+      Euler sum at 50 Hz takes back about T/2 = 10 ms of it; kept, the conservative side).
+    """
+    altimeter = AltimeterParams() if altimeter is None else altimeter
+    ahrs = AhrsParams() if ahrs is None else ahrs
+    paths = dict(hdot_delay_s=ahrs.latency_s, hdot_hold_dt_s=0.0)
+    if altitude_source == "altimeter":
+        paths.update(h_delay_s=altimeter.latency_s, h_hold_dt_s=1.0 / altimeter.rate_hz)
+    elif altitude_source == "gps":
+        paths.update(h_delay_s=ahrs.latency_s, h_hold_dt_s=0.0)
+    else:
+        raise ValueError(f"vertical_feedback_paths: altitude_source must be 'altimeter' or "
+                         f"'gps', got {altitude_source!r}")
+    return paths
+
+
 def vertical_guidance_loop(model: LinearModel, params, c3: float, c4: float, k_delta: float,
                            k_prop: float, eps: float, command_gain: float = 1.0,
                            inner_dt_s: float = 0.02, outer_dt_s: float = 0.1,
-                           nav_delay_s: float = AHRS_LATENCY_S):
+                           nav_delay_s: float = AHRS_LATENCY_S, *,
+                           h_delay_s: float | None = None, h_hold_dt_s: float = 0.0,
+                           hdot_delay_s: float | None = None, hdot_hold_dt_s: float = 0.0):
     """Outer loop of the vertical sliding-mode law (5.5)/(7.5) near the path, around the
     closed load-factor loop, broken at the altitude (level path, φ = 0).
 
@@ -442,20 +486,36 @@ def vertical_guidance_loop(model: LinearModel, params, c3: float, c4: float, k_d
     ``command_gain`` k_c scales it (:class:`~harness.fcc.autopilot.NzLoopParams`). The law
     runs at ``outer_dt_s`` (zero-order hold) on the navigation's position and velocity
     (``nav_delay_s``); h per n_cmd is the closed n_z loop on the linear model.
+
+    The height and the climb rate may reach the law by different paths
+    (:func:`vertical_feedback_paths`): ``h_delay_s`` / ``hdot_delay_s`` (default
+    ``nav_delay_s``) delay each, and ``h_hold_dt_s`` / ``hdot_hold_dt_s`` > 0 add the
+    sample-and-hold of a sensor sampling at that period (:func:`measurement_response`).
+    With the defaults the loop is the single-delay one above.
     """
     v = model.trim.tas_m_s
     K = k_delta / eps + k_prop
     cc = c3 * c4
     _, _, T = nz_loop(model, params, inner_dt_s)
+    h_delay_s = nav_delay_s if h_delay_s is None else h_delay_s
+    hdot_delay_s = nav_delay_s if hdot_delay_s is None else hdot_delay_s
+    split = not (h_delay_s == hdot_delay_s == nav_delay_s and h_hold_dt_s == 0.0
+                 and hdot_hold_dt_s == 0.0)
 
     def L(w):
-        pd = command_gain * ((cc * v + K) * 1j * w + K * cc * v) / G0_M_S2
         # h per n_z: ḧ = g Δn_z at the path (the lift's vertical acceleration), through the
         # model: h/δe over n_z/δe
         h_per_nz = (plant_response(model, w, "h_m", "elevator_rad")
                     / nz_response(model, w))
-        return (pd * zoh_response(w, outer_dt_s) * np.exp(-1j * w * nav_delay_s)
-                * T(w) * h_per_nz)
+        if not split:
+            pd = command_gain * ((cc * v + K) * 1j * w + K * cc * v) / G0_M_S2
+            return (pd * zoh_response(w, outer_dt_s) * np.exp(-1j * w * nav_delay_s)
+                    * T(w) * h_per_nz)
+        pd = command_gain * ((cc * v + K) * 1j * w
+                             * measurement_response(w, hdot_delay_s, hdot_hold_dt_s)
+                             + K * cc * v * measurement_response(w, h_delay_s, h_hold_dt_s)
+                             ) / G0_M_S2
+        return pd * zoh_response(w, outer_dt_s) * T(w) * h_per_nz
     return L
 
 

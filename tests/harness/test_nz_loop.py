@@ -148,6 +148,87 @@ def test_thesis_vertical_gains_cannot_be_flown_through_the_nz_loop_and_the_comma
         assert ours.phase_margin_deg == pytest.approx(pm, abs=2.0), (v, ours)
 
 
+def test_vertical_guidance_loop_old_call_unchanged_and_equal_to_its_split_form(models):
+    """The call without the path arguments gives the single-delay loop (its margins to
+    0.01 dB / 0.01 deg), and the split form with the same delay on h and ḣ is the same
+    transfer."""
+    nyq = 0.999 * math.pi / OUTER_DT_S
+    p = _nz_params()
+    old = {30.0: (2.9583, 15.4396), 35.0: (3.2043, 19.9040), 40.0: (3.3868, 24.4806)}
+    w = np.logspace(-2, math.log10(nyq), 200)
+    for v in NZ_SCHEDULE_TAS_M_S:
+        fused = la.vertical_guidance_loop(models[v], p, **THESIS_VERTICAL,
+                                          command_gain=SCENARIO_COMMAND_GAIN)
+        m = la.loop_margins(fused, omega_max=nyq)
+        assert m.gain_margin_db == pytest.approx(old[v][0], abs=0.01), (v, m)
+        assert m.phase_margin_deg == pytest.approx(old[v][1], abs=0.01), (v, m)
+        split = la.vertical_guidance_loop(models[v], p, **THESIS_VERTICAL,
+                                          command_gain=SCENARIO_COMMAND_GAIN, nav_delay_s=0.0,
+                                          h_delay_s=la.AHRS_LATENCY_S,
+                                          hdot_delay_s=la.AHRS_LATENCY_S)
+        np.testing.assert_allclose(split(w), fused(w), rtol=1e-12)
+
+
+def test_vertical_feedback_paths_are_the_navigations():
+    """ḣ (the law's γ) from the AHRS velocity whatever the altitude source; h from the
+    altimeter (its latency and 10 Hz hold) or, with the GPS altitude, the AHRS-integrated
+    position (the AHRS latency)."""
+    assert la.vertical_feedback_paths("altimeter") == dict(
+        h_delay_s=0.05, h_hold_dt_s=0.1, hdot_delay_s=0.01, hdot_hold_dt_s=0.0)
+    assert la.vertical_feedback_paths("gps") == dict(
+        h_delay_s=0.01, h_hold_dt_s=0.0, hdot_delay_s=0.01, hdot_hold_dt_s=0.0)
+    with pytest.raises(ValueError, match="altitude_source"):
+        la.vertical_feedback_paths("baro")
+
+
+#: The retune of the vertical boundary layer that meets 6 dB / 45 deg with the scenarios'
+#: command gain: eps2 2.0 (K = kΔ2/eps2 + k2 = 1.1 /s against 3.5 /s), k_c 0.25.
+RETUNED_VERTICAL = dict(THESIS_VERTICAL, eps=2.0)
+
+
+def test_retuned_vertical_boundary_layer_meets_the_margins_on_the_flights_feedback_paths(
+        models):
+    """Outer loop with the h and ḣ paths the 3-D flights have (3d_nominal: altimeter h,
+    3d_disturbance: GPS altitude; ḣ from the AHRS in both): eps2 2.0 at k_c 0.25 meets
+    6 dB / 45 deg at 30/35/40 m/s; the thesis's eps2 0.4 at k_c 0.25 does not, nor k_c 1.
+    Our analysis values pinned (0.05 dB / 0.1 deg). An exact multi-rate sampled-data model of
+    the same loop (5 ms grid, blocks in phase, stability of the 0.1 s monodromy matrix) gives
+    altimeter GM 9.79 / 9.32 / 8.87 dB and delay margins 540-545 / 525-530 / 510-515 ms
+    (about 47 / 50 / 53 deg at these crossovers): the frequency model is on the safe side by
+    0.3-0.4 dB and about 1 deg."""
+    nyq = 0.999 * math.pi / OUTER_DT_S
+    p = _nz_params()
+    pinned = {  # source: {v: (GM dB, PM deg, crossover rad/s)}
+        "altimeter": {30.0: (9.449, 46.349, 1.522), 35.0: (8.998, 49.231, 1.661),
+                      40.0: (8.572, 51.528, 1.792)},
+        "gps": {30.0: (8.764, 47.678, 1.624), 35.0: (8.267, 50.761, 1.784),
+                40.0: (7.815, 53.216, 1.933)},
+    }
+    thesis_eps = {30.0: (3.840, 15.864), 35.0: (4.385, 20.561), 40.0: (4.822, 24.809)}
+    for source, table in pinned.items():
+        paths = la.vertical_feedback_paths(source)
+        for v in NZ_SCHEDULE_TAS_M_S:
+            m = la.loop_margins(la.vertical_guidance_loop(
+                models[v], p, **RETUNED_VERTICAL, command_gain=SCENARIO_COMMAND_GAIN,
+                **paths), omega_max=nyq)
+            assert m.gain_margin_db >= GM_MIN_DB and m.phase_margin_deg >= PM_MIN_DEG, (
+                source, v, m)
+            gm, pm, wc = table[v]
+            assert m.gain_margin_db == pytest.approx(gm, abs=0.05), (source, v, m)
+            assert m.phase_margin_deg == pytest.approx(pm, abs=0.1), (source, v, m)
+            assert m.gain_crossover_rad_s == pytest.approx(wc, abs=0.01), (source, v, m)
+    paths = la.vertical_feedback_paths("altimeter")
+    for v in NZ_SCHEDULE_TAS_M_S:
+        today = la.loop_margins(la.vertical_guidance_loop(
+            models[v], p, **THESIS_VERTICAL, command_gain=SCENARIO_COMMAND_GAIN, **paths),
+            omega_max=nyq)
+        assert today.gain_margin_db == pytest.approx(thesis_eps[v][0], abs=0.05), (v, today)
+        assert today.phase_margin_deg == pytest.approx(thesis_eps[v][1], abs=0.1), (v, today)
+        thesis = la.loop_margins(la.vertical_guidance_loop(
+            models[v], p, **THESIS_VERTICAL, **paths), omega_max=nyq)
+        assert thesis.phase_margin_deg < 0.0, (v, thesis)
+
+
 # ---------------------------------------------------------------------------- JSBSim
 #: Overshoot of the 0.3 g step at 35 m/s, %, as flown (loop_flights.nonlinear_step).
 NZ_STEP_OVERSHOOT_PCT = 37.39
