@@ -439,12 +439,12 @@ def _grid(tab: Any, i: int, ctx: Ctx, sweep_seed: int = 0) -> Grid:
 
 def _targets_bound(tab: Mapping, w: str, ctx: Ctx, metric: str) -> float:
     """``max_from_target``: reference + tolerance of a :mod:`harness.thesis.targets` target."""
-    from harness.thesis.targets import TARGETS
+    from harness.thesis.targets import ALL_TARGETS
     sc = _str(tab["max_from_target"], f"{w}.max_from_target", ctx)
-    for t in TARGETS:
+    for t in ALL_TARGETS:          # the straight-path targets first, then the programme's
         if t.scenario == sc and t.metric == metric:
             return t.reference() + t.tolerance
-    have = sorted({f"{t.scenario}:{t.metric}" for t in TARGETS})
+    have = sorted({f"{t.scenario}:{t.metric}" for t in ALL_TARGETS})
     ctx.fail(f"{w}.max_from_target", f"a scenario with a target for {metric!r} in "
              f"harness/thesis/targets.py (have {', '.join(have)})", repr(sc))
 

@@ -229,31 +229,36 @@ _PARK_L1 = ("the thesis does not give the L1 it flew; with L1 = 150 m "
             "reading (docs/inner_loops.md): the 800 m flight's ~3 m is read at L1 = 500 m; "
             "there the 400 m circle holds 4.9-6.9 m, and no L1 below 2R gives ~20 m "
             "(11.4 m at 700 m, at the edge of convergence)")
-_VERT_CYCLE = ("the vertical gains of section 7.5.1 (kDelta2/eps2 + k2 = 3.5 /s) need a "
-               "load-factor response faster than ~0.1 s (tests/guidance/test_kinematic.py::"
-               "test_vertical_gains_need_a_fast_load_factor_loop); the JSBSim YAK-54's pitch "
-               "loop, even with the thesis's faster Appendix B lag that the 3-D scenarios fly "
-               "(0.28 s rise), is slower, so the vertical channel limit-cycles all run long "
-               "(|s2| 0.2-0.4, gamma_e several deg, ze a few m; after a large vertical "
-               "transient the cycle can settle at +/-13 m, seed by seed). The lateral channel "
-               "no longer suffers from it: with phi_req = atan2(F_lat, F_vert) each vertical "
-               "swing moved phi_req between ~5 and 35 deg on the 400 m arcs (ye ~140 m); the "
-               "scenarios use (7.19)'s L cos phi = m g cos gamma for phi_req (roll_on_weight) "
-               "and keep |s1| ~0.01 after the first leg")
+_S2_NOISE = ("|s2| carries the height's noise through the steep vertical surface s2 = gamma_e "
+             "- c3 atan(c4 ze): near the path c3 c4 = 0.117 rad per metre of ze, so the "
+             "altimeter's 0.3 m (1 sigma, 3d_nominal) or the GPS altitude's error "
+             "(3d_disturbance) is some 0.04 rad of s2; with every sensor's noise off "
+             "3d_nominal's steady maximum is 0.012 (seed 1), about the thesis's 0.01. The "
+             "vertical channel flies the n_z loop at command gain 0.25 with eps2 2.0 (6 dB / "
+             "45 deg outer-loop margins, docs/inner_loops.md; the thesis's eps2 0.4 cannot be "
+             "flown with them)")
+_NOM_ANGLE = ("the steady maximum is chi_e on the first leg, 20 s after engagement, where the "
+              "30 m start offset is still sliding onto s1 = 0 (the window of "
+              "steady_pos_err_m): 1.2 deg with every sensor's noise off (seed 1); gamma_e "
+              "stays below ~0.8 deg (0.1 deg noise-free)")
 _NOM_STEADY = ("the steady window starts 20 s after engagement, on the first leg, where the "
                "30 m start offset is still reaching and sliding onto s1 = 0 (near the path "
                "c1 c2 Vg = 0.049 /s, a 20 s time constant): the steady maximum is there "
                "(test_cause_3d_nominal_steady_error_is_the_start_offset); after the first leg "
-               "change it is 6-8 m lateral and 1.3-1.6 m vertical (seeds 1-3): each 400 m arc "
-               "entry lets chi_e reach ~3 deg in the 0.5 s roll-in, which the thesis's lateral "
-               "gains take out slowly (reaching kDelta1/eps1 + k1 = 0.091 /s, sliding "
+               "change it is 6-7.5 m lateral and 1.5-1.6 m vertical (seeds 1-3): each 400 m "
+               "arc entry lets chi_e reach ~3 deg in the 0.5 s roll-in, which the thesis's "
+               "lateral gains take out slowly (reaching kDelta1/eps1 + k1 = 0.091 /s, sliding "
                "c1 c2 Vg = 0.049 /s; c2 0.006 with k1 0.3, flown for comparison, gives 3.3 m), "
-               "and the vertical channel's residual cycle (" + _VERT_CYCLE[:60] + "...)")
-_NOM_PEAK = ("each 400 m arc entry costs 10-28 m: the roll-in lag and the uncoordinated "
-             "turn's side force (as on the (6.35) circles) against the weak correction near the "
-             "path (kDelta1/eps1 + k1 = 0.091 /s), plus the vertical limit cycle's gamma_e; "
-             "before the lateral fixes (atan2 roll reference, ground gamma in theta_ref) it "
-             "was 146 m")
+               "and the vertical error is the height's noise (" + _S2_NOISE[:58] + "...)")
+_NOM_PEAK = ("the largest is at the first leg change (29 s), where the 30 m start offset has "
+             "not yet slid in: 12-15.5 m of ye (seeds 1-3; c1 c2 Vg = 0.049 /s near the path, "
+             "a 20 s time constant); from the second manoeuvre on the peaks are 3-7.5 m "
+             "lateral and 1-3.3 m vertical, the thesis's ~5 m")
+_DIST_STEADY = ("the steady window opens 20 s after the last leg change once both recoveries "
+                "are done (t >= ~290 s): there the 500 m lateral recovery has just crossed the "
+                "path and overshoots by 6-10 m (seeds 1-3), which the thesis's lateral gains "
+                "close slowly (sliding c1 c2 Vg = 0.049 /s, a 20 s time constant); |ze| stays "
+                "within ~2.3 m")
 _DIST_PHI = ("the thesis's 35 deg comes from the MIMO coupling of phi_req = atan2(F_lat, "
              "F_vert): recovering from 80 m above, F_vert falls towards the n = 0 floor and "
              "phi_req runs to the limit (checked: the same run with roll_on_weight = false "
@@ -270,11 +275,6 @@ _LAT_RECOVERY = (f"on its own surface (c1 0.7, c2 0.002) at 35 m/s the law needs
                  f"~40 s is shorter than its surface allows at the YAK-54's speed")
 #: On-surface time of the vertical surface s2 = γe − c3 atan(c4 ze) (5.5), same integral.
 _T_SURF_80 = on_surface_time_s(80.0, RECOVERY_FRACTION * 80.0, 0.17, 0.69, 35.0)
-_VERT_RECOVERY = (f"on its own surface (c3 0.17, c4 0.69) at 35 m/s the vertical law closes "
-                  f"80 m to {RECOVERY_FRACTION * 80:.0f} m in {_T_SURF_80:.1f} s (an "
-                  "independent integral, as for ye), and ours does; the thesis's ~12 s is "
-                  "slower than its surface at the YAK-54's speed, so its run reached the "
-                  "surface later or flew slower, which the text does not say")
 _3D_PATH = ("the thesis's 3-D path is not given; ours (3d_nominal.toml) climbs at 5.7 deg "
             "and turns on 400 m arcs, so its pitch and roll references are its own")
 
@@ -399,10 +399,10 @@ PROGRAMME_TARGETS: tuple[Target, ...] = (
            difference=_NOM_STEADY, unit="m"),
     Target("3d_nominal", "steady_angle_err_deg", 0.5, "section 7.5.2 ('less than 0.5 "
            "degree')", 0.0, "a bound the thesis states", comparison="le", reproduced=False,
-           difference=_VERT_CYCLE, unit="deg"),
+           difference=_NOM_ANGLE, unit="deg"),
     Target("3d_nominal", "steady_s_max", 0.01, "section 7.5.2, Fig. 7.11", 0.0,
            "a bound the thesis states", comparison="le", reproduced=False,
-           difference=_VERT_CYCLE),
+           difference=_S2_NOISE),
     Target("3d_nominal", "max_theta_ref_deg", 12.0, "section 7.5.2, Fig. 7.12", 0.0, "",
            kind="report", difference=_3D_PATH, unit="deg"),
     Target("3d_nominal", "min_theta_ref_deg", -4.0, "section 7.5.2, Fig. 7.12", 0.0, "",
@@ -421,10 +421,13 @@ PROGRAMME_TARGETS: tuple[Target, ...] = (
            "noise move it by a few metres", use_abs=True, unit="m"),
     Target("3d_disturbance", "ze_recovery_s", 12.0, "section 7.5.3 ('approximately 12 s')",
            SPEED_REL * _T_SURF_80 + READ_S, f"recovery is the first time |ze| <= "
-           f"{RECOVERY_FRACTION:.0%} of its value at the GPS return; the reference is the "
-           "on-surface time (independent integral at 35 m/s), moved by the 30-40 m/s speed "
-           f"range, +/-{READ_S} s of reading", reproduced=False, reference_value=_T_SURF_80,
-           difference=_VERT_RECOVERY, unit="s", thesis_tolerance=0.1 * 12.0 + READ_S),
+           f"{RECOVERY_FRACTION:.0%} of its value at the GPS return; {_T_SURF_80:.1f} s on "
+           "the surface (c3 0.17, c4 0.69, an independent integral at 35 m/s) plus the "
+           "reaching phase, moved by the 30-40 m/s speed range, "
+           f"+/-{READ_S} s of reading. With the scenario's eps2 2.0 (the outer-loop margin "
+           "retune, K = 1.1 /s) the reaching phase is part of the 80 m recovery; with the "
+           "thesis's eps2 0.4 (K = 3.5 /s) it flew in 9.4-9.7 s, close to the surface's own "
+           "time (the difference this target listed until eps2 changed)", unit="s"),
     Target("3d_disturbance", "ye_recovery_s", 40.0, "section 7.5.3 ('approximately 40 s')",
            SPEED_REL * _T_SURF_500, "the reference is the on-surface time (independent "
            "integral at 35 m/s); the reaching phase adds to it, the 30-40 m/s speed range "
@@ -433,10 +436,10 @@ PROGRAMME_TARGETS: tuple[Target, ...] = (
            thesis_tolerance=0.1 * 40.0 + READ_S),
     Target("3d_disturbance", "steady_pos_err_m", 3.0, "section 7.5.3 ('less than 3 m')",
            0.0, "a bound the thesis states", comparison="le", reproduced=False,
-           difference=_VERT_CYCLE, unit="m"),
+           difference=_DIST_STEADY, unit="m"),
     Target("3d_disturbance", "steady_s_max", 0.03, "section 7.5.3, Fig. 7.15", 0.0,
            "a bound the thesis states", comparison="le", reproduced=False,
-           difference=_VERT_CYCLE),
+           difference=_S2_NOISE),
     Target("3d_disturbance", "max_theta_ref_deg", 14.0, "section 7.5.3, Fig. 7.16", 0.0, "",
            kind="report", difference=_3D_PATH, unit="deg"),
     Target("3d_disturbance", "max_abs_phi_ref_deg", 35.0, "section 7.5.3, Fig. 7.16",

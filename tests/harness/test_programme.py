@@ -88,10 +88,12 @@ def test_chapter_6_and_7_scenarios_use_the_thesis_gains():
     assert (p["c1"], p["c2"], p["k"], p["eps"], p["feedforward"]) == (0.9, 0.012, 0.24, 0.7, False)
     for name in ("3d_nominal", "3d_disturbance"):
         p = prepare_scenario(name).guidance.params
-        # the gains are the thesis's; roll_on_weight is how F_lat, F_vert become phi_req
+        # the gains are the thesis's but eps2, the vertical boundary layer: 2.0 instead of
+        # 0.4, the smallest change with 6 dB / 45 deg outer-loop margins (the scenario file,
+        # tests/harness/test_nz_loop.py); roll_on_weight is how F_lat, F_vert become phi_req
         # ((7.19), a documented choice in the scenario file)
         assert p == dict(c1=0.7, c2=0.002, c3=0.17, c4=0.69, k_delta1=0.05, k1=0.02,
-                         k_delta2=1.2, k2=0.5, eps1=0.7, eps2=0.4, roll_on_weight=True)
+                         k_delta2=1.2, k2=0.5, eps1=0.7, eps2=2.0, roll_on_weight=True)
         # and the pitch loop is the thesis's Appendix B lag (1.5 s + 1.5) / (s + 0.05)
         lag = prepare_scenario(name).autopilot.loops.pitch.lag
         assert (tuple(lag.num), tuple(lag.den)) == ((1.5, 1.5), (1.0, 0.05))
