@@ -505,7 +505,13 @@ _NZ_CYCLE = ("after reaching, the vertical channel does not settle: the law's lo
              "phase margin at the gains of section 7.5.1 through this loop "
              "(docs/inner_loops.md, 'Outer loop'); a command gain below 1 narrows the swing "
              "(0.5: +0.1..+1.9 g; 0.3: +0.5..+1.5 g) but lengthens the flights (ratio up to "
-             "1.27 and 1.43 on (100, 0)) and does not remove the cycle. The length ratios of "
+             "1.27 and 1.43 on (100, 0)) and does not remove the cycle. At command gain 1 no "
+             "boundary layer gives every pair a margin (on the altimeter's height, 30-40 m/s: "
+             "phase margin -97..-30 deg at eps 0.4 on every pair, up to +32 deg at eps 10 on the "
+             "flattest, still -68..-33 on (0.22, 0.75); test_at_command_gain_1_no_table_pair_"
+             "has_an_outer_loop_phase_margin): flown at eps 10 the rows whose pair gets a margin "
+             "keep n_z within 0.4-1.6 g, the others still cycle, and the lengths grow to "
+             "1.08-1.23 (seed 1). The length ratios of "
              "these rows are therefore flown with the structural bound exceeded after reaching")
 
 

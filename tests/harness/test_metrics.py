@@ -158,14 +158,16 @@ def test_a_run_that_did_not_complete_has_no_steady_kpis(status):
 
 @pytest.mark.sweep
 def test_false_convergence_of_a_limit_cycling_vertical_run(tmp_path):
-    """3d_nominal cut to 100 s, seed 5, on the pitch-attitude loop (pitch_mode "theta", the
-    3-D scenarios' setting before the n_z loop, which stops the cycle): ze limit-cycles and
-    passes into the 10 m band 8.5 s before the end. The old rule scored it settled at ~91 s;
-    now it has no settle time, and says why."""
+    """3d_nominal cut to 100 s, seed 5, on the pitch-attitude loop with the thesis's vertical
+    boundary layer (pitch_mode "theta", eps2 0.4: the 3-D scenarios' setting before the n_z
+    loop and the eps2 retune, which stop the cycle): ze limit-cycles and passes into the
+    10 m band 8.5 s before the end. The old rule scored it settled at ~91 s; now it has no
+    settle time, and says why."""
     from harness.api import run_scenario
     res = run_scenario("3d_nominal", out_dir=tmp_path / "run", seed=5,
                        overrides={"sim.duration_s": 100.0,
-                                  "autopilot.loops.pitch_mode": "theta"}, plots=False)
+                                  "autopilot.loops.pitch_mode": "theta",
+                                  "guidance.params.eps2": 0.4}, plots=False)
     assert res.status == "completed"
     assert math.isnan(res.metrics["settle_time_ze_s"])
     assert ("settle_time_ze_s: inside the 10 m band only for the last"

@@ -186,6 +186,36 @@ def _holds(name: str, metric: str, value: float, pins) -> bool:
     return in_pin and (t.reference_value is None or t.check(value))
 
 
+@pytest.mark.sweep          # 36 loop analyses, ~30 s: CI runs it (--sweeps)
+def test_at_command_gain_1_no_table_pair_has_an_outer_loop_phase_margin():
+    """The cause stated for the load-factor cycle after reaching (targets._NZ_CYCLE): at
+    command gain 1, the scenarios' setting, the near-path PD of (5.5) around the n_z loop,
+    the 10 Hz law and the altimeter's height (loop_analysis.vertical_guidance_loop,
+    vertical_feedback_paths) is unstable for every Table 7.1 pair at 30, 35 and 40 m/s with
+    the thesis's boundary layer eps 0.4; widened to 10 (the law's upper limit) the two
+    flattest pairs, (0.34, 0.17) and (0.35, 0.16), get a positive margin and the steepest,
+    (0.22, 0.75), still none. The flights agree (docs/inner_loops.md, "Table 7.1 flights")."""
+    from harness.fcc import loop_analysis as la
+    from harness.fcc.autopilot import InnerLoopParams, NzLoopParams
+    from harness.jsbsim.linear_model import linearise
+    models = {v: linearise(v) for v in (30.0, 35.0, 40.0)}
+    p = InnerLoopParams(pitch_mode="nz", nz=NzLoopParams())
+    nyq = 0.999 * math.pi / 0.1
+    paths = la.vertical_feedback_paths("altimeter")
+
+    def pm(pair, eps, v):
+        c3, c4 = pair
+        return la.loop_margins(la.vertical_guidance_loop(
+            models[v], p, c3=c3, c4=c4, k_delta=1.2, k_prop=0.5, eps=eps, command_gain=1.0,
+            **paths), omega_max=nyq).phase_margin_deg
+    for pair in sorted({pair for _, _, pair in ROWS}):
+        assert all(pm(pair, 0.4, v) < 0.0 for v in models), pair
+    for v in models:
+        assert pm((0.34, 0.17), 10.0, v) > 20.0 and pm((0.35, 0.16), 10.0, v) > 20.0, v
+        assert pm((0.22, 0.75), 10.0, v) < -20.0, v
+
+
+
 @pytest.mark.parametrize("name", ["lon_p100m_gp0", "lon_m200m_gp10"])
 def test_two_rows_fly_within_the_issue_bounds(tmp_path, name):
     m = _fly(tmp_path, name)
