@@ -160,8 +160,11 @@ def main(argv: list[str] | None = None) -> int:
     code = run_scenario_main(argv)
     if argv is not None:
         return code
-    sys.stdout.flush()
-    sys.stderr.flush()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (BrokenPipeError, ValueError):   # `run-scenario … | head`: the reader left
+            pass
     logging.shutdown()
     os._exit(code)
 
