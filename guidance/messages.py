@@ -6,14 +6,13 @@ All quantities are SI; angles in radians. Sign conventions follow the thesis, Fi
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-
+from .message import message
 from .units import G0_M_S2
 
 NAN = math.nan
 
 
-@dataclass(frozen=True, slots=True)
+@message
 class PathErrors:
     """Output of the path manager at every guidance step.
 
@@ -92,7 +91,7 @@ class PathErrors:
     waypoint_achieved: bool = False
 
 
-@dataclass(frozen=True, slots=True)
+@message
 class MeasuredMotion:
     """What the guidance law measures of the vehicle's motion (from the navigation solution).
 
@@ -124,7 +123,7 @@ class MeasuredMotion:
     g_m_s2: float = G0_M_S2
 
 
-@dataclass(frozen=True, slots=True)
+@message
 class GuidanceCommand:
     """Output of a guidance law.
 

@@ -6,12 +6,12 @@ Only :mod:`harness.jsbsim.adapter` and :mod:`harness.jsbsim.airframe` speak JSBS
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from guidance.message import message
 
 NAN = math.nan
 
 
-@dataclass(frozen=True, slots=True)
+@message
 class Truth:
     """True vehicle state read from JSBSim at one base tick (logged beside the navigation)."""
 
@@ -50,7 +50,7 @@ class Truth:
     az_m_s2: float = NAN
 
 
-@dataclass(frozen=True, slots=True)
+@message
 class AhrsSample:
     """AHRS packet (Appendix A Table 6): attitude, body rates and NED velocity, 100 Hz."""
 
@@ -67,7 +67,7 @@ class AhrsSample:
     velocity_valid: bool = True   # False while the GPS that aids the NED velocity is out (NaN)
 
 
-@dataclass(frozen=True, slots=True)
+@message
 class AccelSample:
     """IMU accelerometer: body-axis specific force, m/s² (x forward, y right, z down; level
     flight az ≈ −g), 100 Hz. ``valid`` is False (and the values NaN) in an outage."""
@@ -79,7 +79,7 @@ class AccelSample:
     valid: bool = True
 
 
-@dataclass(frozen=True, slots=True)
+@message
 class GpsFix:
     """GPS position (Appendix A Table 6: 4 Hz). ``valid`` is False during outages/dropouts."""
 
@@ -90,7 +90,7 @@ class GpsFix:
     valid: bool = True
 
 
-@dataclass(frozen=True, slots=True)
+@message
 class AltimeterSample:
     """Barometric altimeter (RC-ALTPro3, 10 Hz): MSL altitude and rate of climb."""
 
@@ -99,7 +99,7 @@ class AltimeterSample:
     climb_rate_m_s: float
 
 
-@dataclass(frozen=True, slots=True)
+@message
 class AirspeedSample:
     """Pitot-static true airspeed."""
 
@@ -107,7 +107,7 @@ class AirspeedSample:
     tas_m_s: float
 
 
-@dataclass(frozen=True, slots=True)
+@message
 class NavState:
     """Navigation solution that guidance and the inner loops use (measured, not truth)."""
 
@@ -139,7 +139,7 @@ class NavState:
     nz_g: float = NAN
 
 
-@dataclass(frozen=True, slots=True)
+@message
 class AutopilotReference:
     """References that guidance hands to the inner loops.
 
@@ -158,7 +158,7 @@ class AutopilotReference:
     nz_ref_g: float = NAN
 
 
-@dataclass(frozen=True, slots=True)
+@message
 class SurfaceCommand:
     """Servo commands, 50 Hz: radians of surface deflection (positive per JSBSim convention),
     and normalised throttle 0..1."""
