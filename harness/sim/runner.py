@@ -13,6 +13,7 @@ wings-level flight (φ_ref = 0, θ_ref from the altitude loop on the initial alt
 from __future__ import annotations
 
 import functools
+import logging
 import math
 import signal
 import threading
@@ -40,6 +41,8 @@ from harness.sim.initial import InitialPose, build_mission, initial_pose  # noqa
 from harness.sim.scheduler import Scheduler
 from harness.sim.telemetry import columns as telemetry_columns
 from harness.sim.telemetry import row as telemetry_row
+
+_log = logging.getLogger(__name__)
 
 #: Order in which the seed sequence is split (never reorder: it changes every noise source).
 SEED_STREAMS = ("sensors", "jsbsim")
@@ -264,7 +267,11 @@ class Runner:
             metrics: dict[str, float] = {}
             if writer.complete and writer.rows:
                 if self.on_telemetry is not None:
-                    self.on_telemetry(self.out_dir)
+                    try:        # a failing listener must not cost the run its metrics
+                        self.on_telemetry(self.out_dir)
+                    except Exception as exc:     # noqa: BLE001 (logged, the run goes on)
+                        _log.warning("on_telemetry(%s) failed: %s: %s", self.out_dir,
+                                     type(exc).__name__, exc)
                 # every registered KPI (harness.kpi), reading only the columns they declare;
                 # imported here, with pandas: a process that only flies never needs them
                 from harness.kpi import metrics_of_telemetry_file

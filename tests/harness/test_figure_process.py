@@ -126,3 +126,21 @@ def test_the_figures_and_the_flight_need_no_pandas(tmp_path):
     assert all(o.returncode == 0 for o in outs), [o.stderr for o in outs]
     assert outs[0].stdout.split() == ["[False]"]
     assert outs[1].stdout.split() == ["False", "151", "bool"]
+
+
+def test_a_failing_telemetry_listener_costs_the_run_nothing(tmp_path, caplog):
+    """Runner(on_telemetry=...) that raises: logged, and the run still ends with its metrics
+    and its final run.json."""
+    from harness.api import prepare_scenario
+    from harness.sim.runner import Runner
+
+    def boom(run_dir):
+        raise RuntimeError("listener broke")
+    out = tmp_path / "run"
+    out.mkdir()
+    sc = prepare_scenario("straight_108m", overrides={"sim.duration_s": 2.0})
+    with caplog.at_level("WARNING", logger="harness.sim.runner"):
+        res = Runner(sc, out, on_telemetry=boom).run()
+    assert res.status == "completed" and res.metrics["status"] == "completed"
+    assert json.loads((out / "run.json").read_text())["status"] == "completed"
+    assert "listener broke" in caplog.text
