@@ -237,35 +237,32 @@ class YawLoopParams:
             raise ValueError("YawLoopParams.ay_integral_limit_rad must be >= 0 rad")
 
     def gains(self, tas_m_s: float) -> tuple[float, float, float]:
-        """(k_r, K_ff, k_ay) at airspeed ``tas_m_s`` (linear in V, held at the ends).
+        """(k_r, K_ff, k_ay) at airspeed ``tas_m_s`` (linear in V, held at the ends), the
+        three tables looked up in one pass (:func:`_interp_tables`) at the 50 Hz rate."""
+        return _interp_tables(tas_m_s, self.schedule_tas_m_s,
+                              self.yaw_damper_gain_rad_per_rad_s,
+                              self.turn_feedforward_rad_per_rad_s,
+                              self.ay_integral_gain_rad_per_m_s)
 
-        The three tables of :func:`_interp` looked up together (one search for the segment,
-        the same arithmetic per table), at the 50 Hz inner-loop rate."""
-        xs = self.schedule_tas_m_s
-        a, b, c = (self.yaw_damper_gain_rad_per_rad_s, self.turn_feedforward_rad_per_rad_s,
-                   self.ay_integral_gain_rad_per_m_s)
-        x = tas_m_s if math.isfinite(tas_m_s) else xs[len(xs) // 2]
-        if x <= xs[0]:
-            return a[0], b[0], c[0]
-        for i in range(len(xs) - 1):
-            x1 = xs[i + 1]
-            if x <= x1:
-                dx, d = x - xs[i], x1 - xs[i]
-                return (a[i] + (a[i + 1] - a[i]) * dx / d, b[i] + (b[i + 1] - b[i]) * dx / d,
-                        c[i] + (c[i + 1] - c[i]) * dx / d)
-        return a[-1], b[-1], c[-1]
+
+def _interp_tables(x: float, xs: tuple[float, ...], *tables: tuple[float, ...]) -> tuple:
+    """Piecewise-linear look-up of each of ``tables`` over the same ``xs``, held constant
+    outside ``xs`` (NaN x: the middle); one search for the segment serves every table."""
+    if not math.isfinite(x):
+        x = xs[len(xs) // 2]
+    if x <= xs[0]:
+        return tuple([y[0] for y in tables])
+    for i in range(len(xs) - 1):
+        x1 = xs[i + 1]
+        if x <= x1:
+            dx, d = x - xs[i], x1 - xs[i]
+            return tuple([y[i] + (y[i + 1] - y[i]) * dx / d for y in tables])
+    return tuple([y[-1] for y in tables])
 
 
 def _interp(x: float, xs: tuple[float, ...], ys: tuple[float, ...]) -> float:
     """Piecewise-linear table look-up, held constant outside ``xs`` (NaN x: the middle)."""
-    if not math.isfinite(x):
-        x = xs[len(xs) // 2]
-    if x <= xs[0]:
-        return ys[0]
-    for x0, x1, y0, y1 in zip(xs, xs[1:], ys, ys[1:]):
-        if x <= x1:
-            return y0 + (y1 - y0) * (x - x0) / (x1 - x0)
-    return ys[-1]
+    return _interp_tables(x, xs, ys)[0]
 
 
 @dataclass(frozen=True, slots=True)

@@ -112,7 +112,7 @@ class Navigator:
         self._fix_t: float | None = None                # t_s of the fix in the anchor
         self._last_valid_fix_t = -math.inf
         self._has_accel = "accel" in sensors.sensors   # the IMU accelerometer, if in the run
-        # the sensors read at every update, looked up once (SensorSuite.latest, inlined)
+        # the sensors read at every update, looked up once (not by name at each update)
         def sensor(name):
             try:
                 return sensors.sensors[name]
@@ -164,15 +164,9 @@ class Navigator:
         """
         nan = math.nan
         isfinite = math.isfinite
-        limit = t_s + TIME_EPS_S
-        # SensorSuite.latest(name, t_s) of each sensor, inlined: a new sample is delivered
-        # only when the head of its queue is due (the same test as Sensor.latest)
-        s = self._ahrs
-        dq = s.queue
-        ahrs = s.latest(t_s) if dq and dq[0][0] <= limit else s.delivered
-        s = self._air
-        dq = s.queue
-        air = s.latest(t_s) if dq and dq[0][0] <= limit else s.delivered
+        # each sensor read through the reference taken at construction (Sensor.latest)
+        ahrs = self._ahrs.latest(t_s)
+        air = self._air.latest(t_s)
         tas = air.tas_m_s if air is not None else nan
 
         if ahrs is not None and ahrs.velocity_valid:
@@ -200,9 +194,7 @@ class Navigator:
         while hist and hist[0][0] < t_old:
             hist.popleft()
 
-        s = self._gps
-        dq = s.queue
-        fix = s.latest(t_s) if dq and dq[0][0] <= limit else s.delivered
+        fix = self._gps.latest(t_s)
         if fix is not None and fix.valid and fix.t_s != self._fix_t:
             self._fix_t = fix.t_s
             self._last_valid_fix_t = fix.t_s
@@ -223,9 +215,7 @@ class Navigator:
         if self._gps_alt:
             alt, climb = gps_alt, -vd
         else:
-            s = self._alti
-            dq = s.queue
-            alti = s.latest(t_s) if dq and dq[0][0] <= limit else s.delivered
+            alti = self._alti.latest(t_s)
             if alti is not None:
                 alt, climb = alti.alt_msl_m, alti.climb_rate_m_s
             else:
@@ -239,12 +229,7 @@ class Navigator:
             phi = theta = psi = p = q = r = nan
         # positional, in NavState's field order (cheaper than keywords at 50 Hz)
         # body specific force from the IMU accelerometer (NaN without one, or in an outage)
-        s = self._accel
-        if s is not None:
-            dq = s.queue
-            acc = s.latest(t_s) if dq and dq[0][0] <= limit else s.delivered
-        else:
-            acc = None
+        acc = self._accel.latest(t_s) if self._accel is not None else None
         if acc is not None:
             ax, ay, az = acc.ax_m_s2, acc.ay_m_s2, acc.az_m_s2
         else:

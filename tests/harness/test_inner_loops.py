@@ -303,7 +303,7 @@ def test_yaw_gain_schedule_is_the_piecewise_linear_table_of_each_gain():
               p.ay_integral_gain_rad_per_m_s)
     for x in list(np.linspace(v[0] - 5.0, v[-1] + 5.0, 2001)) + list(v):
         got = p.gains(x)
-        assert got == tuple(_interp(x, v, g) for g in tables)        # bit for bit
+        assert got == tuple(_interp(x, v, g) for g in tables)        # one table at a time
         assert got == pytest.approx(tuple(np.interp(x, v, g) for g in tables), abs=1e-12)
     mid = v[len(v) // 2]
     assert p.gains(math.nan) == p.gains(mid) == p.gains(math.inf)   # no airspeed: the middle
