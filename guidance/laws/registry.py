@@ -86,22 +86,21 @@ class LawSpec:
 
     def sliding_surface(self, params) -> SlidingSurface | None:
         """The declared lateral sliding surface for ``params``, or None."""
-        if self.surface is None:
-            return None
-        s = self.surface(params)
-        if s is not None and not isinstance(s, SlidingSurface):
-            raise ValueError(f"law {self.name!r}: surface() must return a SlidingSurface or "
-                             f"None, got {type(s).__name__}")
-        return s
+        return self._declared(self.surface, "surface", SlidingSurface, params)
 
     def vertical_sliding_surface(self, params) -> VerticalSurface | None:
         """The declared vertical sliding surface for ``params``, or None."""
-        if self.vertical_surface is None:
+        return self._declared(self.vertical_surface, "vertical_surface", VerticalSurface,
+                              params)
+
+    def _declared(self, fn, field: str, kind: type, params):
+        """``fn(params)`` checked to be a ``kind`` or None (None when no ``fn``)."""
+        if fn is None:
             return None
-        s = self.vertical_surface(params)
-        if s is not None and not isinstance(s, VerticalSurface):
-            raise ValueError(f"law {self.name!r}: vertical_surface() must return a "
-                             f"VerticalSurface or None, got {type(s).__name__}")
+        s = fn(params)
+        if s is not None and not isinstance(s, kind):
+            raise ValueError(f"law {self.name!r}: {field}() must return a {kind.__name__} "
+                             f"or None, got {type(s).__name__}")
         return s
 
     def describe(self, params=None) -> dict[str, Any]:

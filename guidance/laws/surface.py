@@ -26,8 +26,16 @@ import numpy as np
 FORMS = ("atan", "linear")
 
 
+class _Surface:
+    """What both surfaces give run.json: their fields and the equation text."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values for run.json (with the equation text)."""
+        return {**asdict(self), "equation": self.equation}
+
+
 @dataclass(frozen=True)
-class SlidingSurface:
+class SlidingSurface(_Surface):
     """A lateral sliding surface s1(ye, χe) = χe − χe_s(ye).
 
     Attributes
@@ -104,10 +112,6 @@ class SlidingSurface:
                      "beyond")
         return text
 
-    def to_dict(self) -> dict[str, Any]:
-        """Plain values for run.json (with the equation text)."""
-        return {**asdict(self), "equation": self.equation}
-
     @classmethod
     def from_dict(cls, d: dict[str, Any] | None) -> "SlidingSurface | None":
         """Inverse of :meth:`to_dict` (JSON null for inf / NaN accepted); None gives None."""
@@ -120,7 +124,7 @@ class SlidingSurface:
 
 
 @dataclass(frozen=True)
-class VerticalSurface:
+class VerticalSurface(_Surface):
     """The vertical sliding surface s2 = γe − c3 atan(c4 ze) (5.5), (7.2): z_e > 0 below the
     path, where the surface asks for a climb (γe > 0).
 
@@ -149,10 +153,6 @@ class VerticalSurface:
     def equation(self) -> str:
         """The surface as text, e.g. ``s2 = gamma_e - 0.17 atan(0.69 z_e)``."""
         return f"s2 = gamma_e - {self.c3:g} atan({self.c4_per_m:g} z_e)"
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain values for run.json (with the equation text)."""
-        return {**asdict(self), "equation": self.equation}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any] | None) -> "VerticalSurface | None":
