@@ -49,6 +49,18 @@ LATERAL = [
     ("straight_108m", "settle_time_10m_s", 1, 6.51 + 0.5, None),  # 6.95 s
     ("straight_108m", "settle_time_10m_s", 2, 6.51 + 0.5, 7.25),
     ("straight_108m", "settle_time_10m_s", 3, 6.51 + 0.5, 7.35),
+    # the 3-D runs' lateral error after the first leg, and 3d_disturbance's steady position
+    # error: missed under the thesis's lateral gains (each 400 m arc entry, the 500 m
+    # recovery's overshoot; docs/inner_loops.md). The thesis-report pins hold the position
+    # error only in the seed-spread band, and 3d_nominal's pinned steady_pos_err_m is the
+    # first leg's start offset, which a lateral regression after it would not move: pinned
+    # here per seed
+    ("3d_nominal", "steady_ye_max_m", 1, 3.0, 6.41),
+    ("3d_nominal", "steady_ye_max_m", 2, 3.0, 7.32),
+    ("3d_nominal", "steady_ye_max_m", 3, 3.0, 6.66),
+    ("3d_disturbance", "steady_pos_err_m", 1, 5.0, 7.97),
+    ("3d_disturbance", "steady_pos_err_m", 2, 5.0, 6.05),
+    ("3d_disturbance", "steady_pos_err_m", 3, 5.0, 10.28),
 ]
 
 
