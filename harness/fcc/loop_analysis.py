@@ -499,18 +499,12 @@ def vertical_guidance_loop(model: LinearModel, params, c3: float, c4: float, k_d
     _, _, T = nz_loop(model, params, inner_dt_s)
     h_delay_s = nav_delay_s if h_delay_s is None else h_delay_s
     hdot_delay_s = nav_delay_s if hdot_delay_s is None else hdot_delay_s
-    split = not (h_delay_s == hdot_delay_s == nav_delay_s and h_hold_dt_s == 0.0
-                 and hdot_hold_dt_s == 0.0)
 
     def L(w):
         # h per n_z: ḧ = g Δn_z at the path (the lift's vertical acceleration), through the
         # model: h/δe over n_z/δe
         h_per_nz = (plant_response(model, w, "h_m", "elevator_rad")
                     / nz_response(model, w))
-        if not split:
-            pd = command_gain * ((cc * v + K) * 1j * w + K * cc * v) / G0_M_S2
-            return (pd * zoh_response(w, outer_dt_s) * np.exp(-1j * w * nav_delay_s)
-                    * T(w) * h_per_nz)
         pd = command_gain * ((cc * v + K) * 1j * w
                              * measurement_response(w, hdot_delay_s, hdot_hold_dt_s)
                              + K * cc * v * measurement_response(w, h_delay_s, h_hold_dt_s)

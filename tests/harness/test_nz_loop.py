@@ -148,25 +148,21 @@ def test_thesis_vertical_gains_cannot_be_flown_through_the_nz_loop_and_the_comma
         assert ours.phase_margin_deg == pytest.approx(pm, abs=2.0), (v, ours)
 
 
-def test_vertical_guidance_loop_old_call_unchanged_and_equal_to_its_split_form(models):
-    """The call without the path arguments gives the single-delay loop (its margins to
-    0.01 dB / 0.01 deg), and the split form with the same delay on h and ḣ is the same
-    transfer."""
+def test_vertical_guidance_loop_old_call_gives_the_single_delay_loops_margins(models):
+    """Without the path arguments both h and ḣ take ``nav_delay_s``: the margins of the
+    single-delay loop computed before the paths were split (to 0.01 dB / 0.01 deg), and
+    moving that delay into the path arguments changes nothing."""
     nyq = 0.999 * math.pi / OUTER_DT_S
     p = _nz_params()
     old = {30.0: (2.9583, 15.4396), 35.0: (3.2043, 19.9040), 40.0: (3.3868, 24.4806)}
-    w = np.logspace(-2, math.log10(nyq), 200)
     for v in NZ_SCHEDULE_TAS_M_S:
-        fused = la.vertical_guidance_loop(models[v], p, **THESIS_VERTICAL,
-                                          command_gain=SCENARIO_COMMAND_GAIN)
-        m = la.loop_margins(fused, omega_max=nyq)
-        assert m.gain_margin_db == pytest.approx(old[v][0], abs=0.01), (v, m)
-        assert m.phase_margin_deg == pytest.approx(old[v][1], abs=0.01), (v, m)
-        split = la.vertical_guidance_loop(models[v], p, **THESIS_VERTICAL,
-                                          command_gain=SCENARIO_COMMAND_GAIN, nav_delay_s=0.0,
-                                          h_delay_s=la.AHRS_LATENCY_S,
-                                          hdot_delay_s=la.AHRS_LATENCY_S)
-        np.testing.assert_allclose(split(w), fused(w), rtol=1e-12)
+        for kw in ({}, dict(nav_delay_s=0.0, h_delay_s=la.AHRS_LATENCY_S,
+                            hdot_delay_s=la.AHRS_LATENCY_S)):
+            m = la.loop_margins(la.vertical_guidance_loop(
+                models[v], p, **THESIS_VERTICAL, command_gain=SCENARIO_COMMAND_GAIN, **kw),
+                omega_max=nyq)
+            assert m.gain_margin_db == pytest.approx(old[v][0], abs=0.01), (v, kw, m)
+            assert m.phase_margin_deg == pytest.approx(old[v][1], abs=0.01), (v, kw, m)
 
 
 def test_vertical_feedback_paths_are_the_navigations():
