@@ -25,6 +25,8 @@ from .messages import MeasuredMotion, PathErrors
 NAN = math.nan
 #: Turn angle (heading change) above which a waypoint is a turning waypoint (section 2.2.5).
 TURN_ANGLE_MIN_RAD = math.radians(5.0)
+#: Largest turn anticipation accepted, s (``Mission.turn_lead_s``): past any roll loop's lag.
+MAX_TURN_LEAD_S = 5.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -91,6 +93,15 @@ class Mission:
         which the active segment changes, start again from the wrapped value (a new
         leg's course error is measured afresh). Needs updates less than π of χe apart,
         which any guidance rate gives (a 35° bank turns 0.2 rad/s at 35 m/s).
+    turn_lead_s : float
+        Turn anticipation of the course-rate feed-forward, s. Default 0 (the thesis: χ̇p is
+        the active segment's). When > 0, ``PathErrors.chipdot_rad_s`` is the *next*
+        segment's χ̇p once the along-path distance to the end of the active one is below
+        Vg · ``turn_lead_s``: the law's feed-forward starts rolling into an arc (and out of
+        it) that long before the arc starts (ends), so that the roll loop's lag does not
+        leave a course error that the slow sliding dynamics near the path take out over tens
+        of seconds. Only the feed-forward is previewed; ye, χe, χp, the heights and the leg
+        switching stay those of the active segment. At most 5 s.
     """
 
     waypoints: tuple[Waypoint, ...] = ()
@@ -99,6 +110,7 @@ class Mission:
     switch_distance_m: float = 300.0
     closed: bool = False
     continuous_course_error: bool = False
+    turn_lead_s: float = 0.0
 
     def __post_init__(self):
         wps = tuple(self.waypoints)
@@ -121,6 +133,11 @@ class Mission:
         if not isinstance(self.continuous_course_error, bool):
             raise ValueError("Mission: continuous_course_error must be a bool, got "
                              f"{self.continuous_course_error!r}")
+        lead = self.turn_lead_s
+        if isinstance(lead, bool) or not (isinstance(lead, (int, float))
+                                          and 0.0 <= lead <= MAX_TURN_LEAD_S):
+            raise ValueError(f"Mission: turn_lead_s must be within [0, {MAX_TURN_LEAD_S:g}] s, "
+                             f"got {lead!r}")
 
 
 def mission_from_local(origin_lat_deg: float, origin_lon_deg: float, origin_alt_msl_m: float,
@@ -417,6 +434,24 @@ class PathManager:
         self.index = nxt
         self._arc_half_flagged = False
 
+    def _previewed_chipdot(self, err: dict, m: MeasuredMotion) -> float:
+        """χ̇p with the turn anticipation of ``Mission.turn_lead_s``: the next segment's
+        once the along-path distance to the end of the active one is below Vg · lead."""
+        seg = self.segments[self.index]
+        if seg.kind == "straight":
+            to_end = seg.end_along_m - err["along_track_m"]
+        else:
+            to_end = err["distance_to_go_m"]          # NaN on a loiter circle: no end
+        nxt = self.index + 1
+        if nxt >= len(self.segments):
+            if not self.mission.closed:
+                return err["chipdot_rad_s"]
+            nxt = 0
+        if not to_end < m.vg_m_s * self.mission.turn_lead_s:
+            return err["chipdot_rad_s"]
+        after = self.segments[nxt]
+        return 0.0 if after.kind == "straight" else after.sigma * m.vg_m_s / after.radius_m
+
     # -- public ----------------------------------------------------------------------
     def update(self, lat_deg: float, lon_deg: float, alt_msl_m: float,
                motion: MeasuredMotion) -> PathErrors:
@@ -478,6 +513,8 @@ class PathManager:
                 prev = self._chie_prev_rad          # unwrap from the last value (section 4.2.2)
                 chie = prev + math.remainder(chie - prev, 2.0 * math.pi)
             self._chie_prev_rad = err["chie_rad"] = chie
+        if self.mission.turn_lead_s > 0.0:
+            err["chipdot_rad_s"] = self._previewed_chipdot(err, motion)
         return PathErrors(leg_index=self.index, leg_switched=switched,
                           mission_complete=self.mission_complete, waypoint_achieved=achieved,
                           **err)

@@ -28,6 +28,7 @@ from harness.fcc.autopilot import InnerLoopParams
 from harness.fcc.navigation import NavParams
 from harness.fcc.sensors import SensorParams
 from harness.config.kpi_defaults import SETTLE_MIN_S
+from guidance.path_manager import MAX_TURN_LEAD_S
 
 #: Folder that holds the scenario files shipped with the project (see harness.resources).
 SCENARIO_DIR = resources.scenario_dir()
@@ -137,6 +138,10 @@ class MissionConfig:
         The path manager reports χe continuous (unwrapped step to step) instead of wrapped
         to (−180°, 180°] (``guidance.path_manager.Mission.continuous_course_error``): the
         thesis's chapter-4 simulation carried χe so (section 4.2.2, χe ≈ 209°).
+    turn_lead_s : float
+        Turn anticipation of the law's course-rate feed-forward, s
+        (``guidance.path_manager.Mission.turn_lead_s``): χ̇p of the next segment from
+        Vg · ``turn_lead_s`` before an arc starts or ends. 0 (default) is the thesis's.
     """
 
     origin_lat_deg: float = frange(-89.0, 89.0)
@@ -151,6 +156,7 @@ class MissionConfig:
         lambda v: math.isfinite(v) and v > 0, "a turn radius > 0 m"))
     closed: bool = False
     continuous_course_error: bool = False
+    turn_lead_s: float = frange(0.0, MAX_TURN_LEAD_S, 0.0)
 
     def _validate(self, err) -> None:
         if self.closed and (len(self.waypoints) < 3 or self.loiter is not None):

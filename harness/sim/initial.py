@@ -28,6 +28,8 @@ def build_mission(sc: Scenario) -> Mission:
         kw["closed"] = True
     if m.continuous_course_error:
         kw["continuous_course_error"] = True
+    if m.turn_lead_s:
+        kw["turn_lead_s"] = m.turn_lead_s
     pts = [(w.north_m, w.east_m, w.alt_msl_m) for w in m.waypoints]
     try:
         return mission_from_local(m.origin_lat_deg, m.origin_lon_deg, 0.0, pts, **kw)

@@ -130,6 +130,41 @@ def test_turn_arc_by_hand():
     assert e.ye_m == pytest.approx(1.0, abs=FLAT_TOL_M)          # south of an east leg = right
 
 
+def test_turn_lead_previews_the_next_segments_course_rate():
+    """Mission.turn_lead_s: χ̇p is the next segment's from Vg·lead before the arc starts
+    (A at north 1800 m, hand geometry of test_turn_arc_by_hand) and before it ends; every
+    other field stays the active segment's, and lead 0 is the thesis's path manager."""
+    wps = [(0, 0, 500), (2000, 0, 500), (2000, 2000, 500)]
+    lead = 0.5                                          # Vg·lead = 17.5 m at 35 m/s
+    pm = PathManager(mission_from_local(*O, wps, turn_radius_m=200.0, turn_lead_s=lead))
+    plain = PathManager(mission_from_local(*O, wps, turn_radius_m=200.0))
+    before = pm.update(*at_local(1800.0 - 20.0, 0.0), motion())      # 20 m before A
+    assert before.leg_kind == "straight" and before.chipdot_rad_s == 0.0
+    near = pm.update(*at_local(1800.0 - 15.0, 0.0), motion())        # 15 m before A
+    ref = plain.update(*at_local(1800.0 - 15.0, 0.0), motion())
+    assert near.leg_kind == "straight" and near.chipdot_rad_s == pytest.approx(35.0 / 200.0)
+    assert ref.chipdot_rad_s == 0.0
+    assert (near.ye_m, near.chie_rad, near.chip_rad, near.leg_index) == \
+        (ref.ye_m, ref.chie_rad, ref.chip_rad, ref.leg_index)
+    # on the arc, 15 m (of 314 m) before B = (2000, 200): the next straight's 0 already
+    ang = math.pi / 2 - 15.0 / 200.0
+    p_end = (1800.0 + 200 * math.sin(ang), 200.0 - 200 * math.cos(ang))
+    mid = pm.update(*at_local(1800.0 + 200 * math.sin(0.5), 200.0 - 200 * math.cos(0.5)),
+                    motion(chi=0.5))
+    assert mid.leg_kind == "turn" and mid.chipdot_rad_s == pytest.approx(35.0 / 200.0)
+    end = pm.update(*at_local(*p_end), motion(chi=ang))
+    assert end.leg_kind == "turn" and end.chipdot_rad_s == 0.0
+    # the last segment has nothing to preview
+    last = pm.update(*at_local(2010.0, 1990.0), motion(chi=math.pi / 2))
+    assert last.leg_kind == "straight" and last.chipdot_rad_s == 0.0
+
+
+@pytest.mark.parametrize("lead", [-0.1, 5.1, math.nan, True, "0.3"])
+def test_turn_lead_out_of_range_is_refused(lead):
+    with pytest.raises(ValueError, match="turn_lead_s"):
+        mission_from_local(*O, [(0, 0, 500), (2000, 0, 500)], turn_lead_s=lead)
+
+
 def test_anticlockwise_turn_sign():
     pm = PathManager(mission_from_local(*O, [(0, 0, 500), (2000, 0, 500), (2000, -2000, 500)],
                                         turn_radius_m=200.0))

@@ -50,17 +50,20 @@ LATERAL = [
     ("straight_108m", "settle_time_10m_s", 2, 6.51 + 0.5, 7.25),
     ("straight_108m", "settle_time_10m_s", 3, 6.51 + 0.5, 7.35),
     # the 3-D runs' lateral error after the first leg, and 3d_disturbance's steady position
-    # error: missed under the thesis's lateral gains (each 400 m arc entry, the 500 m
-    # recovery's overshoot; docs/inner_loops.md). The thesis-report pins hold the position
+    # error, with the scenarios' turn anticipation (mission.turn_lead_s 0.32 s; without it
+    # 6.41 / 7.32 / 6.66 and 7.97 / 6.05 / 10.28 m, tests/harness/test_turn_lead.py): still
+    # missed under the thesis's soft lateral gains, by the GPS's wander (1.7 m, 60 s; with
+    # the GPS's noise off 3d_nominal gives 2.3-2.9 m) and, in 3d_disturbance, the 500 m
+    # recovery's overshoot (docs/inner_loops.md). The thesis-report pins hold the position
     # error only in the seed-spread band, and 3d_nominal's pinned steady_pos_err_m is the
     # first leg's start offset, which a lateral regression after it would not move: pinned
     # here per seed
-    ("3d_nominal", "steady_ye_max_m", 1, 3.0, 6.41),
-    ("3d_nominal", "steady_ye_max_m", 2, 3.0, 7.32),
-    ("3d_nominal", "steady_ye_max_m", 3, 3.0, 6.66),
-    ("3d_disturbance", "steady_pos_err_m", 1, 5.0, 7.97),
-    ("3d_disturbance", "steady_pos_err_m", 2, 5.0, 6.05),
-    ("3d_disturbance", "steady_pos_err_m", 3, 5.0, 10.28),
+    ("3d_nominal", "steady_ye_max_m", 1, 3.0, 4.35),
+    ("3d_nominal", "steady_ye_max_m", 2, 3.0, 4.20),
+    ("3d_nominal", "steady_ye_max_m", 3, 3.0, 4.19),
+    ("3d_disturbance", "steady_pos_err_m", 1, 5.0, 5.48),
+    ("3d_disturbance", "steady_pos_err_m", 2, 5.0, None),         # 3.50 m
+    ("3d_disturbance", "steady_pos_err_m", 3, 5.0, 5.73),
 ]
 
 
