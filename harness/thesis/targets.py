@@ -245,20 +245,24 @@ _NOM_STEADY = ("the steady window starts 20 s after engagement, on the first leg
                "30 m start offset is still reaching and sliding onto s1 = 0 (near the path "
                "c1 c2 Vg = 0.049 /s, a 20 s time constant): the steady maximum is there "
                "(test_cause_3d_nominal_steady_error_is_the_start_offset); after the first leg "
-               "change it is 6-7.5 m lateral and 1.5-1.6 m vertical (seeds 1-3): each 400 m "
-               "arc entry lets chi_e reach ~3 deg in the 0.5 s roll-in, which the thesis's "
-               "lateral gains take out slowly (reaching kDelta1/eps1 + k1 = 0.091 /s, sliding "
-               "c1 c2 Vg = 0.049 /s; c2 0.006 with k1 0.3, flown for comparison, gives 3.3 m), "
-               "and the vertical error is the height's noise (" + _S2_NOISE[:58] + "...)")
+               "change it is 4.2-4.4 m lateral and 1.5-1.7 m vertical (seeds 1-3). With the "
+               "thesis's path manager (mission.turn_lead_s 0) each 400 m arc entry lets chi_e "
+               "reach ~3 deg in the roll-in, which the thesis's lateral gains take out slowly "
+               "(reaching kDelta1/eps1 + k1 = 0.091 /s, sliding c1 c2 Vg = 0.049 /s): 6.4-7.3 m; "
+               "the scenario's 0.32 s turn anticipation (the roll loop's lag) removes most of "
+               "it, and what is left is the GPS's wander (1.7 m, 60 s) through the same soft "
+               "gains (2.3-2.9 m with the GPS's noise off, tests/harness/test_turn_lead.py); "
+               "the vertical error is the height's noise (" + _S2_NOISE[:58] + "...)")
 _NOM_PEAK = ("the largest is at the first leg change (29 s), where the 30 m start offset has "
-             "not yet slid in: 12-15.5 m of ye (seeds 1-3; c1 c2 Vg = 0.049 /s near the path, "
-             "a 20 s time constant); from the second manoeuvre on the peaks are 3-7.5 m "
-             "lateral and 1-3.3 m vertical, the thesis's ~5 m")
+             "not yet slid in: 12.5-15.5 m of ye (seeds 1-3; c1 c2 Vg = 0.049 /s near the path, "
+             "a 20 s time constant); from the second manoeuvre on the peaks are 1.5-7.5 m "
+             "lateral and 0.9-3.2 m vertical, the thesis's ~5 m")
 _DIST_STEADY = ("the steady window opens 20 s after the last leg change once both recoveries "
                 "are done (t >= ~290 s): there the 500 m lateral recovery has just crossed the "
-                "path and overshoots by 6-10 m (seeds 1-3), which the thesis's lateral gains "
-                "close slowly (sliding c1 c2 Vg = 0.049 /s, a 20 s time constant); |ze| stays "
-                "within ~2.3 m")
+                "path and overshoots by 3.5-5.7 m (seeds 1-3, with the scenario's 0.32 s turn "
+                "anticipation; 6-10 m without it), which the thesis's lateral gains close "
+                "slowly (sliding c1 c2 Vg = 0.049 /s, a 20 s time constant); |ze| stays within "
+                "~2.3 m")
 _DIST_PHI = ("the thesis's 35 deg comes from the MIMO coupling of phi_req = atan2(F_lat, "
              "F_vert): recovering from 80 m above, F_vert falls towards the n = 0 floor and "
              "phi_req runs to the limit (checked: the same run with roll_on_weight = false "
