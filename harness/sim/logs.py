@@ -19,6 +19,7 @@ made the file larger (a 215 s run: 3.57 MB with dictionaries, 2.87 MB without).
 """
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import errno
 import functools
@@ -28,8 +29,10 @@ import math
 import os
 import platform
 import re
+import signal
 import socket
 import subprocess
+import threading
 import time
 from collections.abc import Callable, Sequence
 from importlib import metadata
@@ -154,20 +157,28 @@ class TelemetryWriter:
         return pa.RecordBatch.from_arrays(arrays, schema=self.schema)
 
     def flush(self) -> None:
-        """Append the buffered rows to the journal as one batch."""
+        """Append the buffered rows to the journal as one batch.
+
+        A stop signal (Ctrl-C, SIGTERM, SIGHUP) is held back from the write to the counting
+        of the batch: delivered in between, its exception left the rows both in the journal
+        and still buffered, and :meth:`close` wrote them a second time (telemetry with a
+        batch repeated, and more rows than ``run.json`` counted).
+        """
         if self._n == 0 or self._stream is None:
             return
-        try:
-            self._stream.write_batch(self._batch(self._buf[: self._n]))
-            if time.monotonic() - self._last_sync >= FSYNC_MIN_INTERVAL_S:
-                os.fsync(self._fh.fileno())   # a power cut loses at most this interval
-                self._last_sync = time.monotonic()
-        except (OSError, pa.ArrowException) as exc:
-            self._abandon()
-            raise _path_error(exc, self.journal_path) from None
-        self._good_bytes = self._fh.tell()
-        self.rows += self._n
-        self._n = 0
+        batch = self._batch(self._buf[: self._n])
+        with _stop_signals_held():
+            try:
+                self._stream.write_batch(batch)
+                if time.monotonic() - self._last_sync >= FSYNC_MIN_INTERVAL_S:
+                    os.fsync(self._fh.fileno())   # a power cut loses at most this interval
+                    self._last_sync = time.monotonic()
+            except (OSError, pa.ArrowException) as exc:
+                self._abandon()
+                raise _path_error(exc, self.journal_path) from None
+            self._good_bytes = self._fh.tell()
+            self.rows += self._n
+            self._n = 0
         if self.on_flush is not None:
             self.on_flush(self.rows)
 
@@ -230,6 +241,36 @@ class TelemetryWriter:
         self.sha256 = sha
         self.complete = True
         _unlink_quietly(self.journal_path)
+
+
+#: The signals a run stops on (Ctrl-C, ``kill``, a closed terminal).
+STOP_SIGNALS = frozenset(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP")
+                         if hasattr(signal, n))
+
+
+@contextlib.contextmanager
+def _stop_signals_held():
+    """Hold back :data:`STOP_SIGNALS` for the block: one that arrives meanwhile is raised
+    again when the block ends, to the handler that was in place (its exception, e.g.
+    KeyboardInterrupt, comes from there).
+
+    The handlers are swapped, not the signal mask: a signal sent to the process goes to any
+    thread that does not block it (pyarrow runs its own), and the main thread then runs the
+    Python handler at once. Python runs signal handlers in the main thread only, so in any
+    other thread there is nothing to hold."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held: list[int] = []
+    previous = {sig: signal.signal(sig, lambda signum, frame: held.append(signum))
+                for sig in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        for signum in dict.fromkeys(held):
+            signal.raise_signal(signum)
 
 
 def _unlink_quietly(path: Path) -> None:

@@ -2,7 +2,9 @@
 import datetime as dt
 import json
 import math
+import os
 import re
+import signal
 import subprocess
 from pathlib import Path
 
@@ -46,6 +48,55 @@ def test_writer_round_trip_across_row_groups(tmp_path):
     assert np.array_equal(df["t_s"].to_numpy(), i * 0.02)       # the same doubles, bit for bit
     assert np.array_equal(df["leg"].to_numpy(), i % 3)
     assert np.array_equal(df["guidance_engaged"].to_numpy(), (i % 2).astype(bool))
+
+
+class _SignalAfterWrite:
+    """A journal stream whose write_batch sends this process ``signum`` as the batch is on
+    its way: the moment a stop lands between the write and the counting of the batch."""
+
+    def __init__(self, stream, signum):
+        self._stream, self._signum, self.sent = stream, signum, False
+
+    def write_batch(self, batch):
+        self._stream.write_batch(batch)
+        if not self.sent:
+            self.sent = True
+            os.kill(os.getpid(), self._signum)
+
+    def close(self):
+        self._stream.close()
+
+
+class _Stopped(Exception):
+    pass
+
+
+def _raise_stopped(signum, frame):
+    raise _Stopped(signum)
+
+
+@pytest.mark.parametrize("signum,stop", [(signal.SIGINT, KeyboardInterrupt),
+                                         (signal.SIGTERM, _Stopped)], ids=["SIGINT", "SIGTERM"])
+def test_a_stop_during_a_journal_write_neither_loses_nor_repeats_rows(tmp_path, signum, stop):
+    """A stop delivered right after the journal took a batch (Ctrl-C; SIGTERM through a
+    handler that raises, as the runner's does): before the fix the batch was in the journal
+    and still buffered, so close() wrote it twice (20 rows for the 10 counted)."""
+    cols = [("t_s", "f8")]
+    w = logs.TelemetryWriter(tmp_path / "t.parquet", cols, journal_rows=10)
+    w._stream = stream = _SignalAfterWrite(w._stream, signum)
+    old = signal.signal(signal.SIGTERM, _raise_stopped)
+    try:
+        with pytest.raises(stop):
+            for i in range(25):
+                w.append((float(i),))
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    assert stream.sent
+    w.close()
+    t = pd.read_parquet(tmp_path / "t.parquet")["t_s"].to_numpy()
+    # the interrupt lands after the first batch is counted: rows 0-9 once, and nothing else
+    assert w.rows == len(t) == 10
+    assert np.array_equal(t, np.arange(10.0))
 
 
 def test_json_nan_becomes_null(tmp_path):
