@@ -29,7 +29,9 @@ class PathErrors:
         Desired course χp, rad, clockwise from true north.
     chipdot_rad_s : float
         Rate of the desired course χ̇p, rad/s: 0 on straight legs, ±Vg/R on arcs and circles
-        (positive for a clockwise, i.e. right-hand, circle).
+        (positive for a clockwise, i.e. right-hand, circle). With the mission's turn
+        anticipation (``Mission.turn_lead_s`` > 0) it is the next segment's once the end of
+        the active one is less than Vg · lead away.
         The cross-track error y_e of a circle is measured from the circle's nearest point.
     ze_m : float
         Vertical error, m, positive when the vehicle is below the path (chapter 3.3 / 3.4).
