@@ -40,10 +40,17 @@ def _plain(v: Any) -> Any:
 
 
 def append(out_dir: Path, run_id: str, record: Mapping[str, Any]) -> None:
-    """Append one finished run's record to the journal and flush it to disk."""
+    """Append one finished run's record to the journal and flush it to disk.
+
+    A last line cut by a kill is ended first, so that the record does not join it (and go
+    unread with it, :func:`read` skipping the joined line) when ``--resume`` carries on."""
     line = json.dumps({"run_id": run_id, "record": _plain(record)}, allow_nan=True)
-    with open(Path(out_dir) / JOURNAL_FILE, "a", encoding="utf-8") as f:
-        f.write(line + "\n")
+    with open(Path(out_dir) / JOURNAL_FILE, "ab+") as f:
+        if f.tell() > 0:
+            f.seek(-1, os.SEEK_END)
+            if f.read(1) != b"\n":
+                line = "\n" + line
+        f.write((line + "\n").encode("utf-8"))
         f.flush()
         os.fsync(f.fileno())
 

@@ -344,3 +344,19 @@ def test_real_runs_under_fork(tmp_path):
                        progress=False)
     assert res.table["status"].tolist() == ["completed"]
     assert res.passed
+
+
+def test_a_record_appended_after_a_line_cut_by_a_kill_is_kept(tmp_path):
+    """SIGKILL inside a journal write leaves a last line without its newline; the next
+    record (``--resume`` carrying on) must start a line of its own, not join the cut one
+    and be skipped with it."""
+    from harness.batch import journal
+    journal.append(tmp_path, "a", {"status": "completed", "metrics": {"x": 1.0}})
+    with open(tmp_path / journal.JOURNAL_FILE, "a", encoding="utf-8") as f:
+        f.write('{"run_id": "b", "record": {"sta')            # the kill
+    journal.append(tmp_path, "c", {"status": "completed", "metrics": {"x": math.nan}})
+    got = journal.read(tmp_path)
+    assert sorted(got) == ["a", "c"]
+    assert got["a"]["metrics"]["x"] == 1.0 and math.isnan(got["c"]["metrics"]["x"])
+    lines = (tmp_path / journal.JOURNAL_FILE).read_text(encoding="utf-8").splitlines()
+    assert len(lines) == 3 and lines[1].endswith('"sta')    # the cut line kept as it was
