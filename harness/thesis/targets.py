@@ -251,7 +251,7 @@ _NOM_STEADY = ("the steady window starts 20 s after engagement, on the first leg
                "(reaching kDelta1/eps1 + k1 = 0.091 /s, sliding c1 c2 Vg = 0.049 /s): 6.4-7.3 m; "
                "the scenario's 0.32 s turn anticipation (the roll loop's lag) removes most of "
                "it, and what is left is the GPS's wander (1.7 m, 60 s) through the same soft "
-               "gains (2.3-2.9 m with the GPS's noise off, tests/harness/test_turn_lead.py); "
+               "gains (2.2-2.5 m with the GPS's horizontal noise off, test_with_the_gps_noise_off_the_3d_lateral_targets_are_met); "
                "the vertical error is the height's noise (" + _S2_NOISE[:58] + "...)")
 _NOM_PEAK = ("the largest is at the first leg change (29 s), where the 30 m start offset has "
              "not yet slid in: 12.5-15.5 m of ye (seeds 1-3; c1 c2 Vg = 0.049 /s near the path, "
@@ -261,7 +261,9 @@ _DIST_STEADY = ("the steady window opens 20 s after the last leg change once bot
                 "are done (t >= ~290 s): there the 500 m lateral recovery has just crossed the "
                 "path and overshoots by 3.5-5.7 m (seeds 1-3, with the scenario's 0.32 s turn "
                 "anticipation; 6-10 m without it), which the thesis's lateral gains close "
-                "slowly (sliding c1 c2 Vg = 0.049 /s, a 20 s time constant); |ze| stays within "
+                "slowly (sliding c1 c2 Vg = 0.049 /s, a 20 s time constant), and the GPS's "
+                "1.7 m (60 s) wander adds to it: 2.9-3.7 m with the GPS's horizontal noise off "
+                "(test_with_the_gps_noise_off_the_3d_lateral_targets_are_met); |ze| stays within "
                 "~2.3 m")
 _DIST_PHI = ("the thesis's 35 deg comes from the MIMO coupling of phi_req = atan2(F_lat, "
              "F_vert): recovering from 80 m above, F_vert falls towards the n = 0 floor and "

@@ -52,9 +52,9 @@ LATERAL = [
     # the 3-D runs' lateral error after the first leg, and 3d_disturbance's steady position
     # error, with the scenarios' turn anticipation (mission.turn_lead_s 0.32 s; without it
     # 6.41 / 7.32 / 6.66 and 7.97 / 6.05 / 10.28 m, tests/harness/test_turn_lead.py): still
-    # missed under the thesis's soft lateral gains, by the GPS's wander (1.7 m, 60 s; with
-    # the GPS's noise off 3d_nominal gives 2.3-2.9 m) and, in 3d_disturbance, the 500 m
-    # recovery's overshoot (docs/inner_loops.md). The thesis-report pins hold the position
+    # missed under the thesis's soft lateral gains by the GPS's wander (1.7 m, 60 s; with
+    # its horizontal noise off both are met, test_turn_lead.py) on top of, in 3d_disturbance,
+    # the 500 m recovery's overshoot (docs/inner_loops.md). The thesis-report pins hold the position
     # error only in the seed-spread band, and 3d_nominal's pinned steady_pos_err_m is the
     # first leg's start offset, which a lateral regression after it would not move: pinned
     # here per seed

@@ -59,3 +59,22 @@ def test_thesis_path_manager_leaves_the_arc_entry_errors(tmp_path):
     assert without == pytest.approx(6.41, abs=0.5)
     assert with_lead == pytest.approx(4.35, abs=0.5)
     assert without - with_lead > 1.5
+
+
+#: The GPS's horizontal noise off, every other sensor as the scenarios fly them.
+GPS_NOISE_OFF = {"sensors.gps.horizontal_noise_std_m": 0.0}
+
+
+@pytest.mark.sweep
+@pytest.mark.parametrize("scenario,metric,target,seed", [
+    ("3d_nominal", "steady_ye_max_m", 3.0, s) for s in (1, 2, 3)] + [
+    ("3d_disturbance", "steady_pos_err_m", 5.0, s) for s in (1, 2, 3)])
+def test_with_the_gps_noise_off_the_3d_lateral_targets_are_met(tmp_path, scenario, metric,
+                                                               target, seed):
+    """The cause of the 3-D lateral misses (tests/harness/test_lateral_targets.py): with the
+    turn anticipation, what is left over the targets is the GPS's 1.7 m (60 s) wander. With
+    its horizontal noise off: 2.48 / 2.39 / 2.24 m and 2.93 / 3.21 / 3.69 m (seeds 1-3)."""
+    res = run_scenario(scenario, seed=seed, plots=False, out_dir=tmp_path / "run",
+                       overrides=GPS_NOISE_OFF)
+    assert res.status == "completed", res.reason
+    assert res.metrics[metric] <= target
