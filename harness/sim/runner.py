@@ -238,6 +238,10 @@ class Runner:
                                              if name == "SIGHUP" else ""))
             for sig in STOP_SIGNALS:
                 old_handlers[sig] = signal.signal(sig, _on_stop)
+            # Ctrl-C keeps its KeyboardInterrupt while the loop flies; it is held here only
+            # so that the closing below can ignore it like the others
+            if signal.getsignal(signal.SIGINT) is not None:
+                old_handlers[signal.SIGINT] = signal.getsignal(signal.SIGINT)
         write_error: OSError | None = None
         try:
             self._setup()
@@ -253,7 +257,8 @@ class Runner:
             status, reason = "error", f"{type(exc).__name__}: {exc}"
             raise
         finally:
-            # a second stop signal must not cut the files being closed
+            # a second stop signal (a second Ctrl-C too) must not cut the files being closed:
+            # it left telemetry.parquet.tmp, the journal, and run.json saying 'running'
             for sig in old_handlers:
                 signal.signal(sig, signal.SIG_IGN)
             try:

@@ -169,6 +169,38 @@ def test_ctrl_c_interrupts_and_keeps_telemetry(tmp_path):
     assert json.loads((out / "metrics.json").read_text())["status"] == "interrupted"
 
 
+def test_a_second_ctrl_c_while_the_run_closes_is_ignored(tmp_path):
+    """Ctrl-C twice (the second 0.1 s later, inside the closing: the journal's conversion,
+    the metrics' imports): the run still ends 'interrupted' with its whole telemetry, its
+    metrics and exit 130. Before, the second one killed the process in the middle of it:
+    telemetry.parquet.tmp and the journal left, run.json still 'running', exit -SIGINT."""
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "harness.cli", "straight_500m", "--out", str(out),
+           "--no-plots", "--set", "sim.duration_s=3000"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        deadline = time.time() + 60
+        while time.time() < deadline:
+            time.sleep(0.5)
+            rj = out / "run.json"
+            if rj.is_file() and "heartbeat" in json.loads(rj.read_text()):
+                time.sleep(1.0)
+                break
+        proc.send_signal(signal.SIGINT)
+        time.sleep(0.1)
+        proc.send_signal(signal.SIGINT)
+        rc = proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert rc == 130, proc.stderr.read().decode()[-2000:]
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "run.json",
+                                                      "telemetry.parquet"]
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["status"] == "interrupted"
+    assert len(pd.read_parquet(out / "telemetry.parquet")) == meta["telemetry_rows"] > 10
+
+
 def _noisy(tmp, seed):
     # default (noisy) sensors plus JSBSim turbulence: every random source is in play
     return fly(tmp, duration_s=5.0, sim__seed=seed,
