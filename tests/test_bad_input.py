@@ -417,6 +417,39 @@ reason = "every run flies to its end"
 '''
 
 
+def test_ctrl_c_pressed_again_while_a_sweep_stops_still_tables_what_finished(earlier,
+                                                                            tmp_path):
+    """Ctrl-C, then again every 0.05 s for 0.6 s (through the stopping of the runs, the
+    table, the summary and the interpreter's exit): the sweep ends as after one Ctrl-C.
+    Before, a second one either escaped the stopping (no table, and 'stopped by SIGINT
+    before any run was flown') or killed the process on its way out (exit -SIGINT)."""
+    import signal
+    import time
+    work, before = earlier
+    f = _sweep_file(tmp_path, "again.toml", RESUME_SWEEP)
+    stopped = tmp_path / "stopped"
+    p = subprocess.Popen([sys.executable, "-m", "harness.batch", str(f), "--no-progress",
+                          "--no-report", "--workers", "1", "--out", str(stopped)], cwd=work,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    journal = stopped / "results.jsonl"
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 180:          # once two runs have finished
+        if journal.is_file() and len(journal.read_text().splitlines()) >= 2:
+            break
+        time.sleep(0.05)
+    for _ in range(13):
+        if p.poll() is not None:
+            break
+        p.send_signal(signal.SIGINT)
+        time.sleep(0.05)
+    out, err = p.communicate(timeout=120)
+    assert p.returncode == 130, (p.returncode, err)
+    assert "Traceback" not in err + out and len(err.strip().splitlines()) == 1, err
+    assert "stopped by SIGINT: " in err and f"--resume {stopped}" in err
+    assert (stopped / "metrics.parquet").is_file() and (stopped / "gates.json").is_file()
+    _earlier_unchanged(work, before)
+
+
 def test_sigint_tables_what_finished_and_resume_equals_an_uninterrupted_sweep(earlier,
                                                                                 tmp_path):
     import pandas as pd

@@ -18,11 +18,12 @@ flies only the runs without a record and writes the table an uninterrupted sweep
 from __future__ import annotations
 
 import argparse
-import contextlib
 import inspect
 import multiprocessing as mp
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -30,7 +31,8 @@ from pathlib import Path
 from typing import Any
 
 from . import journal
-from .executor import StopRequested, Stopped, execute, fly_run, stop_on_signals
+from .executor import (StopRequested, Stopped, execute, fly_run, ignore_stop_signals,
+                       stop_on_signals)
 from .gates import GateFailure, GateVerdict, evaluate_gates, evaluate_probabilistic
 from .schema import Sweep, load_sweep
 from .table import GATES_FILE, METRICS_FILE, PLAN_FILE, metrics_table
@@ -168,21 +170,25 @@ def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
 
     t0 = time.perf_counter()
     stopped: Stopped | None = None
-    signals = contextlib.ExitStack()
-    signals.enter_context(stop_on_signals())      # SIGTERM/SIGHUP stop it as Ctrl-C does
-    try:
-        _call(_engine(scheduler, cluster), jobs, workers=n, start_method=start_method,
-                                              run_timeout_s=sw.run_timeout_s, run_fn=run_fn,
-                                              on_done=on_done,
-              grace_s=sw.run_grace_s)
-    except Stopped as exc:
-        stopped = exc
-    finally:
-        signals.close()
-        if bar is not None:
-            bar.close()
+    # SIGTERM/SIGHUP stop it as Ctrl-C does; after the first, the others are ignored until
+    # the table is written (a second Ctrl-C cut the table and said that no run had flown)
+    with stop_on_signals() as restore_signals:
+        try:
+            _call(_engine(scheduler, cluster), jobs, workers=n, start_method=start_method,
+                  run_timeout_s=sw.run_timeout_s, run_fn=run_fn, on_done=on_done,
+                  grace_s=sw.run_grace_s)
+        except Stopped as exc:
+            stopped = exc
+        finally:
+            if bar is not None:
+                bar.close()
     wall = time.perf_counter() - t0
-    return _finish(sw, runs, out, wall, None if stopped is None else stopped.cause, report)
+    try:
+        with ignore_stop_signals():
+            return _finish(sw, runs, out, wall, None if stopped is None else stopped.cause,
+                           report)
+    finally:
+        restore_signals()
 
 
 def _call(fn: Callable[..., list[dict]], *args: Any, **kwargs: Any) -> list[dict]:
@@ -269,11 +275,18 @@ def main(argv: list[str] | None = None) -> int:
     written).
     """
     try:
-        return _main(argv)
+        code = _main(argv)
     except (KeyboardInterrupt, StopRequested) as exc:   # outside the runs (loading)
         name = "SIGINT" if isinstance(exc, KeyboardInterrupt) else exc.args[0]
         print(f"run-sweep: stopped by {name} before any run was flown", file=sys.stderr)
-        return 130
+        code = 130
+    if argv is None and threading.current_thread() is threading.main_thread():
+        # the command: everything is written, and a stop during the interpreter's tear-down
+        # (pandas and pyarrow loaded: 0.1-0.3 s) would only turn the exit code into -SIGINT
+        for name in ("SIGINT", "SIGTERM", "SIGHUP"):
+            if hasattr(signal, name):
+                signal.signal(getattr(signal, name), signal.SIG_IGN)
+    return code
 
 
 def _main(argv: list[str] | None) -> int:
@@ -312,6 +325,13 @@ def _main(argv: list[str] | None) -> int:
 
 
 def _summary(res: SweepResult) -> int:
+    """:func:`_print_summary` with the stop signals ignored: the files are written, so a
+    stop now would only cut the summary (and leave by a KeyboardInterrupt)."""
+    with ignore_stop_signals():
+        return _print_summary(res)
+
+
+def _print_summary(res: SweepResult) -> int:
     """Print the sweep's summary; the exit code (0 passed, 1 a gate failed, 130 stopped)."""
     sw, t = res.sweep, res.table
     if res.stopped is not None:

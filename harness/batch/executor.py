@@ -75,23 +75,63 @@ class Stopped(Exception):
 
 
 @contextlib.contextmanager
-def stop_on_signals() -> Iterator[None]:
-    """Within the block, SIGTERM and SIGHUP raise :class:`StopRequested` in the main thread
-    (as Ctrl-C raises KeyboardInterrupt), so :func:`execute` can stop cleanly; a no-op off
-    the main thread."""
+def stop_on_signals() -> Iterator[Callable[[], None]]:
+    """Within the block, Ctrl-C raises KeyboardInterrupt and SIGTERM and SIGHUP raise
+    :class:`StopRequested` in the main thread, so :func:`execute` can stop cleanly.
+
+    The first of them also sets all three to be ignored from then on: a second one (Ctrl-C
+    pressed twice) cannot cut the stopping, the runs' last writes and the table of what
+    finished. They stay ignored after the block, until the function the block yields is
+    called (``run_sweep`` calls it once its files are written); without a stop the block's
+    end puts the handlers back itself. Ctrl-C ignored on entry (a background job) stays
+    ignored. A no-op off the main thread.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield lambda: None
+        return
+    sigs = [getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)]
+    old = {s: signal.getsignal(s) for s in sigs}
+    if old.get(signal.SIGINT) is signal.SIG_IGN:
+        sigs.remove(signal.SIGINT)
+    stopped: list[int] = []
+
+    def _first(signum, frame):
+        for s in sigs:
+            signal.signal(s, signal.SIG_IGN)
+        stopped.append(signum)
+        if signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        raise StopRequested(signal.Signals(signum).name)
+
+    def restore() -> None:
+        for s, h in old.items():
+            if h is not None:
+                signal.signal(s, h)
+    for s in sigs:
+        signal.signal(s, _first)
+    try:
+        yield restore
+    finally:
+        if not stopped:
+            restore()
+
+
+@contextlib.contextmanager
+def ignore_stop_signals() -> Iterator[None]:
+    """Within the block Ctrl-C, SIGTERM and SIGHUP are ignored (what a stopped sweep writes
+    last, its table, gates and report, is not cut by a second stop); then the handlers that
+    were in place are back. A no-op off the main thread."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    sigs = [getattr(signal, n) for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n)]
-
-    def _raise(signum, frame):
-        raise StopRequested(signal.Signals(signum).name)
-    old = {s: signal.signal(s, _raise) for s in sigs}
+    sigs = [getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)]
+    old = {s: signal.signal(s, signal.SIG_IGN) for s in sigs}
     try:
         yield
     finally:
         for s, h in old.items():
-            signal.signal(s, h)
+            if h is not None:
+                signal.signal(s, h)
 
 
 def fly_run(scenario: str, overrides: Mapping[str, Any], out_dir: str, *,
