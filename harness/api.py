@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from harness import stops
 from harness.sim import logs
 from harness.sim.logs import TelemetryChecksumError
 from harness.config.scenario import Scenario, load_scenario, run_label
@@ -157,10 +158,14 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
             raise
         figs: list[Path] | None = []
         if plots and outcome.rows:
-            figs = drawer.plot(out) if drawer is not None else None
-            if figs is None:
-                from harness.plots import plot_run
-                figs = plot_run(out)
+            # the figures are the run's files too: a stop now (a second Ctrl-C after the
+            # one that interrupted the run) would leave some drawn, some not, and the
+            # command killed on its way out; drawing takes about a second
+            with stops.ignored():
+                figs = drawer.plot(out) if drawer is not None else None
+                if figs is None:
+                    from harness.plots import plot_run
+                    figs = plot_run(out)
     finally:
         if drawer is not None:
             drawer.cancel()

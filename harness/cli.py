@@ -11,7 +11,7 @@ import math
 import os
 import sys
 
-from harness import log
+from harness import log, stops
 
 #: Metrics shown in the one-screen summary, with their display format.
 SUMMARY_METRICS = (
@@ -134,6 +134,8 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
             progress.close()
         if drawer is not None:
             drawer.cancel()
+    if argv is None:
+        stops.ignore_from_now()     # every file is written: a stop would only cut the summary
     sc = res.scenario
     print(f"scenario  {sc.name}  ({sc.description})")
     print(f"law       {sc.guidance.law}  seed {sc.sim.seed}  duration {sc.sim.duration_s:g} s"

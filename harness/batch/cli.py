@@ -21,14 +21,14 @@ import argparse
 import inspect
 import multiprocessing as mp
 import os
-import signal
 import sys
-import threading
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
+
+from harness import stops
 
 from . import journal
 from .executor import (StopRequested, Stopped, execute, fly_run, ignore_stop_signals,
@@ -280,12 +280,10 @@ def main(argv: list[str] | None = None) -> int:
         name = "SIGINT" if isinstance(exc, KeyboardInterrupt) else exc.args[0]
         print(f"run-sweep: stopped by {name} before any run was flown", file=sys.stderr)
         code = 130
-    if argv is None and threading.current_thread() is threading.main_thread():
+    if argv is None:
         # the command: everything is written, and a stop during the interpreter's tear-down
         # (pandas and pyarrow loaded: 0.1-0.3 s) would only turn the exit code into -SIGINT
-        for name in ("SIGINT", "SIGTERM", "SIGHUP"):
-            if hasattr(signal, name):
-                signal.signal(getattr(signal, name), signal.SIG_IGN)
+        stops.ignore_from_now()
     return code
 
 

@@ -44,6 +44,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from harness import stops
 from harness.log import run_log
 
 
@@ -116,22 +117,8 @@ def stop_on_signals() -> Iterator[Callable[[], None]]:
             restore()
 
 
-@contextlib.contextmanager
-def ignore_stop_signals() -> Iterator[None]:
-    """Within the block Ctrl-C, SIGTERM and SIGHUP are ignored (what a stopped sweep writes
-    last, its table, gates and report, is not cut by a second stop); then the handlers that
-    were in place are back. A no-op off the main thread."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    sigs = [getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)]
-    old = {s: signal.signal(s, signal.SIG_IGN) for s in sigs}
-    try:
-        yield
-    finally:
-        for s, h in old.items():
-            if h is not None:
-                signal.signal(s, h)
+#: Ignore Ctrl-C, SIGTERM and SIGHUP for a block (:func:`harness.stops.ignored`).
+ignore_stop_signals = stops.ignored
 
 
 def fly_run(scenario: str, overrides: Mapping[str, Any], out_dir: str, *,

@@ -19,7 +19,6 @@ made the file larger (a 215 s run: 3.57 MB with dictionaries, 2.87 MB without).
 """
 from __future__ import annotations
 
-import contextlib
 import datetime as _dt
 import errno
 import functools
@@ -29,10 +28,8 @@ import math
 import os
 import platform
 import re
-import signal
 import socket
 import subprocess
-import threading
 import time
 from collections.abc import Callable, Sequence
 from importlib import metadata
@@ -43,7 +40,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from harness import resources
+from harness import resources, stops
 
 #: Rows per Parquet row group: 50 s of 50 Hz telemetry.
 CHUNK_ROWS = 2500
@@ -167,7 +164,7 @@ class TelemetryWriter:
         if self._n == 0 or self._stream is None:
             return
         batch = self._batch(self._buf[: self._n])
-        with _stop_signals_held():
+        with stops.held():
             try:
                 self._stream.write_batch(batch)
                 if time.monotonic() - self._last_sync >= FSYNC_MIN_INTERVAL_S:
@@ -241,36 +238,6 @@ class TelemetryWriter:
         self.sha256 = sha
         self.complete = True
         _unlink_quietly(self.journal_path)
-
-
-#: The signals a run stops on (Ctrl-C, ``kill``, a closed terminal).
-STOP_SIGNALS = frozenset(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP")
-                         if hasattr(signal, n))
-
-
-@contextlib.contextmanager
-def _stop_signals_held():
-    """Hold back :data:`STOP_SIGNALS` for the block: one that arrives meanwhile is raised
-    again when the block ends, to the handler that was in place (its exception, e.g.
-    KeyboardInterrupt, comes from there).
-
-    The handlers are swapped, not the signal mask: a signal sent to the process goes to any
-    thread that does not block it (pyarrow runs its own), and the main thread then runs the
-    Python handler at once. Python runs signal handlers in the main thread only, so in any
-    other thread there is nothing to hold."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    held: list[int] = []
-    previous = {sig: signal.signal(sig, lambda signum, frame: held.append(signum))
-                for sig in STOP_SIGNALS}
-    try:
-        yield
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-        for signum in dict.fromkeys(held):
-            signal.raise_signal(signum)
 
 
 def _unlink_quietly(path: Path) -> None:

@@ -169,14 +169,16 @@ def test_ctrl_c_interrupts_and_keeps_telemetry(tmp_path):
     assert json.loads((out / "metrics.json").read_text())["status"] == "interrupted"
 
 
-def test_a_second_ctrl_c_while_the_run_closes_is_ignored(tmp_path):
-    """Ctrl-C twice (the second 0.1 s later, inside the closing: the journal's conversion,
-    the metrics' imports): the run still ends 'interrupted' with its whole telemetry, its
-    metrics and exit 130. Before, the second one killed the process in the middle of it:
-    telemetry.parquet.tmp and the journal left, run.json still 'running', exit -SIGINT."""
+@pytest.mark.parametrize("plots", [False, True], ids=["no-plots", "plots"])
+def test_ctrl_c_pressed_again_while_the_run_closes_is_ignored(tmp_path, plots):
+    """Ctrl-C, then again every 0.1 s for 1.5 s (through the journal's conversion, the
+    metrics, the figures and the command's exit): the run still ends 'interrupted' with its
+    whole telemetry, its metrics, every figure and exit 130. Before, the second one killed
+    the process in the middle of it: telemetry.parquet.tmp and the journal left, run.json
+    still 'running', or a figure missing; exit -SIGINT."""
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "harness.cli", "straight_500m", "--out", str(out),
-           "--no-plots", "--set", "sim.duration_s=3000"]
+           "--set", "sim.duration_s=3000", *([] if plots else ["--no-plots"])]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         deadline = time.time() + 60
@@ -186,16 +188,21 @@ def test_a_second_ctrl_c_while_the_run_closes_is_ignored(tmp_path):
             if rj.is_file() and "heartbeat" in json.loads(rj.read_text()):
                 time.sleep(1.0)
                 break
-        proc.send_signal(signal.SIGINT)
-        time.sleep(0.1)
-        proc.send_signal(signal.SIGINT)
+        for _ in range(16):
+            if proc.poll() is not None:
+                break
+            proc.send_signal(signal.SIGINT)
+            time.sleep(0.1)
         rc = proc.wait(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert rc == 130, proc.stderr.read().decode()[-2000:]
-    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "run.json",
-                                                      "telemetry.parquet"]
+    err = proc.stderr.read().decode()
+    assert rc == 130, err[-2000:]
+    assert "Traceback" not in err, err[-2000:]
+    figures = ["errors.png", "ground_track.png", "phase_portrait.png", "roll.png"]
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        ["metrics.json", "run.json", "telemetry.parquet", *(figures if plots else [])])
     meta = json.loads((out / "run.json").read_text())
     assert meta["status"] == "interrupted"
     assert len(pd.read_parquet(out / "telemetry.parquet")) == meta["telemetry_rows"] > 10

@@ -1,0 +1,81 @@
+"""What a stop signal may interrupt: Ctrl-C, ``kill`` (SIGTERM) and a closed terminal (SIGHUP).
+
+A run or a sweep stops on the first of them and then writes what it has: the telemetry, run.json
+and metrics.json, a sweep's table, gates and report, a run's figures. A second signal while
+those are written (Ctrl-C pressed twice is the common case) must not cut them, so each writer
+marks the stretch where it must not be cut:
+
+* :func:`held`: a short stretch that must be whole (a journal batch written *and* counted);
+  a signal that arrives is raised again at its end, to the handler that was in place.
+* :func:`ignored`: a stretch after the stop (closing the files, drawing the figures, writing
+  the table); a signal that arrives is dropped.
+* :func:`ignore_from_now`: a command whose files are all written and which only prints and
+  leaves; a signal then would only turn its exit code into -SIGINT during the interpreter's
+  tear-down.
+
+Python runs signal handlers in the main thread only, so off it each of these does nothing.
+"""
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+from collections.abc import Iterator
+
+#: The signals a run or a sweep stops on.
+STOP_SIGNALS: tuple[int, ...] = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP")
+                                      if hasattr(signal, n))
+
+
+def _main_thread() -> bool:
+    return threading.current_thread() is threading.main_thread()
+
+
+def _restore(previous: dict) -> None:
+    for sig, handler in previous.items():
+        if handler is not None:                 # None: a handler not set from Python
+            signal.signal(sig, handler)
+
+
+@contextlib.contextmanager
+def held() -> Iterator[None]:
+    """Hold back the stop signals for the block; one that arrives meanwhile is raised again
+    when the block ends, to the handler that was in place (its exception, e.g.
+    KeyboardInterrupt, comes from there).
+
+    The handlers are swapped, not the signal mask: a signal sent to the process goes to any
+    thread that does not block it (pyarrow runs its own), and the main thread then runs the
+    Python handler at once.
+    """
+    if not _main_thread():
+        yield
+        return
+    arrived: list[int] = []
+    previous = {sig: signal.signal(sig, lambda signum, frame: arrived.append(signum))
+                for sig in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        _restore(previous)
+        for signum in dict.fromkeys(arrived):
+            signal.raise_signal(signum)
+
+
+@contextlib.contextmanager
+def ignored() -> Iterator[None]:
+    """Ignore the stop signals for the block, then put back the handlers that were there."""
+    if not _main_thread():
+        yield
+        return
+    previous = {sig: signal.signal(sig, signal.SIG_IGN) for sig in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        _restore(previous)
+
+
+def ignore_from_now() -> None:
+    """Ignore the stop signals for the rest of the process (a command about to leave)."""
+    if _main_thread():
+        for sig in STOP_SIGNALS:
+            signal.signal(sig, signal.SIG_IGN)
