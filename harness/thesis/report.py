@@ -387,16 +387,40 @@ def main(argv: list[str] | None = None) -> int:
     def progress(done, total, rec):
         print(f"[{done:>2}/{total}] {rec['label']:<30} {rec['status']:<10} "
               f"{rec['wall_time_s']:6.1f} s", flush=True)
-    records = run_programme(runs, a.out, a.workers, progress=progress,
-                            run_timeout_s=a.run_timeout, kpi_modules=a.kpi_module)
-    md, htm = write_report(records, a.out, wall_time_s=time.perf_counter() - t0)
-    write_manifest(a.out, records, with_runs=True)
-    if a.publish:
+    from harness import stops
+    from harness.batch.executor import Stopped, stop_on_signals
+    # Ctrl-C, SIGTERM or SIGHUP stop the runs; after the first, the others are ignored
+    # until what is written is listed (the next report here replaces it) or, after the
+    # runs, until the report is written
+    with stop_on_signals() as restore_signals:
         try:
-            publish(a.out, a.publish)
-        except ReportFolderError as exc:     # the folder changed while the runs flew
-            print(f"thesis-report: error: {exc}", file=sys.stderr)
-            return 2
+            records = run_programme(runs, a.out, a.workers, progress=progress,
+                                    run_timeout_s=a.run_timeout, kpi_modules=a.kpi_module)
+        except Stopped as exc:
+            with stops.ignored():
+                write_manifest(a.out, [{"label": r.label} for r in runs], with_runs=True)
+            flown = sum(rec is not None for rec in exc.results)
+            print(f"thesis-report: stopped by {exc.cause}: {flown} of {len(runs)} runs flown, "
+                  f"no report written; their folders are in {Path(a.out) / 'runs'} (listed "
+                  f"in {MANIFEST}: thesis-report replaces them when it writes there again)",
+                  file=sys.stderr)
+            if argv is None:
+                stops.ignore_from_now()      # the command leaves now
+            else:
+                restore_signals()
+            return 130
+    try:
+        with stops.ignored():
+            md, htm = write_report(records, a.out, wall_time_s=time.perf_counter() - t0)
+            write_manifest(a.out, records, with_runs=True)
+            if a.publish:
+                try:
+                    publish(a.out, a.publish)
+                except ReportFolderError as exc:     # the folder changed while the runs flew
+                    print(f"thesis-report: error: {exc}", file=sys.stderr)
+                    return 2
+    finally:
+        restore_signals()
     print(f"report    {md}\n          {htm}")
     fails = sum(_count(r)["FAIL"] for r in compare(records).values())
     fails += _count(compare_orderings(records))["FAIL"]

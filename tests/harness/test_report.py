@@ -104,3 +104,37 @@ def test_cli_bad_input_is_exit_2(capsys):
     assert rp.main(["--workers", "0"]) == 2
     assert rp.main(["--only", "nope"]) == 2
     assert "no run named" in capsys.readouterr().err
+
+
+def test_ctrl_c_stops_the_report_in_one_line_and_its_folder_stays_reusable(tmp_path):
+    """Ctrl-C while the programme flies (pressed twice): exit 130, one line naming what was
+    flown, no traceback (it used to end in one, exit 1), and a manifest listing the run
+    folders written, so that the next thesis-report into the folder replaces them instead
+    of refusing a folder it cannot tell from someone else's."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    out = tmp_path / "tr"
+    p = subprocess.Popen([sys.executable, "-m", "harness.thesis.report", "--out", str(out),
+                          "--workers", "1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True)
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 120:           # once two runs have their folders
+        if (out / "runs").is_dir() and len(list((out / "runs").iterdir())) >= 2:
+            break
+        time.sleep(0.1)
+    p.send_signal(signal.SIGINT)
+    time.sleep(0.05)
+    p.send_signal(signal.SIGINT)
+    stdout, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert "stopped by SIGINT: " in err and "no report written" in err
+    listed = json.loads((out / rp.MANIFEST).read_text())["entries"]
+    written = sorted(f"runs/{d.name}" for d in (out / "runs").iterdir())
+    assert listed == [e for e in listed if e.startswith("runs/")] and sorted(listed) == written
+    again = subprocess.run([sys.executable, "-m", "harness.thesis.report", "--out", str(out),
+                            "--only", "straight_108m"], capture_output=True, text=True)
+    assert again.returncode == 0, again.stderr
+    assert sorted(d.name for d in (out / "runs").iterdir()) == ["straight_108m"]
