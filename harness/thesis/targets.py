@@ -429,12 +429,12 @@ PROGRAMME_TARGETS: tuple[Target, ...] = (
            0.1 * 12.0 + READ_S, f"recovery is the first time |ze| <= "
            f"{RECOVERY_FRACTION:.0%} of its value at the GPS return; 'approximately 12 s' "
            f"read as 10 %, +/-{READ_S} s of reading (the precision this target was held to "
-           "when it was listed as a difference). It is {_T_SURF_80:.1f} s on the surface alone (c3 "
-           "0.17, c4 0.69, an independent integral at 35 m/s); with the scenario's eps2 2.0 "
-           "(the outer-loop margin retune, K = 1.1 /s) a reaching phase is part of the 80 m "
-           "recovery; with the "
-           "thesis's eps2 0.4 (K = 3.5 /s) it flew in 9.4-9.7 s, close to the surface's own "
-           "time (the difference this target listed until eps2 changed)", unit="s"),
+           f"when it was listed as a difference). It is {_T_SURF_80:.1f} s on the surface "
+           "alone (c3 0.17, c4 0.69, an independent integral at 35 m/s); with the scenario's "
+           "eps2 2.0 (the outer-loop margin retune, K = 1.1 /s) a reaching phase is part of "
+           "the 80 m recovery; with the thesis's eps2 0.4 (K = 3.5 /s) it flew in 9.4-9.7 s, "
+           "close to the surface's own time (the difference this target listed until eps2 "
+           "changed)", unit="s"),
     Target("3d_disturbance", "ye_recovery_s", 40.0, "section 7.5.3 ('approximately 40 s')",
            SPEED_REL * _T_SURF_500, "the reference is the on-surface time (independent "
            "integral at 35 m/s); the reaching phase adds to it, the 30-40 m/s speed range "

@@ -138,3 +138,19 @@ def test_ctrl_c_stops_the_report_in_one_line_and_its_folder_stays_reusable(tmp_p
                             "--only", "straight_108m"], capture_output=True, text=True)
     assert again.returncode == 0, again.stderr
     assert sorted(d.name for d in (out / "runs").iterdir()) == ["straight_108m"]
+
+
+def test_no_target_text_keeps_an_unformatted_placeholder():
+    """Every text of every target (source, reason, difference) is finished prose: a
+    '{name}' or '{name:.1f}' left in one is an f-string prefix forgotten on one of its lines
+    (the ze_recovery_s reason printed '{_T_SURF_80:.1f}' into the published report)."""
+    import dataclasses
+    import re
+    placeholder = re.compile(r"\{[A-Za-z_][A-Za-z0-9_.]*(![rsa])?(:[^{}]*)?\}")
+    found = []
+    for t in tt.ALL_TARGETS:
+        for f in dataclasses.fields(t):
+            v = getattr(t, f.name)
+            if isinstance(v, str) and placeholder.search(v):
+                found.append((t.scenario, t.metric, f.name, placeholder.search(v).group()))
+    assert not found, found
