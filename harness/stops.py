@@ -31,7 +31,9 @@ def _main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
-def _restore(previous: dict) -> None:
+def restore(previous: dict) -> None:
+    """Put back the handlers of ``previous`` (signal: handler, as ``signal.signal`` returned
+    them); one that was not set from Python (None) is left as it is."""
     for sig, handler in previous.items():
         if handler is not None:                 # None: a handler not set from Python
             signal.signal(sig, handler)
@@ -56,7 +58,7 @@ def held() -> Iterator[None]:
     try:
         yield
     finally:
-        _restore(previous)
+        restore(previous)
         for signum in dict.fromkeys(arrived):
             signal.raise_signal(signum)
 
@@ -71,7 +73,7 @@ def ignored() -> Iterator[None]:
     try:
         yield
     finally:
-        _restore(previous)
+        restore(previous)
 
 
 def ignore_from_now() -> None:

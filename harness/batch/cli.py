@@ -31,8 +31,7 @@ from typing import Any
 from harness import stops
 
 from . import journal
-from .executor import (StopRequested, Stopped, execute, fly_run, ignore_stop_signals,
-                       stop_on_signals)
+from .executor import StopRequested, Stopped, execute, fly_run, stop_on_signals
 from .gates import GateFailure, GateVerdict, evaluate_gates, evaluate_probabilistic
 from .schema import Sweep, load_sweep
 from .table import GATES_FILE, METRICS_FILE, PLAN_FILE, metrics_table
@@ -184,7 +183,7 @@ def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
                 bar.close()
     wall = time.perf_counter() - t0
     try:
-        with ignore_stop_signals():
+        with stops.ignored():
             return _finish(sw, runs, out, wall, None if stopped is None else stopped.cause,
                            report)
     finally:
@@ -325,7 +324,7 @@ def _main(argv: list[str] | None) -> int:
 def _summary(res: SweepResult) -> int:
     """:func:`_print_summary` with the stop signals ignored: the files are written, so a
     stop now would only cut the summary (and leave by a KeyboardInterrupt)."""
-    with ignore_stop_signals():
+    with stops.ignored():
         return _print_summary(res)
 
 

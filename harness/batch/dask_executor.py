@@ -23,7 +23,6 @@ import logging
 import math
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import tarfile
@@ -35,8 +34,10 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .executor import (GRACE_S, Stopped, StopRequested, _exit_text, _sigint_ignored,
-                       _timeout_record, error_record, fly_run, run_job)
+from harness import stops
+
+from .executor import (GRACE_S, Stopped, StopRequested, _exit_text, _timeout_record,
+                       error_record, fly_run, run_job)
 
 log = logging.getLogger(__name__)
 
@@ -434,7 +435,7 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1, start_method: str = "spa
                     on_done(idx, res)
         except (KeyboardInterrupt, StopRequested) as exc:
             cause = "SIGINT" if isinstance(exc, KeyboardInterrupt) else str(exc.args[0])
-            with _sigint_ignored():     # a second Ctrl-C must not cut the runs' last writes
+            with stops.ignored():   # a second stop signal must not cut the runs' last writes
                 _stop_in_flight(client, token, futures, jobs, done, grace_s, on_done)
             raise Stopped([done.get(i) for i in range(len(jobs))], cause) from None
         _log_rescheduled(client, {f.key: futures[f] for f in futures}, jobs)

@@ -90,10 +90,9 @@ def stop_on_signals() -> Iterator[Callable[[], None]]:
     if threading.current_thread() is not threading.main_thread():
         yield lambda: None
         return
-    sigs = [getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)]
-    old = {s: signal.getsignal(s) for s in sigs}
-    if old.get(signal.SIGINT) is signal.SIG_IGN:
-        sigs.remove(signal.SIGINT)
+    old = {s: signal.getsignal(s) for s in stops.STOP_SIGNALS}
+    sigs = [s for s in stops.STOP_SIGNALS
+            if not (s == signal.SIGINT and old[s] is signal.SIG_IGN)]
     stopped: list[int] = []
 
     def _first(signum, frame):
@@ -103,22 +102,13 @@ def stop_on_signals() -> Iterator[Callable[[], None]]:
         if signum == signal.SIGINT:
             raise KeyboardInterrupt
         raise StopRequested(signal.Signals(signum).name)
-
-    def restore() -> None:
-        for s, h in old.items():
-            if h is not None:
-                signal.signal(s, h)
     for s in sigs:
         signal.signal(s, _first)
     try:
-        yield restore
+        yield lambda: stops.restore(old)
     finally:
         if not stopped:
-            restore()
-
-
-#: Ignore Ctrl-C, SIGTERM and SIGHUP for a block (:func:`harness.stops.ignored`).
-ignore_stop_signals = stops.ignored
+            stops.restore(old)
 
 
 def fly_run(scenario: str, overrides: Mapping[str, Any], out_dir: str, *,
@@ -379,7 +369,7 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1,
                     terminate(s)
     except (KeyboardInterrupt, StopRequested) as exc:
         cause = "SIGINT" if isinstance(exc, KeyboardInterrupt) else str(exc.args[0])
-        with _sigint_ignored():       # a second Ctrl-C must not cut the runs' last writes
+        with stops.ignored():      # a second stop signal must not cut the runs' last writes
             _stop_in_flight(slots, grace_s, receive, finish)
         raise Stopped([done.get(i) for i in range(len(jobs))], cause) from None
     finally:

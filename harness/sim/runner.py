@@ -27,6 +27,7 @@ import numpy as np
 
 from guidance.messages import GuidanceCommand, MeasuredMotion, PathErrors
 from guidance.path_manager import PathManager
+from harness import stops
 from harness.config.scenario import (Scenario, ScenarioError, aircraft_folder, law_params,
                                      theta_ref_limits_rad,
                                      law_spec, to_plain)
@@ -56,7 +57,9 @@ class RunInterrupted(Exception):
 
 #: Signals that stop a run the way Ctrl-C does (files complete, status ``interrupted``):
 #: SIGTERM (kill, a scheduler), SIGHUP (the terminal closed, an SSH session dropped).
-STOP_SIGNALS = tuple(getattr(signal, n) for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n))
+#: The stop signals the loop turns into :class:`RunInterrupted` (Ctrl-C raises
+#: KeyboardInterrupt of itself).
+RAISING_SIGNALS = tuple(getattr(signal, n) for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n))
 
 
 @dataclass
@@ -236,12 +239,8 @@ class Runner:
                 name = signal.Signals(signum).name
                 raise RunInterrupted(name + (" (hangup: the terminal closed)"
                                              if name == "SIGHUP" else ""))
-            for sig in STOP_SIGNALS:
+            for sig in RAISING_SIGNALS:
                 old_handlers[sig] = signal.signal(sig, _on_stop)
-            # Ctrl-C keeps its KeyboardInterrupt while the loop flies; it is held here only
-            # so that the closing below can ignore it like the others
-            if signal.getsignal(signal.SIGINT) is not None:
-                old_handlers[signal.SIGINT] = signal.getsignal(signal.SIGINT)
         write_error: OSError | None = None
         try:
             self._setup()
@@ -259,54 +258,63 @@ class Runner:
         finally:
             # a second stop signal (a second Ctrl-C too) must not cut the files being closed:
             # it left telemetry.parquet.tmp, the journal, and run.json saying 'running'
-            for sig in old_handlers:
-                signal.signal(sig, signal.SIG_IGN)
             try:
-                writer.close()
-            except OSError as exc:     # a full disk: the journal keeps what was written
-                write_error = exc
-                if status != "error":
-                    status, reason = "error", f"OSError: {logs.describe_os_error(exc)}"
-            t_end = getattr(self, "_t_last", t_end)
-            wall = time.perf_counter() - wall0
-            metrics: dict[str, float] = {}
-            if writer.complete and writer.rows:
-                if self.on_telemetry is not None:
-                    try:        # a failing listener must not cost the run its metrics
-                        self.on_telemetry(self.out_dir)
-                    except Exception as exc:     # noqa: BLE001 (logged, the run goes on)
-                        _log.warning("on_telemetry(%s) failed: %s: %s", self.out_dir,
-                                     type(exc).__name__, exc)
-                # every registered KPI (harness.kpi), reading only the columns they declare;
-                # imported here, with pandas: a process that only flies never needs them
-                from harness.kpi import metrics_of_telemetry_file
-                metrics = metrics_of_telemetry_file(
-                    self.out_dir / logs.TELEMETRY_FILE,
-                    settle_threshold_m=sc.metrics.settle_threshold_m,
-                    steady_window_s=sc.metrics.steady_window_s,
-                    vertical=self.lon_law or None, meta=info, status=status)
-            metrics["status"] = status
-            try:
-                logs.write_json(self.out_dir / logs.METRICS_FILE, metrics)
-            except OSError as exc:
-                write_error = write_error or exc
-                if status != "error":
-                    status, reason = "error", f"OSError: {logs.describe_os_error(exc)}"
-            info.pop("heartbeat", None)
-            info.update(status=status, reason=reason, wall_time_s=wall, sim_time_s=t_end,
-                        telemetry_rows=writer.rows,
-                        telemetry_file=(logs.TELEMETRY_FILE if writer.complete
-                                        else logs.PARTIAL_TELEMETRY_FILE),
-                        telemetry_sha256=writer.sha256,
-                        finished_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
-            try:
-                logs.write_final_json(self.out_dir / logs.RUN_FILE, info)
+                with stops.ignored():
+                    status, reason, t_end, wall, metrics, write_error = self._close(
+                        writer, info, status, reason, t_end, wall0)
             finally:
-                for sig, old in old_handlers.items():
-                    signal.signal(sig, old)
+                stops.restore(old_handlers)
         if write_error is not None:
             raise write_error
         return RunOutcome(self.out_dir, status, reason, metrics, writer.rows, wall, t_end, info)
+
+    def _close(self, writer: logs.TelemetryWriter, info: dict[str, Any], status: str,
+               reason: str, t_end: float, wall0: float):
+        """Close the telemetry, compute the metrics and write metrics.json and the final
+        run.json: ``(status, reason, t_end, wall_s, metrics, write_error)``; a full disk
+        turns the status into ``error`` and is returned, not raised."""
+        sc = self.sc
+        write_error: OSError | None = None
+        try:
+            writer.close()
+        except OSError as exc:     # a full disk: the journal keeps what was written
+            write_error = exc
+            if status != "error":
+                status, reason = "error", f"OSError: {logs.describe_os_error(exc)}"
+        t_end = getattr(self, "_t_last", t_end)
+        wall = time.perf_counter() - wall0
+        metrics: dict[str, float] = {}
+        if writer.complete and writer.rows:
+            if self.on_telemetry is not None:
+                try:        # a failing listener must not cost the run its metrics
+                    self.on_telemetry(self.out_dir)
+                except Exception as exc:     # noqa: BLE001 (logged, the run goes on)
+                    _log.warning("on_telemetry(%s) failed: %s: %s", self.out_dir,
+                                 type(exc).__name__, exc)
+            # every registered KPI (harness.kpi), reading only the columns they declare;
+            # imported here, with pandas: a process that only flies never needs them
+            from harness.kpi import metrics_of_telemetry_file
+            metrics = metrics_of_telemetry_file(
+                self.out_dir / logs.TELEMETRY_FILE,
+                settle_threshold_m=sc.metrics.settle_threshold_m,
+                steady_window_s=sc.metrics.steady_window_s,
+                vertical=self.lon_law or None, meta=info, status=status)
+        metrics["status"] = status
+        try:
+            logs.write_json(self.out_dir / logs.METRICS_FILE, metrics)
+        except OSError as exc:
+            write_error = write_error or exc
+            if status != "error":
+                status, reason = "error", f"OSError: {logs.describe_os_error(exc)}"
+        info.pop("heartbeat", None)
+        info.update(status=status, reason=reason, wall_time_s=wall, sim_time_s=t_end,
+                    telemetry_rows=writer.rows,
+                    telemetry_file=(logs.TELEMETRY_FILE if writer.complete
+                                    else logs.PARTIAL_TELEMETRY_FILE),
+                    telemetry_sha256=writer.sha256,
+                    finished_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
+        logs.write_final_json(self.out_dir / logs.RUN_FILE, info)
+        return status, reason, t_end, wall, metrics, write_error
 
     @staticmethod
     def _plan(cycle: tuple[tuple[str, ...], ...], sensor_names) -> tuple:
