@@ -64,12 +64,15 @@ def held() -> Iterator[None]:
 
 
 @contextlib.contextmanager
-def ignored() -> Iterator[None]:
-    """Ignore the stop signals for the block, then put back the handlers that were there."""
+def ignored(signals: tuple[int, ...] = STOP_SIGNALS) -> Iterator[None]:
+    """Ignore ``signals`` (the stop signals) for the block, then put back the handlers that
+    were there. A process started inside the block inherits the ignoring: the sweep's
+    workers are started under ``ignored((signal.SIGINT,))``, so that a terminal's Ctrl-C to
+    the process group reaches only the parent, and not their imports with a traceback."""
     if not _main_thread():
         yield
         return
-    previous = {sig: signal.signal(sig, signal.SIG_IGN) for sig in STOP_SIGNALS}
+    previous = {sig: signal.signal(sig, signal.SIG_IGN) for sig in signals}
     try:
         yield
     finally:

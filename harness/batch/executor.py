@@ -207,20 +207,6 @@ def _exit_text(code: int | None) -> str:
     return f"exit code {code}"
 
 
-@contextlib.contextmanager
-def _sigint_ignored() -> Iterator[None]:
-    """SIGINT ignored for the block (main thread only): a worker spawned inside it inherits
-    the disposition, so Ctrl-C cannot interrupt its imports with a traceback."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, old)
-
-
 def _timeout_record(out: dict | None, limit_s: float, grace_s: float, wall_s: float,
                     how: str) -> dict:
     """A ``timeout`` record; ``out`` is what the run returned in its grace period (its
@@ -275,7 +261,7 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1,
     def new_slot() -> _Slot:
         parent, child = ctx.Pipe()
         p = ctx.Process(target=_worker, args=(child, run_fn), daemon=True)
-        with _sigint_ignored():
+        with stops.ignored((signal.SIGINT,)):
             p.start()
         child.close()
         return _Slot(p, parent)
