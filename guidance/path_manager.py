@@ -426,12 +426,17 @@ class PathManager:
             return self._straight_errors(seg, lat, lon, alt, m), None
         return self._arc_errors(seg, lat, lon, alt, m)
 
-    def _advance(self):
-        """Move to the next segment (wrapping for closed patterns)."""
+    def _next_index(self) -> int:
+        """The segment after the active one (wrapping for closed patterns); the active one
+        itself when it is the last."""
         nxt = self.index + 1
         if nxt >= len(self.segments):
             nxt = 0 if self.mission.closed else self.index
-        self.index = nxt
+        return nxt
+
+    def _advance(self):
+        """Move to the next segment (wrapping for closed patterns)."""
+        self.index = self._next_index()
         self._arc_half_flagged = False
 
     def _previewed_chipdot(self, err: dict, m: MeasuredMotion) -> float:
@@ -442,13 +447,9 @@ class PathManager:
             to_end = seg.end_along_m - err["along_track_m"]
         else:
             to_end = err["distance_to_go_m"]          # NaN on a loiter circle: no end
-        nxt = self.index + 1
-        if nxt >= len(self.segments):
-            if not self.mission.closed:
-                return err["chipdot_rad_s"]
-            nxt = 0
-        if not to_end < m.vg_m_s * self.mission.turn_lead_s:
-            return err["chipdot_rad_s"]
+        nxt = self._next_index()
+        if nxt == self.index or not to_end < m.vg_m_s * self.mission.turn_lead_s:
+            return err["chipdot_rad_s"]             # the last segment, or not yet
         after = self.segments[nxt]
         return 0.0 if after.kind == "straight" else after.sigma * m.vg_m_s / after.radius_m
 
