@@ -48,16 +48,17 @@ def test_roll_in_lag_falls_with_airspeed():
 
 @pytest.mark.sweep
 def test_thesis_path_manager_leaves_the_arc_entry_errors(tmp_path):
-    """The thesis's path manager (lead 0) on the same seed: 6.41 m after the first leg
-    against 4.35 m with the lead (seed 1); each pinned with the lateral targets' band."""
-    def ye(lead):
-        res = run_scenario("3d_nominal", seed=1, plots=False, out_dir=tmp_path / f"l{lead}",
-                           overrides={"mission.turn_lead_s": lead})
-        assert res.status == "completed", res.reason
-        return res.metrics["steady_ye_max_m"]
-    without, with_lead = ye(0.0), ye(0.32)
-    assert without == pytest.approx(6.41, abs=0.5)
-    assert with_lead == pytest.approx(4.35, abs=0.5)
+    """The thesis's path manager (lead 0) on seed 1: 6.41 m after the first leg, pinned with
+    the lateral targets' band; the scenario's own lead flies 4.35 m there (pinned per seed in
+    tests/harness/test_lateral_targets.py, not flown again here)."""
+    from tests.harness.test_lateral_targets import LATERAL, PIN_BAND_M
+    with_lead = next(p for s, m, n, _, p in LATERAL
+                     if (s, m, n) == ("3d_nominal", "steady_ye_max_m", 1))
+    res = run_scenario("3d_nominal", seed=1, plots=False, out_dir=tmp_path / "run",
+                       overrides={"mission.turn_lead_s": 0.0})
+    assert res.status == "completed", res.reason
+    without = res.metrics["steady_ye_max_m"]
+    assert without == pytest.approx(6.41, abs=PIN_BAND_M)
     assert without - with_lead > 1.5
 
 
