@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -38,13 +39,39 @@ class StepRun:
     step: float
 
 
+def without_servo_dead_zone(dest_dir: Path, aircraft_dir: Path | None = None) -> Path:
+    """A copy of an aircraft folder (default: the shipped YAK-54) in ``dest_dir`` whose servo
+    actuators have no dead zone (every ``<deadband_width>`` set to 0), everything else as it
+    was: the airframe that separates the HS-5645MG's ±0.1° dead zone from the rest of a flown
+    response (``docs/inner_loops.md``, "Flown against linearised doublet"). Returns the
+    copy's folder."""
+    import shutil
+    import xml.etree.ElementTree as ET
+    src = Path(aircraft_dir) if aircraft_dir is not None else airframe.default_aircraft_dir()
+    out = Path(dest_dir) / src.name
+    shutil.copytree(src, out)
+    changed = 0
+    for xml in sorted(out.rglob("*.xml")):
+        tree = ET.parse(xml)
+        hits = tree.getroot().findall(".//actuator/deadband_width")
+        for el in hits:
+            el.text = " 0.0 "
+        if hits:
+            tree.write(xml, encoding="utf-8", xml_declaration=True)
+            changed += len(hits)
+    if not changed:
+        raise ValueError(f"without_servo_dead_zone: no actuator <deadband_width> in {src}")
+    return out
+
+
 def _rig(params, tas_m_s: float, alt_msl_m: float, base_dt_s: float, inner_dt_s: float,
-         outer_dt_s: float):
-    """The YAK-54 trimmed level at ``tas_m_s`` and an autopilot handed over to at trim:
+         outer_dt_s: float, aircraft_dir: Path | None = None):
+    """The YAK-54 (or the aircraft in ``aircraft_dir``) trimmed level at ``tas_m_s`` and an
+    autopilot handed over to at trim:
     ``(fdm, trim, io, autopilot, base ticks per inner step, base ticks per outer step)``."""
     from harness.fcc.autopilot import Autopilot
     from harness.jsbsim.adapter import JSBSimIO
-    fdm = airframe.new_fdm(base_dt_s)
+    fdm = airframe.new_fdm(base_dt_s, aircraft_dir)
     trim = airframe.trim_level(fdm, tas_m_s, alt_msl_m)
     io = JSBSimIO(fdm, airframe.DEFAULT_LAT_DEG, airframe.DEFAULT_LON_DEG, alt_msl_m)
     ap = Autopilot(params, trim, inner_dt_s=inner_dt_s, outer_dt_s=outer_dt_s)
@@ -142,10 +169,12 @@ def fly_lateral(params, duration_s: float, phi_ref_rad: float = 0.0,
                 doublet: tuple[float, float, float] | None = None, tas_m_s: float = 35.0,
                 alt_msl_m: float = airframe.DEFAULT_ALT_MSL_M, base_dt_s: float = 0.005,
                 inner_dt_s: float = 0.02, outer_dt_s: float = 0.1,
-                sensor_delay_s: float = AHRS_LATENCY_S) -> LateralRun:
+                sensor_delay_s: float = AHRS_LATENCY_S,
+                aircraft_dir: Path | None = None) -> LateralRun:
     """Fly the :class:`~harness.fcc.autopilot.Autopilot` on JSBSim with a constant roll
     reference (altitude and airspeed held by their loops) and, optionally, a rudder doublet
-    ``(start_s, half_width_s, amplitude_rad)`` added to the rudder command.
+    ``(start_s, half_width_s, amplitude_rad)`` added to the rudder command; ``aircraft_dir``
+    is the aircraft folder (default: the shipped YAK-54; e.g. :func:`without_servo_dead_zone`).
 
     The autopilot reads the truth (attitude, rates, airspeed and the body specific force)
     delayed by ``sensor_delay_s``, no noise: the run shows the loops, the servos and the
@@ -154,7 +183,7 @@ def fly_lateral(params, duration_s: float, phi_ref_rad: float = 0.0,
     from harness.messages import AutopilotReference, SurfaceCommand
 
     fdm, trim, io, ap, n_in, n_out = _rig(params, tas_m_s, alt_msl_m, base_dt_s, inner_dt_s,
-                                          outer_dt_s)
+                                          outer_dt_s, aircraft_dir)
     ref = AutopilotReference(phi_ref_rad=phi_ref_rad, alt_ref_m=trim.alt_msl_m,
                              tas_ref_m_s=trim.tas_m_s)
     rows = []

@@ -60,7 +60,14 @@ def yaw_channel_tables(params) -> list[str]:
              "| damper path GM dB | 30° bank max \\|a_y\\| g | tan φ/(Vg χ̇/g) − 1 |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     second = ["| TAS m/s | linearised, fitted ωn / ζ | flown 10° ωn / ζ | flown − lin. "
-              "| flown 5° ζ (− lin.) | modal ζ (`dutch_roll`) |", "|---|---|---|---|---|---|"]
+              "| flown 5° ζ (− lin.) | no servo dead zone: flown 2° / 5° / 10° ζ (5° − lin.) "
+              "| modal ζ (`dutch_roll`) |", "|---|---|---|---|---|---|---|"]
+    import tempfile
+    from pathlib import Path
+
+    from harness.fcc.loop_flights import without_servo_dead_zone
+    scratch = tempfile.TemporaryDirectory()
+    free_dir = without_servo_dead_zone(Path(scratch.name))
     for tas in (30.0, 35.0, 40.0):
         model = linearise(tas)
         k_r, _, _ = y.gains(tas)
@@ -74,6 +81,9 @@ def yaw_channel_tables(params) -> list[str]:
                                             tas_m_s=tas))
         wn10, z10 = _fitted_doublet(fly_lateral(params, 5.0, doublet=DOUBLET, tas_m_s=tas))
         wn_lin, z_lin = linear_doublet_damping(model, params)
+        free = [_fitted_doublet(fly_lateral(params, 5.0, doublet=(1.0, 0.15, a * DEG2RAD),
+                                            tas_m_s=tas, aircraft_dir=free_dir))[1]
+                for a in (2.0, 5.0, 10.0)]
         bank = fly_lateral(params, 45.0, phi_ref_rad=30.0 * DEG2RAD, tas_m_s=tas)
         k = bank.t_s > 30.0
         chidot = np.gradient(bank.chi_rad, bank.t_s)
@@ -87,7 +97,10 @@ def yaw_channel_tables(params) -> list[str]:
                      f"| {md.gain_margin_db:.1f} ({md.phase_crossover_rad_s:.2f}) "
                      f"| {ay_g:.4f} | {rel:+.4f} |")
         second.append(f"| {tas:.0f} | {wn_lin:.2f} / {z_lin:.3f} | {wn10:.2f} / {z10:.3f} "
-                      f"| {z10 - z_lin:+.3f} | {z5:.3f} ({z5 - z_lin:+.3f}) | {zeta:.3f} |")
+                      f"| {z10 - z_lin:+.3f} | {z5:.3f} ({z5 - z_lin:+.3f}) "
+                      f"| {free[0]:.3f} / {free[1]:.3f} / {free[2]:.3f} ({free[1] - z_lin:+.3f}) "
+                      f"| {zeta:.3f} |")
+    scratch.cleanup()
     return first + [""] + second
 
 

@@ -25,6 +25,11 @@ TURN_REL_TOL = 0.01
 #: A flown 5° rudder doublet against the linearised ζ (the servo's ±0.1° dead zone lowers ζ
 #: for small doublets: 2° gives 0.42 / 0.47 / 0.39 at 30 / 35 / 40 m/s).
 FLOWN_ZETA_TOL = 0.1
+#: Without the servo's dead zone, the spread of the flown ζ over 2°, 5° and 10° doublets
+#: (measured ≤ 0.001: the loops and airframe are linear at these amplitudes) and its distance
+#: from the linearised fit (measured 0.021 / 0.039 / 0.040 at 30 / 35 / 40 m/s).
+AMPLITUDE_ZETA_SPREAD = 0.005
+NO_DEAD_ZONE_ZETA_TOL = 0.05
 
 
 @pytest.mark.parametrize("tas", [30.0, 35.0, 40.0])
@@ -92,3 +97,40 @@ def test_flown_10_deg_doublet_matches_the_linearised_doublet(tas):
     assert zeta >= ZETA_MIN and zeta_lin >= ZETA_MIN
     assert abs(zeta - zeta_lin) <= FLOWN_ZETA_TOL
     assert wn == pytest.approx(wn_lin, rel=0.1)
+
+
+@pytest.fixture(scope="module")
+def no_dead_zone(tmp_path_factory):
+    """The shipped YAK-54 with its servos' ±0.1° dead zone removed (nothing else changed)."""
+    return lf.without_servo_dead_zone(tmp_path_factory.mktemp("no_dead_zone"))
+
+
+@pytest.mark.parametrize("tas", [30.0, 35.0, 40.0])
+def test_the_servo_dead_zone_is_why_small_doublets_fly_less_damped(tas, no_dead_zone):
+    """The flown 5° doublet's ζ lies 0.114 / 0.076 / 0.101 below the linearised fit at
+    30 / 35 / 40 m/s, where the 10° doublet's lies within 0.075. A linear system's fitted ζ
+    does not depend on the amplitude, so the difference is a nonlinearity: the HS-5645MG's
+    ±0.1° dead zone (Appendix A), whose describing-function gain falls with the amplitude
+    and swallows part of the damper's small commands in the tail of the response.
+
+    Shown by removing it alone (:func:`loop_flights.without_servo_dead_zone`): the flown ζ
+    of 2°, 5° and 10° doublets then agree within AMPLITUDE_ZETA_SPREAD and lie within
+    NO_DEAD_ZONE_ZETA_TOL of the linearised fit (which has no dead zone); with it, ζ rises
+    with the amplitude and stays below the dead-zone-free value.
+    """
+    p = InnerLoopParams()
+    _, zeta_lin = la.linear_doublet_damping(linearise(tas), p)
+
+    def flown(amplitude_deg, aircraft_dir=None):
+        run = lf.fly_lateral(p, 5.0, doublet=(1.0, 0.15, amplitude_deg * DEG2RAD),
+                             tas_m_s=tas, aircraft_dir=aircraft_dir)
+        keep = run.t_s >= la.DOUBLET_FIT_FROM_S
+        return la.damping_from_free_response(run.t_s[keep][:la.DOUBLET_FIT_SAMPLES],
+                                             run.beta_rad[keep][:la.DOUBLET_FIT_SAMPLES])[1]
+
+    amplitudes = (2.0, 5.0, 10.0)
+    free = [flown(a, no_dead_zone) for a in amplitudes]
+    assert max(free) - min(free) <= AMPLITUDE_ZETA_SPREAD
+    assert all(abs(z - zeta_lin) <= NO_DEAD_ZONE_ZETA_TOL for z in free)
+    shipped = [flown(a) for a in amplitudes]
+    assert shipped[0] < shipped[1] < shipped[2] < min(free)
