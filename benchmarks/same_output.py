@@ -7,7 +7,8 @@ The earlier commit's ``harness/``, ``guidance/``, ``aircraft/`` and ``scenarios/
 with ``git archive`` into a temporary folder (the parts a commit does not have, e.g. a folder
 added later, are linked from this checkout), so that the two sides are the two commits. Each side runs in its own process. Telemetry must be equal
 column by column (same columns, dtypes and values; NaN where the other has NaN) and
-``metrics.json`` equal key by key. File bytes are reported too, but Parquet settings may
+``metrics.json`` equal key by key; ``--added-columns`` / ``--added-metrics`` name what a stated
+change adds, which must be in the working tree's output only. File bytes are reported too, but Parquet settings may
 change bytes without changing a value. Exit status 1 if any case differs.
 
 The cases cover every sensor and navigation path: noise on and off, GPS outage and dropouts,
@@ -95,13 +96,25 @@ def _fly(tree: Path, cases: dict, out: Path) -> None:
                    env=env, check=True)
 
 
-def _compare(a: Path, b: Path) -> tuple[bool, str]:
+def _compare(a: Path, b: Path, added_columns=(), added_metrics=()) -> tuple[bool, str]:
     ta = pd.read_parquet(a / "telemetry.parquet")
     tb = pd.read_parquet(b / "telemetry.parquet")
     ma = json.loads((a / "metrics.json").read_text())
     mb = json.loads((b / "metrics.json").read_text())
     same_bytes = (a / "telemetry.parquet").read_bytes() == (b / "telemetry.parquet").read_bytes()
     notes = []
+    # what a stated change adds: never in the reference's files; a column in every new
+    # telemetry, a metric where it applies (a vertical-only KPI is absent from lateral runs)
+    for c in added_columns:
+        if c in ta.columns or c not in tb.columns:
+            notes.append(f"added column {c!r}: expected in the working tree's telemetry only")
+    for c in added_metrics:
+        if c in ma:
+            notes.append(f"added metric {c!r}: expected in the working tree's metrics only")
+    ta = ta.drop(columns=[c for c in added_columns if c in ta.columns])
+    tb = tb.drop(columns=[c for c in added_columns if c in tb.columns])
+    ma = {k: v for k, v in ma.items() if k not in added_metrics}
+    mb = {k: v for k, v in mb.items() if k not in added_metrics}
     if list(ta.columns) != list(tb.columns) or len(ta) != len(tb):
         notes.append(f"shape/columns differ: {ta.shape} vs {tb.shape}")
     else:
@@ -125,7 +138,14 @@ def main() -> None:
                     help="commit whose harness/ is the reference (default: before the "
                          "speed-up of issue 4)")
     ap.add_argument("--cases", default=",".join(CASES), help="comma-separated case names")
+    ap.add_argument("--added-columns", default="",
+                    help="comma-separated telemetry columns a stated change adds: they must be "
+                         "in the working tree's telemetry only; every other column must match")
+    ap.add_argument("--added-metrics", default="",
+                    help="comma-separated metrics.json keys a stated change adds (likewise)")
     a = ap.parse_args()
+    added_columns = tuple(c for c in a.added_columns.split(",") if c)
+    added_metrics = tuple(c for c in a.added_metrics.split(",") if c)
     names = [c for c in a.cases.split(",") if c]
     unknown = [c for c in names if c not in CASES]
     if unknown:
@@ -141,10 +161,12 @@ def main() -> None:
         _fly(ROOT, cases, d / "new")
         all_ok = True
         for n in names:
-            ok, text = _compare(d / "ref" / n, d / "new" / n)
+            ok, text = _compare(d / "ref" / n, d / "new" / n, added_columns, added_metrics)
             all_ok &= ok
             print(f"  {n:11s} {text}")
-    print("SAME VALUES" if all_ok else "DIFFERENT VALUES")
+    added = ", ".join(added_columns + added_metrics)
+    print(("SAME VALUES" if all_ok else "DIFFERENT VALUES")
+          + (f" (but for the added {added})" if added else ""))
     sys.exit(0 if all_ok else 1)
 
 

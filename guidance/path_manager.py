@@ -327,6 +327,11 @@ def build_segments(mission: Mission) -> tuple:
 
 
 # ----------------------------------------------------------------------------- manager
+#: The motion given to the segment errors where only the position's errors are wanted
+#: (:meth:`PathManager.position_errors`): ye and ze do not depend on it.
+_STILL = MeasuredMotion(vg_m_s=0.0)
+
+
 class PathManager:
     """Stateful path manager: only the active segment index and the completion flags.
 
@@ -454,6 +459,30 @@ class PathManager:
         return 0.0 if after.kind == "straight" else after.sigma * m.vg_m_s / after.radius_m
 
     # -- public ----------------------------------------------------------------------
+    def position_errors(self, leg_index: int, lat_deg: float, lon_deg: float,
+                        alt_msl_m: float) -> tuple[float, float]:
+        """Cross-track and vertical error of a position on segment ``leg_index``, with the
+        same geometry as :meth:`update` and without changing any state (no leg switching).
+
+        The harness gives it the true position and the leg guidance was on, so that the
+        telemetry holds the aircraft's true errors beside the errors guidance saw.
+
+        Returns
+        -------
+        (float, float)
+            ``ye_m`` (m, positive right of the path) and ``ze_m`` (m, positive below it), as
+            the fields of :class:`~guidance.messages.PathErrors`.
+        """
+        if not 0 <= leg_index < len(self.segments):
+            raise ValueError(f"PathManager.position_errors: leg_index must be in "
+                             f"[0, {len(self.segments)}), got {leg_index!r}")
+        seg = self.segments[leg_index]
+        if seg.kind == "straight":
+            err = self._straight_errors(seg, lat_deg, lon_deg, alt_msl_m, _STILL)
+        else:
+            err = self._arc_errors(seg, lat_deg, lon_deg, alt_msl_m, _STILL)[0]
+        return err["ye_m"], err["ze_m"]
+
     def update(self, lat_deg: float, lon_deg: float, alt_msl_m: float,
                motion: MeasuredMotion) -> PathErrors:
         """Path errors for the measured position and motion; advances legs when due.

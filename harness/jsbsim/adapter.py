@@ -137,6 +137,11 @@ class JSBSimIO:
             self._qbar() * PSF_PA, self._nz(),
             *self.specific_force_body_m_s2())
 
+    def position(self) -> tuple[float, float, float]:
+        """The true position now: geodetic latitude and longitude, deg, and altitude MSL, m
+        (the ``lat_deg``, ``lon_deg``, ``alt_msl_m`` of :meth:`truth`, without the rest)."""
+        return self._lat(), self._lon(), self._h() * FT_M
+
     def specific_force_body_m_s2(self) -> tuple[float, float, float]:
         """Body-axis specific force at the CG, m/s² (x forward, y right, z down): JSBSim's
         ``accelerations/N{x,y,z}`` (total non-gravitational force over weight, Nz along −z)

@@ -162,25 +162,12 @@ def _manoeuvres_3d(df, run, st):
     return out
 
 
-def _metrics_3d(e: pd.DataFrame, t: np.ndarray, legs: np.ndarray,
-                t_ret: float) -> dict[str, float]:
-    """The 3-D runs' manoeuvre, steady and GPS-return figures (section 7.5)."""
-    ye = e["ye_m"].to_numpy(dtype=float)
-    ze = e["ze_m"].to_numpy(dtype=float)
-    pos = np.maximum(np.abs(ye), np.abs(ze))
-    ang = np.maximum(np.abs(e["chie_rad"].to_numpy(dtype=float)),
-                     np.abs(e["gammae_rad"].to_numpy(dtype=float))) * RAD2DEG
-    sm = np.maximum(np.abs(e["s1"].to_numpy(dtype=float)), np.abs(e["s2"].to_numpy(dtype=float)))
+def _steady_rows_3d(t: np.ndarray, legs: np.ndarray, t_ret: float, ye: np.ndarray,
+                    ze: np.ndarray) -> tuple[np.ndarray, dict[str, float]]:
+    """The steady rows of the 3-D figures (from STEADY_AFTER_LEG_S after each leg change,
+    and after both recoveries from a GPS return), and the GPS-return figures of the errors
+    ``ye``, ``ze`` guidance saw (empty without a return in the log)."""
     out: dict[str, float] = {}
-    # peaks in the window after each leg change (a manoeuvre start), outside the GPS event
-    peaks = []
-    for tk in legs:
-        w = (t >= tk) & (t < tk + STEADY_AFTER_LEG_S)
-        if math.isfinite(t_ret) and tk + STEADY_AFTER_LEG_S > t_ret - 5.0:
-            continue
-        if w.any():
-            peaks.append(_finite_max(pos[w]))
-    out["manoeuvre_peak_err_m"] = max(peaks) if peaks else math.nan
     since = np.full_like(t, np.inf)
     for tk in legs:
         since = np.where(t >= tk, t - tk, since)
@@ -201,6 +188,48 @@ def _metrics_3d(e: pd.DataFrame, t: np.ndarray, legs: np.ndarray,
             out["ye_recovery_s"], out["ze_recovery_s"] = rec["ye"], rec["ze"]
             both = max(rec.values())
             steady &= t >= t_ret + (both if math.isfinite(both) else np.inf)
+    return steady, out
+
+
+@kpi("steady_true_pos_err_m", unit="m", doc="largest max(|true_ye|, |true_ze|), the "
+     "aircraft's true errors, over the rows of steady_pos_err_m (which reads the errors "
+     "guidance saw, through the navigation solution)",
+     columns=("t_s", "leg", "ye_m", "ze_m", "true_ye_m", "true_ze_m"), when=is_vertical,
+     steady=True)
+def _true_3d(df, run, st):
+    e = _engaged_rows(df)
+    if not len(e):
+        return _NAN1
+    t = e["t_s"].to_numpy(dtype=float)
+    steady, _ = _steady_rows_3d(t, leg_change_times(e), _gps_return_s(run),
+                                e["ye_m"].to_numpy(dtype=float),
+                                e["ze_m"].to_numpy(dtype=float))
+    pos = np.maximum(np.abs(e["true_ye_m"].to_numpy(dtype=float)),
+                     np.abs(e["true_ze_m"].to_numpy(dtype=float)))
+    return _finite_max(pos[steady]) if steady.any() else _NAN1
+
+
+def _metrics_3d(e: pd.DataFrame, t: np.ndarray, legs: np.ndarray,
+                t_ret: float) -> dict[str, float]:
+    """The 3-D runs' manoeuvre, steady and GPS-return figures (section 7.5)."""
+    ye = e["ye_m"].to_numpy(dtype=float)
+    ze = e["ze_m"].to_numpy(dtype=float)
+    pos = np.maximum(np.abs(ye), np.abs(ze))
+    ang = np.maximum(np.abs(e["chie_rad"].to_numpy(dtype=float)),
+                     np.abs(e["gammae_rad"].to_numpy(dtype=float))) * RAD2DEG
+    sm = np.maximum(np.abs(e["s1"].to_numpy(dtype=float)), np.abs(e["s2"].to_numpy(dtype=float)))
+    out: dict[str, float] = {}
+    # peaks in the window after each leg change (a manoeuvre start), outside the GPS event
+    peaks = []
+    for tk in legs:
+        w = (t >= tk) & (t < tk + STEADY_AFTER_LEG_S)
+        if math.isfinite(t_ret) and tk + STEADY_AFTER_LEG_S > t_ret - 5.0:
+            continue
+        if w.any():
+            peaks.append(_finite_max(pos[w]))
+    out["manoeuvre_peak_err_m"] = max(peaks) if peaks else math.nan
+    steady, ret = _steady_rows_3d(t, legs, t_ret, ye, ze)
+    out.update(ret)
     out["steady_pos_err_m"] = _finite_max(pos[steady]) if steady.any() else math.nan
     out["steady_angle_err_deg"] = _finite_max(ang[steady]) if steady.any() else math.nan
     out["steady_s_max"] = _finite_max(sm[steady]) if steady.any() else math.nan

@@ -67,6 +67,19 @@ def _steady_ye(df, run, st):
     return {"steady_ye_rms_m": _rms(w["ye_m"]), "steady_ye_max_m": _max_abs(w["ye_m"])}
 
 
+@kpi({"steady_true_ye_rms_m": ("m", "rms of the aircraft's true cross-track error over the "
+                                 "steady window (steady_ye_* read the error guidance saw, "
+                                 "through the navigation solution)"),
+      "steady_true_ye_max_m": ("m", "largest |true cross-track error| over the steady window")},
+     columns=("t_s", "true_ye_m"), steady=True)
+def _steady_true_ye(df, run, st):
+    if not len(_engaged(df)):
+        return {"steady_true_ye_rms_m": _NAN1, "steady_true_ye_max_m": _NAN1}
+    w = steady_window(df, st.steady_window_s)
+    return {"steady_true_ye_rms_m": _rms(w["true_ye_m"]),
+            "steady_true_ye_max_m": _max_abs(w["true_ye_m"])}
+
+
 @kpi("max_abs_s1", unit="", doc="largest |s1| (the lateral sliding variable) after "
      "engagement", columns=("s1",))
 def _max_s1(df, run, st):

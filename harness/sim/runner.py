@@ -347,6 +347,7 @@ class Runner:
         sample, sample_ahrs, sample_imu, sensor_telemetry = (
             sensors.sample, sensors.sample_ahrs, sensors.sample_imu, sensors.telemetry)
         nav_update, pm_update = self.nav.update, self.pm.update
+        true_errors, true_position = self.pm.position_errors, io.position
         update_outer, update_inner = self.inner.update_outer, self.inner.update_inner
         read_truth, ahrs_truth, imu_truth = io.truth, io.ahrs_truth, io.imu_truth
         state_finite, alt_agl = io.state_finite, io.alt_agl_m
@@ -383,6 +384,7 @@ class Runner:
         surf = SurfaceCommand(self.trim.aileron_rad, self.trim.elevator_rad,
                               self.trim.rudder_rad, self.trim.throttle_norm)
         t_lat = t_lon = t_inner = NAN
+        true_ye = true_ze = NAN        # the true position's errors at the last pm_update
         sensor_values = sensors.telemetry_last()     # each sensor's columns (NaN: no sample)
         tick = 0
         self._t_last = 0.0
@@ -408,7 +410,7 @@ class Runner:
                             self._t_last = t
                             append(make_row(truth, nav, err, engaged, cmd_lat, cmd_lon, phi_ref,
                                             theta_ref, alt_ref, surf, t_lat, t_lon, t_inner,
-                                            sensor_values))
+                                            sensor_values, None, true_ye, true_ze))
                             return "terminated", check_end(truth, err, engaged, lim), t
                         for name in sens:
                             sample(name, truth)
@@ -418,6 +420,8 @@ class Runner:
                         ref = None
                         motion = _motion(nav)
                         err = pm_update(nav.lat_deg, nav.lon_deg, nav.alt_msl_m, motion)
+                        # where the aircraft truly is from the same segment, same instant
+                        true_ye, true_ze = true_errors(err.leg_index, *true_position())
                         if lat_due and not engaged and tick >= engage_tick:
                             engaged = True
                         if err.he_m == err.he_m:
@@ -465,7 +469,7 @@ class Runner:
                     agl = alt_agl()           # read once: the row logs it, the end check uses it
                     append(make_row(truth, nav, err, engaged, cmd_lat, cmd_lon, phi_ref,
                                     theta_ref, alt_ref, surf, t_lat, t_lon, t_inner,
-                                    sensor_values, agl))
+                                    sensor_values, agl, true_ye, true_ze))
                     end = check_end(truth, err, engaged, lim, agl, finite_known)
                     if end is not None:
                         return "terminated", end, t

@@ -50,6 +50,10 @@ FLIGHT_COLUMNS: tuple[tuple[str, str], ...] = (
     ("ay_m_s2", "f8"), ("nav_nz_g", "f8"),
     # the law's required load factor (GuidanceCommand.nz_ref_g; NaN for laws without one)
     ("nz_ref_g", "f8"),
+    # the aircraft's true errors on the segment guidance was on, at the same guidance ticks
+    # as ye_m / ze_m (which are the navigation solution's): true − guidance's = what the
+    # navigation error put between them (PathManager.position_errors)
+    ("true_ye_m", "f8"), ("true_ze_m", "f8"),
     # when each block last ran (for measuring rates from the log)
     ("lat_guidance_t_s", "f8"), ("lon_guidance_t_s", "f8"), ("inner_loop_t_s", "f8"),
 )
@@ -68,13 +72,16 @@ def columns(sensor_columns) -> tuple[tuple[str, str], ...]:
 
 
 def row(io, lon_law, tr, nav, err, engaged, cmd_lat, cmd_lon, phi_ref, theta_ref, alt_ref,
-    surf, t_lat, t_lon, t_inner, sensor_values, alt_agl_m=None) -> list[float]:
+    surf, t_lat, t_lon, t_inner, sensor_values, alt_agl_m=None, true_ye_m=NAN,
+    true_ze_m=NAN) -> list[float]:
     """One telemetry row, in :func:`columns` order.
 
     ``io`` is the run's JSBSim adapter (surface positions, height above terrain), ``lon_law``
     whether the law commands the longitudinal axis (then ``s2`` is its own, else the lateral
     command's), ``tr`` the truth now; the rest are the blocks' latest outputs, and
-    ``alt_agl_m`` the height above terrain now if the caller has read it (else read here).
+    ``alt_agl_m`` the height above terrain now if the caller has read it (else read here);
+    ``true_ye_m``, ``true_ze_m`` the true position's errors at the last path-manager update
+    (NaN before the first).
     """
     a, e, r = io.surfaces()
     if err is None:
@@ -105,6 +112,7 @@ def row(io, lon_law, tr, nav, err, engaged, cmd_lat, cmd_lon, phi_ref, theta_ref
         *nv,
         tr.ay_m_s2, NAN if nav is None else nav.nz_g,
         cmd_lon.nz_ref_g if engaged and lon_law else NAN,
+        true_ye_m, true_ze_m,
         t_lat, t_lon, t_inner,
         *sensor_values,
     ]

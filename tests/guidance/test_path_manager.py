@@ -257,3 +257,29 @@ def test_update_is_cheap():
         pm.update(*p, m)
     per_call = (time.perf_counter() - t) / 2000
     assert per_call < 1e-3   # 10 Hz for 500 s is 5000 calls: must cost well under a second
+
+
+def test_position_errors_of_a_given_segment_by_hand_and_without_state():
+    """PathManager.position_errors: the ye / ze of a position on the segment asked for (the
+    hand geometry of test_turn_arc_by_hand), whatever the active segment, changing nothing."""
+    pm = PathManager(mission_from_local(*O, [(0, 0, 500), (2000, 0, 600), (2000, 2000, 600)],
+                                        turn_radius_m=200.0))
+    before = (pm.index, pm.mission_complete, pm._arc_half_flagged)
+    # leg 0 climbs 100 m over the 1800 m to A (ends at the turn start): 30 m east, 10 m low
+    gp = math.atan2(100.0, 2000.0)
+    ye, ze = pm.position_errors(0, *at_local(900.0, 30.0, 500.0 + 900.0 * 100 / 2000 - 10.0))
+    assert ye == pytest.approx(30.0, abs=FLAT_TOL_M)
+    assert ze == pytest.approx(10.0 * math.cos(gp), abs=FLAT_TOL_M)   # below: z_e > 0
+    # the arc (segment 1), centre (1800, 200), R = 200: 20 m outside the circle due west of
+    # the centre is left of a right-hand turn
+    ye, _ = pm.position_errors(1, *at_local(1800.0, 200.0 - 220.0, 600.0))
+    assert ye == pytest.approx(-20.0, abs=FLAT_TOL_M)
+    # a position past the turn's end is still measured on the segment asked for
+    ye, _ = pm.position_errors(0, *at_local(1999.0, 205.0, 600.0))
+    assert ye == pytest.approx(205.0, abs=FLAT_TOL_M)
+    assert (pm.index, pm.mission_complete, pm._arc_half_flagged) == before
+    # and it is update()'s own geometry: the same numbers at the same position
+    e = pm.update(*at_local(500.0, -12.0, 530.0), motion())
+    assert pm.position_errors(e.leg_index, *at_local(500.0, -12.0, 530.0)) == (e.ye_m, e.ze_m)
+    with pytest.raises(ValueError, match="leg_index"):
+        pm.position_errors(len(pm.segments), *at_local(0.0, 0.0))
