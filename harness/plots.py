@@ -31,7 +31,7 @@ Columns = dict
 #: run's whole file is ~110 MB of floats, these ~20 MB).
 FIGURE_COLUMNS = ("t_s", "north_m", "east_m", "ye_m", "chie_rad", "guidance_engaged",
                   "phi_ref_rad", "phi_rad", "aileron_rad", "s2", "ze_m", "gammae_rad",
-                  "theta_ref_rad", "theta_rad")
+                  "theta_ref_rad", "theta_rad", "true_ye_m")
 
 
 #: Figure margins, inches: room for the tick labels and axis label on the left, the x label
@@ -147,9 +147,12 @@ def plot_ground_track(df, meta: dict, path: Path) -> Path:
 
 
 def plot_errors(df, meta: dict, path: Path) -> Path:
-    """ye and χe (as guidance saw them) against time."""
+    """ye and χe (as guidance saw them) against time, and the true ye where the log has it."""
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    a1.plot(df["t_s"], df["ye_m"], "b-")
+    a1.plot(df["t_s"], df["ye_m"], "b-", label="as guidance saw it")
+    if "true_ye_m" in df:
+        a1.plot(df["t_s"], df["true_ye_m"], "k--", lw=0.8, label="true")
+        a1.legend(loc="best")
     a1.axhline(0, color="k", lw=0.5)
     a1.set_ylabel("y_e, m")
     a1.grid(True, alpha=0.3)
