@@ -47,6 +47,15 @@ def _bad_utf8(work: Path) -> list[str]:
     return [str(p)]
 
 
+def _bad_aircraft(work: Path) -> Path:
+    """An aircraft folder whose model file is not XML."""
+    d = work / "bad54"
+    (d / "Engines").mkdir(parents=True, exist_ok=True)
+    (d / "Systems").mkdir(exist_ok=True)
+    (d / "bad54.xml").write_text("garbage <<\n")
+    return d
+
+
 def _plain(work: Path, name: str, text: str) -> Path:
     p = work / name
     p.write_text(text)
@@ -86,6 +95,17 @@ CASES = [
                                                    "disturbances.wind_e_m_s=30", "--set",
                                                    "disturbances.wind_n_m_s=0"], 2,
      ["disturbances.wind_e_m_s"]),
+    # an overflowing duration was a traceback (OverflowError), 1e17 s a run without end
+    ("duration beyond the limit", lambda w: ["straight_108m", "--set", "sim.duration_s=1e308"],
+     2, ["sim.duration_s", "(0, 1e+06] s", "1e+308"]),
+    # a 1e-9 Hz sensor made the scheduler list a 2e11-tick cycle: the command never returned
+    ("rate too slow to schedule", lambda w: ["straight_108m", "--set",
+                                            "sensors.gps.rate_hz=1e-9"], 2,
+     ["sensors.gps.rate_hz", "1e-09 Hz"]),
+    # an aircraft folder whose model JSBSim cannot parse was a traceback from JSBSim
+    ("aircraft model JSBSim cannot load", lambda w: [
+        "straight_108m", "--set", f"aircraft.path='{_bad_aircraft(w)}'"], 2,
+     ["field 'aircraft.path'", "bad54.xml", "XML parse error"]),
 ]
 
 
@@ -178,7 +198,51 @@ def _plot_under_a_file(w):
         ["--plot afile/figs"]
 
 
+def _validate_out_is_a_file(w):
+    (w / "afile").write_text("x")
+    return ["-m", "harness.jsbsim.validation.cli", "--out", "afile"], ["--out afile"]
+
+
+def _validate_bad_aircraft(w):
+    d = _bad_aircraft(w)
+    return ["-m", "harness.jsbsim.validation.cli", "--no-figures", "--aircraft", str(d)], \
+        [f"--aircraft {d}", "XML parse error"]
+
+
+def _sweep_out_is_a_file(w):
+    (w / "afile").write_text("x")
+    sweep = _plain(w, "tiny_sweep.toml", TINY_SWEEP)
+    return ["-m", "harness.batch", str(sweep), "--out", "afile", "--no-progress"], \
+        ["--out afile", "Not a directory"]
+
+
+def _scheduler(address: str, needle: str):
+    def build(w):
+        sweep = _plain(w, "tiny_sweep.toml", TINY_SWEEP)
+        return ["-m", "harness.batch", str(sweep), "--scheduler", address,
+                "--no-progress"], [f"--scheduler {address!r}", "HOST:PORT", needle]
+    return build
+
+
+#: A sweep of two 2 s runs (for the sweep's own bad inputs).
+TINY_SWEEP = """name = "tiny"
+[defaults]
+"sim.duration_s" = 2.0
+[[grids]]
+name = "g"
+scenarios = ["straight_108m"]
+[grids.params]
+"initial.ye_m" = [108.0, -108.0]
+"""
+
 PATH_CASES = [
+    ("yak54-validate --out is a file", _validate_out_is_a_file),
+    ("yak54-validate --aircraft JSBSim cannot load", _validate_bad_aircraft),
+    ("run-sweep --out is a file", _sweep_out_is_a_file),
+    ("run-sweep --scheduler without a port", _scheduler("not-an-address", "missing port")),
+    ("run-sweep --scheduler port not a number", _scheduler("tcp://127.0.0.1:abc", "abc")),
+    ("run-sweep --scheduler unknown scheme", _scheduler("foo://bar:1", "'foo'")),
+    ("run-sweep --scheduler port out of range", _scheduler("tcp://h:99999", "1-65535")),
     ("--out is a file", _out_is_a_file),
     ("--out under a file", _out_under_a_file),
     ("--out name too long", _out_name_too_long),
@@ -221,6 +285,20 @@ def test_out_read_only_is_one_line_exit_2(earlier, mounts):
     work, before = earlier
     out = mounts["ro"] / "run"
     r = _cli("-m", "harness.cli", "straight_108m", "--out", str(out), *SHORT, cwd=work)
+    _check_one_line(r, 2, [f"--out {out}", "Read-only file system"])
+    _earlier_unchanged(work, before)
+
+
+@pytest.mark.parametrize("module,args", [
+    ("harness.thesis.report", ["--only", "straight_108m"]),
+    ("harness.jsbsim.validation.cli", []),
+], ids=["thesis-report", "yak54-validate"])
+def test_report_out_read_only_is_one_line_exit_2(module, args, earlier, mounts):
+    # a folder that cannot be made was a PermissionError / OSError traceback, and
+    # yak54-validate only said so after running every check
+    work, before = earlier
+    out = mounts["ro"] / "report"
+    r = _cli("-m", module, *args, "--out", str(out), cwd=work)
     _check_one_line(r, 2, [f"--out {out}", "Read-only file system"])
     _earlier_unchanged(work, before)
 
@@ -497,3 +575,74 @@ def test_sigint_tables_what_finished_and_resume_equals_an_uninterrupted_sweep(ea
         assert load_run(stopped / d).status == "completed"
     assert len(json.loads((stopped / "sweep.json").read_text())["resumed"]) == 1
     _earlier_unchanged(work, before)
+
+
+# ---------------------------------------------------------------------------------------
+# run-sweep --resume on a folder whose files were edited or damaged: each was a traceback
+# (AttributeError, TypeError) or a message without the file's name.
+
+@pytest.fixture(scope="module")
+def finished_sweep(tmp_path_factory) -> Path:
+    work = tmp_path_factory.mktemp("sweep")
+    sweep = _plain(work, "tiny_sweep.toml", TINY_SWEEP)
+    r = _cli("-m", "harness.batch", str(sweep), "--out", "done", "--workers", "1",
+             "--no-report", "--no-progress", cwd=work)
+    assert r.returncode == 0, r.stderr
+    return work / "done"
+
+
+def _edit_plan(key, value):
+    def edit(d: Path):
+        plan = json.loads((d / "sweep.json").read_text())
+        plan[key] = value
+        (d / "sweep.json").write_text(json.dumps(plan))
+    return edit
+
+
+def _append_journal(data: bytes):
+    def edit(d: Path):
+        with open(d / "results.jsonl", "ab") as f:
+            f.write(data)
+    return edit
+
+
+#: (id, edit of the copied folder, strings the one line must contain)
+RESUME_CASES = [
+    ("plan is a list", lambda d: (d / "sweep.json").write_text("[]"),
+     ["sweep.json", "expected a JSON object", "list"]),
+    ("plan runs not a list", _edit_plan("runs", 5), ["sweep.json", "field 'runs'", "5"]),
+    ("plan runs of numbers", _edit_plan("runs", [5, 6]), ["sweep.json", "field 'runs'"]),
+    ("journal line a list", _append_journal(b"[1, 2]\n{}\n"),
+     ["results.jsonl", "line 3", "a JSON list"]),
+    ("journal status a number", _append_journal(
+        b'{"run_id": "x", "record": {"status": 5}}\n'), ["results.jsonl", "status 5"]),
+    ("journal metrics a number", _append_journal(
+        b'{"run_id": "x", "record": {"status": "completed", "metrics": 5}}\n'),
+     ["results.jsonl", "metrics 5"]),
+    ("journal line not UTF-8", _append_journal(b"\xff\xfe\n{}\n"),
+     ["results.jsonl", "line 3", "one JSON run record"]),
+]
+
+
+@pytest.mark.parametrize("case", RESUME_CASES, ids=[c[0] for c in RESUME_CASES])
+def test_resume_of_a_damaged_sweep_folder_is_one_line_exit_2(case, finished_sweep, tmp_path):
+    import shutil
+    _, edit, needles = case
+    d = tmp_path / "copy"
+    shutil.copytree(finished_sweep, d)
+    edit(d)
+    before = _digest(d)
+    r = _cli("-m", "harness.batch", "--resume", str(d), "--workers", "1", "--no-report",
+             "--no-progress", cwd=tmp_path)
+    _check_one_line(r, 2, needles)
+    assert _digest(d) == before                  # nothing written, moved or deleted
+
+
+def test_resume_skips_only_a_last_line_cut_by_a_kill(finished_sweep, tmp_path):
+    import shutil
+    d = tmp_path / "copy"
+    shutil.copytree(finished_sweep, d)
+    _append_journal(b'{"run_id": "0000-g-str')(d)      # what a kill mid-write leaves
+    r = _cli("-m", "harness.batch", "--resume", str(d), "--workers", "1", "--no-report",
+             "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr

@@ -131,7 +131,12 @@ def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
             raise ValueError(f"--out {out}: already holds a sweep; choose a new directory "
                              "(sweeps are never overwritten; run-sweep --resume DIR "
                              "finishes a stopped one)")
-        (out / "runs").mkdir(parents=True, exist_ok=True)
+        try:
+            (out / "runs").mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            from harness.sim.logs import describe_os_error
+            raise ValueError(f"--out {out}: expected a folder that can be written "
+                             f"({describe_os_error(exc)})") from None
         runs = sw.runs()
         records = {}
     n = workers if workers is not None else (os.cpu_count() or 1)
@@ -301,6 +306,13 @@ def _main(argv: list[str] | None) -> int:
     if args.resume is not None and args.out is not None:
         print("run-sweep: error: --out: --resume writes into DIR itself", file=sys.stderr)
         return 2
+    if args.scheduler is not None:
+        from .dask_executor import check_scheduler_address
+        try:         # before anything loads or flies
+            check_scheduler_address(args.scheduler)
+        except ValueError as exc:
+            print(f"run-sweep: error: {exc}", file=sys.stderr)
+            return 2
     try:
         if args.resume is not None:
             res = run_sweep(None, out_dir=args.resume, workers=args.workers,

@@ -351,6 +351,28 @@ def _client(scheduler: str | None, cluster: str | None, workers: int):
                          f"{CONNECT_TIMEOUT_S:g} s ({type(exc).__name__}: {exc})") from exc
 
 
+#: The address schemes a scheduler is reached by from here (Dask's tcp and tls).
+SCHEDULER_SCHEMES = ("tcp", "tls")
+
+
+def check_scheduler_address(address: str) -> str:
+    """``address`` if it is a scheduler address (``[tcp|tls://]HOST:PORT``, port 1-65535),
+    else ValueError naming ``--scheduler`` and what was expected."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+    expected = (f"--scheduler {address!r}: expected a Dask scheduler address "
+                f"[tcp://|tls://]HOST:PORT, e.g. tcp://127.0.0.1:8786")
+    try:
+        scheme, loc = parse_address(address)
+        if scheme not in SCHEDULER_SCHEMES:
+            raise ValueError(f"scheme {scheme!r} is not one of {list(SCHEDULER_SCHEMES)}")
+        host, port = parse_host_port(loc)
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"{expected} ({exc})") from None
+    if not host or not 1 <= int(port) <= 65535:
+        raise ValueError(f"{expected} (host {host!r}, port {port}: a port is 1-65535)")
+    return address
+
+
 def execute(jobs: Sequence[tuple], *, workers: int = 1, start_method: str = "spawn",
             run_timeout_s: float | None = None, run_fn: Callable[..., dict] = fly_run,
             on_done: Callable[[int, dict], None] | None = None,

@@ -62,13 +62,41 @@ def read(out_dir: Path) -> dict[str, dict]:
     out: dict[str, dict] = {}
     if not p.is_file():
         return out
-    for line in p.read_text(encoding="utf-8").splitlines():
+    lines = p.read_bytes().split(b"\n")
+    for i, raw in enumerate(lines, 1):
+        last = i == len(lines) or (i == len(lines) - 1 and not lines[-1])
         try:
-            d = json.loads(line)
-        except json.JSONDecodeError:
-            continue
+            d = json.loads(raw.decode("utf-8"))
+        except (UnicodeDecodeError, json.JSONDecodeError):
+            if last or not raw.strip():
+                continue                    # the line a kill cut, or an empty one
+            raise SweepError(f"{p}: line {i}: expected one JSON run record per line, got "
+                             f"{raw[:60]!r}") from None
+        why = _record_problem(d)
+        if why:
+            raise SweepError(f"{p}: line {i}: expected {{\"run_id\": str, \"record\": "
+                             f"{{\"status\": str, \"metrics\": {{name: number}}, ...}}}}, "
+                             f"got {why}")
         out[d["run_id"]] = d["record"]
     return out
+
+
+def _record_problem(d) -> str:
+    """What is wrong with one journal line's record, '' if nothing."""
+    if not isinstance(d, dict):
+        return f"a JSON {type(d).__name__}"
+    if not isinstance(d.get("run_id"), str):
+        return f"run_id {d.get('run_id')!r}"
+    rec = d.get("record")
+    if not isinstance(rec, dict):
+        return f"record {rec!r}"[:80]
+    if not isinstance(rec.get("status"), str):
+        return f"status {rec.get('status')!r}"
+    metrics = rec.get("metrics", {})
+    if not isinstance(metrics, dict) or not all(
+            v is None or isinstance(v, (int, float, str)) for v in metrics.values()):
+        return f"metrics {metrics!r}"[:80]
+    return ""
 
 
 def not_run(reason: str) -> dict:
@@ -103,13 +131,24 @@ def load_plan(out_dir: Path, plan_file: str) -> tuple[Sweep, list[RunSpec], dict
         plan = json.loads(p.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise SweepError(f"--resume {p}: unreadable ({exc})") from None
+    if not isinstance(plan, dict):
+        raise SweepError(f"--resume {p}: expected a JSON object (a sweep's plan), got a JSON "
+                         f"{type(plan).__name__}")
     raw = plan.get("sweep_table")
     if not isinstance(raw, dict):
         raise SweepError(f"--resume {p}: written by a version without resume "
                          "(no sweep_table); fly the sweep again into a new folder")
-    sw = sweep_from_dict(raw, file=str(plan.get("source", p)), check_runs=False)
+    plan_runs = plan.get("runs", [])
+    if not (isinstance(plan_runs, list) and all(
+            isinstance(r, dict) and {"run_id", "scenario", "overrides"} <= set(r)
+            for r in plan_runs)):
+        raise SweepError(f"--resume {p}: field 'runs': expected a list of "
+                         "{run_id, scenario, overrides} objects, got "
+                         f"{json.dumps(plan_runs)[:60]}")
+    sw = sweep_from_dict(raw, file=f"{p} (sweep_table of {plan.get('source', '?')})",
+                         check_runs=False)
     runs = sw.runs()
-    planned = [(r["run_id"], r["scenario"], r["overrides"]) for r in plan.get("runs", [])]
+    planned = [(r["run_id"], r["scenario"], r["overrides"]) for r in plan_runs]
     got = [(r.run_id, r.scenario, _plain(dict(r.overrides))) for r in runs]
     if planned != got:
         raise SweepError(f"--resume {p}: the sweep's runs no longer expand to the plan "

@@ -29,6 +29,7 @@ from harness.fcc.navigation import NavParams
 from harness.fcc.sensors import SensorParams
 from harness.config.kpi_defaults import SETTLE_MIN_S
 from guidance.path_manager import MAX_TURN_LEAD_S
+from harness.sim.scheduler import MAX_CYCLE_STRIDES
 
 #: Folder that holds the scenario files shipped with the project (see harness.resources).
 SCENARIO_DIR = resources.scenario_dir()
@@ -41,6 +42,10 @@ class ScenarioError(ConfigError):
 # --------------------------------------------------------------------------------------------
 # Schema
 # --------------------------------------------------------------------------------------------
+
+#: Longest run, s simulated (11.6 days; a run's telemetry grows by ~3 MB per simulated hour).
+MAX_DURATION_S = 1.0e6
+
 
 @dataclass(frozen=True, kw_only=True)
 class SimConfig:
@@ -63,7 +68,8 @@ class SimConfig:
 
     dt_s: float = field(default=0.005, metadata=check(lambda v: 1e-4 <= v <= 0.05,
                                                          "a time step in [0.0001, 0.05] s"))
-    duration_s: float = fpos(60.0)
+    duration_s: float = field(default=60.0, metadata=check(
+        lambda v: 0.0 < v <= MAX_DURATION_S, f"a duration in (0, {MAX_DURATION_S:g}] s"))
     seed: int = field(default=0, metadata=check(lambda v: 0 <= v < 2**63,
                                                   "an integer in [0, 2**63)"))
     guidance_delay_s: float = fnonneg(0.0)
@@ -503,11 +509,19 @@ class Scenario:
         base_hz = 1.0 / self.sim.dt_s
         rates = [(f"rates.{f.name}", getattr(self.rates, f.name)) for f in fields(RatesConfig)]
         rates += [(f"sensors.{n}.rate_hz", rate) for n, rate in self.sensors.rates_hz().items()]
+        periods = []
         for where, rate in rates:
             ratio = base_hz / rate
             if rate > base_hz * (1 + 1e-9) or abs(ratio - round(ratio)) > 1e-6:
                 err(where, f"a rate that divides the base rate 1/dt_s = {base_hz:g} Hz",
                     f"{rate:g} Hz")
+            periods.append((round(ratio), where, rate))
+        ticks = [n for n, _, _ in periods]
+        if math.lcm(*ticks) // math.gcd(*ticks) > MAX_CYCLE_STRIDES:
+            _, where, rate = max(periods)           # the slowest block makes the cycle long
+            err(where, f"a rate whose period, with the other blocks' rates, repeats within "
+                f"{MAX_CYCLE_STRIDES} of their common steps (e.g. >= 0.001 Hz at dt_s = "
+                f"0.005 s)", f"{rate:g} Hz")
         _validate_aircraft(self, err)
         _validate_law(self, err)
         _validate_run(self, err)

@@ -16,6 +16,7 @@ and the surfaces read back on ``fcs/aileron-pos-rad``, ``fcs/elevator-pos-rad``,
 """
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +27,7 @@ from guidance.units import FT_M, LB_KG
 from harness import resources
 from harness.jsbsim.adapter import SURFACES
 from harness.jsbsim.envelope import GAMMA_TRIM_MAX_RAD, TAS_RANGE_M_S
+from harness.log import JSBSIM_LOGGER
 
 #: Folder that holds ``aircraft/yak54/yak54.xml`` (the checkout, or the installed package's
 #: data folder: :func:`harness.resources.aircraft_root` is its ``aircraft``).
@@ -230,9 +232,44 @@ def new_fdm(dt_s: float, aircraft_dir: Path | str | None = None) -> jsbsim.FGFDM
     fdm.set_debug_level(0)          # no per-component load messages on stdout
     fdm.set_aircraft_path(".")
     fdm.set_dt(dt_s)
-    if not fdm.load_model(xml.parent.name):
-        raise RuntimeError(f"JSBSim could not load {xml}")
+    # JSBSim logs why a model does not load, then raises or returns False: the messages go
+    # into the one error raised here (they are logged as usual when the model loads)
+    held = _HeldRecords()
+    logger = logging.getLogger(JSBSIM_LOGGER)
+    logger.addHandler(held)
+    propagate, logger.propagate = logger.propagate, False
+    try:
+        loaded = fdm.load_model(xml.parent.name)
+    except RuntimeError as exc:       # JSBSim's BaseError (an XML parse error, ...)
+        loaded, why = False, " ".join(str(exc).split())
+    else:
+        why = ""
+    finally:
+        logger.removeHandler(held)
+        logger.propagate = propagate
+    if not loaded:
+        said = "; ".join(dict.fromkeys(" ".join(r.getMessage().split()) for r in held.records
+                                       if r.levelno >= logging.ERROR))
+        raise AircraftLoadError(f"{xml}: expected a JSBSim aircraft model, but JSBSim could "
+                                f"not load it ({why or said or 'no reason given'})")
+    for record in held.records:
+        logger.handle(record)
     return fdm
+
+
+class AircraftLoadError(ValueError):
+    """An aircraft folder's model file that JSBSim cannot load; the message names the file."""
+
+
+class _HeldRecords(logging.Handler):
+    """Keeps the log records it is given (JSBSim's messages while a model loads)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.records: list[logging.LogRecord] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.records.append(record)
 
 
 def _check_finite(name: str, value: float) -> float:

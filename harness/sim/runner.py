@@ -35,7 +35,8 @@ from harness.fcc.autopilot import Autopilot
 from harness.fcc.navigation import Navigator
 from harness.fcc.sensors import SensorSuite
 from harness.jsbsim.adapter import JSBSimIO
-from harness.jsbsim.airframe import TrimError, airframe_constants, new_fdm, trim_level
+from harness.jsbsim.airframe import (AircraftLoadError, TrimError, airframe_constants, new_fdm,
+                                     trim_level)
 from harness.messages import AutopilotReference, NavState, SurfaceCommand
 from harness.sim import disturbances, logs
 from harness.sim.initial import InitialPose, build_mission, initial_pose  # noqa: F401
@@ -145,9 +146,21 @@ class Runner:
         self.seeds = seeds_for(sc.sim.seed)
 
     # ------------------------------------------------------------------ set-up
+    def _aircraft_error(self, exc: AircraftLoadError) -> ScenarioError:
+        return ScenarioError(f"{self.sc.source}: field 'aircraft.path': {exc}")
+
+    def _airframe_constants(self):
+        try:
+            return airframe_constants(self.aircraft_dir)
+        except AircraftLoadError as exc:      # the model file is read here first
+            raise self._aircraft_error(exc) from None
+
     def _setup(self) -> None:
         sc, pose = self.sc, self.pose
-        self.fdm = new_fdm(sc.sim.dt_s, self.aircraft_dir)
+        try:
+            self.fdm = new_fdm(sc.sim.dt_s, self.aircraft_dir)
+        except AircraftLoadError as exc:
+            raise self._aircraft_error(exc) from None
         m = sc.mission
         self.io = io = JSBSimIO(self.fdm, m.origin_lat_deg, m.origin_lon_deg, 0.0)
         io.set_random_seed(jsbsim_seed(self.seeds["jsbsim"]))
@@ -209,7 +222,7 @@ class Runner:
             "law_params": to_plain(self.law_params),
             # which law flew: the scenario's name for it, its code, equation and surface
             "law": {"law": sc.guidance.law, **self.law.describe(self.law_params)},
-            "aircraft": to_plain(airframe_constants(self.aircraft_dir)),
+            "aircraft": to_plain(self._airframe_constants()),
         }
         logs.write_json(self.out_dir / logs.RUN_FILE, info)
 

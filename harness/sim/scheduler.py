@@ -17,6 +17,10 @@ from dataclasses import dataclass
 
 #: Relative slack when checking that a rate divides the base rate (floating-point Hz).
 RATE_RTOL = 1e-9
+#: Most strides in one cycle (the least common multiple of the periods over their greatest
+#: common divisor): the cycle is listed once, so a rate of 1e-9 Hz would list 1e11 of them.
+#: 100 000 strides hold e.g. a 0.001 Hz block beside the 100 Hz ones at dt = 5 ms.
+MAX_CYCLE_STRIDES = 100_000
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,6 +69,13 @@ class Scheduler:
         self.periods = {b.name: b.period_ticks for b in blocks}
         self.stride = math.gcd(*(b.period_ticks for b in blocks))
         self.hyperperiod = math.lcm(*(b.period_ticks for b in blocks))
+        if self.hyperperiod // self.stride > MAX_CYCLE_STRIDES:
+            slow = min(blocks, key=lambda b: b.rate_hz)
+            raise ValueError(f"scheduler: rate of block {slow.name!r} ({slow.rate_hz:g} Hz) "
+                             f"with the others repeats only every "
+                             f"{self.hyperperiod // self.stride} strides of "
+                             f"{self.stride * self.dt_s:g} s; expected at most "
+                             f"{MAX_CYCLE_STRIDES}")
 
     def t_s(self, tick: int) -> float:
         """Time of a tick, s (``tick * dt_s``; never accumulated)."""

@@ -378,6 +378,13 @@ def main(argv: list[str] | None = None) -> int:
     except ReportFolderError as exc:
         print(f"thesis-report: error: {exc}", file=sys.stderr)
         return 2
+    try:        # a folder that cannot be made is said before anything flies
+        (Path(a.out) / "runs").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        from harness.sim.logs import describe_os_error
+        print(f"thesis-report: error: --out {a.out}: expected a folder that can be written "
+              f"({describe_os_error(exc)})", file=sys.stderr)
+        return 2
     if out_entries:
         n = clear_earlier_report(a.out, out_entries)
         print(f"replacing the earlier report in {a.out} ({n} entries it wrote; nothing else "
