@@ -102,6 +102,26 @@ CASES = [
     ("rate too slow to schedule", lambda w: ["straight_108m", "--set",
                                             "sensors.gps.rate_hz=1e-9"], 2,
      ["sensors.gps.rate_hz", "1e-09 Hz"]),
+    # a waypoint above the trimmed altitudes was blamed on initial.* (the trim failed)
+    ("waypoint above the ceiling", lambda w: ["straight_108m", "--set",
+                                             "mission.waypoints.1.alt_msl_m=1e6"], 2,
+     ["mission.waypoints.1.alt_msl_m", "at most 10000 m MSL", "1e+06"]),
+    # a cross-wind faster than the airspeed named no file or field
+    # (straight_108m starts on its sliding surface, course -47 deg: this 49 m/s wind is all
+    # across it; the trim's own limit, 0.8 x airspeed, is never reached)
+    ("cross-wind faster than the airspeed", lambda w: [
+        "straight_108m", "--set", "disturbances.wind_n_m_s=35.9", "--set",
+        "disturbances.wind_e_m_s=33.5"], 2,
+     ["straight_108m.toml", "disturbances.wind_n_m_s", "initial.tas_m_s", "cross-wind"]),
+    ("wind beyond the range", lambda w: ["straight_108m", "--set",
+                                        "disturbances.wind_e_m_s=1e300"], 2,
+     ["disturbances.wind_e_m_s", "[-50.0, 50.0]"]),
+    ("start far off the mission", lambda w: ["straight_108m", "--set",
+                                            "initial.along_track_m=1e300"], 2,
+     ["initial.along_track_m", "1e+300"]),
+    ("turn radius of a tenth of a millimetre", lambda w: ["straight_108m", "--set",
+                                                         "mission.turn_radius_m=0.0001"], 2,
+     ["mission.turn_radius_m", "[1, 100000] m"]),
     # an aircraft folder whose model JSBSim cannot parse was a traceback from JSBSim
     ("aircraft model JSBSim cannot load", lambda w: [
         "straight_108m", "--set", f"aircraft.path='{_bad_aircraft(w)}'"], 2,
@@ -235,8 +255,18 @@ scenarios = ["straight_108m"]
 "initial.ye_m" = [108.0, -108.0]
 """
 
+def _sweep_wind_speed_alone(w):
+    sweep = _plain(w, "wind_sweep.toml", TINY_SWEEP.replace(
+        "[grids.params]", '[grids.set]\n"wind.speed_m_s" = 5.0\n[grids.params]'))
+    return ["-m", "harness.batch", str(sweep), "--out", "wind_out", "--no-progress"], \
+        ["wind_sweep.toml", "grid 'g'", "wind.from_deg"]
+
+
 PATH_CASES = [
     ("yak54-validate --out is a file", _validate_out_is_a_file),
+    ("run-sweep wind speed without direction", _sweep_wind_speed_alone),
+    ("smc-design --y0 1e300", lambda w: (["-m", "guidance.design.cli", "lateral", "--y0",
+                                          "1e300"], ["--y0 1e+300", "<= 100000 m"])),
     ("yak54-validate --aircraft JSBSim cannot load", _validate_bad_aircraft),
     ("run-sweep --out is a file", _sweep_out_is_a_file),
     ("run-sweep --scheduler without a port", _scheduler("not-an-address", "missing port")),
@@ -619,8 +649,6 @@ RESUME_CASES = [
     ("journal metrics a number", _append_journal(
         b'{"run_id": "x", "record": {"status": "completed", "metrics": 5}}\n'),
      ["results.jsonl", "metrics 5"]),
-    ("journal line not UTF-8", _append_journal(b"\xff\xfe\n{}\n"),
-     ["results.jsonl", "line 3", "one JSON run record"]),
 ]
 
 
@@ -638,11 +666,16 @@ def test_resume_of_a_damaged_sweep_folder_is_one_line_exit_2(case, finished_swee
     assert _digest(d) == before                  # nothing written, moved or deleted
 
 
-def test_resume_skips_only_a_last_line_cut_by_a_kill(finished_sweep, tmp_path):
+@pytest.mark.parametrize("cut", [b'{"run_id": "0000-g-str', b'{"run_id": "0000-g-\xc3'],
+                         ids=["mid-line", "mid-character"])
+def test_resume_skips_a_line_cut_by_a_kill(cut, finished_sweep, tmp_path):
+    # a kill mid-write leaves a line that is not JSON, or not even UTF-8 (a multi-byte
+    # character cut: the journal read raised UnicodeDecodeError, a message naming no file)
     import shutil
     d = tmp_path / "copy"
     shutil.copytree(finished_sweep, d)
-    _append_journal(b'{"run_id": "0000-g-str')(d)      # what a kill mid-write leaves
+    _append_journal(cut)(d)
     r = _cli("-m", "harness.batch", "--resume", str(d), "--workers", "1", "--no-report",
              "--no-progress", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
+    assert "Traceback" not in r.stderr

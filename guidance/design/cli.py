@@ -131,6 +131,9 @@ def _print_text(name, res):
 
 #: Least |y0| and |z0| the path-length maps integrate from, m (their ``y_end_m``, ``z_end_m``).
 MIN_OFFSET_M = 1.0
+#: Largest |y0| and |z0|, m: the maps integrate on a metre grid (1e300 m asked numpy for an
+#: array it cannot make), and 100 km is past any offset a guidance law is designed for.
+MAX_OFFSET_M = 1.0e5
 
 #: Options that must be finite and > 0 (attribute, option).
 _POSITIVE = (("v", "--v"), ("g", "--g"), ("circle_radius", "--circle-radius"),
@@ -147,9 +150,9 @@ def _bad_option(a) -> str | None:
     line naming it; None when every value is usable."""
     for attr, opt in (("y0", "--y0"), ("z0", "--z0")):
         for v in getattr(a, attr, None) or ():
-            if not (math.isfinite(v) and abs(v) > MIN_OFFSET_M):
-                return (f"{opt} {v:g}: expected a finite initial offset with |{opt[2:]}| > "
-                        f"{MIN_OFFSET_M:g} m")
+            if not (math.isfinite(v) and MIN_OFFSET_M < abs(v) <= MAX_OFFSET_M):
+                return (f"{opt} {v:g}: expected a finite initial offset with "
+                        f"{MIN_OFFSET_M:g} m < |{opt[2:]}| <= {MAX_OFFSET_M:g} m")
     for attr, opt in _POSITIVE:
         v = getattr(a, attr, None)
         if v is not None and not (math.isfinite(v) and v > 0):

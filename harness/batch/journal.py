@@ -56,22 +56,20 @@ def append(out_dir: Path, run_id: str, record: Mapping[str, Any]) -> None:
 
 
 def read(out_dir: Path) -> dict[str, dict]:
-    """Every journalled record by run id (the last one of a run wins); a last line cut by a
-    kill is skipped."""
+    """Every journalled record by run id (the last one of a run wins); a line cut by a kill
+    (not JSON, or not UTF-8) is skipped; a JSON line that is not a run record is an error
+    naming the file and the line."""
     p = Path(out_dir) / JOURNAL_FILE
     out: dict[str, dict] = {}
     if not p.is_file():
         return out
-    lines = p.read_bytes().split(b"\n")
-    for i, raw in enumerate(lines, 1):
-        last = i == len(lines) or (i == len(lines) - 1 and not lines[-1])
+    for i, raw in enumerate(p.read_bytes().split(b"\n"), 1):
         try:
             d = json.loads(raw.decode("utf-8"))
         except (UnicodeDecodeError, json.JSONDecodeError):
-            if last or not raw.strip():
-                continue                    # the line a kill cut, or an empty one
-            raise SweepError(f"{p}: line {i}: expected one JSON run record per line, got "
-                             f"{raw[:60]!r}") from None
+            # a line a kill cut (mid-character too), which later records follow once
+            # --resume carries on: skipped, as its run has no record and flies again
+            continue
         why = _record_problem(d)
         if why:
             raise SweepError(f"{p}: line {i}: expected {{\"run_id\": str, \"record\": "

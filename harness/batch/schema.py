@@ -223,7 +223,13 @@ class Sweep:
                     # a copy per run: the scenario loader must not see another run's tables
                     ov = copy.deepcopy({**dict(self.defaults), **dict(fixed), **combo})
                     rid = f"{len(out):04d}-{group}-{Path(sc).stem}"
-                    out.append(RunSpec(rid, group, sc, ov, expand_derived(ov), draw, variant))
+                    try:
+                        derived = expand_derived(ov)
+                    except SweepError as exc:    # the file and the block the run comes from
+                        raise SweepError(f"{self.source or self.name}: "
+                                         f"{'grid ' + repr(group) if group != 'scenarios' else 'scenarios'}"
+                                         f", run {rid}: {exc}") from None
+                    out.append(RunSpec(rid, group, sc, ov, derived, draw, variant))
         return out
 
     @property

@@ -23,7 +23,7 @@ from harness.config.engine import (ConfigError, Ctx, apply_overrides, build, che
                                    to_plain)
 from harness import resources
 from harness.config import engine
-from harness.jsbsim.envelope import GAMMA_TRIM_MAX_RAD, TAS_RANGE_M_S
+from harness.jsbsim.envelope import ALT_RANGE_M, GAMMA_TRIM_MAX_RAD, TAS_RANGE_M_S
 from harness.fcc.autopilot import InnerLoopParams
 from harness.fcc.navigation import NavParams
 from harness.fcc.sensors import SensorParams
@@ -43,6 +43,19 @@ class ScenarioError(ConfigError):
 # Schema
 # --------------------------------------------------------------------------------------------
 
+#: Largest distance of a waypoint, a loiter centre or the start from the mission's origin
+#: and along or across a leg, m (1000 km: the path manager's great circles hold far beyond,
+#: a small UAV's flight does not).
+MAX_DISTANCE_M = 1.0e6
+#: Radii of turn arcs and loiter circles, m: from 1 m (far below what the aircraft can fly,
+#: which the harness lets a user try) to 100 km.
+MIN_RADIUS_M, MAX_RADIUS_M = 1.0, 1.0e5
+#: Largest steady wind component, m/s (beyond the model's fastest airspeed, 45 m/s, and the
+#: trim's limit of 0.8 x the airspeed).
+MAX_WIND_M_S = 50.0
+#: Largest gust, m/s: a gust may be meant to end the flight (a load-factor or stall test,
+#: tests/harness/test_crashed_runs.py flies 80 m/s); 1e300 is not a gust.
+MAX_GUST_M_S = 200.0
 #: Longest run, s simulated (11.6 days; a run's telemetry grows by ~3 MB per simulated hour).
 MAX_DURATION_S = 1.0e6
 
@@ -103,8 +116,8 @@ class RatesConfig:
 class WaypointSpec:
     """A waypoint in the mission's local frame: metres north/east of the origin, MSL altitude."""
 
-    north_m: float = ffinite()
-    east_m: float = ffinite()
+    north_m: float = frange(-MAX_DISTANCE_M, MAX_DISTANCE_M)
+    east_m: float = frange(-MAX_DISTANCE_M, MAX_DISTANCE_M)
     alt_msl_m: float = ffinite()
 
 
@@ -112,9 +125,9 @@ class WaypointSpec:
 class LoiterSpec:
     """A loiter circle flown after the last waypoint (or alone when there are no waypoints)."""
 
-    center_north_m: float = ffinite()
-    center_east_m: float = ffinite()
-    radius_m: float = fpos()
+    center_north_m: float = frange(-MAX_DISTANCE_M, MAX_DISTANCE_M)
+    center_east_m: float = frange(-MAX_DISTANCE_M, MAX_DISTANCE_M)
+    radius_m: float = frange(MIN_RADIUS_M, MAX_RADIUS_M)
     alt_msl_m: float = ffinite()
     clockwise: bool = True
 
@@ -157,9 +170,10 @@ class MissionConfig:
     waypoints: tuple[WaypointSpec, ...] = ()
     loiter: LoiterSpec | None = None
     leg_switch_distance_m: float | None = field(default=None, metadata=check(
-        nonneg, "a distance >= 0 m"))
+        lambda v: 0.0 <= v <= MAX_DISTANCE_M, f"a distance in [0, {MAX_DISTANCE_M:g}] m"))
     turn_radius_m: float | None = field(default=None, metadata=check(
-        lambda v: math.isfinite(v) and v > 0, "a turn radius > 0 m"))
+        lambda v: MIN_RADIUS_M <= v <= MAX_RADIUS_M,
+        f"a turn radius in [{MIN_RADIUS_M:g}, {MAX_RADIUS_M:g}] m"))
     closed: bool = False
     continuous_course_error: bool = False
     turn_lead_s: float = frange(0.0, MAX_TURN_LEAD_S, 0.0)
@@ -202,8 +216,8 @@ class InitialConfig:
         Flight-path angle to trim at, rad (file: ``gamma_deg`` or ``gamma_rad``).
     """
 
-    along_track_m: float = ffinite(0.0)
-    ye_m: float = ffinite(0.0)
+    along_track_m: float = frange(-MAX_DISTANCE_M, MAX_DISTANCE_M, 0.0)
+    ye_m: float = frange(-MAX_DISTANCE_M, MAX_DISTANCE_M, 0.0)
     chie_rad: float | None = field(default=None, metadata=check(
         lambda v: -math.pi <= v <= math.pi, "a course error in [-pi, pi] rad ([-180, 180] deg)"))
     chie_on_sliding_surface: bool = False
@@ -343,7 +357,7 @@ class GustSpec:
     rise_s: float = fnonneg(1.0)
     steady_s: float = fnonneg(1.0)
     fall_s: float = fnonneg(1.0)
-    magnitude_m_s: float = fnonneg()
+    magnitude_m_s: float = frange(0.0, MAX_GUST_M_S)
     north: float = ffinite(0.0)
     east: float = ffinite(0.0)
     down: float = ffinite(0.0)
@@ -369,9 +383,9 @@ class DisturbancesConfig:
     gusts : tuple of GustSpec
     """
 
-    wind_n_m_s: float = ffinite(0.0)
-    wind_e_m_s: float = ffinite(0.0)
-    wind_d_m_s: float = ffinite(0.0)
+    wind_n_m_s: float = frange(-MAX_WIND_M_S, MAX_WIND_M_S, 0.0)
+    wind_e_m_s: float = frange(-MAX_WIND_M_S, MAX_WIND_M_S, 0.0)
+    wind_d_m_s: float = frange(-MAX_WIND_M_S, MAX_WIND_M_S, 0.0)
     turbulence: TurbulenceSpec = TurbulenceSpec()
     gusts: tuple[GustSpec, ...] = ()
 
@@ -549,19 +563,29 @@ def _validate_run(sc: Scenario, err) -> None:
             f"autopilot alone, set guidance.enabled = false)",
             f"{sc.sim.guidance_delay_s:g} s")
     floor = sc.mission.ground_alt_msl_m + sc.limits.alt_min_agl_m
+    ceiling = ALT_RANGE_M[1]
     alt0 = _start_alt_msl_m(sc)
+    # the start is the first leg's altitude there unless initial.alt_msl_m gives it
+    start_field = ("initial.alt_msl_m" if sc.initial.alt_msl_m is not None or
+                   len(sc.mission.waypoints) < 2 else
+                   "mission.waypoints.0.alt_msl_m' / 'mission.waypoints.1.alt_msl_m")
+    for i, w in enumerate(sc.mission.waypoints):
+        if not floor < w.alt_msl_m <= ceiling:
+            err(f"mission.waypoints.{i}.alt_msl_m", f"a waypoint above the terrain + "
+                f"limits.alt_min_agl_m = {floor:g} m MSL and at most {ceiling:g} m MSL",
+                f"{w.alt_msl_m:g} m MSL")
+    lo = sc.mission.loiter
+    if lo is not None and not floor < lo.alt_msl_m <= ceiling:
+        err("mission.loiter.alt_msl_m", f"a loiter above the terrain + limits.alt_min_agl_m "
+            f"= {floor:g} m MSL and at most {ceiling:g} m MSL", f"{lo.alt_msl_m:g} m MSL")
+    # after the waypoints: a start between two good ones is good too
     if not alt0 > floor:
-        err("initial.alt_msl_m", f"a start above the terrain + limits.alt_min_agl_m = "
+        err(start_field, f"a start above the terrain + limits.alt_min_agl_m = "
             f"{floor:g} m MSL (mission.ground_alt_msl_m {sc.mission.ground_alt_msl_m:g} m)",
             f"{alt0:g} m MSL")
-    for i, w in enumerate(sc.mission.waypoints):
-        if not w.alt_msl_m > floor:
-            err(f"mission.waypoints.{i}.alt_msl_m", f"a waypoint above the terrain + "
-                f"limits.alt_min_agl_m = {floor:g} m MSL", f"{w.alt_msl_m:g} m MSL")
-    lo = sc.mission.loiter
-    if lo is not None and not lo.alt_msl_m > floor:
-        err("mission.loiter.alt_msl_m", f"a loiter above the terrain + limits.alt_min_agl_m "
-            f"= {floor:g} m MSL", f"{lo.alt_msl_m:g} m MSL")
+    elif not alt0 <= ceiling:
+        err(start_field, f"a start at most {ceiling:g} m MSL (the altitudes the model is "
+            f"trimmed at)", f"{alt0:g} m MSL")
 
 
 def aircraft_folder(sc: Scenario) -> Path:

@@ -26,7 +26,7 @@ import jsbsim
 from guidance.units import FT_M, LB_KG
 from harness import resources
 from harness.jsbsim.adapter import SURFACES
-from harness.jsbsim.envelope import GAMMA_TRIM_MAX_RAD, TAS_RANGE_M_S
+from harness.jsbsim.envelope import ALT_RANGE_M, GAMMA_TRIM_MAX_RAD, TAS_RANGE_M_S
 from harness.log import JSBSIM_LOGGER
 
 #: Folder that holds ``aircraft/yak54/yak54.xml`` (the checkout, or the installed package's
@@ -334,8 +334,9 @@ def trim_level(fdm: jsbsim.FGFDMExec, tas_m_s: float, alt_msl_m: float = DEFAULT
     if not TAS_RANGE_M_S[0] <= tas <= TAS_RANGE_M_S[1]:
         raise ValueError(f"trim_level: tas_m_s must be within {TAS_RANGE_M_S} m/s "
                          f"(the model's validated range), got {tas}")
-    if not -100.0 <= alt <= 10000.0:
-        raise ValueError(f"trim_level: alt_msl_m must be within [-100, 10000] m, got {alt}")
+    if not ALT_RANGE_M[0] <= alt <= ALT_RANGE_M[1]:
+        raise ValueError(f"trim_level: alt_msl_m must be within [{ALT_RANGE_M[0]:g}, "
+                         f"{ALT_RANGE_M[1]:g}] m, got {alt}")
     if not -90.0 <= lat <= 90.0:
         raise ValueError(f"trim_level: lat_deg must be within [-90, 90] deg, got {lat}")
     if not -180.0 <= lon <= 360.0:

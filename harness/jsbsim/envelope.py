@@ -12,3 +12,6 @@ from guidance.units import DEG2RAD
 TAS_RANGE_M_S = (20.0, 45.0)
 #: Largest |flight-path angle| through the air that trim is asked for, rad (15 deg).
 GAMMA_TRIM_MAX_RAD = 15.0 * DEG2RAD
+#: Altitudes the model is trimmed at, m MSL (the standard atmosphere below 10 km; a scaled
+#: aerobatic model flies a few hundred metres up).
+ALT_RANGE_M = (-100.0, 10000.0)

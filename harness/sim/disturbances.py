@@ -96,7 +96,7 @@ def wind_triangle_heading_rad(course_rad: float, tas_m_s: float, wind_n_m_s: flo
     """
     w_perp = -wind_n_m_s * math.sin(course_rad) + wind_e_m_s * math.cos(course_rad)
     if abs(w_perp) >= tas_m_s:
-        raise ValueError(f"a cross-wind of {abs(w_perp):.1f} m/s cannot be flown at "
+        raise ValueError(f"a cross-wind of {abs(w_perp):.4g} m/s cannot be flown at "
                          f"{tas_m_s:.1f} m/s airspeed")
     return course_rad + math.asin(-w_perp / tas_m_s)
 

@@ -167,8 +167,14 @@ class Runner:
         io.set_initial_terrain_elevation(m.ground_alt_msl_m)
         disturbances.apply_aircraft_faults(io, sc)
         d = sc.disturbances
-        psi = disturbances.wind_triangle_heading_rad(pose.course_rad, sc.initial.tas_m_s,
-                                                     d.wind_n_m_s, d.wind_e_m_s)
+        try:
+            psi = disturbances.wind_triangle_heading_rad(pose.course_rad, sc.initial.tas_m_s,
+                                                         d.wind_n_m_s, d.wind_e_m_s)
+        except ValueError as exc:
+            raise ScenarioError(
+                f"{sc.source}: fields 'disturbances.wind_n_m_s', 'disturbances.wind_e_m_s', "
+                f"'initial.tas_m_s': expected a wind whose component across the initial "
+                f"course is below the airspeed, got {exc}") from None
         try:   # the vertical wind starts after trim (apply_after_trim)
             self.trim = trim_level(self.fdm, tas_m_s=sc.initial.tas_m_s,
                                    alt_msl_m=pose.alt_msl_m, psi_rad=psi, lat_deg=pose.lat_deg,

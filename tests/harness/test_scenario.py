@@ -44,7 +44,7 @@ def _edit(old: str, new: str) -> str:
 @pytest.mark.parametrize("text, field, expected", [
     (_edit("[sim]\n", "[sim]\nfoo = 1\n"), "sim.foo", "known key"),
     (_edit("[sim]\n", "[simulation]\nx = 1\n[sim]\n"), "simulation", "known key"),
-    (_edit("duration_s = 40.0", "duration_s = -1.0"), "sim.duration_s", "> 0"),
+    (_edit("duration_s = 40.0", "duration_s = -1.0"), "sim.duration_s", "(0, 1e+06] s"),
     (_edit("duration_s = 40.0", 'duration_s = "long"'), "sim.duration_s", "a number"),
     (_edit("seed = 1", "seed = 1.5"), "sim.seed", "an integer"),
     (_edit("dt_s = 0.005", "dt_s = 0.007"), "rates.lateral_guidance_hz", "divides the base rate"),
