@@ -116,6 +116,17 @@ CASES = [
     ("wind beyond the range", lambda w: ["straight_108m", "--set",
                                         "disturbances.wind_e_m_s=1e300"], 2,
      ["disturbances.wind_e_m_s", "[-50.0, 50.0]"]),
+    # these reached the path manager as a latitude of 1e294 deg, named as such
+    ("ground-speed scale beyond the range", lambda w: ["straight_108m", "--set",
+                                                      "sensors.groundspeed_scale=1e300"], 2,
+     ["field 'sensors.groundspeed_scale'", "[0.5, 2]"]),
+    ("GPS noise beyond the range", lambda w: ["straight_108m", "--set",
+                                             "sensors.gps.horizontal_noise_std_m=1e300"], 2,
+     ["field 'sensors.gps.horizontal_noise_std_m'", "<= 10000"]),
+    # a sensor's own check that names its field was reported at the sensor's table
+    ("outage window backwards", lambda w: ["straight_108m", "--set",
+                                          "sensors.gps.outages_s=[[130.0, 100.0]]"], 2,
+     ["field 'sensors.gps.outages_s'", "start_s < end_s"]),
     ("start far off the mission", lambda w: ["straight_108m", "--set",
                                             "initial.along_track_m=1e300"], 2,
      ["initial.along_track_m", "1e+300"]),

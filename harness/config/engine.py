@@ -240,9 +240,9 @@ def build(cls: type, raw: dict, prefix: str, ctx: Ctx, base: Any = None) -> Any:
         obj = cls(**kwargs)
     except ValueError as exc:   # the component's own checks (e.g. harness.fcc.sensors)
         # "Params.field must be ..." names one field: report it at that field's path
-        m = re.match(r"^\w+\.(\w+) ", str(exc))
+        m = re.match(r"^\w+\.(\w+)[ :]", str(exc))
         where = prefix or "<top level>"
-        if m and m.group(1) in flds:
+        if m and (m.group(1) in flds or m.group(1) in kwargs):
             key = shown_as.get(m.group(1), m.group(1))
             where = f"{prefix}.{key}" if prefix else key
         ctx.fail(where, "values the component accepts", str(exc))

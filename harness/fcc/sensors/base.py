@@ -38,10 +38,12 @@ COLUMN_KINDS = ("f8", "i8", "b1")
 
 # -- parameter checks (for the params dataclasses' __post_init__) ---------------------------
 
-def check_nonneg(owner: str, name: str, value: float) -> None:
-    """ValueError naming ``owner.name`` unless ``value`` is a finite number >= 0."""
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
-        raise ValueError(f"{owner}.{name} must be a finite number >= 0, got {value!r}")
+def check_nonneg(owner: str, name: str, value: float, at_most: float = math.inf) -> None:
+    """ValueError naming ``owner.name`` unless ``value`` is a finite number in [0, at_most]."""
+    if not (isinstance(value, (int, float)) and math.isfinite(value)
+            and 0.0 <= value <= at_most):
+        bound = "" if math.isinf(at_most) else f" and <= {at_most:g}"
+        raise ValueError(f"{owner}.{name} must be a finite number >= 0{bound}, got {value!r}")
 
 
 def check_rate(owner: str, value: float) -> None:

@@ -18,6 +18,9 @@ from harness.messages import GpsFix
 
 # Table 6: latitude/longitude in 4 bytes; 1e-7 degree per count (about 1.1 cm of latitude).
 _LATLON_QUANTUM_DEG = 1e-7
+#: Largest GPS noise standard deviation and bias per axis, m: 10 km is past any receiver's
+#: error (1e300 m made latitudes of 1e294 deg, which the path manager then refused).
+MAX_POSITION_ERROR_M = 1.0e4
 # Table 6: altitude in 2 bytes; 0.1 m per count covers ±3276 m.
 _GPS_ALT_QUANTUM_M = 0.1
 
@@ -65,10 +68,14 @@ class GpsParams:
 
     def __post_init__(self) -> None:
         check_rate("GpsParams", self.rate_hz)
-        for name in ("horizontal_noise_std_m", "vertical_noise_std_m", "correlation_time_s",
-                     "latency_s", "latlon_quantum_deg", "alt_quantum_m"):
+        for name in ("horizontal_noise_std_m", "vertical_noise_std_m"):
+            check_nonneg("GpsParams", name, getattr(self, name), at_most=MAX_POSITION_ERROR_M)
+        for name in ("correlation_time_s", "latency_s", "latlon_quantum_deg", "alt_quantum_m"):
             check_nonneg("GpsParams", name, getattr(self, name))
         check_triple("GpsParams", "bias_ned_m", self.bias_ned_m)
+        if not all(abs(b) <= MAX_POSITION_ERROR_M for b in self.bias_ned_m):
+            raise ValueError(f"GpsParams.bias_ned_m must be within ±{MAX_POSITION_ERROR_M:g} m "
+                             f"per axis, got {self.bias_ned_m!r}")
         check_windows("GpsParams", "outages_s", self.outages_s)
         p = self.dropout_probability
         if not (isinstance(p, (int, float)) and 0.0 <= p <= 1.0):

@@ -51,6 +51,9 @@ class BiasStep:
 
 #: Keys of the ``[sensors]`` table that are not sensors.
 _OWN_KEYS = ("groundspeed_scale", "bias_steps", "plugins")
+#: Accepted ``groundspeed_scale``: chapter 6 flies ±10 %; ×0.5 to ×2 is any ground-speed
+#: error a test may want (1e300 reached the path manager as a latitude of 1e294 deg).
+GROUNDSPEED_SCALE_RANGE = (0.5, 2.0)
 
 
 class SensorParams:
@@ -216,6 +219,10 @@ class SensorParams:
                 continue
             if key == "groundspeed_scale":
                 kw[key] = engine.convert(float, value, p(key), ctx)
+                lo, hi = GROUNDSPEED_SCALE_RANGE
+                if not lo <= kw[key] <= hi:
+                    ctx.fail(p(key), f"a scale in [{lo:g}, {hi:g}] (1 = no error)",
+                             f"{kw[key]!r}")
             elif key == "bias_steps":
                 kw[key] = engine.convert(tuple[BiasStep, ...], value, p(key), ctx)
             else:
