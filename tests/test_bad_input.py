@@ -116,6 +116,12 @@ CASES = [
     ("wind beyond the range", lambda w: ["straight_108m", "--set",
                                         "disturbances.wind_e_m_s=1e300"], 2,
      ["disturbances.wind_e_m_s", "[-50.0, 50.0]"]),
+    # the law error said the file, the field and the list of laws twice over
+    ("unknown law", lambda w: ["straight_108m", "--set", "guidance.law=nonexistent"], 2,
+     ["straight_108m.toml: field 'guidance.law': unknown guidance law 'nonexistent'"]),
+    # an override's chie_rad beside the file's chie_on_sliding_surface named only chie_deg
+    ("course error given twice", lambda w: ["straight_108m", "--set", "initial.chie_rad=0.1"],
+     2, ["'initial.chie_rad'", "chie_on_sliding_surface = true"]),
     # these reached the path manager as a latitude of 1e294 deg, named as such
     ("ground-speed scale beyond the range", lambda w: ["straight_108m", "--set",
                                                       "sensors.groundspeed_scale=1e300"], 2,

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from harness.config.engine import (ConfigError, Ctx, apply_overrides, build, check, ffinite,
-                                   finite, fnonneg, fpos, frange, nonneg, read_toml,
+                                   finite, fnonneg, fpos, frange, read_toml,
                                    to_plain)
 from harness import resources
 from harness.config import engine
@@ -227,8 +227,11 @@ class InitialConfig:
 
     def _validate(self, err) -> None:
         if (self.chie_rad is None) == (not self.chie_on_sliding_surface):
-            err("chie_deg", "exactly one of chie_deg / chie_rad / chie_on_sliding_surface = true",
-                "none" if self.chie_rad is None else "both")
+            # either spelling may have been given (the file's, or an override's)
+            err("chie_deg' / 'initial.chie_rad' / 'initial.chie_on_sliding_surface",
+                "exactly one of chie_deg / chie_rad / chie_on_sliding_surface = true",
+                "none" if self.chie_rad is None else
+                "both a course error and chie_on_sliding_surface = true")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -612,13 +615,11 @@ def _validate_aircraft(sc: Scenario, err) -> None:
 
 def _validate_law(sc: Scenario, err) -> None:
     """The law must exist and accept the parameters (checked by the guidance library)."""
-    from guidance.laws import LAWS, resolve_law
-    try:
-        resolve_law(sc.guidance.law, source=f"{sc.source or 'scenario'}: guidance.law")
+    from guidance.laws import resolve_law
+    try:       # its message names the source given, says what was expected and what came
+        resolve_law(sc.guidance.law, source=f"{sc.source or 'scenario'}: field 'guidance.law'")
     except ValueError as exc:
-        err("guidance.law", f"one of {sorted(LAWS)}, an entry point of 'yak54_harness.laws' or "
-            f"an import path 'module:function' ({exc})", repr(sc.guidance.law))
-        return
+        raise ScenarioError(str(exc)) from None
     try:
         law_params(sc)
     except ValueError as exc:   # make_params names the file and the field itself
