@@ -34,7 +34,7 @@ def _parser() -> argparse.ArgumentParser:
         "Fly a scenario on the JSBSim YAK-54 and write telemetry.parquet, run.json, "
         "metrics.json and plots."))
     p.add_argument("scenario", nargs="?", help="scenario name in scenarios/ or a TOML path")
-    p.add_argument("--out", metavar="DIR", help="run directory (default: a new "
+    p.add_argument("--out", metavar="DIR", type=log.folder_option, help="run directory (default: a new "
                    "runs/<scenario>-<YYYYmmdd-HHMMSS>[-N])")
     p.add_argument("--seed", type=int, help="replace sim.seed")
     p.add_argument("--set", dest="overrides", action="append", default=[],

@@ -45,6 +45,14 @@ def add_log_level_option(parser: argparse.ArgumentParser) -> None:
                              "info or debug also show JSBSim's own messages)")
 
 
+def folder_option(value: str) -> str:
+    """argparse ``type`` of the CLIs' folder options (``--out``, ``--resume``, ...): any path
+    but an empty one (``--out ""`` was the current folder, written into)."""
+    if not value.strip():
+        raise argparse.ArgumentTypeError("expected a folder path, got an empty one")
+    return value
+
+
 def _level(name: str) -> int:
     if name not in LOG_LEVELS:
         raise ValueError(f"log level: expected one of {LOG_LEVELS}, got {name!r}")

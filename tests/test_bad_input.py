@@ -696,3 +696,17 @@ def test_resume_skips_a_line_cut_by_a_kill(cut, finished_sweep, tmp_path):
              "--no-progress", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("argv", [
+    ["-m", "harness.cli", "straight_108m", "--out", ""],
+    ["-m", "harness.batch", "tiny.toml", "--out", ""],
+    ["-m", "harness.batch", "--resume", " "],
+    ["-m", "harness.thesis.report", "--out", ""],
+], ids=["run-scenario --out", "run-sweep --out", "run-sweep --resume", "thesis-report --out"])
+def test_an_empty_folder_option_is_refused(argv, tmp_path):
+    # --out "" was the current folder, and the run or sweep was written into it
+    r = _cli(*argv, cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "expected a folder path, got an empty one" in r.stderr
+    assert not any(tmp_path.iterdir())                 # nothing written here

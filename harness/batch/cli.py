@@ -245,17 +245,18 @@ def _engine(scheduler: str | None, cluster: str | None) -> Callable[..., list[di
 
 
 def _parser() -> argparse.ArgumentParser:
+    from harness import log
     p = argparse.ArgumentParser(prog="run-sweep", description=(
         "Fly a sweep of scenarios in parallel; write DIR/metrics.parquet (one row per run), "
         "DIR/runs/<run>/ and DIR/gates.json; exit 1 when a KPI gate fails."))
     p.add_argument("sweep", nargs="?",
                    help="sweep file, or a name in scenarios/sweeps/ (e.g. ci)")
-    p.add_argument("--resume", metavar="DIR", help="finish a stopped sweep: fly only the runs "
+    p.add_argument("--resume", metavar="DIR", type=log.folder_option, help="finish a stopped sweep: fly only the runs "
                    "of DIR without a record (the sweep is read from DIR/sweep.json)")
     p.add_argument("--no-report", action="store_true", help="no DIR/report.html")
     p.add_argument("--workers", type=int, default=None,
                    help="worker processes (default: the number of CPUs)")
-    p.add_argument("--out", metavar="DIR", help="output directory (default: a new "
+    p.add_argument("--out", metavar="DIR", type=log.folder_option, help="output directory (default: a new "
                    "runs/sweep-<name>-<YYYYmmdd-HHMMSS>)")
     p.add_argument("--start-method", default="spawn", choices=mp.get_all_start_methods(),
                    help="multiprocessing start method of the workers (default: spawn)")
@@ -265,7 +266,6 @@ def _parser() -> argparse.ArgumentParser:
     dask.add_argument("--cluster", choices=["local"], help="start a Dask LocalCluster of "
                       "--workers processes and fly on it")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    from harness import log
     log.add_log_level_option(p)
     return p
 

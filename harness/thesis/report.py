@@ -340,21 +340,21 @@ def publish(out_dir: str | Path, dest: str | Path,
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``thesis-report``; returns 0 when no comparison FAILs, else 1."""
+    from harness import log
     p = argparse.ArgumentParser(prog="thesis-report", description=(
         "Fly the thesis's flight-test programme (chapters 4, 6, 7) in parallel and write a "
         "Markdown and an HTML comparison with the thesis."))
-    p.add_argument("--out", default="runs/thesis-report", metavar="DIR",
+    p.add_argument("--out", default="runs/thesis-report", metavar="DIR", type=log.folder_option,
                    help="output folder (default runs/thesis-report)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="worker processes (default: the machine's cores)")
     p.add_argument("--only", nargs="+", metavar="NAME", help="fly only these runs")
-    p.add_argument("--publish", metavar="DIR", help="also copy the report and a small "
+    p.add_argument("--publish", metavar="DIR", type=log.folder_option, help="also copy the report and a small "
                    "figure set to DIR (e.g. docs/thesis-report)")
     p.add_argument("--run-timeout", type=float, default=None, metavar="S",
                    help="wall-clock limit of one run, s (a run over it is recorded 'timeout')")
     p.add_argument("--kpi-module", nargs="+", default=[], metavar="MOD",
                    help="modules of your own KPIs (harness.kpi.kpi), loaded in every worker")
-    from harness import log
     log.add_log_level_option(p)
     a = p.parse_args(argv)
     log.configure(a.log_level)
