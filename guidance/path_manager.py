@@ -349,7 +349,8 @@ class PathManager:
         self._chie_prev_rad = None   # last reported χe (continuous_course_error only)
 
     # -- errors on one segment -------------------------------------------------------
-    def _straight_errors(self, seg: StraightSegment, lat, lon, alt, m: MeasuredMotion):
+    def _straight_errors(self, seg: StraightSegment, lat, lon, alt, m: MeasuredMotion,
+                         course: bool = True):
         rm = _surface_ecef(lat, lon)
         d_n = geo.dot(rm, seg.r_n_hat)
         ye = -d_n                                           # cross-track = −r_M · r̂_N
@@ -361,10 +362,13 @@ class PathManager:
         along = 0.5 * (seg.r1_m + rp_n) * ang
         # desired course: direction of the trajectory plane at P, r̂N × r̂P, in the local
         # north/east axes at P (the angle of (2.2) between the trajectory and meridian
-        # planes, with its sign)
-        t = geo.cross(seg.r_n_hat, rph)
-        east, north, _ = _surface_basis(rph)
-        chip = math.atan2(geo.dot(t, east), geo.dot(t, north))
+        # planes, with its sign); not wanted for a position's errors alone (course=False)
+        if course:
+            t = geo.cross(seg.r_n_hat, rph)
+            east, north, _ = _surface_basis(rph)
+            chip = math.atan2(geo.dot(t, east), geo.dot(t, north))
+        else:
+            chip = NAN
         h_ref = seg.h1_m + (seg.h2_m - seg.h1_m) * along / seg.length_m
         he = alt - h_ref
         return dict(ye_m=ye, chie_rad=geo.wrap_pi(m.chi_rad - chip), chip_rad=chip % (2 * math.pi),
@@ -373,7 +377,8 @@ class PathManager:
                     gammapdot_rad_s=0.0, leg_kind="straight", radius_m=NAN,
                     distance_to_go_m=seg.length_m - along, along_track_m=along)
 
-    def _arc_errors(self, seg: ArcSegment, lat, lon, alt, m: MeasuredMotion):
+    def _arc_errors(self, seg: ArcSegment, lat, lon, alt, m: MeasuredMotion,
+                    course: bool = True):
         x, y = _enu(seg.basis, seg.origin_ecef, _surface_ecef(lat, lon))
         sx, sy = x - seg.centre_en_m[0], y - seg.centre_en_m[1]      # S_M = M − C
         d = math.hypot(sx, sy)
@@ -382,16 +387,20 @@ class PathManager:
         # desired course: the tangent at the nearest point of the circle (Fig. 3.3), taken
         # from the frame at the origin into the north/east axes at that point, so that
         # meridian convergence (large near the poles) does not bias it
-        ux, uy = (sx / d, sy / d) if d > 0.0 else (1.0, 0.0)
-        tx, ty = seg.sigma * uy, -seg.sigma * ux                     # radial turned 90° along the path
-        b_e, b_n = seg.basis[0], seg.basis[1]
-        cx, cy = seg.centre_en_m[0] + r * ux, seg.centre_en_m[1] + r * uy
-        o = seg.origin_ecef
-        pc = (o[0] + cx * b_e[0] + cy * b_n[0], o[1] + cx * b_e[1] + cy * b_n[1],
-              o[2] + cx * b_e[2] + cy * b_n[2])
-        t = (tx * b_e[0] + ty * b_n[0], tx * b_e[1] + ty * b_n[1], tx * b_e[2] + ty * b_n[2])
-        east, north, _ = _surface_basis(pc)
-        chip = math.atan2(geo.dot(t, east), geo.dot(t, north))
+        if course:
+            ux, uy = (sx / d, sy / d) if d > 0.0 else (1.0, 0.0)
+            tx, ty = seg.sigma * uy, -seg.sigma * ux                 # radial turned 90° along the path
+            b_e, b_n = seg.basis[0], seg.basis[1]
+            cx, cy = seg.centre_en_m[0] + r * ux, seg.centre_en_m[1] + r * uy
+            o = seg.origin_ecef
+            pc = (o[0] + cx * b_e[0] + cy * b_n[0], o[1] + cx * b_e[1] + cy * b_n[1],
+                  o[2] + cx * b_e[2] + cy * b_n[2])
+            t = (tx * b_e[0] + ty * b_n[0], tx * b_e[1] + ty * b_n[1],
+                 tx * b_e[2] + ty * b_n[2])
+            east, north, _ = _surface_basis(pc)
+            chip = math.atan2(geo.dot(t, east), geo.dot(t, north))
+        else:
+            chip = NAN
         chipdot = seg.sigma * m.vg_m_s / r                           # χ̇p = ±Vg / R
         if seg.kind == "loiter":
             theta, dist_to_go, along, gammap, h_ref = NAN, NAN, NAN, 0.0, seg.h_start_m
@@ -478,9 +487,9 @@ class PathManager:
                              f"[0, {len(self.segments)}), got {leg_index!r}")
         seg = self.segments[leg_index]
         if seg.kind == "straight":
-            err = self._straight_errors(seg, lat_deg, lon_deg, alt_msl_m, _STILL)
+            err = self._straight_errors(seg, lat_deg, lon_deg, alt_msl_m, _STILL, course=False)
         else:
-            err = self._arc_errors(seg, lat_deg, lon_deg, alt_msl_m, _STILL)[0]
+            err = self._arc_errors(seg, lat_deg, lon_deg, alt_msl_m, _STILL, course=False)[0]
         return err["ye_m"], err["ze_m"]
 
     def update(self, lat_deg: float, lon_deg: float, alt_msl_m: float,
