@@ -116,6 +116,14 @@ CASES = [
     ("wind beyond the range", lambda w: ["straight_108m", "--set",
                                         "disturbances.wind_e_m_s=1e300"], 2,
      ["disturbances.wind_e_m_s", "[-50.0, 50.0]"]),
+    # a lift factor that makes trim impossible was blamed on initial.* and the wind only
+    ("untrimmable airframe fault", lambda w: ["straight_108m", "--set",
+                                             "faults.aero_factors.CL=0"], 2,
+     ["'faults.aero_factors'", "trimmed"]),
+    # accepted, and silently replaced by guidance.phi_ref_limit_deg
+    ("autopilot roll limit", lambda w: ["straight_108m", "--set",
+                                       "autopilot.loops.phi_ref_max_deg=30"], 2,
+     ["autopilot.loops.phi_ref_max_deg", "guidance.phi_ref_limit_deg"]),
     # the law error said the file, the field and the list of laws twice over
     ("unknown law", lambda w: ["straight_108m", "--set", "guidance.law=nonexistent"], 2,
      ["straight_108m.toml: field 'guidance.law': unknown guidance law 'nonexistent'"]),

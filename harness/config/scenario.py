@@ -319,6 +319,12 @@ class AutopilotConfig:
         if self.tas_schedule and self.throttle_mode != "airspeed":
             err("tas_schedule", 'throttle_mode = "airspeed" (a fixed throttle has no airspeed '
                 "reference to change)", f"throttle_mode = {self.throttle_mode!r}")
+        default = InnerLoopParams().phi_ref_max_rad
+        if self.loops.phi_ref_max_rad != default:    # given, and the run would ignore it
+            err("loops.phi_ref_max_rad' / 'autopilot.loops.phi_ref_max_deg",
+                "no roll limit here: a scenario's one roll limit is "
+                "guidance.phi_ref_limit_deg, which the autopilot takes",
+                f"{math.degrees(self.loops.phi_ref_max_rad):g} deg")
 
 
 @dataclass(frozen=True, kw_only=True)

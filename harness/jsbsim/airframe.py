@@ -16,6 +16,7 @@ and the surfaces read back on ``fcs/aileron-pos-rad``, ``fcs/elevator-pos-rad``,
 """
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 from dataclasses import dataclass
@@ -234,26 +235,16 @@ def new_fdm(dt_s: float, aircraft_dir: Path | str | None = None) -> jsbsim.FGFDM
     fdm.set_dt(dt_s)
     # JSBSim logs why a model does not load, then raises or returns False: the messages go
     # into the one error raised here (they are logged as usual when the model loads)
-    held = _HeldRecords()
-    logger = logging.getLogger(JSBSIM_LOGGER)
-    logger.addHandler(held)
-    propagate, logger.propagate = logger.propagate, False
-    try:
-        loaded = fdm.load_model(xml.parent.name)
-    except RuntimeError as exc:       # JSBSim's BaseError (an XML parse error, ...)
-        loaded, why = False, " ".join(str(exc).split())
-    else:
-        why = ""
-    finally:
-        logger.removeHandler(held)
-        logger.propagate = propagate
-    if not loaded:
-        said = "; ".join(dict.fromkeys(" ".join(r.getMessage().split()) for r in held.records
-                                       if r.levelno >= logging.ERROR))
-        raise AircraftLoadError(f"{xml}: expected a JSBSim aircraft model, but JSBSim could "
-                                f"not load it ({why or said or 'no reason given'})")
-    for record in held.records:
-        logger.handle(record)
+    with _held_jsbsim_messages() as held:
+        try:
+            loaded = fdm.load_model(xml.parent.name)
+        except RuntimeError as exc:       # JSBSim's BaseError (an XML parse error, ...)
+            loaded, why = False, " ".join(str(exc).split())
+        else:
+            why = ""
+        if not loaded:
+            raise AircraftLoadError(f"{xml}: expected a JSBSim aircraft model, but JSBSim "
+                                    f"could not load it ({why or held.errors() or 'no reason given'})")
     return fdm
 
 
@@ -262,7 +253,7 @@ class AircraftLoadError(ValueError):
 
 
 class _HeldRecords(logging.Handler):
-    """Keeps the log records it is given (JSBSim's messages while a model loads)."""
+    """Keeps the log records it is given (JSBSim's messages while a model loads or trims)."""
 
     def __init__(self) -> None:
         super().__init__()
@@ -270,6 +261,34 @@ class _HeldRecords(logging.Handler):
 
     def emit(self, record: logging.LogRecord) -> None:
         self.records.append(record)
+
+    def errors(self) -> str:
+        """The error messages held, once each, in one line."""
+        return "; ".join(dict.fromkeys(" ".join(r.getMessage().split()) for r in self.records
+                                       if r.levelno >= logging.ERROR))
+
+
+@contextlib.contextmanager
+def _held_jsbsim_messages():
+    """JSBSim's log messages are held while the block runs: an error the block raises says
+    them (one line for a user, not a log line and then the error); otherwise they are
+    logged as usual when it ends."""
+    held = _HeldRecords()
+    logger = logging.getLogger(JSBSIM_LOGGER)
+    logger.addHandler(held)
+    propagate, logger.propagate = logger.propagate, False
+    failed = False
+    try:
+        yield held
+    except BaseException:
+        failed = True
+        raise
+    finally:
+        logger.removeHandler(held)
+        logger.propagate = propagate
+        if not failed:
+            for record in held.records:
+                logger.handle(record)
 
 
 def _check_finite(name: str, value: float) -> float:
@@ -393,14 +412,19 @@ def trim_level(fdm: jsbsim.FGFDMExec, tas_m_s: float, alt_msl_m: float = DEFAULT
     # --- JSBSim full trim --------------------------------------------------------------------
     where = (f"tas {tas} m/s, alt {alt} m MSL, psi {psi} rad, gamma {gamma} rad, "
              f"wind NED ({wn}, {we}, {wd}) m/s")
-    try:
-        converged = jsbsim.FGTrim(fdm, jsbsim.TrimMode.FULL).do_trim()
-    except jsbsim.TrimFailureError as err:
-        fdm[TRIM_BYPASS_PROPERTY] = 0.0
-        raise TrimError(f"JSBSim full trim failed at {where}: {err}") from err
-    if converged is False:
-        fdm[TRIM_BYPASS_PROPERTY] = 0.0
-        raise TrimError(f"JSBSim full trim did not converge at {where}")
+    with _held_jsbsim_messages() as held:        # a failed trim's reasons go in its error
+        try:
+            converged = jsbsim.FGTrim(fdm, jsbsim.TrimMode.FULL).do_trim()
+        except jsbsim.TrimFailureError as err:
+            fdm[TRIM_BYPASS_PROPERTY] = 0.0
+            said = held.errors()
+            raise TrimError(f"JSBSim full trim failed at {where}: {err}"
+                            + (f" (JSBSim: {said})" if said else "")) from err
+        if converged is False:
+            fdm[TRIM_BYPASS_PROPERTY] = 0.0
+            said = held.errors()
+            raise TrimError(f"JSBSim full trim did not converge at {where}"
+                            + (f" (JSBSim: {said})" if said else ""))
     got = {"tas_m_s": (fdm["velocities/vt-fps"] * FT_M, tas),
            "wind north m/s": (fdm["atmosphere/wind-north-fps"] * FT_M, wn),
            "wind east m/s": (fdm["atmosphere/wind-east-fps"] * FT_M, we),

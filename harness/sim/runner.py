@@ -182,9 +182,13 @@ class Runner:
                                    wind_ned_m_s=(d.wind_n_m_s, d.wind_e_m_s, 0.0),
                                    gamma_rad=sc.initial.gamma_rad)
         except (TrimError, ValueError) as exc:
+            # the airframe faults change what can be trimmed: named when the run has any
+            faults = [f"'faults.{f.name}'" for f in fields(sc.faults)
+                      if getattr(sc.faults, f.name) != getattr(type(sc.faults)(), f.name)]
             raise ScenarioError(
                 f"{sc.source}: fields 'initial.tas_m_s', 'initial.gamma_deg', 'initial.alt_msl_m',"
-                f" 'disturbances.wind_n_m_s', 'disturbances.wind_e_m_s': expected a flight "
+                f" 'disturbances.wind_n_m_s', 'disturbances.wind_e_m_s'"
+                + "".join(", " + f for f in faults) + ": expected a flight "
                 f"condition the aircraft can be trimmed in, got {exc}") from None
         io.set_terrain_elevation(m.ground_alt_msl_m)
         disturbances.apply_after_trim(io, sc)
