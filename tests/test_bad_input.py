@@ -62,6 +62,12 @@ def _plain(work: Path, name: str, text: str) -> Path:
     return p
 
 
+def _setting(case_id: str, *settings: str, needles: list[str]):
+    """A case of straight_108m with ``--set`` for each setting, exit 2."""
+    argv = ["straight_108m"] + [x for kv in settings for x in ("--set", kv)]
+    return case_id, lambda w: argv, 2, needles
+
+
 #: (id, argv builder, exit code, strings the one-line message must contain)
 CASES = [
     ("unknown key", lambda w: ["straight_108m", "--set", "sim.sede=3"], 2, ["sim.sede"]),
@@ -96,57 +102,48 @@ CASES = [
                                                    "disturbances.wind_n_m_s=0"], 2,
      ["disturbances.wind_e_m_s"]),
     # an overflowing duration was a traceback (OverflowError), 1e17 s a run without end
-    ("duration beyond the limit", lambda w: ["straight_108m", "--set", "sim.duration_s=1e308"],
-     2, ["sim.duration_s", "(0, 1e+06] s", "1e+308"]),
+    _setting("duration beyond the limit", "sim.duration_s=1e308",
+             needles=["sim.duration_s", "(0, 1e+06] s", "1e+308"]),
     # a 1e-9 Hz sensor made the scheduler list a 2e11-tick cycle: the command never returned
-    ("rate too slow to schedule", lambda w: ["straight_108m", "--set",
-                                            "sensors.gps.rate_hz=1e-9"], 2,
-     ["sensors.gps.rate_hz", "1e-09 Hz"]),
+    _setting("rate too slow to schedule", "sensors.gps.rate_hz=1e-9",
+             needles=["sensors.gps.rate_hz", "1e-09 Hz"]),
     # a waypoint above the trimmed altitudes was blamed on initial.* (the trim failed)
-    ("waypoint above the ceiling", lambda w: ["straight_108m", "--set",
-                                             "mission.waypoints.1.alt_msl_m=1e6"], 2,
-     ["mission.waypoints.1.alt_msl_m", "at most 10000 m MSL", "1e+06"]),
-    # a cross-wind faster than the airspeed named no file or field
-    # (straight_108m starts on its sliding surface, course -47 deg: this 49 m/s wind is all
-    # across it; the trim's own limit, 0.8 x airspeed, is never reached)
-    ("cross-wind faster than the airspeed", lambda w: [
-        "straight_108m", "--set", "disturbances.wind_n_m_s=35.9", "--set",
-        "disturbances.wind_e_m_s=33.5"], 2,
-     ["straight_108m.toml", "disturbances.wind_n_m_s", "initial.tas_m_s", "cross-wind"]),
-    ("wind beyond the range", lambda w: ["straight_108m", "--set",
-                                        "disturbances.wind_e_m_s=1e300"], 2,
-     ["disturbances.wind_e_m_s", "[-50.0, 50.0]"]),
+    _setting("waypoint above the ceiling", "mission.waypoints.1.alt_msl_m=1e6",
+             needles=["mission.waypoints.1.alt_msl_m", "at most 10000 m MSL", "1e+06"]),
+    # a cross-wind faster than the airspeed named no file or field (straight_108m starts on
+    # its sliding surface, course -47 deg: this 49 m/s wind is all across it; the trim's own
+    # limit, 0.8 x airspeed, is never reached)
+    _setting("cross-wind faster than the airspeed", "disturbances.wind_n_m_s=35.9",
+             "disturbances.wind_e_m_s=33.5",
+             needles=["straight_108m.toml", "disturbances.wind_n_m_s", "initial.tas_m_s",
+                      "cross-wind"]),
+    _setting("wind beyond the range", "disturbances.wind_e_m_s=1e300",
+             needles=["disturbances.wind_e_m_s", "[-50.0, 50.0]"]),
     # a lift factor that makes trim impossible was blamed on initial.* and the wind only
-    ("untrimmable airframe fault", lambda w: ["straight_108m", "--set",
-                                             "faults.aero_factors.CL=0"], 2,
-     ["'faults.aero_factors'", "trimmed"]),
+    _setting("untrimmable airframe fault", "faults.aero_factors.CL=0",
+             needles=["'faults.aero_factors'", "trimmed"]),
     # accepted, and silently replaced by guidance.phi_ref_limit_deg
-    ("autopilot roll limit", lambda w: ["straight_108m", "--set",
-                                       "autopilot.loops.phi_ref_max_deg=30"], 2,
-     ["autopilot.loops.phi_ref_max_deg", "guidance.phi_ref_limit_deg"]),
+    _setting("autopilot roll limit", "autopilot.loops.phi_ref_max_deg=30",
+             needles=["autopilot.loops.phi_ref_max_deg", "guidance.phi_ref_limit_deg"]),
     # the law error said the file, the field and the list of laws twice over
-    ("unknown law", lambda w: ["straight_108m", "--set", "guidance.law=nonexistent"], 2,
-     ["straight_108m.toml: field 'guidance.law': unknown guidance law 'nonexistent'"]),
+    _setting("unknown law", "guidance.law=nonexistent",
+             needles=["straight_108m.toml: field 'guidance.law': unknown guidance law "
+                      "'nonexistent'"]),
     # an override's chie_rad beside the file's chie_on_sliding_surface named only chie_deg
-    ("course error given twice", lambda w: ["straight_108m", "--set", "initial.chie_rad=0.1"],
-     2, ["'initial.chie_rad'", "chie_on_sliding_surface = true"]),
+    _setting("course error given twice", "initial.chie_rad=0.1",
+             needles=["'initial.chie_rad'", "chie_on_sliding_surface = true"]),
     # these reached the path manager as a latitude of 1e294 deg, named as such
-    ("ground-speed scale beyond the range", lambda w: ["straight_108m", "--set",
-                                                      "sensors.groundspeed_scale=1e300"], 2,
-     ["field 'sensors.groundspeed_scale'", "[0.5, 2]"]),
-    ("GPS noise beyond the range", lambda w: ["straight_108m", "--set",
-                                             "sensors.gps.horizontal_noise_std_m=1e300"], 2,
-     ["field 'sensors.gps.horizontal_noise_std_m'", "<= 10000"]),
+    _setting("ground-speed scale beyond the range", "sensors.groundspeed_scale=1e300",
+             needles=["field 'sensors.groundspeed_scale'", "[0.5, 2]"]),
+    _setting("GPS noise beyond the range", "sensors.gps.horizontal_noise_std_m=1e300",
+             needles=["field 'sensors.gps.horizontal_noise_std_m'", "<= 10000"]),
     # a sensor's own check that names its field was reported at the sensor's table
-    ("outage window backwards", lambda w: ["straight_108m", "--set",
-                                          "sensors.gps.outages_s=[[130.0, 100.0]]"], 2,
-     ["field 'sensors.gps.outages_s'", "start_s < end_s"]),
-    ("start far off the mission", lambda w: ["straight_108m", "--set",
-                                            "initial.along_track_m=1e300"], 2,
-     ["initial.along_track_m", "1e+300"]),
-    ("turn radius of a tenth of a millimetre", lambda w: ["straight_108m", "--set",
-                                                         "mission.turn_radius_m=0.0001"], 2,
-     ["mission.turn_radius_m", "[1, 100000] m"]),
+    _setting("outage window backwards", "sensors.gps.outages_s=[[130.0, 100.0]]",
+             needles=["field 'sensors.gps.outages_s'", "start_s < end_s"]),
+    _setting("start far off the mission", "initial.along_track_m=1e300",
+             needles=["initial.along_track_m", "1e+300"]),
+    _setting("turn radius of a tenth of a millimetre", "mission.turn_radius_m=0.0001",
+             needles=["mission.turn_radius_m", "[1, 100000] m"]),
     # an aircraft folder whose model JSBSim cannot parse was a traceback from JSBSim
     ("aircraft model JSBSim cannot load", lambda w: [
         "straight_108m", "--set", f"aircraft.path='{_bad_aircraft(w)}'"], 2,
