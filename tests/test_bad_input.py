@@ -137,6 +137,11 @@ CASES = [
              needles=["field 'sensors.groundspeed_scale'", "[0.5, 2]"]),
     _setting("GPS noise beyond the range", "sensors.gps.horizontal_noise_std_m=1e300",
              needles=["field 'sensors.gps.horizontal_noise_std_m'", "<= 10000"]),
+    # accepted: the run completed with garbage sensors
+    _setting("AHRS noise of 1e300 rad", "sensors.ahrs.attitude_noise_std_rad=1e300",
+             needles=["field 'sensors.ahrs.attitude_noise_std_rad'", "at most 3.14159"]),
+    _setting("altimeter latency of 1e9 s", "sensors.altimeter.latency_s=1e9",
+             needles=["field 'sensors.altimeter.latency_s'", "at most 10"]),
     # a sensor's own check that names its field was reported at the sensor's table
     _setting("outage window backwards", "sensors.gps.outages_s=[[130.0, 100.0]]",
              needles=["field 'sensors.gps.outages_s'", "start_s < end_s"]),

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from harness.fcc.sensors.base import Sensor, check_finite, check_nonneg, check_rate, quantise
+from harness.fcc.sensors.base import (MAX_LATENCY_S, Sensor, check_finite, check_magnitude,
+                                      check_nonneg, check_rate, quantise)
 from harness.messages import AirspeedSample
 
 
@@ -39,6 +40,9 @@ class AirspeedParams:
         for name in ("noise_std_m_s", "quantum_m_s", "latency_s"):
             check_nonneg("AirspeedParams", name, getattr(self, name))
         check_finite("AirspeedParams", "bias_m_s", self.bias_m_s)
+        for name, bound in (("noise_std_m_s", 100.0), ("quantum_m_s", 100.0),
+                            ("bias_m_s", 100.0), ("latency_s", MAX_LATENCY_S)):
+            check_magnitude("AirspeedParams", name, getattr(self, name), bound)
 
 
 class Airspeed(Sensor):

@@ -58,6 +58,20 @@ def check_finite(owner: str, name: str, value: float) -> None:
         raise ValueError(f"{owner}.{name} must be finite, got {value!r}")
 
 
+#: Largest latency of a built-in sensor, s (real ones deliver within a fraction of a second).
+MAX_LATENCY_S = 10.0
+
+
+def check_magnitude(owner: str, name: str, value, at_most: float) -> None:
+    """ValueError naming ``owner.name`` unless ``value`` (a number, or a tuple of them, as
+    checked before) is at most ``at_most`` in magnitude: the bound of an error that still
+    makes a measurement (1e300 made angles, positions and speeds that overflowed downstream)."""
+    values = value if isinstance(value, tuple) else (value,)
+    if not all(abs(v) <= at_most for v in values):
+        raise ValueError(f"{owner}.{name} must be at most {at_most:g} in magnitude, "
+                         f"got {value!r}")
+
+
 def check_triple(owner: str, name: str, value) -> None:
     """ValueError naming ``owner.name`` unless ``value`` is a tuple of 3 finite numbers."""
     if (not isinstance(value, tuple) or len(value) != 3

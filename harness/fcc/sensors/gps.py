@@ -11,9 +11,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from harness.fcc.sensors.base import (Sensor, check_nonneg, check_rate, check_triple,
-                                      check_windows, in_windows, ned_offset_to_latlon,
-                                      quantise)
+from harness.fcc.sensors.base import (MAX_LATENCY_S, Sensor, check_magnitude, check_nonneg,
+                                      check_rate, check_triple, check_windows, in_windows,
+                                      ned_offset_to_latlon, quantise)
 from harness.messages import GpsFix
 
 # Table 6: latitude/longitude in 4 bytes; 1e-7 degree per count (about 1.1 cm of latitude).
@@ -72,6 +72,7 @@ class GpsParams:
             check_nonneg("GpsParams", name, getattr(self, name), at_most=MAX_POSITION_ERROR_M)
         for name in ("correlation_time_s", "latency_s", "latlon_quantum_deg", "alt_quantum_m"):
             check_nonneg("GpsParams", name, getattr(self, name))
+        check_magnitude("GpsParams", "latency_s", self.latency_s, MAX_LATENCY_S)
         check_triple("GpsParams", "bias_ned_m", self.bias_ned_m)
         if not all(abs(b) <= MAX_POSITION_ERROR_M for b in self.bias_ned_m):
             raise ValueError(f"GpsParams.bias_ned_m must be within ±{MAX_POSITION_ERROR_M:g} m "
