@@ -226,9 +226,9 @@ class Sweep:
                     try:
                         derived = expand_derived(ov)
                     except SweepError as exc:    # the file and the block the run comes from
-                        raise SweepError(f"{self.source or self.name}: "
-                                         f"{'grid ' + repr(group) if group != 'scenarios' else 'scenarios'}"
-                                         f", run {rid}: {exc}") from None
+                        block = "scenarios" if group == "scenarios" else f"grid {group!r}"
+                        raise SweepError(f"{self.source or self.name}: {block}, run {rid}: "
+                                         f"{exc}") from None
                     out.append(RunSpec(rid, group, sc, ov, derived, draw, variant))
         return out
 

@@ -29,7 +29,7 @@ from harness.fcc.navigation import NavParams
 from harness.fcc.sensors import SensorParams
 from harness.config.kpi_defaults import SETTLE_MIN_S
 from guidance.path_manager import MAX_TURN_LEAD_S
-from harness.sim.scheduler import MAX_CYCLE_STRIDES
+from harness.sim.scheduler import MAX_CYCLE_STRIDES, cycle_strides
 
 #: Folder that holds the scenario files shipped with the project (see harness.resources).
 SCENARIO_DIR = resources.scenario_dir()
@@ -539,8 +539,7 @@ class Scenario:
                 err(where, f"a rate that divides the base rate 1/dt_s = {base_hz:g} Hz",
                     f"{rate:g} Hz")
             periods.append((round(ratio), where, rate))
-        ticks = [n for n, _, _ in periods]
-        if math.lcm(*ticks) // math.gcd(*ticks) > MAX_CYCLE_STRIDES:
+        if cycle_strides([n for n, _, _ in periods]) > MAX_CYCLE_STRIDES:
             _, where, rate = max(periods)           # the slowest block makes the cycle long
             err(where, f"a rate whose period, with the other blocks' rates, repeats within "
                 f"{MAX_CYCLE_STRIDES} of their common steps (e.g. >= 0.001 Hz at dt_s = "

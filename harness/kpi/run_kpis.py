@@ -61,10 +61,15 @@ def _overshoot(df, run, st):
       "steady_ye_max_m": ("m", "largest |ye| over the steady window")},
      columns=("t_s", "ye_m"), steady=True)
 def _steady_ye(df, run, st):
+    return _steady_rms_max(df, st, "ye_m", "steady_ye")
+
+
+def _steady_rms_max(df, st, column: str, prefix: str) -> dict[str, float]:
+    """``<prefix>_rms_m`` and ``<prefix>_max_m`` of ``column`` over the steady window."""
     if not len(_engaged(df)):
-        return {"steady_ye_rms_m": _NAN1, "steady_ye_max_m": _NAN1}
+        return {f"{prefix}_rms_m": _NAN1, f"{prefix}_max_m": _NAN1}
     w = steady_window(df, st.steady_window_s)
-    return {"steady_ye_rms_m": _rms(w["ye_m"]), "steady_ye_max_m": _max_abs(w["ye_m"])}
+    return {f"{prefix}_rms_m": _rms(w[column]), f"{prefix}_max_m": _max_abs(w[column])}
 
 
 @kpi({"steady_true_ye_rms_m": ("m", "rms of the aircraft's true cross-track error over the "
@@ -73,11 +78,7 @@ def _steady_ye(df, run, st):
       "steady_true_ye_max_m": ("m", "largest |true cross-track error| over the steady window")},
      columns=("t_s", "true_ye_m"), steady=True)
 def _steady_true_ye(df, run, st):
-    if not len(_engaged(df)):
-        return {"steady_true_ye_rms_m": _NAN1, "steady_true_ye_max_m": _NAN1}
-    w = steady_window(df, st.steady_window_s)
-    return {"steady_true_ye_rms_m": _rms(w["true_ye_m"]),
-            "steady_true_ye_max_m": _max_abs(w["true_ye_m"])}
+    return _steady_rms_max(df, st, "true_ye_m", "steady_true_ye")
 
 
 @kpi("max_abs_s1", unit="", doc="largest |s1| (the lateral sliding variable) after "

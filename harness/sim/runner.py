@@ -60,7 +60,7 @@ class RunInterrupted(Exception):
 #: SIGTERM (kill, a scheduler), SIGHUP (the terminal closed, an SSH session dropped).
 #: The stop signals the loop turns into :class:`RunInterrupted` (Ctrl-C raises
 #: KeyboardInterrupt of itself).
-RAISING_SIGNALS = tuple(getattr(signal, n) for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n))
+RAISING_SIGNALS = tuple(s for s in stops.STOP_SIGNALS if s != signal.SIGINT)
 
 
 @dataclass
@@ -183,8 +183,9 @@ class Runner:
                                    gamma_rad=sc.initial.gamma_rad)
         except (TrimError, ValueError) as exc:
             # the airframe faults change what can be trimmed: named when the run has any
+            none = type(sc.faults)()
             faults = [f"'faults.{f.name}'" for f in fields(sc.faults)
-                      if getattr(sc.faults, f.name) != getattr(type(sc.faults)(), f.name)]
+                      if getattr(sc.faults, f.name) != getattr(none, f.name)]
             raise ScenarioError(
                 f"{sc.source}: fields 'initial.tas_m_s', 'initial.gamma_deg', 'initial.alt_msl_m',"
                 f" 'disturbances.wind_n_m_s', 'disturbances.wind_e_m_s'"

@@ -23,6 +23,12 @@ RATE_RTOL = 1e-9
 MAX_CYCLE_STRIDES = 100_000
 
 
+def cycle_strides(periods_ticks) -> int:
+    """Strides in one cycle of blocks with these periods (base ticks): their least common
+    multiple over their greatest common divisor. At most :data:`MAX_CYCLE_STRIDES`."""
+    return math.lcm(*periods_ticks) // math.gcd(*periods_ticks)
+
+
 @dataclass(frozen=True, slots=True)
 class Block:
     """One scheduled block: its name, rate (Hz) and period in base ticks."""
@@ -69,11 +75,11 @@ class Scheduler:
         self.periods = {b.name: b.period_ticks for b in blocks}
         self.stride = math.gcd(*(b.period_ticks for b in blocks))
         self.hyperperiod = math.lcm(*(b.period_ticks for b in blocks))
-        if self.hyperperiod // self.stride > MAX_CYCLE_STRIDES:
+        n = cycle_strides(self.periods.values())
+        if n > MAX_CYCLE_STRIDES:
             slow = min(blocks, key=lambda b: b.rate_hz)
             raise ValueError(f"scheduler: rate of block {slow.name!r} ({slow.rate_hz:g} Hz) "
-                             f"with the others repeats only every "
-                             f"{self.hyperperiod // self.stride} strides of "
+                             f"with the others repeats only every {n} strides of "
                              f"{self.stride * self.dt_s:g} s; expected at most "
                              f"{MAX_CYCLE_STRIDES}")
 

@@ -178,6 +178,8 @@ TARGETS: tuple[Target, ...] = (
 
 #: Reading precision of a time the thesis gives as "~X s" off a figure, s.
 READ_S = 0.5
+#: What the thesis's "approximately X" is read to hold: X within 10 %.
+APPROX_REL = 0.1
 #: Chapter 4 gives no speed. The YAK-54 cruises at 30-40 m/s (section 6.3); a time spent
 #: sliding scales with 1/V, so a time at the thesis's unknown speed lies within
 #: 35/30 - 1 = +16.7 % (and 1 - 35/40 = -12.5 %) of ours at 35 m/s; the larger side is used.
@@ -426,7 +428,7 @@ PROGRAMME_TARGETS: tuple[Target, ...] = (
            5.0, "the fed-in 80 m; the vertical dead reckoning of the 5 s outage and the GPS "
            "noise move it by a few metres", use_abs=True, unit="m"),
     Target("3d_disturbance", "ze_recovery_s", 12.0, "section 7.5.3 ('approximately 12 s')",
-           0.1 * 12.0 + READ_S, f"recovery is the first time |ze| <= "
+           APPROX_REL * 12.0 + READ_S, f"recovery is the first time |ze| <= "
            f"{RECOVERY_FRACTION:.0%} of its value at the GPS return; 'approximately 12 s' "
            f"read as 10 %, +/-{READ_S} s of reading (the precision this target was held to "
            f"when it was listed as a difference). It is {_T_SURF_80:.1f} s on the surface "
@@ -440,7 +442,7 @@ PROGRAMME_TARGETS: tuple[Target, ...] = (
            "integral at 35 m/s); the reaching phase adds to it, the 30-40 m/s speed range "
            "moves it", reproduced=False, reference_value=_T_SURF_500,
            difference=_LAT_RECOVERY, comparison="ge", unit="s",
-           thesis_tolerance=0.1 * 40.0 + READ_S),
+           thesis_tolerance=APPROX_REL * 40.0 + READ_S),
     Target("3d_disturbance", "steady_pos_err_m", 3.0, "section 7.5.3 ('less than 3 m')",
            0.0, "a bound the thesis states", comparison="le", reproduced=False,
            difference=_DIST_STEADY, unit="m"),

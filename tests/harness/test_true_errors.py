@@ -14,15 +14,22 @@ import math
 import numpy as np
 import pytest
 
+from guidance.units import DEG2RAD, G0_M_S2
 from harness.fcc.sensors.altimeter import AltimeterParams
+from harness.fcc.sensors.gps import GpsParams
 from tests.harness.run_helpers import fly
 
 #: GPS bias east (m) and altimeter bias (m, reads high) flown on the northbound straight_500m.
 GPS_EAST_BIAS_M = 5.0
 ALTIMETER_BIAS_M = 4.0
-#: Ideal sensors at zero latency: the navigated position is the fix carried forward with the
-#: true velocity, exact but for the integration between the 50 Hz updates (measured 0.011 m).
-DEAD_RECKONING_TOL_M = 0.05
+#: Ideal sensors at zero latency: the navigated position is the last fix (rounded to its
+#: 1e-7 deg) carried forward with the true velocity, held over each 50 Hz navigation step.
+#: Holding a velocity that turns with a lateral acceleration a for a step dt misses ½ a dt²,
+#: so over the 0.25 s between 4 Hz fixes ½ a dt T; a is at most g tan(35°), the scenarios'
+#: roll limit. Bound: ½ g tan 35° · 0.02 s · 0.25 s + half the fix's quantum (0.023 m; the
+#: flights below measure 0.011 m).
+DEAD_RECKONING_TOL_M = (0.5 * G0_M_S2 * math.tan(math.radians(35.0)) * 0.02 * 0.25
+                        + 0.5 * GpsParams().latlon_quantum_deg * DEG2RAD * 6.4e6)
 #: The navigated altitude is the altimeter's last sample, rounded to its quantum and held
 #: between its 10 Hz samples (a 4 Hz lateral-guidance tick between two reads one 0.05 s old):
 #: |seen − true| ≤ quantum / 2 + |climb rate| · age, plus this much for the rest.
@@ -62,14 +69,17 @@ def test_true_minus_seen_errors_are_the_navigation_errors(biased):
 
 
 def test_the_true_kpis_show_what_the_seen_ones_cannot(biased):
-    """The law holds the navigated path (steady |ye| seen ≤ 1 m) while the aircraft flies the
-    bias beside it: the true steady |ye| lies within 1 m of the 5 m bias."""
+    """Row by row true ye = seen ye − b (b the 5 m bias, within DEAD_RECKONING_TOL_M), so over
+    the same steady window the triangle inequality bounds the true KPIs by the seen ones:
+    |max|true| − b| ≤ max|seen| and rms(true) ≥ b − rms(seen) (Minkowski), each + the
+    tolerance. The law holds the navigated path (seen max 0.7 m here) while the aircraft
+    flies the bias beside it."""
     _, res = biased
-    m = res.metrics
-    assert m["steady_ye_max_m"] < 1.0
-    assert m["steady_true_ye_max_m"] == pytest.approx(GPS_EAST_BIAS_M, abs=1.0)
-    assert m["steady_true_ye_rms_m"] == pytest.approx(GPS_EAST_BIAS_M, abs=1.0)
-    assert m["steady_true_ye_max_m"] - m["steady_ye_max_m"] > GPS_EAST_BIAS_M - 2 * 1.0
+    m, b, tol = res.metrics, GPS_EAST_BIAS_M, DEAD_RECKONING_TOL_M
+    assert abs(m["steady_true_ye_max_m"] - b) <= m["steady_ye_max_m"] + tol
+    assert b - m["steady_ye_rms_m"] - tol <= m["steady_true_ye_rms_m"] \
+        <= b + m["steady_ye_rms_m"] + tol
+    assert m["steady_ye_max_m"] < b / 2            # the seen error does not show the bias
 
 
 def test_without_navigation_errors_true_and_seen_errors_agree(tmp_path):

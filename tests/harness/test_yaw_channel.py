@@ -25,11 +25,15 @@ TURN_REL_TOL = 0.01
 #: A flown 5° rudder doublet against the linearised ζ (the servo's ±0.1° dead zone lowers ζ
 #: for small doublets: 2° gives 0.42 / 0.47 / 0.39 at 30 / 35 / 40 m/s).
 FLOWN_ZETA_TOL = 0.1
-#: Without the servo's dead zone, the spread of the flown ζ over 2°, 5° and 10° doublets
-#: (measured ≤ 0.001: the loops and airframe are linear at these amplitudes) and its distance
-#: from the linearised fit (measured 0.021 / 0.039 / 0.040 at 30 / 35 / 40 m/s).
+#: Without the servo's dead zone, the spread of the flown ζ over 2°, 5° and 10° doublets:
+#: a linear system's is 0 (measured ≤ 0.001, the fit's own scatter); the dead zone's effect
+#: it stands against is 0.14-0.19 between 2° and 10°.
 AMPLITUDE_ZETA_SPREAD = 0.005
-NO_DEAD_ZONE_ZETA_TOL = 0.05
+#: Our flown ζ without the dead zone, pinned (measured at 30 / 35 / 40 m/s); it lies 0.021 /
+#: 0.039 / 0.040 below the linearised fit, the linear model's own difference (its Padé delays
+#: and half-sample hold against JSBSim's discrete servo chain).
+NO_DEAD_ZONE_ZETA = {30.0: 0.615, 35.0: 0.574, 40.0: 0.517}
+NO_DEAD_ZONE_PIN = 0.01
 
 
 @pytest.mark.parametrize("tas", [30.0, 35.0, 40.0])
@@ -114,8 +118,8 @@ def test_the_servo_dead_zone_is_why_small_doublets_fly_less_damped(tas, no_dead_
     and swallows part of the damper's small commands in the tail of the response.
 
     Shown by removing it alone (:func:`loop_flights.without_servo_dead_zone`): the flown ζ
-    of 2°, 5° and 10° doublets then agree within AMPLITUDE_ZETA_SPREAD and lie within
-    NO_DEAD_ZONE_ZETA_TOL of the linearised fit (which has no dead zone); with it, ζ rises
+    of 2°, 5° and 10° doublets then agree within AMPLITUDE_ZETA_SPREAD, at our pinned value,
+    within FLOWN_ZETA_TOL of the linearised fit (which has no dead zone); with it, ζ rises
     with the amplitude and stays below the dead-zone-free value.
     """
     p = InnerLoopParams()
@@ -131,6 +135,7 @@ def test_the_servo_dead_zone_is_why_small_doublets_fly_less_damped(tas, no_dead_
     amplitudes = (2.0, 5.0, 10.0)
     free = [flown(a, no_dead_zone) for a in amplitudes]
     assert max(free) - min(free) <= AMPLITUDE_ZETA_SPREAD
-    assert all(abs(z - zeta_lin) <= NO_DEAD_ZONE_ZETA_TOL for z in free)
+    assert all(z == pytest.approx(NO_DEAD_ZONE_ZETA[tas], abs=NO_DEAD_ZONE_PIN) for z in free)
+    assert all(abs(z - zeta_lin) <= FLOWN_ZETA_TOL for z in free)
     shipped = [flown(a) for a in amplitudes]
     assert shipped[0] < shipped[1] < shipped[2] < min(free)
