@@ -6,11 +6,13 @@ Telemetry is written incrementally: while the run flies, rows go to a journal
 terminated, interrupted by Ctrl-C, SIGTERM or SIGHUP, or an exception in the loop), the
 journal becomes ``telemetry.parquet`` and is deleted, and ``run.json`` records the file's
 sha256. ``run.json`` is written when the run starts (status ``running``, with the process that
-flies it), rewritten at every journal batch (``heartbeat``: simulated time and rows written)
-and when the run ends, each time atomically (temporary file + rename), so a run directory
-always says how far its run got. A hard kill (SIGKILL, power loss) leaves the journal, readable
-up to its last whole batch, and a ``run.json`` that says ``running`` for a process that no
-longer exists: :func:`harness.api.load_run` reads that as a run cut at the heartbeat's time.
+flies it), rewritten at journal batches at most every :data:`HEARTBEAT_MIN_INTERVAL_S` of
+wall time (``heartbeat``: simulated time and rows written) and when the run ends, each time
+atomically (temporary file + rename), so a run directory always says how far its run got
+(to within half a second of its flight). A hard kill (SIGKILL, power loss) leaves the
+journal, readable up to its last whole batch, and a ``run.json`` that says ``running`` for a
+process that no longer exists: :func:`harness.api.load_run` reads that as a run cut at the
+journal's last row.
 
 The same rows give the same bytes: the writer adds no timestamps and fixes the schema, the
 compression, the encoding and the row-group size. Columns are written without dictionary
@@ -49,6 +51,10 @@ CHUNK_ROWS = 2500
 JOURNAL_PERIOD_S = 5.0
 #: Rows per journal batch when the caller gives none: 5 s of 50 Hz telemetry.
 JOURNAL_ROWS = 250
+#: Least wall time between two ``run.json`` heartbeats, s (the first batch's is always
+#: written): a monitor sees the run's progress twice a second; the journal is written at
+#: every batch regardless.
+HEARTBEAT_MIN_INTERVAL_S = 0.5
 #: Least wall time between two fsyncs of the journal, s (a power cut loses at most this).
 FSYNC_MIN_INTERVAL_S = 1.0
 TELEMETRY_FILE = "telemetry.parquet"
@@ -140,11 +146,11 @@ class TelemetryWriter:
         # the column is one of its types: 0.2 s in the middle of a flight that needs none
         n = len(block)
         arrays = []
+        cols = block.T.copy()      # one transposing copy: each column then contiguous
         for j, kind in enumerate(self.kinds):
-            col = block[:, j]
+            col = cols[j]
             if kind == "f8":
-                data = np.ascontiguousarray(col)
-                arrays.append(pa.Array.from_buffers(pa.float64(), n, [None, pa.py_buffer(data)]))
+                arrays.append(pa.Array.from_buffers(pa.float64(), n, [None, pa.py_buffer(col)]))
             elif kind == "i8":
                 data = col.astype(np.int64)
                 arrays.append(pa.Array.from_buffers(pa.int64(), n, [None, pa.py_buffer(data)]))

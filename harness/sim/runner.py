@@ -238,9 +238,17 @@ class Runner:
         logs.write_json(self.out_dir / logs.RUN_FILE, info)
 
         beats: list[logs.HeartbeatRecord] = []
+        last_beat = [-math.inf]     # wall time of the last heartbeat written
 
         def heartbeat(rows: int) -> None:
-            # a hard kill leaves this: the run was flying, and had got this far
+            # a hard kill leaves this: the run was flying, and had got this far. At most one
+            # every HEARTBEAT_MIN_INTERVAL_S of wall time (the first batch's always): a run
+            # flies a 5 s batch in 25 ms, and rewriting run.json at each was 4 % of its cost
+            # for a record nobody reads that often; the journal keeps every batch either way
+            now = time.monotonic()
+            if now - last_beat[0] < logs.HEARTBEAT_MIN_INTERVAL_S:
+                return
+            last_beat[0] = now
             info["heartbeat"] = beat = {"sim_time_s": self._t_last, "telemetry_rows": rows,
                                         "at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
             if not beats:    # info is complete once the loop flies, and fixed until it ends

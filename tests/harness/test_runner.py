@@ -250,3 +250,26 @@ def test_airspeed_schedule_steps_the_reference(tmp_path):
     assert df.loc[:1.9, "tas_m_s"].sub(35.0).abs().max() < 0.3
     assert df.loc[2.1:4.0, "throttle_cmd"].mean() < df.loc[:1.9, "throttle_cmd"].mean()
     assert df["tas_m_s"].iloc[-1] < 32.0        # on its way from 35 to 30 m/s
+
+
+@pytest.mark.parametrize("interval_s, expected", [
+    (0.0, "every batch"),      # no wall-time bound: one heartbeat per journal batch
+    (1e9, "first only"),       # a bound no run reaches: the first batch's heartbeat alone
+])
+def test_heartbeats_are_bounded_by_wall_time(tmp_path, monkeypatch, interval_s, expected):
+    # run.json's heartbeat is rewritten at most every HEARTBEAT_MIN_INTERVAL_S of wall time,
+    # the first journal batch's always; the journal itself gets every batch either way
+    from harness.sim import logs
+    beats = []
+    monkeypatch.setattr(logs, "HEARTBEAT_MIN_INTERVAL_S", interval_s)
+    monkeypatch.setattr(logs.HeartbeatRecord, "write",
+                        lambda self, value: beats.append(value["sim_time_s"]))
+    duration_s = 4 * logs.JOURNAL_PERIOD_S + 1.0
+    run, res = fly(tmp_path, duration_s=duration_s)
+    rows = round(duration_s * 50) + 1                      # 50 Hz telemetry, both ends
+    assert res.status == "completed" and len(run.telemetry) == rows
+    batch_rows = round(logs.JOURNAL_PERIOD_S * 50)
+    if expected == "every batch":                          # the last, partial one too
+        assert len(beats) == math.ceil(rows / batch_rows)
+    else:
+        assert beats == [run.telemetry["t_s"].iloc[batch_rows - 1]]
