@@ -149,6 +149,14 @@ CASES = [
              needles=["initial.along_track_m", "1e+300"]),
     _setting("turn radius of a tenth of a millimetre", "mission.turn_radius_m=0.0001",
              needles=["mission.turn_radius_m", "[1, 100000] m"]),
+    # the load-factor bounds were one check reported at autopilot.loops.nz: now each its own
+    _setting("load-factor floor above 1 g", "autopilot.loops.nz.nz_min_g=2",
+             needles=["field 'autopilot.loops.nz.nz_min_g'", "[-1, 1) g", "2.0"]),
+    _setting("load-factor ceiling above 4 g", "autopilot.loops.nz.nz_max_g=5",
+             needles=["field 'autopilot.loops.nz.nz_max_g'", "(1, 4] g", "5.0"]),
+    # a surface command limit of 1e9 deg was accepted (it limits nothing)
+    _setting("aileron limit past 90 deg", "autopilot.loops.aileron_limit_deg=1e9",
+             needles=["autopilot.loops.aileron_limit_deg", "(0, 90] deg"]),
     # an aircraft folder whose model JSBSim cannot parse was a traceback from JSBSim
     ("aircraft model JSBSim cannot load", lambda w: [
         "straight_108m", "--set", f"aircraft.path='{_bad_aircraft(w)}'"], 2,

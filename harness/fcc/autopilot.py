@@ -368,9 +368,13 @@ class NzLoopParams:
         if not (isinstance(self.command_gain, (int, float)) and 0.0 < self.command_gain <= 1.0):
             raise ValueError(f"NzLoopParams.command_gain must be within (0, 1], "
                              f"got {self.command_gain!r}")
-        if not (-1.0 <= self.nz_min_g < 1.0 < self.nz_max_g <= 4.0):
-            raise ValueError(f"NzLoopParams needs -1 <= nz_min_g < 1 < nz_max_g <= 4 g, got "
-                             f"[{self.nz_min_g!r}, {self.nz_max_g!r}]")
+        # two checks, so that the error names the field at fault (-1 <= min < 1 < max <= 4)
+        if not (isinstance(self.nz_min_g, (int, float)) and -1.0 <= self.nz_min_g < 1.0):
+            raise ValueError(f"NzLoopParams.nz_min_g must be within [-1, 1) g (below level "
+                             f"flight's 1 g), got {self.nz_min_g!r}")
+        if not (isinstance(self.nz_max_g, (int, float)) and 1.0 < self.nz_max_g <= 4.0):
+            raise ValueError(f"NzLoopParams.nz_max_g must be within (1, 4] g (above level "
+                             f"flight's 1 g), got {self.nz_max_g!r}")
 
 
 #: Largest |θ_ref| limit accepted, rad: 60° is past any attitude this airframe can hold in
@@ -427,12 +431,15 @@ class InnerLoopParams:
     rudder_limit_rad: float = 25.0 * DEG2RAD
 
     def __post_init__(self) -> None:
-        for name in ("phi_ref_max_rad", "aileron_limit_rad", "elevator_limit_rad",
-                     "rudder_limit_rad"):
+        # a bank limit at or past 90 deg, or a surface command limit past 90 deg, limits
+        # nothing a surface or a turn can do (the YAK-54's stops are at 25 deg)
+        for name, closed in (("phi_ref_max_rad", False), ("aileron_limit_rad", True),
+                             ("elevator_limit_rad", True), ("rudder_limit_rad", True)):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
-                raise ValueError(f"InnerLoopParams.{name} must be a finite angle > 0 rad, "
-                                 f"got {v!r}")
+            if not (isinstance(v, (int, float)) and 0.0 < v
+                    and (v <= math.pi / 2 if closed else v < math.pi / 2)):
+                raise ValueError(f"InnerLoopParams.{name} must be an angle within "
+                                 f"(0, 90{']' if closed else ')'} deg, got {v * RAD2DEG:.6g} deg")
         for name, lo, hi in (("theta_ref_min_rad", -THETA_REF_LIMIT_RAD, 0.0),
                              ("theta_ref_max_rad", 0.0, THETA_REF_LIMIT_RAD)):
             v = getattr(self, name)
