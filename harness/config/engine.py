@@ -15,6 +15,7 @@ and its range, in degrees.
 from __future__ import annotations
 
 import copy
+import functools
 import math
 import re
 import tomllib
@@ -163,13 +164,21 @@ def convert(tp: Any, raw: Any, path: str, ctx: Ctx, base: Any = None) -> Any:
     raise TypeError(f"schema type {tp!r} not handled")  # a bug in this module, not in a file
 
 
+@functools.cache
+def _type_hints(cls: type) -> dict[str, Any]:
+    """``typing.get_type_hints(cls)``, worked out once per class (it evaluates every
+    annotation's string anew each call: 45 % of loading a scenario, which a sweep does for
+    each of its runs before flying). The dict is shared: read it, never change it."""
+    return typing.get_type_hints(cls)
+
+
 def build(cls: type, raw: dict, prefix: str, ctx: Ctx, base: Any = None) -> Any:
     """Build dataclass ``cls`` from table ``raw``, validating every key.
 
     Keys the table does not give take their value from ``base`` (the default instance of a
     nested table) when there is one, else from the field's default.
     """
-    hints = typing.get_type_hints(cls)
+    hints = _type_hints(cls)
     flds = {f.name: f for f in fields(cls)}
     raw = dict(raw)
 
