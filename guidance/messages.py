@@ -130,7 +130,10 @@ class GuidanceCommand:
     """Output of a guidance law.
 
     Fields a law does not produce are NaN; the harness then keeps its own reference for that
-    axis (e.g. an altitude-hold loop gives θ_ref when a lateral-only law is flown).
+    axis (e.g. an altitude-hold loop gives θ_ref when a lateral-only law is flown). A law that
+    commands the lateral axis must give ``phi_ref_rad``: a NaN there stops the run as an
+    error naming the law (``harness.sim.runner.LawOutputError``), since no reference can
+    stand in for the law being judged.
 
     Attributes
     ----------

@@ -56,6 +56,17 @@ class RunInterrupted(Exception):
     """Raised inside the loop by SIGTERM or SIGHUP (Ctrl-C raises KeyboardInterrupt)."""
 
 
+class LawError(RuntimeError):
+    """The guidance law (or its memory) raised in flight: the message names the law and the
+    simulated time; the law's own exception is the cause, with its traceback."""
+
+
+class LawOutputError(ScenarioError):
+    """The guidance law returned what the law contract does not allow (not a
+    ``GuidanceCommand``, or a NaN bank reference from a law that commands the lateral
+    axis): bad input, named as ``guidance.law`` of the scenario's file."""
+
+
 #: Signals that stop a run the way Ctrl-C does (files complete, status ``interrupted``):
 #: SIGTERM (kill, a scheduler), SIGHUP (the terminal closed, an SSH session dropped).
 #: The stop signals the loop turns into :class:`RunInterrupted` (Ctrl-C raises
@@ -462,11 +473,23 @@ class Runner:
                         lat_now = engaged and lat_due and lat_law
                         lon_now = engaged and lon_due and lon_law
                         if lat_now or lon_now:
-                            if law_memory is not None:   # e.g. ArduPilot's cross-track integrator
-                                law_p = law_memory(err, motion, law_p,
-                                                   t - t_law if t_law == t_law else 0.0)
-                                t_law = t
-                            cmd = law_fn(err, motion, law_p)
+                            try:
+                                if law_memory is not None:   # e.g. ArduPilot's integrator
+                                    law_p = law_memory(err, motion, law_p,
+                                                       t - t_law if t_law == t_law else 0.0)
+                                    t_law = t
+                                cmd = law_fn(err, motion, law_p)
+                            except RunInterrupted:           # a stop signal, not the law's
+                                raise
+                            except Exception as exc:
+                                raise LawError(f"the guidance law {sc.guidance.law!r} raised "
+                                               f"at t = {t:.2f} s: {type(exc).__name__}: "
+                                               f"{exc}") from exc
+                            # the contract: a GuidanceCommand, and a bank reference from a
+                            # lateral law (NaN there became full right bank through the limit)
+                            if not isinstance(cmd, GuidanceCommand) or (
+                                    lat_now and cmd.phi_ref_rad != cmd.phi_ref_rad):
+                                raise self._law_output_error(cmd, t)
                         if lat_due:
                             t_lat = t
                             if lat_now:
@@ -513,6 +536,18 @@ class Runner:
                 fdm_run()
             tick += stride
         return "completed", "", self._t_last
+
+    def _law_output_error(self, cmd: Any, t_s: float) -> LawOutputError:
+        """The error for a law output the contract does not allow (see :class:`LawOutputError`)."""
+        if isinstance(cmd, GuidanceCommand):
+            got, expected = "phi_ref_rad = nan", ("a GuidanceCommand whose phi_ref_rad is a "
+                                                  "number (the law commands the lateral axis)")
+        else:
+            got, expected = f"{type(cmd).__name__} {cmd!r:.60}", "a GuidanceCommand"
+        return LawOutputError(
+            f"{self.sc.source}: field 'guidance.law': expected a law that returns {expected}, "
+            f"got {self.sc.guidance.law!r} returning {got} at t = {t_s:.2f} s (the run stopped "
+            f"there; its files are in {self.out_dir})")
 
     @staticmethod
     def _state_finite(tr) -> bool:

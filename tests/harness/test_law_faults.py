@@ -1,0 +1,134 @@
+"""A guidance law that breaks its contract in flight: it raises, returns something other
+than a GuidanceCommand, or a NaN bank reference. The run stops there, says which law, what
+and when, and keeps what it had flown (telemetry, run.json, metrics.json); nothing is put in
+the law's place. Before, a NaN bank reference went through the roll limit as full right bank
+(min(limit, nan) is the limit) and the run 'completed' with a verdict; a wrong type was an
+AttributeError inside the runner, and a law's ValueError read as bad input."""
+import json
+import math
+import os
+import subprocess
+import sys
+
+import pytest
+
+from harness.api import load_run, run_scenario
+from harness.sim.runner import LawError, LawOutputError
+
+#: The laws: each flies wings level for its first BREAK_AFTER calls, then breaks. A vertical
+#: law that gives no theta_ref and no nz_ref is the documented fallback to the altitude hold
+#: (GuidanceCommand's NaN fields), not a fault.
+LAWS = '''
+import math
+from dataclasses import dataclass
+from guidance.laws import law
+from guidance.laws.params import Checked, param
+from guidance.messages import GuidanceCommand
+
+BREAK_AFTER = 8
+_calls = {}
+
+@dataclass(frozen=True)
+class P(Checked):
+    phi_max_rad: float = param(math.radians(35.0), 0.0, math.radians(80.0), lo_open=True)
+
+def _late(name):
+    _calls[name] = _calls.get(name, 0) + 1
+    return _calls[name] > BREAK_AFTER
+
+@law(P, axes={"lateral"}, equation="NaN bank after 8 calls")
+def nan_bank(e, m, p):
+    return GuidanceCommand(phi_ref_rad=math.nan if _late("nan") else 0.0)
+
+@law(P, axes={"lateral"}, equation="a float after 8 calls")
+def float_out(e, m, p):
+    return 0.3 if _late("float") else GuidanceCommand(phi_ref_rad=0.0)
+
+@law(P, axes={"lateral"}, equation="raises after 8 calls")
+def raises(e, m, p):
+    if _late("raises"):
+        raise ValueError("the law's own bug")
+    return GuidanceCommand(phi_ref_rad=0.0)
+
+@law(P, axes={"longitudinal"}, equation="no vertical reference: the altitude hold flies")
+def no_vertical(e, m, p):
+    return GuidanceCommand()
+'''
+#: The 9th call of the 4 Hz lateral law: its first is at t = 0.25 s, the first lateral tick
+#: with a complete navigation solution (the first GPS fix), so 0.25 + 8 * 0.25 s.
+BREAK_T_S = 2.25
+SET = {"sim.duration_s": 6.0, "guidance.params": {}, "initial.chie_deg": 0.0,
+       "initial.chie_on_sliding_surface": False}
+
+
+@pytest.fixture
+def laws(tmp_path, monkeypatch):
+    d = tmp_path / "laws"
+    d.mkdir()
+    (d / "badlaws.py").write_text(LAWS)
+    monkeypatch.syspath_prepend(str(d))
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(
+        [str(d)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
+    yield d
+    sys.modules.pop("badlaws", None)
+
+
+def _kept(out, reason_part):
+    """The run's files say error, with the reason, and hold the telemetry up to the fault."""
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["status"] == "error" and reason_part in meta["reason"]
+    run = load_run(out)
+    t = run.telemetry["t_s"].to_numpy()
+    # the last 50 Hz telemetry row before the fault (the fault's tick writes none)
+    assert t[-1] == pytest.approx(0.02 * math.floor(BREAK_T_S / 0.02), abs=1e-9)
+    assert json.loads((out / "metrics.json").read_text())["status"] == "error"
+    return run
+
+
+@pytest.mark.parametrize("law, got", [("nan_bank", "returning phi_ref_rad = nan"),
+                                      ("float_out", "returning float 0.3")])
+def test_a_law_output_outside_the_contract_stops_the_run_naming_law_and_time(
+        laws, tmp_path, law, got):
+    out = tmp_path / "run"
+    with pytest.raises(LawOutputError) as info:
+        run_scenario("straight_108m", out_dir=out, plots=False,
+                     overrides={**SET, "guidance.law": f"badlaws:{law}"})
+    msg = str(info.value)
+    assert "straight_108m.toml: field 'guidance.law'" in msg
+    assert f"'badlaws:{law}' {got} at t = {BREAK_T_S:.2f} s" in msg and str(out) in msg
+    run = _kept(out, got)
+    # up to the fault the law flew wings level: no full bank was put in its place
+    assert run.telemetry["phi_ref_rad"].abs().max() == 0.0
+
+
+def test_a_law_that_raises_is_named_with_its_time_and_its_own_traceback(laws, tmp_path):
+    out = tmp_path / "run"
+    with pytest.raises(LawError) as info:
+        run_scenario("straight_108m", out_dir=out, plots=False,
+                     overrides={**SET, "guidance.law": "badlaws:raises"})
+    assert str(info.value) == (f"the guidance law 'badlaws:raises' raised at t = "
+                               f"{BREAK_T_S:.2f} s: ValueError: the law's own bug")
+    assert isinstance(info.value.__cause__, ValueError)      # the law's traceback is kept
+    assert not isinstance(info.value, ValueError)            # not read as bad input
+    _kept(out, "LawError: the guidance law 'badlaws:raises' raised")
+
+
+def test_a_vertical_law_without_a_vertical_reference_is_the_documented_fallback(laws, tmp_path):
+    res = run_scenario("straight_108m", out_dir=tmp_path / "run", plots=False,
+                       overrides={**SET, "guidance.law": "badlaws:no_vertical"})
+    assert res.status == "completed"
+    run = load_run(tmp_path / "run")
+    assert run.telemetry["theta_ref_rad"].notna().all()       # the altitude hold's
+
+
+def test_the_cli_says_it_in_one_line_exit_2_and_keeps_the_files(laws, tmp_path):
+    out = tmp_path / "cli"
+    r = subprocess.run([sys.executable, "-m", "harness.cli", "straight_108m", "--no-plots",
+                        "--out", str(out), "--set", 'guidance.law="badlaws:nan_bank"',
+                        "--set", "guidance.params={}", "--set", "initial.chie_deg=0",
+                        "--set", "initial.chie_on_sliding_surface=false"],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert "field 'guidance.law'" in r.stderr and "phi_ref_rad = nan" in r.stderr
+    _kept(out, "phi_ref_rad = nan")
