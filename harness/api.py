@@ -141,6 +141,10 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
         drawer = figure_process
     try:
         sc = prepare_scenario(name_or_path, seed=seed, overrides=overrides)
+        # the KPIs' entry points before the flight, not after it: one that cannot be
+        # imported is said before anything flies or any folder is made
+        from harness.kpi import load_kpi_modules
+        load_kpi_modules()
         if out_dir is None:
             out = logs.new_run_dir(run_label(sc), None if runs_dir is None else Path(runs_dir))
         else:

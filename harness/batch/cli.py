@@ -37,6 +37,13 @@ from .schema import Sweep, load_sweep
 from .table import GATES_FILE, METRICS_FILE, PLAN_FILE, metrics_table
 
 
+#: Run statuses that are not a flight's outcome but the harness's failure to give one (a
+#: run that raised, a worker that died, a flight past its time limit): a sweep with any of
+#: them fails, gates or no gates. ``terminated`` (the flight ended early: ground, envelope)
+#: is an outcome and judged by the gates.
+FAILED_RUN_STATUSES = ("error", "crashed", "timeout")
+
+
 @dataclass
 class SweepResult:
     """What :func:`run_sweep` returns.
@@ -65,11 +72,19 @@ class SweepResult:
     sweep: Sweep | None = None
 
     @property
+    def failed_runs(self) -> list[str]:
+        """Run ids that gave no result: the harness, not the flight, failed (status
+        ``error``, ``crashed`` or ``timeout``; :data:`FAILED_RUN_STATUSES`)."""
+        t = self.table
+        return [] if t is None else t.loc[t["status"].isin(FAILED_RUN_STATUSES),
+                                          "run_id"].tolist()
+
+    @property
     def passed(self) -> bool:
-        """True when no gate failed, every probabilistic gate passed and nothing is
-        missing."""
+        """True when no gate failed, every probabilistic gate passed, nothing is missing and
+        every run gave a result (a sweep without gates whose runs all failed passed)."""
         return (not self.failures and all(v.passed for v in self.verdicts)
-                and self.stopped is None)
+                and self.stopped is None and not self.failed_runs)
 
 
 def default_out_dir(sweep: Sweep) -> Path:
@@ -221,9 +236,12 @@ def _finish(sw: Sweep, runs: list, out: Path, wall: float, stopped: str | None,
     failures = evaluate_gates(table, sw.gates, ov_keys)
     verdicts = evaluate_probabilistic(table, sw.gates)
     missing = int((table["status"] == journal.NOT_RUN).sum())
+    failed = table.loc[table["status"].isin(FAILED_RUN_STATUSES), "run_id"].tolist()
     logs.write_json(out / GATES_FILE, {
-        "passed": not failures and all(v.passed for v in verdicts) and not missing,
+        "passed": (not failures and all(v.passed for v in verdicts) and not missing
+                   and not failed),
         "complete": not missing, "stopped_by": stopped, "not_run": missing,
+        "failed_runs": failed,
         "wall_time_s": wall, "runs": len(runs),
         "failures": [asdict(f) | {"overrides": dict(f.overrides)} for f in failures],
         "probabilistic": [v.to_json() for v in verdicts]})
@@ -360,7 +378,8 @@ def _print_summary(res: SweepResult) -> int:
     for v in res.verdicts:
         print(v.text())
     bad_v = [v for v in res.verdicts if not v.passed]
-    if res.failures or bad_v:
+    failed = res.failed_runs
+    if res.failures or bad_v or failed:
         for f in res.failures:
             print(f.text())
         if res.failures:
@@ -368,6 +387,9 @@ def _print_summary(res: SweepResult) -> int:
                   f"{len({f.run_id for f in res.failures})} run(s): FAIL")
         if bad_v:
             print(f"{len(bad_v)} probabilistic gate(s) failed: FAIL")
+        if failed:
+            print(f"{len(failed)} run(s) gave no result ({'/'.join(FAILED_RUN_STATUSES)}; "
+                  f"listed above): FAIL")
         return 1
     print(f"all {len(sw.gates)} gates passed")
     return 0

@@ -3,6 +3,7 @@ every registered KPI (see :mod:`harness.kpi`)."""
 from __future__ import annotations
 
 import importlib
+import logging
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -13,6 +14,8 @@ import numpy as np
 import pandas as pd
 
 from .measures import COMPLETED, SETTLE_MIN_S, Undefined, _engaged
+
+_log = logging.getLogger(__name__)
 
 #: Columns read for every KPI when the log has them (engagement and its instant).
 ALWAYS_READ = ("t_s", "guidance_engaged", "lat_guidance_t_s")
@@ -128,7 +131,7 @@ class KpiSpec:
         if not isinstance(got, Mapping) or set(got) != set(self.names):
             raise ValueError(f"KPI {'/'.join(self.names)} ({self.module}): expected values "
                              f"for {list(self.names)}, got {got!r}")
-        out = {n: _as_float(got[n]) for n in self.names}
+        out = {n: _as_float(got[n], n, self.module) for n in self.names}
         for n in self.names:
             if isinstance(got[n], Undefined):
                 notes[n] = got[n].reason
@@ -138,11 +141,16 @@ class KpiSpec:
         return out, notes
 
 
-def _as_float(v: Any) -> float:
+def _as_float(v: Any, name: str = "?", module: str = "?") -> float:
+    """A KPI's value as a float: a real number (Python or numpy), or None for NaN. A bool
+    or a string is refused, not converted: True gated as 1.0 and "1.5" as 1.5 passed gates."""
     if v is None:
         return math.nan
     if isinstance(v, (np.floating, np.integer)):
         v = v.item()
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ValueError(f"KPI {name} ({module}): expected a number (or None), got "
+                         f"{type(v).__name__} {v!r:.60}")
     return float(v)
 
 
@@ -426,11 +434,23 @@ def compute_metrics(df: pd.DataFrame, *, settle_threshold_m: float = 10.0,
     for spec in all_kpis():
         if spec.when is not None and not spec.when(run):
             continue
-        if spec.columns is not None and any(c not in df.columns for c in spec.columns):
+        missing = [] if spec.columns is None else [c for c in spec.columns
+                                                    if c not in df.columns]
+        if missing:
             out.update({n: math.nan for n in spec.names})
-            notes.update({n: "a column it reads is not in the log" for n in spec.names})
+            notes.update({n: f"a column it reads is not in the log ({', '.join(missing)})"
+                          for n in spec.names})
             continue
-        vals, why = spec.compute_noted(df, run, st)
+        try:
+            vals, why = spec.compute_noted(df, run, st)
+        except Exception as exc:   # noqa: BLE001 - one KPI's failure costs only its values
+            # a KPI that raises, or returns what is not a number, is NaN with the reason in
+            # the notes (and a warning), not the end of the run's metrics: every other
+            # value is kept, and run.json and metrics.json are finished
+            why_text = (f"the KPI ({spec.module}.{getattr(spec.fn, '__qualname__', '?')}) "
+                        f"failed: {type(exc).__name__}: {exc}")
+            _log.warning("KPI %s: %s", "/".join(spec.names), why_text)
+            vals, why = {n: math.nan for n in spec.names}, {n: why_text for n in spec.names}
         out.update(vals)
         notes.update(why)
     if notes:

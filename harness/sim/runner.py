@@ -318,6 +318,7 @@ class Runner:
         turns the status into ``error`` and is returned, not raised."""
         sc = self.sc
         write_error: OSError | None = None
+        metrics_error: Exception | None = None
         try:
             writer.close()
         except OSError as exc:     # a full disk: the journal keeps what was written
@@ -335,13 +336,21 @@ class Runner:
                     _log.warning("on_telemetry(%s) failed: %s: %s", self.out_dir,
                                  type(exc).__name__, exc)
             # every registered KPI (harness.kpi), reading only the columns they declare;
-            # imported here, with pandas: a process that only flies never needs them
-            from harness.kpi import metrics_of_telemetry_file
-            metrics = metrics_of_telemetry_file(
-                self.out_dir / logs.TELEMETRY_FILE,
-                settle_threshold_m=sc.metrics.settle_threshold_m,
-                steady_window_s=sc.metrics.steady_window_s,
-                vertical=self.lon_law or None, meta=info, status=status)
+            # imported here, with pandas: a process that only flies never needs them. A KPI
+            # that fails costs only its own values (compute_metrics); anything else that
+            # fails here is recorded and raised once run.json and metrics.json are finished,
+            # which used to stay 'running' and unwritten after a flight that had completed
+            try:
+                from harness.kpi import metrics_of_telemetry_file
+                metrics = metrics_of_telemetry_file(
+                    self.out_dir / logs.TELEMETRY_FILE,
+                    settle_threshold_m=sc.metrics.settle_threshold_m,
+                    steady_window_s=sc.metrics.steady_window_s,
+                    vertical=self.lon_law or None, meta=info, status=status)
+            except Exception as exc:   # noqa: BLE001 - recorded, then raised
+                metrics_error = exc
+                info["metrics_error"] = f"{type(exc).__name__}: {exc}"
+                metrics = {}
         metrics["status"] = status
         try:
             logs.write_json(self.out_dir / logs.METRICS_FILE, metrics)
@@ -357,6 +366,8 @@ class Runner:
                     telemetry_sha256=writer.sha256,
                     finished_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
         logs.write_final_json(self.out_dir / logs.RUN_FILE, info)
+        if metrics_error is not None and write_error is None and status != "error":
+            raise metrics_error      # (with status 'error' the loop's exception is on its way)
         return status, reason, t_end, wall, metrics, write_error
 
     @staticmethod

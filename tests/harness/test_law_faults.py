@@ -132,3 +132,25 @@ def test_the_cli_says_it_in_one_line_exit_2_and_keeps_the_files(laws, tmp_path):
     assert len(r.stderr.strip().splitlines()) == 1
     assert "field 'guidance.law'" in r.stderr and "phi_ref_rad = nan" in r.stderr
     _kept(out, "phi_ref_rad = nan")
+
+
+def test_a_sweep_whose_runs_gave_no_result_fails_without_gates(laws, tmp_path):
+    # every run ended 'error' (its law raised) and the sweep has no gates: it used to end
+    # "all 0 gates passed", exit 0
+    f = tmp_path / "broken.toml"
+    f.write_text('name = "broken"\nscenarios = ["straight_108m"]\n'
+                 '[defaults]\n"sim.duration_s" = 4.0\n"guidance.law" = "badlaws:raises"\n'
+                 '"guidance.params" = {}\n"initial.chie_deg" = 0.0\n'
+                 '"initial.chie_on_sliding_surface" = false\n'
+                 '[[grids]]\nname = "seeds"\nscenarios = ["straight_108m"]\n'
+                 '[grids.params]\n"sim.seed" = [1, 2]\n')
+    out = tmp_path / "sweep"
+    r = subprocess.run([sys.executable, "-m", "harness.batch", str(f), "--workers", "1",
+                        "--no-progress", "--no-report", "--out", str(out)],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 1, (r.stdout, r.stderr)
+    # three runs: the file's own scenario and the grid's two seeds
+    assert "error 3" in r.stdout and "3 run(s) gave no result" in r.stdout
+    assert "LawError: the guidance law 'badlaws:raises' raised at t = 2.25 s" in r.stdout
+    gates = json.loads((out / "gates.json").read_text())
+    assert gates["passed"] is False and len(gates["failed_runs"]) == 3

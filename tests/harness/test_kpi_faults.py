@@ -1,0 +1,103 @@
+"""A user KPI that fails after a flight that completed: it raises, or returns what is not a
+number. It costs only its own values (NaN, the reason in ``metrics_notes``); every other
+metric is kept and run.json / metrics.json are finished. Before, the run's files stayed
+'running' with no metrics.json (every built-in metric lost, and a sweep showed the flight as
+an error), and a KPI returning True or "1.5" was gated as 1.0 / 1.5."""
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+import pytest
+
+from harness import kpi
+from harness.api import run_scenario
+
+MODULE = '''
+from harness.kpi import kpi
+
+@kpi("k_raises", unit="", doc="raises", columns=["ye_m"])
+def k_raises(df, run, settings):
+    raise ZeroDivisionError("my KPI bug")
+
+@kpi("k_bool", unit="", doc="a bool", columns=["ye_m"])
+def k_bool(df, run, settings):
+    return True
+
+@kpi("k_text", unit="m", doc="a string", columns=["ye_m"])
+def k_text(df, run, settings):
+    return "1.5"
+
+@kpi("k_fine_m", unit="m", doc="a number", columns=["ye_m"])
+def k_fine_m(df, run, settings):
+    return float(df["ye_m"].abs().max())
+
+@kpi("k_column_m", unit="m", doc="reads a column the log lacks", columns=["ye_mm"])
+def k_column_m(df, run, settings):
+    return 0.0
+'''
+NAMES = ("k_raises", "k_bool", "k_text", "k_fine_m", "k_column_m")
+
+
+@pytest.fixture
+def faulty_kpis(tmp_path, monkeypatch):
+    (tmp_path / "faultykpis.py").write_text(MODULE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    kpi.load_kpi_modules(["faultykpis"])
+    yield
+    for n in NAMES:
+        if n in kpi.names():
+            kpi.unregister_kpi(n)
+    sys.modules.pop("faultykpis", None)
+
+
+def test_a_failing_kpi_costs_only_its_own_values(faulty_kpis, tmp_path):
+    out = tmp_path / "run"
+    res = run_scenario("straight_108m", out_dir=out, plots=False,
+                       overrides={"sim.duration_s": 4.0})
+    assert res.status == "completed"
+    meta = json.loads((out / "run.json").read_text())
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert meta["status"] == metrics["status"] == "completed" and "metrics_error" not in meta
+    # the built-ins and the sound user KPI are there
+    assert math.isfinite(metrics["max_abs_phi_ref_deg"])
+    assert metrics["k_fine_m"] == pytest.approx(res.metrics["k_fine_m"]) and metrics["k_fine_m"] > 50
+    # the failing ones are null, each with its reason
+    for n in ("k_raises", "k_bool", "k_text", "k_column_m"):
+        assert metrics[n] is None, n
+    notes = metrics["metrics_notes"]
+    assert "k_raises: the KPI (faultykpis.k_raises) failed: ZeroDivisionError: my KPI bug" in notes
+    assert "k_bool: the KPI (faultykpis.k_bool) failed: ValueError: KPI k_bool (faultykpis): " \
+           "expected a number (or None), got bool True" in notes
+    assert "got str '1.5'" in notes
+    assert "k_column_m: a column it reads is not in the log (ye_mm)" in notes
+
+
+def test_numbers_of_every_kind_are_still_numbers():
+    # the refusal is of bool and str; Python and numpy numbers and None are as before
+    import numpy as np
+    from harness.kpi.registry import _as_float
+    assert _as_float(3) == 3.0 and _as_float(np.float32(0.5)) == 0.5
+    assert _as_float(np.int64(7)) == 7.0 and math.isnan(_as_float(None))
+    for bad in (True, np.bool_(True), "1.5", [1.0], np.array([1.0])):
+        with pytest.raises(ValueError, match="expected a number"):
+            _as_float(bad, "k", "m")
+
+
+def test_metrics_that_cannot_be_computed_still_finish_the_run_files(tmp_path, monkeypatch):
+    # anything but a KPI failing there (the telemetry unreadable, the registry broken): the
+    # run's files are finished, the failure recorded, and then it is raised
+    import harness.kpi as kpi_pkg
+
+    def broken(path, **kw):
+        raise RuntimeError("cannot read the telemetry")
+    monkeypatch.setattr(kpi_pkg, "metrics_of_telemetry_file", broken)
+    out = tmp_path / "run"
+    with pytest.raises(RuntimeError, match="cannot read the telemetry"):
+        run_scenario("straight_108m", out_dir=out, plots=False,
+                     overrides={"sim.duration_s": 2.0})
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["status"] == "completed" and meta["telemetry_rows"] == 101
+    assert meta["metrics_error"] == "RuntimeError: cannot read the telemetry"
+    assert json.loads((out / "metrics.json").read_text()) == {"status": "completed"}
