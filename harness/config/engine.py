@@ -247,14 +247,16 @@ def build(cls: type, raw: dict, prefix: str, ctx: Ctx, base: Any = None) -> Any:
         kwargs[name] = v
     try:
         obj = cls(**kwargs)
-    except ValueError as exc:   # the component's own checks (e.g. harness.fcc.sensors)
-        # "Params.field must be ..." names one field: report it at that field's path
+    except (ValueError, TypeError) as exc:   # the component's own checks (e.g. a sensor's)
+        # "Params.field must be ..." names one field: report it at that field's path. A
+        # TypeError is a user component's check too (its __post_init__), said as one
         m = re.match(r"^\w+\.(\w+)[ :]", str(exc))
         where = prefix or "<top level>"
         if m and (m.group(1) in flds or m.group(1) in kwargs):
             key = shown_as.get(m.group(1), m.group(1))
             where = f"{prefix}.{key}" if prefix else key
-        ctx.fail(where, "values the component accepts", str(exc))
+        got = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
+        ctx.fail(where, "values the component accepts", got)
     hook = getattr(obj, "_validate", None)
     if hook is not None:
         def err(sub: str, expected: str, got: str) -> None:

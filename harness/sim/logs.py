@@ -134,11 +134,29 @@ class TelemetryWriter:
             raise _path_error(exc, self.journal_path) from None
 
     def append(self, row: Sequence[float]) -> None:
-        """Add one row (values in column order; booleans and integers as numbers)."""
-        self._buf[self._n] = row
+        """Add one row (values in column order; booleans and integers as numbers).
+
+        A row of the wrong length, or with a value that is not a number, raises ValueError
+        naming the column (numpy's own message names neither)."""
+        try:
+            self._buf[self._n] = row
+        except (ValueError, TypeError):
+            raise self._row_error(row) from None
         self._n += 1
         if self._n == len(self._buf):
             self.flush()
+
+    def _row_error(self, row: Sequence[Any]) -> ValueError:
+        if len(row) != len(self.names):
+            return ValueError(f"telemetry row: {len(row)} values for the {len(self.names)} "
+                              f"columns")
+        for name, v in zip(self.names, row):
+            try:
+                float(v)
+            except (ValueError, TypeError):
+                return ValueError(f"telemetry column {name!r}: expected a number, got "
+                                  f"{type(v).__name__} {v!r:.40}")
+        return ValueError("telemetry row: not a row of numbers")
 
     def _batch(self, block: np.ndarray) -> pa.RecordBatch:
         # Arrow arrays straight from the numpy buffers (no nulls: NaN stays a float NaN, as

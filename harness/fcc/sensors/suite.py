@@ -20,6 +20,21 @@ from harness.fcc.sensors.base import TIME_EPS_S
 from harness.fcc.sensors.registry import BUILTIN_SENSORS, load_plugin, registered, sensor_class
 
 
+class SensorError(RuntimeError):
+    """A sensor raised while it measured, delivered or logged a sample: the message names
+    the sensor, its class and the simulated time; the sensor's own exception is the cause."""
+
+
+class SensorOutputError(ValueError):
+    """A sensor's ``telemetry`` returned other than one number per column it declares (a
+    slice of the wrong length shifted every column after it)."""
+
+
+def _where(sensor) -> str:
+    cls = type(sensor)
+    return f"sensor {sensor.name!r} ({cls.__module__}.{cls.__qualname__})"
+
+
 @dataclass(frozen=True, slots=True)
 class BiasStep:
     """A step in one sensor bias: from ``t_s`` on, the bias of ``sensor.field`` is ``value``.
@@ -233,8 +248,9 @@ class SensorParams:
                                        kw.get(key) if base is not None else None)
         try:
             return cls(**kw)
-        except ValueError as exc:
-            ctx.fail(path or "<top level>", "values the component accepts", str(exc))
+        except (ValueError, TypeError) as exc:
+            got = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
+            ctx.fail(path or "<top level>", "values the component accepts", got)
 
     @classmethod
     def ideal(cls, *, plugins: tuple[str, ...] = (), **rates_hz: float) -> "SensorParams":
@@ -339,7 +355,11 @@ class SensorSuite:
             fn = self._sample[name]
         except KeyError:
             raise self._unknown(name) from None
-        fn(truth)
+        try:
+            fn(truth)
+        except Exception as exc:
+            raise SensorError(f"{_where(self.sensors[name])} raised at t = {truth.t_s:.2f} s "
+                              f"measuring: {type(exc).__name__}: {exc}") from exc
 
     def sample_imu(self, t_s: float, phi_rad: float, theta_rad: float, psi_rad: float,
                    p_rad_s: float, q_rad_s: float, r_rad_s: float, v_north_m_s: float,
@@ -381,13 +401,31 @@ class SensorSuite:
         limit = t_s + TIME_EPS_S
         for k, (sensor, i, j) in enumerate(self._tel_slots):
             queue = sensor.queue
-            s = sensor.latest(t_s) if queue and queue[0][0] <= limit else sensor.delivered
-            if s is not seen[k]:                 # a sample not logged yet
-                seen[k] = s
-                v = sensor.telemetry(s)
-                if v is not None:
-                    out[i:j] = v
+            try:
+                s = sensor.latest(t_s) if queue and queue[0][0] <= limit else sensor.delivered
+                if s is not seen[k]:                 # a sample not logged yet
+                    seen[k] = s
+                    v = sensor.telemetry(s)
+                    if v is not None:
+                        if (isinstance(v, (str, bytes)) or not hasattr(v, "__len__")
+                                or len(v) != j - i):
+                            raise self._telemetry_length_error(sensor, v, t_s)
+                        out[i:j] = v
+            except SensorOutputError:
+                raise
+            except Exception as exc:
+                raise SensorError(f"{_where(sensor)} raised at t = {t_s:.2f} s delivering or "
+                                  f"logging a sample: {type(exc).__name__}: {exc}") from exc
         return out
+
+    @staticmethod
+    def _telemetry_length_error(sensor, v, t_s: float) -> "SensorOutputError":
+        cols = [c[0] for c in sensor.columns]
+        n = (f"{len(v)} value(s)" if hasattr(v, "__len__") and not isinstance(v, (str, bytes))
+             else f"{type(v).__name__} {v!r:.40}")
+        return SensorOutputError(
+            f"{_where(sensor)}: telemetry() must return one value per column it declares "
+            f"({len(cols)}: {', '.join(cols)}), got {n} at t = {t_s:.2f} s")
 
     def telemetry_last(self) -> list:
         """The values :meth:`telemetry` returned last (NaN before the first call)."""

@@ -1,0 +1,131 @@
+"""A user sensor that breaks its contract in flight: it raises, its ``telemetry`` returns the
+wrong number of values or a value that is not a number, its parameters' check raises
+TypeError. The error names the sensor, its class and the time; the run's files keep what was
+flown. Before: a traceback naming neither, numpy's "could not broadcast (72,) into (73,)",
+and two sensors wrong by +1 and -1 shifted every column between them without a word."""
+import json
+import sys
+
+import pytest
+
+from harness.api import load_run, run_scenario
+from harness.fcc.sensors.suite import SensorError, SensorOutputError
+
+#: Two-column sensors at 20 Hz; each breaks on its 21st sample (t = 1.00 s) as named.
+SENSORS = '''
+from dataclasses import dataclass
+from harness.fcc.sensors import Sensor, register_sensor
+
+@dataclass(frozen=True, slots=True)
+class Par:
+    rate_hz: float = 20.0
+    latency_s: float = 0.0
+    def __post_init__(self):
+        if self.rate_hz > 50:
+            raise TypeError("rate_hz above 50 Hz")
+
+@dataclass(frozen=True, slots=True)
+class Samp:
+    t_s: float
+    alt_msl_m: float
+
+class _Faulty(Sensor):
+    params_type = Par
+    noise_width = 0
+    bias_fields = ()
+    fault = ""
+    def setup(self):
+        self.n = 0
+    def measure(self, truth):
+        self.n += 1
+        if self.n > 20 and self.fault == "raise":
+            raise RuntimeError("sensor bug")
+        return Samp(truth.t_s, truth.alt_msl_m)
+    def telemetry(self, s):
+        if s.t_s < 1.0 - 1e-9 or self.fault == "raise":
+            return (s.t_s, s.alt_msl_m)
+        return {"short": (s.t_s,), "long": (s.t_s, s.alt_msl_m, 0.0),
+                "text": (s.t_s, "high")}[self.fault]
+
+@register_sensor
+class Fraise(_Faulty):
+    name, fault = "fraise", "raise"
+    columns = (("fraise_t_s", "f8"), ("fraise_alt_msl_m", "f8"))
+
+@register_sensor
+class Fshort(_Faulty):
+    name, fault = "fshort", "short"
+    columns = (("fshort_t_s", "f8"), ("fshort_alt_msl_m", "f8"))
+
+@register_sensor
+class Flong(_Faulty):
+    name, fault = "flong", "long"
+    columns = (("flong_t_s", "f8"), ("flong_alt_msl_m", "f8"))
+
+@register_sensor
+class Ftext(_Faulty):
+    name, fault = "ftext", "text"
+    columns = (("ftext_t_s", "f8"), ("ftext_alt_msl_m", "f8"))
+'''
+DURATION = {"sim.duration_s": 3.0}
+FAULT_T_S = 1.0
+
+
+@pytest.fixture
+def sensor_module(tmp_path, monkeypatch):
+    (tmp_path / "faultysensors.py").write_text(SENSORS)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    yield "faultysensors"
+    from harness.fcc.sensors.registry import unregister_sensor
+    for n in ("fraise", "fshort", "flong", "ftext"):
+        unregister_sensor(n)
+    sys.modules.pop("faultysensors", None)
+
+
+def _fly(tmp_path, module, *names, **extra):
+    return run_scenario("straight_108m", out_dir=tmp_path / "run", plots=False, overrides={
+        **DURATION, "sensors.plugins": [f"{module}:{n.capitalize()}" for n in names], **extra})
+
+
+def _kept_until_fault(tmp_path):
+    meta = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert meta["status"] == "error"
+    t = load_run(tmp_path / "run").telemetry["t_s"]
+    assert t.iloc[-1] == pytest.approx(FAULT_T_S - 0.02)     # the 50 Hz rows before it
+    return meta
+
+
+def test_a_sensor_that_raises_is_named_with_its_time(sensor_module, tmp_path):
+    with pytest.raises(SensorError) as info:
+        _fly(tmp_path, sensor_module, "fraise")
+    assert str(info.value) == (f"sensor 'fraise' (faultysensors.Fraise) raised at t = "
+                               f"{FAULT_T_S:.2f} s measuring: RuntimeError: sensor bug")
+    assert isinstance(info.value.__cause__, RuntimeError)
+    _kept_until_fault(tmp_path)
+
+
+@pytest.mark.parametrize("names, said", [
+    (["fshort"], "sensor 'fshort' (faultysensors.Fshort): telemetry() must return one value "
+                 "per column it declares (2: fshort_t_s, fshort_alt_msl_m), got 1 value(s) "
+                 "at t = 1.00 s"),
+    # -1 and +1 in the same row: the row's length was right and every column between the
+    # two sensors moved by one
+    (["fshort", "flong"], "sensor 'fshort' (faultysensors.Fshort): telemetry() must return"),
+    (["ftext"], "telemetry column 'ftext_alt_msl_m': expected a number, got str 'high'"),
+], ids=["short", "short-and-long", "not-a-number"])
+def test_sensor_telemetry_outside_its_columns_is_said_naming_them(sensor_module, tmp_path,
+                                                                  names, said):
+    with pytest.raises(ValueError) as info:
+        _fly(tmp_path, sensor_module, *names)
+    assert said in str(info.value)
+    if names != ["ftext"]:
+        assert isinstance(info.value, SensorOutputError)
+    _kept_until_fault(tmp_path)
+
+
+def test_a_sensor_parameter_check_raising_typeerror_names_the_table(sensor_module, tmp_path):
+    from harness.config.scenario import ScenarioError
+    with pytest.raises(ScenarioError) as info:
+        _fly(tmp_path, sensor_module, "fraise", **{"sensors.fraise.rate_hz": 100.0})
+    assert ("field 'sensors.fraise': expected values the component accepts, got TypeError: "
+            "rate_hz above 50 Hz") in str(info.value)
