@@ -245,11 +245,45 @@ def new_fdm(dt_s: float, aircraft_dir: Path | str | None = None) -> jsbsim.FGFDM
         if not loaded:
             raise AircraftLoadError(f"{xml}: expected a JSBSim aircraft model, but JSBSim "
                                     f"could not load it ({why or held.errors() or 'no reason given'})")
+    _check_fcs_properties(fdm, xml)
     return fdm
+
+
+def fcs_properties() -> tuple[str, ...]:
+    """The flight-control properties the harness writes and reads on every airframe: per
+    surface (:data:`SURFACES`) the servo command it writes (``fcs/<s>-cmd-rad``), the servo
+    chain's input and filter stage the trim hand-over reads (``fcs/<s>-servo-cmd-rad``,
+    ``fcs/<s>-servo-filter-rad``) and the surface position it reads (``fcs/<s>-pos-rad``),
+    and the throttle command (``fcs/throttle-cmd-norm``): the layout of
+    ``aircraft/yak54/Systems/hs5645mg-servos.xml``."""
+    per = ("cmd-rad", "servo-cmd-rad", "servo-filter-rad", "pos-rad")
+    return tuple(f"fcs/{s}-{k}" for s in SURFACES for k in per) + ("fcs/throttle-cmd-norm",)
+
+
+def _check_fcs_properties(fdm, xml: Path) -> None:
+    """AircraftLoadError naming what is missing if the model lacks a property of
+    :func:`fcs_properties`. The missing ones are then created, empty: JSBSim aborts the whole
+    process (SIGABRT, no file finished) when an FDM whose functions read a property nobody
+    defines is destroyed, so the error must leave none undefined."""
+    pm = fdm.get_property_manager()
+    missing = [name for name in fcs_properties() if not pm.hasNode(name)]
+    if missing:
+        for name in missing:
+            pm.get_node(name, True)
+        raise AircraftLoadError(
+            f"{xml}: expected a flight-control system that defines the properties the "
+            f"harness writes and reads (fcs/<surface>-cmd-rad, -servo-cmd-rad, "
+            f"-servo-filter-rad and -pos-rad for {', '.join(SURFACES)}, and "
+            f"fcs/throttle-cmd-norm: harness.jsbsim.airframe.fcs_properties), but the model "
+            f"lacks {', '.join(missing)}")
 
 
 class AircraftLoadError(ValueError):
     """An aircraft folder's model file that JSBSim cannot load; the message names the file."""
+
+
+#: Most characters of JSBSim's own messages an error quotes.
+HELD_MESSAGES_MAX_CHARS = 400
 
 
 class _HeldRecords(logging.Handler):
@@ -262,10 +296,14 @@ class _HeldRecords(logging.Handler):
     def emit(self, record: logging.LogRecord) -> None:
         self.records.append(record)
 
-    def errors(self) -> str:
-        """The error messages held, once each, in one line."""
-        return "; ".join(dict.fromkeys(" ".join(r.getMessage().split()) for r in self.records
+    def errors(self, limit: int = HELD_MESSAGES_MAX_CHARS) -> str:
+        """The error messages held, once each, in one line of at most about ``limit``
+        characters (a zero mass made 11 kB of JSBSim's divide-by-zero messages)."""
+        text = "; ".join(dict.fromkeys(" ".join(r.getMessage().split()) for r in self.records
                                        if r.levelno >= logging.ERROR))
+        if len(text) > limit:
+            text = f"{text[:limit]} ... ({len(text) - limit} more characters of JSBSim's messages)"
+        return text
 
 
 @contextlib.contextmanager
@@ -407,7 +445,11 @@ def trim_level(fdm: jsbsim.FGFDMExec, tas_m_s: float, alt_msl_m: float = DEFAULT
     fdm["ic/ve-fps"] = (air_h * math.sin(psi) + we) / FT_M
     fdm["ic/vd-fps"] = -tas * math.sin(gamma) / FT_M
     fdm[TRIM_BYPASS_PROPERTY] = 1.0
-    fdm.run_ic()
+    try:
+        fdm.run_ic()
+    except jsbsim.BaseError as exc:    # a model JSBSim loaded but cannot start (no aero)
+        raise AircraftLoadError(f"expected a model JSBSim can initialise, but its run_ic "
+                                f"failed: {' '.join(str(exc).split())}") from None
 
     # --- JSBSim full trim --------------------------------------------------------------------
     where = (f"tas {tas} m/s, alt {alt} m MSL, psi {psi} rad, gamma {gamma} rad, "
@@ -461,7 +503,8 @@ def trim_level(fdm: jsbsim.FGFDMExec, tas_m_s: float, alt_msl_m: float = DEFAULT
     unsettled = max(abs(fdm[f"fcs/{s}-servo-filter-rad"] - cmd[s]) for s in SURFACES)
     if unsettled > SERVO_SETTLE_TOL_RAD:
         raise TrimError(f"servo filters did not settle on the trimmed commands after "
-                        f"{n_settle} frames: {unsettled:.2e} rad off")
+                        f"{n_settle} frames: {unsettled:.2e} rad off (is each "
+                        f"fcs/<surface>-cmd-rad wired into its servo chain?)")
     fdm["atmosphere/wind-north-fps"] = wn / FT_M
     fdm["atmosphere/wind-east-fps"] = we / FT_M
     fdm["atmosphere/wind-down-fps"] = 0.0

@@ -46,9 +46,20 @@ def apply_aircraft_faults(io: JSBSimIO, sc: Scenario) -> None:
         If a mass/CG fault is asked for and the aircraft has no payload point mass.
     """
     f = sc.faults
-    io.set_side_force_cy0(f.cy0)
-    for fld in fields(f.aero_factors):
-        io.set_aero_factor(fld.name, getattr(f.aero_factors, fld.name))
+    # the hooks of aircraft/yak54/yak54.xml (aero/Cy0, aero/uncertainty/*-factor): an
+    # airframe of the user's own may have none, and then flies as long as no fault is asked
+    # of it (neutral values: Cy0 0, factors 1); a fault it cannot carry names itself
+    hooks = [("faults.cy0", f.cy0, 0.0, "aero/Cy0", io.set_side_force_cy0)]
+    hooks += [(f"faults.aero_factors.{fld.name}", getattr(f.aero_factors, fld.name), 1.0,
+               f"aero/uncertainty/{fld.name}-factor",
+               lambda v, c=fld.name: io.set_aero_factor(c, v)) for fld in fields(f.aero_factors)]
+    for where, value, neutral, prop, apply in hooks:
+        if io.has(prop):
+            apply(value)
+        elif value != neutral:
+            raise ValueError(f"{sc.source}: field '{where}': expected an aircraft whose model "
+                             f"declares {prop} (as aircraft/yak54/yak54.xml does), got "
+                             f"{where.split('.')[-1]} = {value:g} on one without it")
     if f.mass_delta_kg != 0.0 or f.cg_shift_x_m != 0.0:
         if not io.has_payload_point_mass():
             raise ValueError(f"{sc.source}: field 'faults.mass_delta_kg': the aircraft has no "

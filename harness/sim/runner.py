@@ -192,16 +192,23 @@ class Runner:
                                    lon_deg=pose.lon_deg,
                                    wind_ned_m_s=(d.wind_n_m_s, d.wind_e_m_s, 0.0),
                                    gamma_rad=sc.initial.gamma_rad)
+        except AircraftLoadError as exc:         # the model itself, not the flight condition
+            raise ScenarioError(f"{sc.source}: field 'aircraft.path': {self.aircraft_dir}: "
+                                f"{exc}") from None
         except (TrimError, ValueError) as exc:
             # the airframe faults change what can be trimmed: named when the run has any
             none = type(sc.faults)()
             faults = [f"'faults.{f.name}'" for f in fields(sc.faults)
                       if getattr(sc.faults, f.name) != getattr(none, f.name)]
+            # and so does an airframe of the user's own (its mass, its lift, its servos)
+            own = ", 'aircraft.path'" if sc.aircraft.path else ""
+            craft = (f"the aircraft in {self.aircraft_dir}" if sc.aircraft.path
+                     else "the aircraft")
             raise ScenarioError(
                 f"{sc.source}: fields 'initial.tas_m_s', 'initial.gamma_deg', 'initial.alt_msl_m',"
                 f" 'disturbances.wind_n_m_s', 'disturbances.wind_e_m_s'"
-                + "".join(", " + f for f in faults) + ": expected a flight "
-                f"condition the aircraft can be trimmed in, got {exc}") from None
+                + "".join(", " + f for f in faults) + own + ": expected a flight "
+                f"condition {craft} can be trimmed in, got {exc}") from None
         io.set_terrain_elevation(m.ground_alt_msl_m)
         disturbances.apply_after_trim(io, sc)
         self.events = disturbances.timed_events(io, sc, sc.sim.dt_s, self.sched.stride)
