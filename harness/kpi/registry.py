@@ -135,6 +135,8 @@ class KpiSpec:
         for n in self.names:
             if isinstance(got[n], Undefined):
                 notes[n] = got[n].reason
+            elif math.isinf(out[n]):       # metrics.json holds it as null, like NaN: say so
+                notes[n] = f"the KPI returned {out[n]}"
             if n in self.steady and run.status != COMPLETED:
                 out[n] = math.nan
                 notes[n] = f"run {run.status}: no steady state"

@@ -29,6 +29,10 @@ def k_bool(df, run, settings):
 def k_text(df, run, settings):
     return "1.5"
 
+@kpi("k_inf_m", unit="m", doc="infinite", columns=["ye_m"])
+def k_inf_m(df, run, settings):
+    return float("inf")
+
 @kpi("k_fine_m", unit="m", doc="a number", columns=["ye_m"])
 def k_fine_m(df, run, settings):
     return float(df["ye_m"].abs().max())
@@ -37,7 +41,7 @@ def k_fine_m(df, run, settings):
 def k_column_m(df, run, settings):
     return 0.0
 '''
-NAMES = ("k_raises", "k_bool", "k_text", "k_fine_m", "k_column_m")
+NAMES = ("k_raises", "k_bool", "k_text", "k_inf_m", "k_fine_m", "k_column_m")
 
 
 @pytest.fixture
@@ -72,6 +76,9 @@ def test_a_failing_kpi_costs_only_its_own_values(faulty_kpis, tmp_path):
            "expected a number (or None), got bool True" in notes
     assert "got str '1.5'" in notes
     assert "k_column_m: a column it reads is not in the log (ye_mm)" in notes
+    # an infinite value is null in the file, like NaN, and said
+    assert metrics["k_inf_m"] is None
+    assert "k_inf_m: the KPI returned inf" in notes
 
 
 def test_numbers_of_every_kind_are_still_numbers():
