@@ -47,25 +47,12 @@ class _Faulty(Sensor):
         return {"short": (s.t_s,), "long": (s.t_s, s.alt_msl_m, 0.0),
                 "text": (s.t_s, "high")}[self.fault]
 
-@register_sensor
-class Fraise(_Faulty):
-    name, fault = "fraise", "raise"
-    columns = (("fraise_t_s", "f8"), ("fraise_alt_msl_m", "f8"))
-
-@register_sensor
-class Fshort(_Faulty):
-    name, fault = "fshort", "short"
-    columns = (("fshort_t_s", "f8"), ("fshort_alt_msl_m", "f8"))
-
-@register_sensor
-class Flong(_Faulty):
-    name, fault = "flong", "long"
-    columns = (("flong_t_s", "f8"), ("flong_alt_msl_m", "f8"))
-
-@register_sensor
-class Ftext(_Faulty):
-    name, fault = "ftext", "text"
-    columns = (("ftext_t_s", "f8"), ("ftext_alt_msl_m", "f8"))
+# Fraise, Fshort, Flong, Ftext: one class each (a scenario names them module:Class)
+for _fault in ("raise", "short", "long", "text"):
+    _name = "f" + _fault
+    globals()[_name.capitalize()] = register_sensor(type(_name.capitalize(), (_Faulty,), {
+        "name": _name, "fault": _fault, "__module__": __name__,
+        "columns": ((f"{_name}_t_s", "f8"), (f"{_name}_alt_msl_m", "f8"))}))
 '''
 DURATION = {"sim.duration_s": 3.0}
 FAULT_T_S = 1.0
