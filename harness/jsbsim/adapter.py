@@ -28,6 +28,15 @@ HARDOVER_PIN_RAD = 25.0 * DEG2RAD
 
 #: Surface command / position properties the aircraft model exposes (aircraft/yak54/README.md).
 SURFACES = ("aileron", "elevator", "rudder")
+#: The YAK-54 model's fault hooks (aircraft/yak54/yak54.xml): the side force at zero
+#: sideslip, and one multiplier per aerodynamic coefficient. An airframe of one's own may
+#: have none (harness.sim.disturbances.apply_aircraft_faults).
+CY0_PROPERTY = "aero/Cy0"
+
+
+def aero_factor_property(coefficient: str) -> str:
+    """The model's multiplier on one coefficient (CL, CD, CY, Cl, Cm, Cn)."""
+    return f"aero/uncertainty/{coefficient}-factor"
 
 
 class JSBSimIO:
@@ -256,11 +265,11 @@ class JSBSimIO:
     # ---------------------------------------------------------------- model errors and faults
     def set_side_force_cy0(self, cy0: float) -> None:
         """Side-force coefficient at zero sideslip (``aero/Cy0``; section 6.5's −0.013)."""
-        self.set("aero/Cy0", cy0)
+        self.set(CY0_PROPERTY, cy0)
 
     def set_aero_factor(self, coefficient: str, factor: float) -> None:
         """Multiplicative uncertainty on one aerodynamic coefficient (CL, CD, CY, Cl, Cm, Cn)."""
-        self.set(f"aero/uncertainty/{coefficient}-factor", factor)
+        self.set(aero_factor_property(coefficient), factor)
 
     def has_payload_point_mass(self) -> bool:
         """Whether the model has the payload point mass that carries mass/CG faults."""

@@ -25,7 +25,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, fields
 
 from harness.config.scenario import Scenario
-from harness.jsbsim.adapter import JSBSimIO
+from harness.jsbsim.adapter import CY0_PROPERTY, JSBSimIO, aero_factor_property
 
 
 @dataclass(frozen=True, slots=True)
@@ -46,12 +46,12 @@ def apply_aircraft_faults(io: JSBSimIO, sc: Scenario) -> None:
         If a mass/CG fault is asked for and the aircraft has no payload point mass.
     """
     f = sc.faults
-    # the hooks of aircraft/yak54/yak54.xml (aero/Cy0, aero/uncertainty/*-factor): an
+    # the hooks of aircraft/yak54/yak54.xml (the side force, the coefficient factors): an
     # airframe of the user's own may have none, and then flies as long as no fault is asked
     # of it (neutral values: Cy0 0, factors 1); a fault it cannot carry names itself
-    hooks = [("faults.cy0", f.cy0, 0.0, "aero/Cy0", io.set_side_force_cy0)]
+    hooks = [("faults.cy0", f.cy0, 0.0, CY0_PROPERTY, io.set_side_force_cy0)]
     hooks += [(f"faults.aero_factors.{fld.name}", getattr(f.aero_factors, fld.name), 1.0,
-               f"aero/uncertainty/{fld.name}-factor",
+               aero_factor_property(fld.name),
                lambda v, c=fld.name: io.set_aero_factor(c, v)) for fld in fields(f.aero_factors)]
     for where, value, neutral, prop, apply in hooks:
         if io.has(prop):
