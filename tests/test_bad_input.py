@@ -509,6 +509,46 @@ def test_thesis_report_replaces_only_what_an_earlier_report_wrote(earlier, tmp_p
     _earlier_unchanged(work, before)
 
 
+def test_thesis_report_keeps_the_users_files_inside_its_folders_and_refuses_edited_ones(
+        earlier, tmp_path):
+    """Files a user put inside an earlier report's folders -- a notebook in its run folder,
+    a figure named like the report's -- survive the next two reports and are never claimed
+    by their manifests; a report file edited by hand is not overwritten: the report is
+    refused, one line, exit 2, nothing touched. Before: the run folder was removed whole
+    (the notebook with it), the figure was taken into the new manifest and deleted by the
+    report after, and the edit was overwritten; all with 'nothing else touched'."""
+    import json
+    work, before = earlier
+    out = tmp_path / "rep"
+    report = ("-m", "harness.thesis.report", "--only", "straight_108m", "--workers", "1",
+              "--out", str(out))
+    assert _cli(*report, cwd=work, timeout=300).returncode in (0, 1)
+    mine = {out / "runs" / "straight_108m" / "my_analysis.ipynb": b"{}",
+            out / "figures" / "straight_108m__my_annotated.png": b"my png"}
+    for f, b in mine.items():
+        f.write_bytes(b)
+    for _ in range(2):                         # the second report, then the third
+        r = _cli(*report, cwd=work, timeout=300)
+        assert r.returncode in (0, 1) and "Traceback" not in r.stderr, r.stderr
+        assert all(f.read_bytes() == b for f, b in mine.items())
+        listed = json.loads((out / ".thesis-report-manifest.json").read_text())["files"]
+        assert not {str(f.relative_to(out)) for f in mine} & set(listed)
+        assert "runs/straight_108m/telemetry.parquet" in listed       # its own, hashed
+        assert (out / "runs" / "straight_108m" / "run.json").is_file()
+    md = out / "report.md"
+    md.write_text(md.read_text() + "\nmy note on the results\n")
+    snap = _digest(out)
+    r = _cli(*report, cwd=work, timeout=300)
+    _check_one_line(r, 2, ["--out", "report.md changed since the earlier report wrote it",
+                           "nothing was written or deleted"])
+    assert _digest(out) == snap
+    (out / ".thesis-report-manifest.json").write_text("{ broken")
+    r = _cli(*report, cwd=work, timeout=300)
+    _check_one_line(r, 2, ["--out", ".thesis-report-manifest.json cannot be read",
+                           "nothing was written or deleted"])
+    _earlier_unchanged(work, before)
+
+
 # ---------------------------------------------------------------------------------------
 # run-sweep: a sweep name that would leave runs/, --resume of a folder that holds no sweep,
 # and Ctrl-C in the middle of a sweep (the table of what finished, exit 130, --resume).

@@ -62,6 +62,13 @@ TELEMETRY_FILE = "telemetry.parquet"
 PARTIAL_TELEMETRY_FILE = "telemetry.partial.arrows"
 RUN_FILE = "run.json"
 METRICS_FILE = "metrics.json"
+#: The figures :func:`harness.plots.plot_run` draws into a run directory.
+RUN_FIGURES = ("ground_track.png", "errors.png", "phase_portrait.png", "roll.png",
+               "vertical.png")
+#: Every file the harness writes into a run directory (a sweep's or a report's worker adds
+#: ``run.log``): what may be removed to replace a run, and nothing else there.
+RUN_FOLDER_FILES = (RUN_FILE, METRICS_FILE, TELEMETRY_FILE, PARTIAL_TELEMETRY_FILE,
+                    "run.log") + RUN_FIGURES
 #: Default parent of run directories (relative to the working directory).
 DEFAULT_RUNS_DIR = Path("runs")
 

@@ -9,7 +9,6 @@ manoeuvre, steady and recovery figures) included.
 """
 from __future__ import annotations
 
-import shutil
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,6 +16,7 @@ from typing import Any
 
 from harness.batch.executor import execute
 from harness.config.scenario import list_scenarios
+from harness.sim.logs import RUN_FOLDER_FILES
 
 #: Extra runs the comparison needs: (label, scenario, overrides, why).
 VARIANTS: tuple[tuple[str, str, dict, str], ...] = (
@@ -73,7 +73,8 @@ def run_programme(runs: Sequence[ProgrammeRun], out_dir: str | Path, workers: in
     runs : sequence of ProgrammeRun
     out_dir : path
         ``out_dir/runs/<label>/`` receives each run (an earlier run of the same label there
-        is replaced).
+        is replaced: its files, :data:`harness.sim.logs.RUN_FOLDER_FILES`; anything else
+        in the folder is left).
     workers : int, optional
         Worker processes (default: the machine's cores, at most one per run).
     plots : bool
@@ -89,9 +90,10 @@ def run_programme(runs: Sequence[ProgrammeRun], out_dir: str | Path, workers: in
     out = Path(out_dir)
     (out / "runs").mkdir(parents=True, exist_ok=True)
     dirs = [out / "runs" / r.label for r in runs]
-    for d in dirs:
-        if d.exists():
-            shutil.rmtree(d)
+    for d in dirs:      # an earlier run there is replaced: its files, not anything else
+        for name in RUN_FOLDER_FILES:
+            if (d / name).is_file():
+                (d / name).unlink()
     if not runs:
         return []
     n = max(1, min(workers or os.cpu_count() or 1, len(runs)))

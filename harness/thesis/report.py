@@ -15,11 +15,15 @@ small copy of each run's figure set) and ``runs/<label>/`` (each run's directory
 ``docs/thesis-report``.
 
 Nothing of the user's is deleted. Each report writes a manifest (:data:`MANIFEST`: every file
-and run folder it wrote). ``--out`` or ``--publish`` into a folder that holds an earlier
+it wrote, with its sha256). ``--out`` or ``--publish`` into a folder that holds an earlier
 report replaces that report: the files its manifest lists are removed first (so old and new
-never mix), nothing else in the folder is touched. A non-empty folder that is not an earlier
-report is refused (one line, exit 2) and left as it was. A report written before manifests
-existed is recognised by its ``summary.json`` and its files are the ones it names.
+never mix), and nothing else in the folder is touched, inside its run folders and
+``figures/`` too; a file the user put there is never taken into the next manifest, whatever
+its name. A listed file whose sha256 has changed (a ``report.md`` edited by hand) makes the
+report refuse the folder, as does a non-empty folder that is not an earlier report or a
+manifest that cannot be read: one line, exit 2, the folder left as it was. A report written
+before manifests existed is recognised by its ``summary.json`` and its files are the ones it
+names; one whose manifest lists no hashes replaces its files as listed.
 """
 from __future__ import annotations
 
@@ -39,11 +43,11 @@ import numpy as np
 # the comparison (re-exported: the report's API is compare + write_report)
 from harness.thesis.compare import (Row, _count, _pins_sentence, compare,  # noqa: F401
                                     compare_orderings, cy0_effect, pinned_verdict)
+from harness.sim.logs import RUN_FIGURES, RUN_FOLDER_FILES
 from harness.thesis.programme import programme, run_programme
 
 #: Figures of each run copied into the report (the thesis's figure set for that scenario).
-REPORT_FIGURES = ("ground_track.png", "errors.png", "phase_portrait.png", "roll.png",
-                  "vertical.png")
+REPORT_FIGURES = RUN_FIGURES
 #: Figures kept per run when the report is published (keeps the committed set small).
 PUBLISH_FIGURES = ("ground_track.png", "errors.png", "vertical.png")
 #: The manifest a report writes into its folder: what it wrote, so that only that is replaced.
@@ -219,33 +223,63 @@ def _json_default(v):
 # The report's folder: what it wrote (manifest), and only that replaced
 # --------------------------------------------------------------------------------------------
 
-def earlier_report_entries(folder: str | Path) -> list[str] | None:
-    """Paths (relative, POSIX) an earlier report wrote into ``folder``; None if the folder
-    holds no earlier report. From its :data:`MANIFEST`; a report older than manifests is
-    recognised by its ``summary.json`` (commit, totals, runs) and its files are the ones it
-    names (report files, ``figures/<label>__*``, ``runs/<label>``)."""
+#: Version of the manifest's layout: 2 lists every file with its sha256.
+MANIFEST_FORMAT = 2
+
+
+def _manifest(folder: Path) -> dict | None:
+    """The folder's manifest: ``{"files": {rel: sha256 or None}}``; None without one. A
+    manifest that cannot be read raises :class:`ReportFolderError` (it is there, so the
+    folder is a report's, but what it wrote is unknown: nothing may be replaced)."""
+    man = folder / MANIFEST
+    if not man.is_file():
+        return None
+    try:
+        doc = json.loads(man.read_text())
+        if doc.get("format") == MANIFEST_FORMAT:
+            files = {str(k): (None if v is None else str(v)) for k, v in doc["files"].items()}
+        else:                        # the first layout: a list of entries, no hashes
+            files = {str(e): None for e in doc["entries"]}
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise ReportFolderError(
+            f"{folder}: its {MANIFEST} cannot be read ({type(exc).__name__}: {exc}), so what "
+            "the earlier report wrote is unknown; nothing was written or deleted -- give an "
+            "empty or new folder") from None
+    return {"files": files}
+
+
+def earlier_report_entries(folder: str | Path) -> dict[str, str | None] | None:
+    """What an earlier report wrote into ``folder``: relative POSIX path -> its sha256 when
+    the report recorded one (None: a report older than hashes); None if the folder holds no
+    earlier report. From its :data:`MANIFEST`; a report older than manifests is recognised by
+    its ``summary.json`` (commit, totals, runs) and its files are the ones it names (report
+    files, ``figures/<label>__<figure>``, the run files of ``runs/<label>``). A directory
+    entry of the first manifest layout (``runs/<label>``) stands for the run files in it
+    (:data:`harness.sim.logs.RUN_FOLDER_FILES`), not for whatever else is there."""
     d = Path(folder)
-    man = d / MANIFEST
-    if man.is_file():
+    man = _manifest(d)
+    if man is not None:
+        files = dict(man["files"])
+    else:
         try:
-            doc = json.loads(man.read_text())
-            entries = [str(e) for e in doc["entries"]]
+            summary = json.loads((d / "summary.json").read_text())
+            labels = [str(r["label"]) for r in summary["runs"]]
+            if not {"commit", "totals"} <= set(summary):
+                return None
         except (OSError, ValueError, KeyError, TypeError):
             return None
-        return entries + [MANIFEST]
-    try:
-        summary = json.loads((d / "summary.json").read_text())
-        labels = [str(r["label"]) for r in summary["runs"]]
-        if not {"commit", "totals"} <= set(summary):
-            return None
-    except (OSError, ValueError, KeyError, TypeError):
-        return None
-    out = [f for f in REPORT_FILES if (d / f).is_file()]
-    figs = d / "figures"
-    if figs.is_dir():
-        out += [f"figures/{p.name}" for p in sorted(figs.iterdir())
-                if p.is_file() and p.name.split("__")[0] in labels]
-    out += [f"runs/{lbl}" for lbl in labels if (d / "runs" / lbl).is_dir()]
+        files = {f: None for f in REPORT_FILES if (d / f).is_file()}
+        files.update({f"figures/{lbl}__{f}": None for lbl in labels for f in REPORT_FIGURES
+                      if (d / "figures" / f"{lbl}__{f}").is_file()})
+        files.update({f"runs/{lbl}": None for lbl in labels if (d / "runs" / lbl).is_dir()})
+    out: dict[str, str | None] = {}
+    for rel, digest in files.items():
+        p = _inside(d, rel)
+        if p is not None and p.is_dir() and not p.is_symlink():
+            out.update({f"{rel}/{n}": None for n in RUN_FOLDER_FILES if (p / n).is_file()})
+        else:
+            out[rel] = digest
+    out[MANIFEST] = None
     return out
 
 
@@ -257,30 +291,46 @@ def _inside(folder: Path, rel: str) -> Path | None:
     return folder / p
 
 
-def check_report_folder(folder: str | Path, option: str) -> list[str]:
+def check_report_folder(folder: str | Path, option: str) -> dict[str, str | None]:
     """What writing a report into ``folder`` will replace; raises :class:`ReportFolderError`
-    for a non-empty folder that is not an earlier report (nothing is touched)."""
+    for a non-empty folder that is not an earlier report, or one whose files the user has
+    changed since the report wrote them (their sha256 differs): nothing is touched."""
+    from harness.sim.logs import file_sha256
     d = Path(folder)
     if d.exists() and not d.is_dir():
         raise ReportFolderError(f"{option} {d}: is a file, not a folder")
     if not d.exists() or not any(d.iterdir()):
-        return []
-    entries = earlier_report_entries(d)
+        return {}
+    try:
+        entries = earlier_report_entries(d)
+    except ReportFolderError as exc:
+        raise ReportFolderError(f"{option} {exc}") from None
     if entries is None:
         raise ReportFolderError(
             f"{option} {d}: the folder is not empty and holds no earlier report (no {MANIFEST} "
             "or summary.json); nothing was written or deleted -- give an empty or new folder")
+    changed = [rel for rel, digest in entries.items() if digest is not None
+               and (p := _inside(d, rel)) is not None and p.is_file()
+               and file_sha256(p) != digest]
+    if changed:
+        raise ReportFolderError(
+            f"{option} {d}: {', '.join(changed[:3])}{' ...' if len(changed) > 3 else ''} "
+            f"changed since the earlier report wrote {'it' if len(changed) == 1 else 'them'} "
+            "(sha256 differs from its manifest); nothing was written or deleted -- move the "
+            "changed file(s) away to keep them, then run again")
     return entries
 
 
-def clear_earlier_report(folder: str | Path, entries: Sequence[str]) -> int:
-    """Remove what an earlier report wrote (``entries``) from ``folder``; returns how many.
+def clear_earlier_report(folder: str | Path, entries: Mapping[str, str | None]) -> int:
+    """Remove the files an earlier report wrote (``entries``, from
+    :func:`check_report_folder`) from ``folder``; returns how many.
 
-    Only the listed files (and ``runs/<label>`` run folders) go; ``figures/`` and ``runs/``
-    themselves only if nothing else is left in them. Everything else stays.
+    Only listed files go, never a folder with anything of the user's in it: ``runs/<label>``,
+    ``runs/`` and ``figures/`` are removed only when nothing else is left in them.
     """
     d = Path(folder)
     n = 0
+    dirs: set[Path] = set()
     for rel in entries:
         p = _inside(d, rel)
         if p is None:
@@ -288,32 +338,40 @@ def clear_earlier_report(folder: str | Path, entries: Sequence[str]) -> int:
         if p.is_symlink() or p.is_file():
             p.unlink()
             n += 1
-        elif p.is_dir() and len(Path(rel).parts) == 2 and Path(rel).parts[0] == "runs":
-            shutil.rmtree(p)
-            n += 1
-    for sub in ("figures", "runs"):
-        s = d / sub
+            dirs.update(q for q in p.parents if q != d and d in q.parents)
+    for s in sorted(dirs, key=lambda q: len(q.parts), reverse=True):   # deepest first
         if s.is_dir() and not s.is_symlink() and not any(s.iterdir()):
             s.rmdir()
     return n
 
 
+def files_in(folder: str | Path) -> set[str]:
+    """Every file under ``folder``, relative POSIX paths (what a report must not claim)."""
+    d = Path(folder)
+    return {p.relative_to(d).as_posix() for p in d.rglob("*") if p.is_file()} if d.is_dir() \
+        else set()
+
+
 def write_manifest(folder: str | Path, records: Sequence[Mapping[str, Any]],
-                   with_runs: bool) -> Path:
-    """Write :data:`MANIFEST`: the report files, its figures and (``with_runs``) run folders."""
+                   with_runs: bool, not_ours: set[str] = frozenset()) -> Path:
+    """Write :data:`MANIFEST`: every file the report wrote, with its sha256: the report
+    files, its figures (``figures/<label>__<figure>``) and (``with_runs``) the files of its
+    run folders; ``not_ours`` (files that were in the folder before the report wrote, from
+    :func:`files_in`) are never listed, whatever their name."""
+    from harness.sim.logs import file_sha256, git_commit
     d = Path(folder)
     labels = [str(r["label"]) for r in records]
-    entries = [f for f in REPORT_FILES if (d / f).is_file()]
-    figs = d / "figures"
-    if figs.is_dir():
-        entries += [f"figures/{p.name}" for p in sorted(figs.iterdir())
-                    if p.is_file() and p.name.split("__")[0] in labels]
+    rels = [f for f in REPORT_FILES if (d / f).is_file()]
+    rels += [f"figures/{lbl}__{f}" for lbl in labels for f in REPORT_FIGURES
+             if (d / "figures" / f"{lbl}__{f}").is_file()]
     if with_runs:
-        entries += [f"runs/{lbl}" for lbl in labels if (d / "runs" / lbl).is_dir()]
-    from harness.sim.logs import git_commit
-    doc = {"written_by": "thesis-report", "commit": git_commit(),
-           "note": "thesis-report replaces only these entries when it writes here again",
-           "entries": entries}
+        here = files_in(d)
+        rels += sorted(r for r in here if any(r.startswith(f"runs/{lbl}/") for lbl in labels))
+    files = {r: file_sha256(d / r) for r in rels if r not in not_ours}
+    doc = {"written_by": "thesis-report", "commit": git_commit(), "format": MANIFEST_FORMAT,
+           "note": "thesis-report replaces only these files, and only while their sha256 is "
+                   "the one below, when it writes here again",
+           "files": files}
     path = d / MANIFEST
     path.write_text(json.dumps(doc, indent=1) + "\n")
     return path
@@ -331,10 +389,11 @@ def publish(out_dir: str | Path, dest: str | Path,
     summary = json.loads((src / "summary.json").read_text())
     entries = check_report_folder(dst, "--publish")
     n = clear_earlier_report(dst, entries)
+    theirs = files_in(dst)            # what is left is the user's: never claimed
     dst.mkdir(parents=True, exist_ok=True)
     records = summary["runs"]
     write_report(records, dst, figures=figures, wall_time_s=summary.get("wall_time_s") or math.nan)
-    write_manifest(dst, records, with_runs=False)
+    write_manifest(dst, records, with_runs=False, not_ours=theirs)
     return n
 
 
@@ -387,8 +446,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if out_entries:
         n = clear_earlier_report(a.out, out_entries)
-        print(f"replacing the earlier report in {a.out} ({n} entries it wrote; nothing else "
+        print(f"replacing the earlier report in {a.out} ({n} files it wrote; nothing else "
               "touched)", flush=True)
+    theirs = files_in(a.out)          # what is left is the user's: never claimed
     t0 = time.perf_counter()
 
     def progress(done, total, rec):
@@ -405,7 +465,8 @@ def main(argv: list[str] | None = None) -> int:
                                     run_timeout_s=a.run_timeout, kpi_modules=a.kpi_module)
         except Stopped as exc:
             with stops.ignored():
-                write_manifest(a.out, [{"label": r.label} for r in runs], with_runs=True)
+                write_manifest(a.out, [{"label": r.label} for r in runs], with_runs=True,
+                               not_ours=theirs)
             flown = sum(rec is not None for rec in exc.results)
             print(f"thesis-report: stopped by {exc.cause}: {flown} of {len(runs)} runs flown, "
                   f"no report written; their folders are in {Path(a.out) / 'runs'} (listed "
@@ -419,7 +480,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with stops.ignored():
             md, htm = write_report(records, a.out, wall_time_s=time.perf_counter() - t0)
-            write_manifest(a.out, records, with_runs=True)
+            write_manifest(a.out, records, with_runs=True, not_ours=theirs)
             if a.publish:
                 try:
                     publish(a.out, a.publish)

@@ -131,9 +131,10 @@ def test_ctrl_c_stops_the_report_in_one_line_and_its_folder_stays_reusable(tmp_p
     assert p.returncode == 130, err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert "stopped by SIGINT: " in err and "no report written" in err
-    listed = json.loads((out / rp.MANIFEST).read_text())["entries"]
+    listed = json.loads((out / rp.MANIFEST).read_text())["files"]      # file -> sha256
     written = sorted(f"runs/{d.name}" for d in (out / "runs").iterdir())
-    assert listed == [e for e in listed if e.startswith("runs/")] and sorted(listed) == written
+    assert all(e.startswith("runs/") for e in listed)
+    assert sorted({"/".join(e.split("/")[:2]) for e in listed}) == written
     again = subprocess.run([sys.executable, "-m", "harness.thesis.report", "--out", str(out),
                             "--only", "straight_108m"], capture_output=True, text=True)
     assert again.returncode == 0, again.stderr
