@@ -633,6 +633,44 @@ def test_ctrl_c_pressed_again_while_a_sweep_stops_still_tables_what_finished(ear
     _earlier_unchanged(work, before)
 
 
+def test_a_sweep_still_flying_cannot_be_resumed_or_joined(earlier, tmp_path):
+    """A second run-sweep on a sweep folder while the first flies -- --resume, or a new
+    sweep given the same --out -- is refused at once, one line, exit 2, naming the process
+    that holds it, and the first finishes as if alone. Before, a resume flew the same runs
+    a second time, moved the first's in-flight folders aside and recorded 11 completed runs
+    of 60 as errors; both exited 1."""
+    import signal
+    import time
+    import pandas as pd
+    work, before = earlier
+    f = _sweep_file(tmp_path, "busy.toml", RESUME_SWEEP.replace('"sim.duration_s" = 2.0',
+                                                                 '"sim.duration_s" = 20.0'))
+    out = tmp_path / "busy"
+    first = subprocess.Popen([sys.executable, "-m", "harness.batch", str(f), "--workers", "1",
+                              "--no-progress", "--no-report", "--out", str(out)], cwd=work,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        t0 = time.monotonic()
+        while not (out / "sweep.json").is_file() and time.monotonic() - t0 < 60:
+            time.sleep(0.05)
+        for argv, said in ((["--resume", str(out)], [f"another run-sweep (pid {first.pid} on",
+                                                      "is flying this sweep now"]),
+                           ([str(f), "--out", str(out)], ["already holds a sweep"])):
+            r = _cli("-m", "harness.batch", *argv, "--workers", "1", "--no-progress",
+                     "--no-report", cwd=work)
+            _check_one_line(r, 2, [str(out), *said])
+        stdout, stderr = first.communicate(timeout=300)
+    finally:
+        if first.poll() is None:
+            first.send_signal(signal.SIGKILL)
+    assert first.returncode == 0, stderr
+    t = pd.read_parquet(out / "metrics.parquet")
+    assert (t["status"] == "completed").all() and len(t) == 6
+    assert len((out / "results.jsonl").read_text().splitlines()) == 6
+    assert not (out / "interrupted").exists()
+    _earlier_unchanged(work, before)
+
+
 def test_sigint_tables_what_finished_and_resume_equals_an_uninterrupted_sweep(earlier,
                                                                                 tmp_path):
     import pandas as pd

@@ -18,6 +18,7 @@ flies only the runs without a record and writes the table an uninterrupted sweep
 from __future__ import annotations
 
 import argparse
+import contextlib
 import inspect
 import multiprocessing as mp
 import os
@@ -97,6 +98,15 @@ def default_out_dir(sweep: Sweep) -> Path:
     return p
 
 
+def _holds_a_sweep(out: Path) -> bool:
+    return any((out / f).exists() for f in (METRICS_FILE, PLAN_FILE, journal.JOURNAL_FILE))
+
+
+def _holds_a_sweep_error(out: Path) -> ValueError:
+    return ValueError(f"--out {out}: already holds a sweep; choose a new directory (sweeps "
+                      "are never overwritten; run-sweep --resume DIR finishes a stopped one)")
+
+
 def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
               workers: int | None = None, start_method: str = "spawn",
               progress: bool = True, resume: bool = False, report: bool = True,
@@ -129,12 +139,25 @@ def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
         scheduler's address (``tcp://HOST:8786``), or ``cluster="local"`` to start a
         ``LocalCluster`` of ``workers`` processes.
     """
+    with contextlib.ExitStack() as held:      # the sweep folder's lock, while it flies
+        return _run_sweep(sweep, held, out_dir=out_dir, workers=workers,
+                          start_method=start_method, progress=progress, resume=resume,
+                          report=report, run_fn=run_fn, scheduler=scheduler, cluster=cluster)
+
+
+def _run_sweep(sweep, held: contextlib.ExitStack, *, out_dir, workers, start_method, progress,
+               resume, report, run_fn, scheduler, cluster) -> SweepResult:
+    """:func:`run_sweep`, its folder locked in ``held`` (:func:`journal.sweep_lock`) before
+    anything in it is read for a resume or checked for a new sweep."""
     old_plan: dict | None = None
     if resume:
         if out_dir is None:
             raise ValueError("--resume: expected the folder of an earlier sweep")
         out = Path(out_dir)
-        sw, runs, old_plan = journal.load_plan(out, PLAN_FILE)
+        journal.load_plan(out, PLAN_FILE)    # a folder that is no sweep, a damaged plan
+        journal.read(out)                    # or journal: said before the lock, untouched
+        held.enter_context(journal.sweep_lock(out))
+        sw, runs, old_plan = journal.load_plan(out, PLAN_FILE)     # again, locked
         records = journal.read(out)
         for r in runs:                    # a stopped run's folder: kept aside, flown again
             if r.run_id not in records:
@@ -142,16 +165,17 @@ def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
     else:
         sw = sweep if isinstance(sweep, Sweep) else load_sweep(sweep)
         out = Path(out_dir) if out_dir is not None else default_out_dir(sw)
-        if any((out / f).exists() for f in (METRICS_FILE, PLAN_FILE, journal.JOURNAL_FILE)):
-            raise ValueError(f"--out {out}: already holds a sweep; choose a new directory "
-                             "(sweeps are never overwritten; run-sweep --resume DIR "
-                             "finishes a stopped one)")
+        if _holds_a_sweep(out):
+            raise _holds_a_sweep_error(out)
         try:
             (out / "runs").mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             from harness.sim.logs import describe_os_error
             raise ValueError(f"--out {out}: expected a folder that can be written "
                              f"({describe_os_error(exc)})") from None
+        held.enter_context(journal.sweep_lock(out))
+        if _holds_a_sweep(out):           # again, locked: two sweeps given one --out at once
+            raise _holds_a_sweep_error(out)
         runs = sw.runs()
         records = {}
     n = workers if workers is not None else (os.cpu_count() or 1)

@@ -10,9 +10,12 @@ uninterrupted sweep and a stopped-and-resumed one go through the same path and g
 """
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
 import math
 import os
+import socket
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -26,6 +29,38 @@ INTERRUPTED_DIR = "interrupted"
 
 #: Status of a run a stopped sweep did not finish (it had not started, or was stopped).
 NOT_RUN = "not run"
+
+#: The lock a sweep holds on its folder while it flies (``flock``: the system releases it
+#: when the process ends, however it ends, so it is never stale). Holds who holds it.
+LOCK_FILE = ".run-sweep.lock"
+
+
+@contextlib.contextmanager
+def sweep_lock(out: Path):
+    """Hold ``out``'s :data:`LOCK_FILE` while the block runs; ValueError at once if another
+    process holds it. A second ``run-sweep --resume`` of a sweep still flying (or two sweeps
+    given one ``--out``) flew the same runs twice, moved the other's in-flight folders away
+    and recorded its completed runs as errors."""
+    path = Path(out) / LOCK_FILE
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as exc:
+        raise ValueError(f"--out {out}: expected a folder that can be written "
+                         f"({exc.strerror or exc})") from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        holder = os.pread(fd, 200, 0).decode(errors="replace").strip()
+        os.close(fd)
+        raise ValueError(f"{out}: another run-sweep ({holder or 'a process'}) is flying this "
+                         "sweep now; wait for it to end, or stop it (Ctrl-C), then run-sweep "
+                         f"--resume {out}") from None
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"pid {os.getpid()} on {socket.gethostname()}\n".encode(), 0)
+        yield
+    finally:
+        os.close(fd)         # releases the lock; the file stays (removing it would race)
 
 
 def _plain(v: Any) -> Any:
