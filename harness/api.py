@@ -205,6 +205,10 @@ def load_run(run_dir: str | Path, *, verify: bool = True) -> Run:
     and ``status`` is ``cut`` when run.json still says ``running`` for a process that is gone.
     """
     p = Path(run_dir)
+    if not p.is_dir():
+        raise ValueError(f"{p}: not a run directory ("
+                         + ("it does not exist" if not p.exists() else "a file, not a folder")
+                         + ")")
     tel = p / logs.TELEMETRY_FILE
     partial = p / logs.PARTIAL_TELEMETRY_FILE
     meta: dict[str, Any] = {}
@@ -213,7 +217,20 @@ def load_run(run_dir: str | Path, *, verify: bool = True) -> Run:
             meta = json.loads((p / logs.RUN_FILE).read_text())
         except (ValueError, UnicodeDecodeError) as exc:
             raise ValueError(f"{p / logs.RUN_FILE}: not readable JSON ({exc})") from None
+        if not isinstance(meta, dict):
+            raise ValueError(f"{p / logs.RUN_FILE}: expected a JSON object (the run's record), "
+                             f"got a JSON {type(meta).__name__}")
     status, reason, cut = str(meta.get("status", "unknown")), str(meta.get("reason", "")), False
+    notes: list[str] = []
+
+    def gone() -> bool:      # run.json says 'running' for a process that no longer exists
+        return status == "running" and logs.process_alive(meta.get("process")) is False
+
+    def whose() -> str:
+        proc = meta.get("process") or {}
+        return (f"run.json says 'running' but its process (pid {proc.get('pid')} on "
+                f"{proc.get('host')}) is gone (killed, or the machine stopped)")
+    import pandas as pd   # here: a run flown through this module needs no pandas
     if tel.is_file():
         want = meta.get("telemetry_sha256")
         if verify and want:
@@ -223,23 +240,31 @@ def load_run(run_dir: str | Path, *, verify: bool = True) -> Run:
                     f"{tel}: sha256 {got[:16]}... does not match run.json's telemetry_sha256 "
                     f"{want[:16]}...: the file was changed or damaged after the run "
                     "(load_run(..., verify=False) reads it anyway)")
-        import pandas as pd   # here: a run flown through this module needs no pandas
+        elif verify:       # said, not skipped in silence
+            notes.append(f"{logs.TELEMETRY_FILE} not verified: "
+                         + ("there is no run.json" if not meta else
+                            "run.json records no telemetry_sha256"))
         df = pd.read_parquet(tel)
+        if gone():         # killed after the telemetry was closed, before run.json was
+            status = "cut"
+            notes.insert(0, f"{whose()} after {logs.TELEMETRY_FILE} was written")
     elif partial.is_file():
-        df = logs.read_partial_telemetry(partial).to_pandas()
+        if partial.stat().st_size == 0:     # killed before its first batch was written
+            df = pd.DataFrame(columns=[str(c) for c in meta.get("telemetry_columns", [])])
+        else:
+            df = logs.read_partial_telemetry(partial).to_pandas()
         cut = True
         t_last = float(df["t_s"].iloc[-1]) if len(df) and "t_s" in df else 0.0
-        if status == "running" and logs.process_alive(meta.get("process")) is False:
-            proc = meta.get("process") or {}
+        if gone():
             status = "cut"
-            reason = (f"cut at t = {t_last:.2f} s: run.json says 'running' but its process "
-                      f"(pid {proc.get('pid')} on {proc.get('host')}) is gone (killed, or the "
-                      f"machine stopped); telemetry read from {logs.PARTIAL_TELEMETRY_FILE} up "
-                      f"to its last whole batch ({len(df)} rows)")
+            reason = (f"cut at t = {t_last:.2f} s: {whose()}; telemetry read from "
+                      f"{logs.PARTIAL_TELEMETRY_FILE} up to its last whole batch "
+                      f"({len(df)} rows)")
         elif status != "running":
-            reason = (f"{reason}; telemetry read from {logs.PARTIAL_TELEMETRY_FILE} up to its "
-                      f"last whole batch ({len(df)} rows, to t = {t_last:.2f} s)")
+            notes.append(f"telemetry read from {logs.PARTIAL_TELEMETRY_FILE} up to its last "
+                         f"whole batch ({len(df)} rows, to t = {t_last:.2f} s)")
     else:
         raise ValueError(f"{p}: not a run directory (no {logs.TELEMETRY_FILE})")
+    reason = "; ".join(x for x in (reason, *notes) if x)
     met = logs.read_metrics(p)
     return Run(df, met, meta, p, status=status, cut=cut, reason=reason)

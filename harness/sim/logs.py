@@ -550,7 +550,16 @@ def metric_values(metrics: dict[str, Any]) -> dict[str, Any]:
 def read_metrics(run_dir: Path) -> dict[str, Any]:
     """``metrics.json`` of a run directory through :func:`metric_values` (``{}`` if absent)."""
     path = Path(run_dir) / METRICS_FILE
-    return metric_values(json.loads(path.read_text())) if path.is_file() else {}
+    if not path.is_file():
+        return {}
+    try:
+        data = json.loads(path.read_text())
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: not readable JSON ({exc})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: expected a JSON object of metric -> value, got a JSON "
+                         f"{type(data).__name__}")
+    return metric_values(data)
 
 
 def git_commit(repo: Path | None = None) -> str:

@@ -1,0 +1,116 @@
+"""load_run (what a notebook opens) on run folders that are damaged, killed early or not a
+run at all: a clear ValueError naming the file and what was expected, or the run read as
+far as it goes with its status and reason saying what happened -- never a bare
+AttributeError or JSONDecodeError, never a dead run shown as 'running', never a skipped
+checksum kept quiet. The files are never changed."""
+import hashlib
+import json
+import os
+import shutil
+
+import pytest
+
+from harness.api import load_run, run_scenario
+from harness.sim import logs
+
+#: A pid no process has (Linux pids stay below 2**22).
+DEAD_PID = 2 ** 22 + 12345
+
+
+@pytest.fixture(scope="module")
+def base(tmp_path_factory):
+    d = tmp_path_factory.mktemp("base") / "run"
+    res = run_scenario("straight_108m", out_dir=d, plots=False, overrides={"sim.duration_s": 2.0})
+    assert res.status == "completed"
+    return d
+
+
+def _copy(base, tmp_path, name="run"):
+    d = tmp_path / name
+    shutil.copytree(base, d)
+    return d
+
+
+def _digest(d):
+    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in d.iterdir()}
+
+
+@pytest.mark.parametrize("file, text, said", [
+    (logs.RUN_FILE, "[1, 2, 3]", "run.json: expected a JSON object (the run's record), got a "
+                                 "JSON list"),
+    (logs.METRICS_FILE, '{"status": "compl', "metrics.json: not readable JSON"),
+    (logs.METRICS_FILE, "[1]", "metrics.json: expected a JSON object of metric -> value, got "
+                               "a JSON list"),
+], ids=["run.json a list", "metrics.json cut", "metrics.json a list"])
+def test_a_record_of_the_wrong_shape_is_named(base, tmp_path, file, text, said):
+    d = _copy(base, tmp_path)
+    (d / file).write_text(text)
+    snap = _digest(d)
+    with pytest.raises(ValueError) as info:
+        load_run(d)
+    assert str(d / file) in str(info.value) and said in str(info.value)
+    assert _digest(d) == snap
+
+
+def test_no_checksum_to_verify_is_said(base, tmp_path):
+    d = _copy(base, tmp_path)
+    (d / logs.RUN_FILE).unlink()
+    run = load_run(d)
+    assert run.status == "unknown" and len(run.telemetry) == 101
+    assert run.reason == "telemetry.parquet not verified: there is no run.json"
+
+
+def test_a_run_killed_after_closing_its_telemetry_is_cut_not_running(base, tmp_path):
+    # killed between telemetry.parquet's rename and the final run.json: 'running', a dead pid
+    d = _copy(base, tmp_path)
+    meta = json.loads((d / logs.RUN_FILE).read_text())
+    meta.update(status="running", reason="", process={**meta["process"], "pid": DEAD_PID})
+    meta.pop("telemetry_sha256", None)
+    (d / logs.RUN_FILE).write_text(json.dumps(meta))
+    run = load_run(d)
+    assert run.status == "cut" and len(run.telemetry) == 101
+    assert run.reason.startswith(f"run.json says 'running' but its process (pid {DEAD_PID} on")
+    assert "after telemetry.parquet was written" in run.reason
+    assert "telemetry.parquet not verified: run.json records no telemetry_sha256" in run.reason
+
+
+def test_a_run_killed_before_its_first_journal_batch_reads_as_cut_and_empty(base, tmp_path):
+    # a kill in the first 5 s of flight leaves a 0-byte journal beside the claim's run.json
+    d = _copy(base, tmp_path)
+    meta = json.loads((d / logs.RUN_FILE).read_text())
+    for f in (logs.TELEMETRY_FILE, logs.METRICS_FILE):
+        (d / f).unlink()
+    (d / logs.PARTIAL_TELEMETRY_FILE).write_bytes(b"")
+    (d / logs.RUN_FILE).write_text(json.dumps({
+        "status": "running", "reason": "", "telemetry_columns": meta["telemetry_columns"],
+        "process": {**meta["process"], "pid": DEAD_PID}}))
+    run = load_run(d)
+    assert run.cut and run.status == "cut" and len(run.telemetry) == 0
+    assert list(run.telemetry.columns) == meta["telemetry_columns"]
+    assert run.reason.startswith("cut at t = 0.00 s: run.json says 'running'")
+
+
+def test_a_journal_read_without_a_reason_has_no_stray_separator(base, tmp_path):
+    d = _copy(base, tmp_path)
+    os.rename(d / logs.TELEMETRY_FILE, d / "t.parquet")
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    table = pq.read_table(d / "t.parquet")
+    with pa.OSFile(str(d / logs.PARTIAL_TELEMETRY_FILE), "wb") as sink:
+        with pa.ipc.new_stream(sink, table.schema) as w:
+            w.write_table(table)
+    (d / "t.parquet").unlink()
+    (d / logs.RUN_FILE).unlink()
+    run = load_run(d)
+    assert run.reason == "telemetry read from telemetry.partial.arrows up to its last whole " \
+                         "batch (101 rows, to t = 2.00 s)"
+
+
+@pytest.mark.parametrize("what", ["missing", "file"])
+def test_a_path_that_is_no_folder_says_so(tmp_path, what):
+    p = tmp_path / "x"
+    if what == "file":
+        p.write_text("")
+    with pytest.raises(ValueError, match="it does not exist" if what == "missing"
+                       else "a file, not a folder"):
+        load_run(p)
