@@ -100,3 +100,52 @@ def test_notebook_on_a_run_that_never_engaged_leaves_no_temp_folder(tmp_path, mo
     assert "guidance never engaged" in text
     assert str(tmp / "analysis-nb-") in text                # the comparison was flown there
     assert not list(tmp.glob("analysis-nb-*"))              # and removed with the kernel
+
+
+def test_notebook_on_a_killed_run_and_two_runs_of_one_law(tmp_path, monkeypatch):
+    # a run killed mid-flight (journal only, run.json 'running' for a gone process, no
+    # metrics.json): the run cells raised KeyError 'settle_threshold_m'; and two seeds of one
+    # law compared: the table keyed by law kept one column for both
+    import json
+    import signal
+    import subprocess
+    import sys
+    killed = tmp_path / "killed"
+    p = subprocess.Popen([sys.executable, "-m", "harness.cli", "straight_108m", "--no-plots",
+                          "--out", str(killed), "--set", "sim.duration_s=3000"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 60:        # two journal batches: 10 s of flight
+        try:
+            beat = json.loads((killed / "run.json").read_text()).get("heartbeat") or {}
+        except (OSError, ValueError):
+            beat = {}
+        if beat.get("sim_time_s", 0.0) >= 10.0:
+            break
+        time.sleep(0.05)
+    p.send_signal(signal.SIGKILL)
+    p.wait(timeout=60)
+    seeds = [run_scenario("straight_108m", out_dir=tmp_path / f"seed{s}", plots=False, seed=s,
+                          overrides={"sim.duration_s": 4.0}) for s in (1, 2)]
+    small = sweep_from_dict({
+        "name": "nbtest", "defaults": {"sim.duration_s": 4.0},
+        "grids": [{"name": "ye", "scenarios": ["straight_108m"],
+                   "params": {"initial.ye_m": [108.0]}}]}, file="nbtest")
+    sw = run_sweep(small, out_dir=tmp_path / "sweep", workers=1, progress=False)
+    monkeypatch.setenv("NB_RUN_DIR", str(killed))
+    monkeypatch.setenv("NB_SWEEP_DIR", str(sw.out_dir))
+    monkeypatch.setenv("NB_COMPARE_DIRS", os.pathsep.join(str(r.out_dir) for r in seeds))
+    monkeypatch.setenv("NB_WORK_DIR", str(tmp_path / "nb"))
+    monkeypatch.delenv("MPLBACKEND", raising=False)
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    NotebookClient(nb, timeout=CELL_TIMEOUT_S, kernel_name="python3",
+                   resources={"metadata": {"path": str(tmp_path)}}).execute()
+    outs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    errors = [o for o in outs if o.output_type == "error"]
+    assert not errors, errors[0].get("evalue")
+    text = "".join(o.get("text", "") for o in outs if o.output_type == "stream")
+    assert "status cut - cut at t = " in text
+    html = "".join(o.data.get("text/html", "") for o in outs
+                   if o.output_type == "execute_result")
+    assert "smc_lateral (seed1)" in html and "smc_lateral (seed2)" in html
+    assert not (tmp_path / "nb").exists()                   # it flew nothing of its own
