@@ -734,6 +734,13 @@ def finished_sweep(tmp_path_factory) -> Path:
     return work / "done"
 
 
+def _edit_sweep_table_gates(d: Path):
+    plan = json.loads((d / "sweep.json").read_text())
+    plan["sweep_table"].setdefault("gates", []).append(
+        {"name": "tight", "metric": "max_abs_phi_ref_deg", "max": 1.0, "reason": "x"})
+    (d / "sweep.json").write_text(json.dumps(plan))
+
+
 def _edit_plan(key, value):
     def edit(d: Path):
         plan = json.loads((d / "sweep.json").read_text())
@@ -762,7 +769,28 @@ RESUME_CASES = [
     ("journal metrics a number", _append_journal(
         b'{"run_id": "x", "record": {"status": "completed", "metrics": 5}}\n'),
      ["results.jsonl", "metrics 5"]),
+    # a gate added to the sweep_table by hand was judged, the plan's gates left unchanged
+    ("plan gates edited", _edit_sweep_table_gates,
+     ["sweep.json", "the gates of its sweep_table are not the plan's"]),
+    ("plan runs edited", _edit_plan("runs", []),
+     ["sweep.json", "runs for the plan's 0", "the first to differ"]),
 ]
+
+
+def test_resume_says_which_completed_runs_it_flies_again(finished_sweep, tmp_path):
+    # the journal deleted by hand: every completed run flown again in silence before
+    import shutil
+    d = tmp_path / "copy"
+    shutil.copytree(finished_sweep, d)
+    n = len((d / "results.jsonl").read_text().splitlines())
+    (d / "results.jsonl").unlink()
+    r = _cli("-m", "harness.batch", "--resume", str(d), "--workers", "1", "--no-report",
+             "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert f"run-sweep: {n} run(s) had completed but have no line in results.jsonl" in r.stderr
+    assert len(list((d / "interrupted").iterdir())) == n          # kept, not deleted
+    plan = json.loads((d / "sweep.json").read_text())
+    assert plan["resumed"][-1]["runs_left"] == n
 
 
 @pytest.mark.parametrize("case", RESUME_CASES, ids=[c[0] for c in RESUME_CASES])

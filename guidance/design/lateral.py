@@ -64,7 +64,15 @@ class PathLengthMap:
     def best(self) -> tuple[float, float, float]:
         """(a, b, length_m) of the shortest admissible path; ValueError if none is admissible."""
         if not np.isfinite(self.length_m).any():
-            raise ValueError("no (coefficient) pair on the grid satisfies the constraint")
+            m = self.meta
+            if m.get("kind") == "vertical":
+                what = ("(c3, c4) pair on the grid keeps the load factor within n_max = "
+                        f"{m.get('n_max')} and the flight path within the gamma bounds")
+            elif m.get("kind") == "lateral":
+                what = (f"(c1, c2) pair on the grid meets the bank budget {m.get('budget')}")
+            else:
+                what = "coefficient pair on the grid satisfies the design's constraint"
+            raise ValueError(f"no {what}: loosen the constraint or widen the grid")
         i, j = np.unravel_index(np.nanargmin(self.length_m), self.length_m.shape)
         return float(self.a[i]), float(self.b[j]), float(self.length_m[i, j])
 

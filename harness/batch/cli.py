@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import inspect
+import json
 import multiprocessing as mp
 import os
 import sys
@@ -98,6 +99,14 @@ def default_out_dir(sweep: Sweep) -> Path:
     return p
 
 
+def _completed_run(d: Path) -> bool:
+    """Whether ``d`` holds a run whose run.json says it completed."""
+    try:
+        return json.loads((d / "run.json").read_text()).get("status") == "completed"
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
 def _holds_a_sweep(out: Path) -> bool:
     return any((out / f).exists() for f in (METRICS_FILE, PLAN_FILE, journal.JOURNAL_FILE))
 
@@ -159,9 +168,17 @@ def _run_sweep(sweep, held: contextlib.ExitStack, *, out_dir, workers, start_met
         held.enter_context(journal.sweep_lock(out))
         sw, runs, old_plan = journal.load_plan(out, PLAN_FILE)     # again, locked
         records = journal.read(out)
+        finished_unrecorded = []
         for r in runs:                    # a stopped run's folder: kept aside, flown again
             if r.run_id not in records:
+                if _completed_run(out / "runs" / r.run_id):
+                    finished_unrecorded.append(r.run_id)
                 journal.set_aside(out, r.run_id)
+        if finished_unrecorded:           # a journal damaged or deleted by hand: said
+            print(f"run-sweep: {len(finished_unrecorded)} run(s) had completed but have no "
+                  f"line in {journal.JOURNAL_FILE} (e.g. {finished_unrecorded[0]}): flown "
+                  f"again; their folders are kept in {out / journal.INTERRUPTED_DIR}",
+                  file=sys.stderr)
     else:
         sw = sweep if isinstance(sweep, Sweep) else load_sweep(sweep)
         out = Path(out_dir) if out_dir is not None else default_out_dir(sw)
@@ -191,7 +208,8 @@ def _run_sweep(sweep, held: contextlib.ExitStack, *, out_dir, workers, start_met
     if old_plan is not None:               # resumed: the first plan stays, with a note
         plan = dict(old_plan, resumed=[*old_plan.get("resumed", []), {
             "at": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "workers": n,
-            "code_commit": plan["code_commit"], "runs_left": len(runs) - len(records)}])
+            "code_commit": plan["code_commit"],
+            "runs_left": sum(r.run_id not in records for r in runs)}])
     logs.write_json(out / PLAN_FILE, plan)
     opts = {"kpi_modules": list(sw.kpi_modules)} if sw.kpi_modules else {}
     todo = [r for r in runs if r.run_id not in records]

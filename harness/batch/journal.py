@@ -184,8 +184,19 @@ def load_plan(out_dir: Path, plan_file: str) -> tuple[Sweep, list[RunSpec], dict
     planned = [(r["run_id"], r["scenario"], r["overrides"]) for r in plan_runs]
     got = [(r.run_id, r.scenario, _plain(dict(r.overrides))) for r in runs]
     if planned != got:
+        diff = next((i for i, (a, b) in enumerate(zip(planned, got)) if a != b),
+                    min(len(planned), len(got)))
+        which = (f"run {planned[diff][0]} of the plan" if diff < len(planned)
+                 else f"run {got[diff][0]}, not in the plan")
         raise SweepError(f"--resume {p}: the sweep's runs no longer expand to the plan "
-                         "(another version of the code?); fly it again into a new folder")
+                         f"({len(got)} runs for the plan's {len(planned)}; the first to differ: "
+                         f"{which}), so sweep.json was edited or another version of the code "
+                         "expands it; fly it again into a new folder")
+    from dataclasses import asdict
+    gates = json.loads(json.dumps(_plain([asdict(g) for g in sw.gates])))
+    if gates != plan.get("gates"):
+        raise SweepError(f"--resume {p}: the gates of its sweep_table are not the plan's "
+                         "'gates' (sweep.json was edited?); fly it again into a new folder")
     return sw, runs, plan
 
 

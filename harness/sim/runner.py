@@ -52,8 +52,14 @@ SEED_STREAMS = ("sensors", "jsbsim")
 NAN = math.nan
 
 
-class RunInterrupted(Exception):
-    """Raised inside the loop by SIGTERM or SIGHUP (Ctrl-C raises KeyboardInterrupt)."""
+class RunInterrupted(BaseException):
+    """Raised inside the loop by SIGTERM or SIGHUP (Ctrl-C raises KeyboardInterrupt).
+
+    A BaseException, as KeyboardInterrupt is: a stop may land anywhere in the loop, inside
+    a law, a sensor or a KPI, and no ``except Exception`` there (a plugin's own, or the
+    harness's wrapping of a plugin's failure as LawError / SensorError) may take it for the
+    plugin's failure: a SIGTERM landing in a sensor's sample was recorded as a sensor error
+    and the run as 'error' instead of 'interrupted'."""
 
 
 class LawError(RuntimeError):
@@ -293,7 +299,12 @@ class Runner:
                 old_handlers[sig] = signal.signal(sig, _on_stop)
         write_error: OSError | None = None
         try:
-            self._setup()
+            # JSBSim's set-up calls back into Python with its messages: a stop signal raised
+            # in such a callback came out of the C++ call as a SystemError ('returned a
+            # result with an exception set') and the run as 'error'; held back for the
+            # set-up (a fraction of a second), the stop lands after it: 'interrupted'
+            with stops.held():
+                self._setup()
             info["trim"] = {f.name: getattr(self.trim, f.name) for f in fields(self.trim)} \
                 if hasattr(self.trim, "__dataclass_fields__") else repr(self.trim)
             info["initial_pose"] = to_plain(self.pose)
@@ -497,9 +508,7 @@ class Runner:
                                                        t - t_law if t_law == t_law else 0.0)
                                     t_law = t
                                 cmd = law_fn(err, motion, law_p)
-                            except RunInterrupted:           # a stop signal, not the law's
-                                raise
-                            except Exception as exc:
+                            except Exception as exc:   # (a stop is a BaseException)
                                 raise LawError(f"the guidance law {sc.guidance.law!r} raised "
                                                f"at t = {t:.2f} s: {type(exc).__name__}: "
                                                f"{exc}") from exc
