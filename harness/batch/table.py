@@ -86,7 +86,20 @@ def load_sweep_result(out_dir: str | Path):
     p = Path(out_dir)
     f = p / METRICS_FILE
     if not f.is_file():
+        if not p.is_dir():
+            raise ValueError(f"{p}: not a sweep directory (it does not exist)")
+        if (p / "sweep.json").is_file():       # a sweep stopped before its table was written
+            raise ValueError(f"{p}: the sweep has no {METRICS_FILE} yet; run-sweep --resume "
+                             f"{p} writes it from its journal (and flies what is missing)")
         raise ValueError(f"{p}: not a sweep directory (no {METRICS_FILE})")
-    df = pd.read_parquet(f)
-    df["run_dir"] = [str(p / d) for d in df["run_dir"]]
+    try:
+        df = pd.read_parquet(f)
+    except Exception as exc:    # noqa: BLE001 - pyarrow's many kinds of "not Parquet"
+        raise ValueError(f"{f}: not a readable Parquet table ({type(exc).__name__}: "
+                         f"{exc})") from None
+    missing = [c for c in ("run_id", "status", "run_dir") if c not in df.columns]
+    if missing:
+        raise ValueError(f"{f}: expected a sweep's table (columns run_id, status, run_dir, "
+                         f"...), but it has no {', '.join(missing)}")
+    df["run_dir"] = [str((p / d).resolve()) for d in df["run_dir"]]
     return df

@@ -114,3 +114,29 @@ def test_a_path_that_is_no_folder_says_so(tmp_path, what):
     with pytest.raises(ValueError, match="it does not exist" if what == "missing"
                        else "a file, not a folder"):
         load_run(p)
+
+
+@pytest.mark.parametrize("case, said", [
+    ("missing", "not a sweep directory (it does not exist)"),
+    ("plan only", "the sweep has no metrics.parquet yet; run-sweep --resume"),
+    ("foreign table", "expected a sweep's table (columns run_id, status, run_dir, ...), but "
+                      "it has no run_id, status, run_dir"),
+    ("not parquet", "metrics.parquet: not a readable Parquet table"),
+])
+def test_load_sweep_result_says_what_the_folder_is(tmp_path, case, said):
+    # a foreign table was a KeyError 'run_dir'; a sweep stopped before its table, "not a
+    # sweep directory"
+    import pandas as pd
+    from harness.batch import load_sweep_result
+    d = tmp_path / "sw"
+    if case != "missing":
+        d.mkdir()
+    if case == "plan only":
+        (d / "sweep.json").write_text("{}")
+    elif case == "foreign table":
+        pd.DataFrame({"a": [1.0]}).to_parquet(d / "metrics.parquet")
+    elif case == "not parquet":
+        (d / "metrics.parquet").write_bytes(b"not parquet")
+    with pytest.raises(ValueError, match=None) as info:
+        load_sweep_result(d)
+    assert said in str(info.value)
