@@ -24,6 +24,27 @@ CELL_TIMEOUT_S = 120
 DURATION_S = 15.0
 
 
+def _execute(tmp_path, monkeypatch, env: dict) -> tuple[str, str]:
+    """Execute the notebook with ``env`` (None: unset) and no error in any cell; returns
+    the text of its streams and the HTML of its results."""
+    for k, v in env.items():
+        if v is None:
+            monkeypatch.delenv(k, raising=False)
+        else:
+            monkeypatch.setenv(k, v)
+    monkeypatch.delenv("MPLBACKEND", raising=False)
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    NotebookClient(nb, timeout=CELL_TIMEOUT_S, kernel_name="python3",
+                   resources={"metadata": {"path": str(tmp_path)}}).execute()
+    outs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    errors = [o for o in outs if o.output_type == "error"]
+    assert not errors, errors[0].get("evalue")
+    text = "".join(o.get("text", "") for o in outs if o.output_type == "stream")
+    html = "".join(o.data.get("text/html", "") for o in outs
+                   if o.output_type == "execute_result")
+    return text, html
+
+
 def test_committed_notebook_has_no_outputs():
     nb = nbformat.read(NOTEBOOK, as_version=4)
     for i, c in enumerate(nb.cells):
@@ -84,19 +105,10 @@ def test_notebook_on_a_run_that_never_engaged_leaves_no_temp_folder(tmp_path, mo
     sw = run_sweep(small, out_dir=tmp_path / "sweep", workers=1, progress=False)
     tmp = tmp_path / "tmp"
     tmp.mkdir()
-    monkeypatch.setenv("TMPDIR", str(tmp))                # the kernel's tempfile.gettempdir()
-    monkeypatch.setenv("NB_RUN_DIR", str(ne.out_dir))
-    monkeypatch.setenv("NB_SWEEP_DIR", str(sw.out_dir))
-    monkeypatch.delenv("NB_COMPARE_DIRS", raising=False)
-    monkeypatch.delenv("NB_WORK_DIR", raising=False)
-    monkeypatch.delenv("MPLBACKEND", raising=False)
-    nb = nbformat.read(NOTEBOOK, as_version=4)
-    NotebookClient(nb, timeout=CELL_TIMEOUT_S, kernel_name="python3",
-                   resources={"metadata": {"path": str(tmp_path)}}).execute()
-    outs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
-    errors = [o for o in outs if o.output_type == "error"]
-    assert not errors, errors[0].get("evalue")
-    text = "".join(o.get("text", "") for o in outs if o.output_type == "stream")
+    text, _ = _execute(tmp_path, monkeypatch, {
+        "TMPDIR": str(tmp),                               # the kernel's tempfile.gettempdir()
+        "NB_RUN_DIR": str(ne.out_dir), "NB_SWEEP_DIR": str(sw.out_dir),
+        "NB_COMPARE_DIRS": None, "NB_WORK_DIR": None})
     assert "guidance never engaged" in text
     assert str(tmp / "analysis-nb-") in text                # the comparison was flown there
     assert not list(tmp.glob("analysis-nb-*"))              # and removed with the kernel
@@ -132,20 +144,10 @@ def test_notebook_on_a_killed_run_and_two_runs_of_one_law(tmp_path, monkeypatch)
         "grids": [{"name": "ye", "scenarios": ["straight_108m"],
                    "params": {"initial.ye_m": [108.0]}}]}, file="nbtest")
     sw = run_sweep(small, out_dir=tmp_path / "sweep", workers=1, progress=False)
-    monkeypatch.setenv("NB_RUN_DIR", str(killed))
-    monkeypatch.setenv("NB_SWEEP_DIR", str(sw.out_dir))
-    monkeypatch.setenv("NB_COMPARE_DIRS", os.pathsep.join(str(r.out_dir) for r in seeds))
-    monkeypatch.setenv("NB_WORK_DIR", str(tmp_path / "nb"))
-    monkeypatch.delenv("MPLBACKEND", raising=False)
-    nb = nbformat.read(NOTEBOOK, as_version=4)
-    NotebookClient(nb, timeout=CELL_TIMEOUT_S, kernel_name="python3",
-                   resources={"metadata": {"path": str(tmp_path)}}).execute()
-    outs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
-    errors = [o for o in outs if o.output_type == "error"]
-    assert not errors, errors[0].get("evalue")
-    text = "".join(o.get("text", "") for o in outs if o.output_type == "stream")
+    text, html = _execute(tmp_path, monkeypatch, {
+        "NB_RUN_DIR": str(killed), "NB_SWEEP_DIR": str(sw.out_dir),
+        "NB_COMPARE_DIRS": os.pathsep.join(str(r.out_dir) for r in seeds),
+        "NB_WORK_DIR": str(tmp_path / "nb")})
     assert "status cut - cut at t = " in text
-    html = "".join(o.data.get("text/html", "") for o in outs
-                   if o.output_type == "execute_result")
     assert "smc_lateral (seed1)" in html and "smc_lateral (seed2)" in html
     assert not (tmp_path / "nb").exists()                   # it flew nothing of its own
