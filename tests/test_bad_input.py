@@ -316,6 +316,16 @@ PATH_CASES = [
     ("smc-design --v -35", _smc("lateral", "--v", "-35")),
     ("smc-design --v-bound 0", _smc("gains", "--v-bound", "0")),
     ("smc-design --plot under a file", _plot_under_a_file),
+    # accepted before: a speed error past the slowest airspeed; a file said 'File exists'
+    ("smc-design --v-err past --v-min", lambda w: (
+        ["-m", "guidance.design.cli", "gains", "--v-err", "100"],
+        ["--v-err 100", "below --v-min 30"])),
+    ("smc-design --plot a file", lambda w: (
+        ["-m", "guidance.design.cli", "lateral", "--plot", str(_a_file(w))],
+        ["--plot", "expected a folder for the figures, got a file"])),
+    ("smc-design longitudinal with no admissible pair", lambda w: (
+        ["-m", "guidance.design.cli", "longitudinal", "--n-max", "1"],
+        ["no (c3, c4) pair on the grid keeps the load factor within n_max = 1.0"])),
 ]
 
 

@@ -169,11 +169,18 @@ def _bad_option(a) -> str | None:
         return f"--gamma-p {v:g}: expected a finite path angle within (-90, 90) deg"
     if getattr(a, "v_min", None) is not None and a.v_min > a.v_max:
         return f"--v-min {a.v_min:g}: expected at most --v-max {a.v_max:g}"
+    if getattr(a, "v_err", None) is not None and getattr(a, "v_min", None) is not None \
+            and a.v_err >= a.v_min:
+        # (7.11)'s Ṽ is an error on the airspeed: one as large as the slowest airspeed
+        # (a negative airspeed inside the band) is no speed error the bound was made for
+        return f"--v-err {a.v_err:g}: expected an airspeed error below --v-min {a.v_min:g}"
     return None
 
 
 def _plot_dir_error(folder: str) -> str | None:
     """Why figures cannot be written to ``folder`` (created if needed), or None."""
+    if Path(folder).exists() and not Path(folder).is_dir():
+        return f"--plot {folder}: expected a folder for the figures, got a file"
     try:
         Path(folder).mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryFile(dir=folder):
