@@ -577,6 +577,9 @@ SWEEP_CASES = [
      ["--resume", "not a sweep folder", "sweep.json"]),
     ("--resume with a sweep file too", lambda w: ["ci", "--resume", str(w / "runs")],
      ["--resume"]),
+    # --cluster local --workers 1000 on 2 cores kept starting processes for minutes
+    ("--workers far past the cores", lambda w: ["ci", "--cluster", "local", "--workers",
+                                                "1000"], ["--workers 1000", "per core"]),
 ]
 
 

@@ -39,6 +39,8 @@ from .schema import Sweep, load_sweep
 from .table import GATES_FILE, METRICS_FILE, PLAN_FILE, metrics_table
 
 
+#: Most local worker processes per core (``--workers``, and ``--cluster local``'s workers).
+MAX_WORKERS_PER_CPU = 4
 #: Run statuses that are not a flight's outcome but the harness's failure to give one (a
 #: run that raised, a worker that died, a flight past its time limit): a sweep with any of
 #: them fails, gates or no gates. ``terminated`` (the flight ended early: ground, envelope)
@@ -357,6 +359,15 @@ def _main(argv: list[str] | None) -> int:
     log.configure(args.log_level)
     if args.workers is not None and args.workers < 1:
         print(f"run-sweep: error: --workers: expected an integer >= 1, got {args.workers}",
+              file=sys.stderr)
+        return 2
+    most = MAX_WORKERS_PER_CPU * (os.cpu_count() or 1)
+    if args.workers is not None and args.workers > most and args.scheduler is None:
+        # each local worker is a process of ~160 MB flying on a core: 1000 on 2 cores kept
+        # starting processes for minutes and filled the terminal with their tracebacks
+        print(f"run-sweep: error: --workers {args.workers}: expected at most {most} "
+              f"({MAX_WORKERS_PER_CPU} per core of this machine's {os.cpu_count() or 1}) for "
+              "processes started here; a larger cluster is --scheduler tcp://HOST:PORT",
               file=sys.stderr)
         return 2
     if (args.sweep is None) == (args.resume is None):

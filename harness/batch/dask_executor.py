@@ -433,10 +433,15 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1, start_method: str = "spa
     dask_log = logging.getLogger("distributed")
     dask_level = dask_log.level
     dask_log.setLevel(max(logging.WARNING, logging.getLogger().getEffectiveLevel()))
+    lost_filter = _ConnectionLossFilter()
+    client_log = logging.getLogger("distributed.client")
+    client_log.addFilter(lost_filter)
     try:
-        client, made = _client(scheduler, cluster, workers)
+        # a LocalCluster of more workers than runs starts processes that never fly
+        client, made = _client(scheduler, cluster, max(1, min(workers, len(jobs))))
     except BaseException:
         dask_log.setLevel(dask_level)
+        client_log.removeFilter(lost_filter)
         raise
     token = uuid.uuid4().hex[:8]
     futures: dict[Any, int] = {}
@@ -460,6 +465,15 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1, start_method: str = "spa
             with stops.ignored():   # a second stop signal must not cut the runs' last writes
                 _stop_in_flight(client, token, futures, jobs, done, grace_s, on_done)
             raise Stopped([done.get(i) for i in range(len(jobs))], cause) from None
+        except SchedulerLost as exc:
+            # no scheduler to stop anything on: what finished is kept, the rest is 'not run'
+            # (run-sweep --resume flies it on a cluster that is back), as after a Ctrl-C;
+            # Dask's own tracebacks about the closed connection are then ours to say, once
+            import re
+            why = re.search(r"reason: ([\w-]+)", str(exc))
+            raise Stopped([done.get(i) for i in range(len(jobs))],
+                          "the loss of the Dask scheduler"
+                          + (f" ({why.group(1)})" if why else "")) from None
         _log_rescheduled(client, {f.key: futures[f] for f in futures}, jobs)
     finally:
         for fut in futures:
@@ -469,14 +483,59 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1, start_method: str = "spa
         if made is not None:
             made.close()
         dask_log.setLevel(dask_level)
+        client_log.removeFilter(lost_filter)
     return [done[i] for i in range(len(jobs))]
 
 
+class _ConnectionLossFilter(logging.Filter):
+    """Dask's client logs the scheduler's lost connection as ERROR tracebacks (the reset,
+    then each failed reconnect). The sweep says it once, in one line, and then stops as a
+    Ctrl-C would (:class:`SchedulerLost`); this filter keeps the tracebacks off the
+    terminal and says that the client waits for the scheduler meanwhile."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.said = False
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        exc = record.exc_info[1] if record.exc_info else None
+        text = record.getMessage().lower()
+        lost = (record.levelno >= logging.ERROR and (
+            isinstance(exc, OSError) or type(exc).__name__ in ("CommClosedError",
+                                                                "CancelledError")
+            or "reconnect" in text or "connection" in text))
+        if not lost:
+            return True
+        if not self.said:
+            self.said = True
+            log.warning("the connection to the Dask scheduler was lost; the client waits "
+                        "for it to come back (Ctrl-C stops the sweep, --resume continues)")
+        return False
+
+
+class SchedulerLost(Exception):
+    """A run's task was cancelled by the cluster, not by the sweep: the scheduler's
+    connection was lost (its reason, e.g. ``scheduler-connection-lost``)."""
+
+
+def _cancelled(exc: BaseException) -> bool:
+    """Whether ``exc`` is a task's cancellation (Dask's ``FutureCancelledError`` is a
+    ``CancelledError`` in the versions that have it)."""
+    import asyncio
+    import concurrent.futures
+    return (isinstance(exc, (asyncio.CancelledError, concurrent.futures.CancelledError))
+            or type(exc).__name__ == "FutureCancelledError")
+
+
 def _collect(fut, out_dir: Path) -> dict:
-    """A finished task's record, its run folder written to ``out_dir``."""
+    """A finished task's record, its run folder written to ``out_dir``. A task the cluster
+    cancelled raises :class:`SchedulerLost`: the run did not fail, it was never let finish
+    (recorded 'crashed', every run of a sweep whose scheduler died could not be resumed)."""
     try:
         got = fut.result()
     except Exception as exc:   # noqa: BLE001 - recorded, the sweep goes on
+        if _cancelled(exc):
+            raise SchedulerLost(" ".join(str(exc).split()) or type(exc).__name__) from None
         return {"status": "crashed", "reason": (
             f"Dask gave the run up: {type(exc).__name__}: {exc}"),
             "wall_time_s": math.nan, "metrics": {}}

@@ -292,3 +292,56 @@ def test_local_cluster_end_to_end_matches_local(sweep_file, local_reference, tmp
     import json
     assert json.loads((out / "sweep.json").read_text())["dask"] == {"scheduler": None,
                                                                     "cluster": "local"}
+
+
+#: Runs long enough (about 4 s of wall each) to be in flight when the scheduler dies.
+LONG_SWEEP_TOML = """\
+name = "dask_loss"
+[defaults]
+"sim.duration_s" = 600.0
+[[grids]]
+name = "g"
+scenarios = ["straight_108m"]
+[grids.params]
+"sim.seed" = [1, 2, 3, 4]
+"""
+
+
+@pytest.mark.sweep
+def test_a_lost_scheduler_stops_the_sweep_resumable(dask_cluster, tmp_path):
+    # the scheduler SIGKILLed while runs fly: the runs were recorded 'crashed', so that no
+    # --resume could fly them and the table said 'complete', with Dask's tracebacks after
+    # the summary; now the sweep stops as Ctrl-C stops it (exit 130, what finished kept,
+    # the rest 'not run') and --resume flies the rest on another cluster
+    import pandas as pd
+    from distributed import Client
+    f = tmp_path / "loss.toml"
+    f.write_text(LONG_SWEEP_TOML)
+    out = tmp_path / "lost"
+    run_sweep_cmd = str(Path(sys.executable).with_name("run-sweep"))
+    sweep = subprocess.Popen([run_sweep_cmd, str(f), "--scheduler", dask_cluster, "--out",
+                              str(out), "--no-progress", "--no-report"], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        with Client(dask_cluster, timeout=30) as c:
+            deadline = time.monotonic() + SWEEP_LIMIT_S
+            while not any(c.run(_executing).values()):      # runs in flight
+                assert sweep.poll() is None and time.monotonic() < deadline
+                time.sleep(0.1)
+            pid = c.run_on_scheduler(os.getpid)
+        os.kill(pid, signal.SIGKILL)
+        stdout, stderr = sweep.communicate(timeout=SWEEP_LIMIT_S)
+    finally:
+        if sweep.poll() is None:
+            os.killpg(sweep.pid, signal.SIGKILL)
+            sweep.wait()
+    assert sweep.returncode == 130, (stdout, stderr)
+    assert "Traceback" not in stderr, stderr
+    assert "run-sweep: stopped by the loss of the Dask scheduler" in stderr
+    t = pd.read_parquet(out / "metrics.parquet")
+    assert set(t["status"]) <= {"completed", "not run"} and (t["status"] == "not run").any()
+    r = subprocess.run([run_sweep_cmd, "--resume", str(out), "--cluster", "local",
+                        "--workers", "2", "--no-progress", "--no-report"],
+                       capture_output=True, text=True, timeout=SWEEP_LIMIT_S)
+    assert r.returncode == 0, r.stderr
+    assert (pd.read_parquet(out / "metrics.parquet")["status"] == "completed").all()
