@@ -48,6 +48,12 @@ MAX_WORKERS_PER_CPU = 4
 FAILED_RUN_STATUSES = ("error", "crashed", "timeout")
 
 
+def failed_runs(table) -> list[str]:
+    """Run ids of the table that gave no result: the harness, not the flight, failed
+    (status ``error``, ``crashed`` or ``timeout``; :data:`FAILED_RUN_STATUSES`)."""
+    return table.loc[table["status"].isin(FAILED_RUN_STATUSES), "run_id"].tolist()
+
+
 @dataclass
 class SweepResult:
     """What :func:`run_sweep` returns.
@@ -77,11 +83,8 @@ class SweepResult:
 
     @property
     def failed_runs(self) -> list[str]:
-        """Run ids that gave no result: the harness, not the flight, failed (status
-        ``error``, ``crashed`` or ``timeout``; :data:`FAILED_RUN_STATUSES`)."""
-        t = self.table
-        return [] if t is None else t.loc[t["status"].isin(FAILED_RUN_STATUSES),
-                                          "run_id"].tolist()
+        """Run ids that gave no result (:func:`failed_runs`)."""
+        return [] if self.table is None else failed_runs(self.table)
 
     @property
     def passed(self) -> bool:
@@ -104,7 +107,8 @@ def default_out_dir(sweep: Sweep) -> Path:
 def _completed_run(d: Path) -> bool:
     """Whether ``d`` holds a run whose run.json says it completed."""
     try:
-        return json.loads((d / "run.json").read_text()).get("status") == "completed"
+        from harness.sim.logs import RUN_FILE
+        return json.loads((d / RUN_FILE).read_text()).get("status") == "completed"
     except (OSError, ValueError, AttributeError):
         return False
 
@@ -165,10 +169,13 @@ def _run_sweep(sweep, held: contextlib.ExitStack, *, out_dir, workers, start_met
         if out_dir is None:
             raise ValueError("--resume: expected the folder of an earlier sweep")
         out = Path(out_dir)
-        journal.load_plan(out, PLAN_FILE)    # a folder that is no sweep, a damaged plan
-        journal.read(out)                    # or journal: said before the lock, untouched
+        # a folder that is no sweep, a damaged plan or journal: said before the lock,
+        # the folder untouched; then read again, locked (a resume that ended meanwhile
+        # added its records and its note); the runs are the plan's either way
+        sw, runs, _ = journal.load_plan(out, PLAN_FILE)
+        journal.read(out)
         held.enter_context(journal.sweep_lock(out))
-        sw, runs, old_plan = journal.load_plan(out, PLAN_FILE)     # again, locked
+        old_plan = journal.read_plan(out, PLAN_FILE)
         records = journal.read(out)
         finished_unrecorded = []
         for r in runs:                    # a stopped run's folder: kept aside, flown again
@@ -280,7 +287,7 @@ def _finish(sw: Sweep, runs: list, out: Path, wall: float, stopped: str | None,
     failures = evaluate_gates(table, sw.gates, ov_keys)
     verdicts = evaluate_probabilistic(table, sw.gates)
     missing = int((table["status"] == journal.NOT_RUN).sum())
-    failed = table.loc[table["status"].isin(FAILED_RUN_STATUSES), "run_id"].tolist()
+    failed = failed_runs(table)
     logs.write_json(out / GATES_FILE, {
         "passed": (not failures and all(v.passed for v in verdicts) and not missing
                    and not failed),

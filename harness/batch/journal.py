@@ -153,10 +153,9 @@ def results_in_order(runs: Sequence[RunSpec], records: Mapping[str, dict],
     return out
 
 
-def load_plan(out_dir: Path, plan_file: str) -> tuple[Sweep, list[RunSpec], dict]:
-    """The sweep of an earlier ``run-sweep`` folder, rebuilt from the table its
-    ``sweep.json`` kept (not from the file, which may have changed since), and its runs,
-    checked against the plan's."""
+def read_plan(out_dir: Path, plan_file: str) -> dict:
+    """The plan (``sweep.json``) of an earlier ``run-sweep`` folder, as JSON; SweepError
+    for a folder without one or one that is not a JSON object."""
     p = Path(out_dir) / plan_file
     if not p.is_file():
         raise SweepError(f"--resume {out_dir}: not a sweep folder (no {plan_file})")
@@ -167,6 +166,15 @@ def load_plan(out_dir: Path, plan_file: str) -> tuple[Sweep, list[RunSpec], dict
     if not isinstance(plan, dict):
         raise SweepError(f"--resume {p}: expected a JSON object (a sweep's plan), got a JSON "
                          f"{type(plan).__name__}")
+    return plan
+
+
+def load_plan(out_dir: Path, plan_file: str) -> tuple[Sweep, list[RunSpec], dict]:
+    """The sweep of an earlier ``run-sweep`` folder, rebuilt from the table its
+    ``sweep.json`` kept (not from the file, which may have changed since), and its runs,
+    checked against the plan's."""
+    p = Path(out_dir) / plan_file
+    plan = read_plan(out_dir, plan_file)
     raw = plan.get("sweep_table")
     if not isinstance(raw, dict):
         raise SweepError(f"--resume {p}: written by a version without resume "

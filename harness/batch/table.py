@@ -88,7 +88,7 @@ def load_sweep_result(out_dir: str | Path):
     if not f.is_file():
         if not p.is_dir():
             raise ValueError(f"{p}: not a sweep directory (it does not exist)")
-        if (p / "sweep.json").is_file():       # a sweep stopped before its table was written
+        if (p / PLAN_FILE).is_file():          # a sweep stopped before its table was written
             raise ValueError(f"{p}: the sweep has no {METRICS_FILE} yet; run-sweep --resume "
                              f"{p} writes it from its journal (and flies what is missing)")
         raise ValueError(f"{p}: not a sweep directory (no {METRICS_FILE})")

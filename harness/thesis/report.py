@@ -227,8 +227,8 @@ def _json_default(v):
 MANIFEST_FORMAT = 2
 
 
-def _manifest(folder: Path) -> dict | None:
-    """The folder's manifest: ``{"files": {rel: sha256 or None}}``; None without one. A
+def _manifest(folder: Path) -> dict[str, str | None] | None:
+    """The files the folder's manifest lists, ``{rel: sha256 or None}``; None without one. A
     manifest that cannot be read raises :class:`ReportFolderError` (it is there, so the
     folder is a report's, but what it wrote is unknown: nothing may be replaced)."""
     man = folder / MANIFEST
@@ -245,7 +245,7 @@ def _manifest(folder: Path) -> dict | None:
             f"{folder}: its {MANIFEST} cannot be read ({type(exc).__name__}: {exc}), so what "
             "the earlier report wrote is unknown; nothing was written or deleted -- give an "
             "empty or new folder") from None
-    return {"files": files}
+    return files
 
 
 def earlier_report_entries(folder: str | Path) -> dict[str, str | None] | None:
@@ -257,10 +257,8 @@ def earlier_report_entries(folder: str | Path) -> dict[str, str | None] | None:
     entry of the first manifest layout (``runs/<label>``) stands for the run files in it
     (:data:`harness.sim.logs.RUN_FOLDER_FILES`), not for whatever else is there."""
     d = Path(folder)
-    man = _manifest(d)
-    if man is not None:
-        files = dict(man["files"])
-    else:
+    files = _manifest(d)
+    if files is None:
         try:
             summary = json.loads((d / "summary.json").read_text())
             labels = [str(r["label"]) for r in summary["runs"]]

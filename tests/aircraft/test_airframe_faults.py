@@ -91,7 +91,10 @@ def test_the_yak54_defines_every_property_the_harness_needs():
     # the check cannot refuse the shipped airframe: each property exists once it is loaded
     from harness.jsbsim.airframe import new_fdm
     pm = new_fdm(0.005).get_property_manager()
-    assert all(pm.hasNode(p) for p in fcs_properties()) and len(fcs_properties()) == 13
+    from harness.jsbsim.adapter import SURFACES
+    # four per surface (command, servo input, servo filter, position) and the throttle
+    assert all(pm.hasNode(p) for p in fcs_properties())
+    assert len(set(fcs_properties())) == 4 * len(SURFACES) + 1
 
 
 def _no_fault_hooks(d):

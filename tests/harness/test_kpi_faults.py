@@ -66,7 +66,9 @@ def test_a_failing_kpi_costs_only_its_own_values(faulty_kpis, tmp_path):
     assert meta["status"] == metrics["status"] == "completed" and "metrics_error" not in meta
     # the built-ins and the sound user KPI are there
     assert math.isfinite(metrics["max_abs_phi_ref_deg"])
-    assert metrics["k_fine_m"] == pytest.approx(res.metrics["k_fine_m"]) and metrics["k_fine_m"] > 50
+    # computed from the run's own telemetry, independently of the KPI machinery
+    from harness.api import load_run
+    assert metrics["k_fine_m"] == float(load_run(out).telemetry["ye_m"].abs().max())
     # the failing ones are null, each with its reason
     for n in ("k_raises", "k_bool", "k_text", "k_column_m"):
         assert metrics[n] is None, n
@@ -105,6 +107,6 @@ def test_metrics_that_cannot_be_computed_still_finish_the_run_files(tmp_path, mo
         run_scenario("straight_108m", out_dir=out, plots=False,
                      overrides={"sim.duration_s": 2.0})
     meta = json.loads((out / "run.json").read_text())
-    assert meta["status"] == "completed" and meta["telemetry_rows"] == 101
+    assert meta["status"] == "completed" and meta["telemetry_rows"] == 2 * 50 + 1   # 50 Hz
     assert meta["metrics_error"] == "RuntimeError: cannot read the telemetry"
     assert json.loads((out / "metrics.json").read_text()) == {"status": "completed"}

@@ -15,6 +15,8 @@ from harness.sim import logs
 
 #: A pid no process has (Linux pids stay below 2**22).
 DEAD_PID = 2 ** 22 + 12345
+#: Rows of the base run: 2 s of 50 Hz telemetry, both ends.
+ROWS = 2 * 50 + 1
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +58,7 @@ def test_no_checksum_to_verify_is_said(base, tmp_path):
     d = _copy(base, tmp_path)
     (d / logs.RUN_FILE).unlink()
     run = load_run(d)
-    assert run.status == "unknown" and len(run.telemetry) == 101
+    assert run.status == "unknown" and len(run.telemetry) == ROWS
     assert run.reason == "telemetry.parquet not verified: there is no run.json"
 
 
@@ -68,7 +70,7 @@ def test_a_run_killed_after_closing_its_telemetry_is_cut_not_running(base, tmp_p
     meta.pop("telemetry_sha256", None)
     (d / logs.RUN_FILE).write_text(json.dumps(meta))
     run = load_run(d)
-    assert run.status == "cut" and len(run.telemetry) == 101
+    assert run.status == "cut" and len(run.telemetry) == ROWS
     assert run.reason.startswith(f"run.json says 'running' but its process (pid {DEAD_PID} on")
     assert "after telemetry.parquet was written" in run.reason
     assert "telemetry.parquet not verified: run.json records no telemetry_sha256" in run.reason
@@ -103,7 +105,7 @@ def test_a_journal_read_without_a_reason_has_no_stray_separator(base, tmp_path):
     (d / logs.RUN_FILE).unlink()
     run = load_run(d)
     assert run.reason == "telemetry read from telemetry.partial.arrows up to its last whole " \
-                         "batch (101 rows, to t = 2.00 s)"
+                         f"batch ({ROWS} rows, to t = 2.00 s)"
 
 
 @pytest.mark.parametrize("what", ["missing", "file"])

@@ -407,9 +407,10 @@ class SensorSuite:
                     seen[k] = s
                     v = sensor.telemetry(s)
                     if v is not None:
-                        if (isinstance(v, (str, bytes)) or not hasattr(v, "__len__")
-                                or len(v) != j - i):
-                            raise self._telemetry_length_error(sensor, v, t_s)
+                        # one value per column (a value that is not a number is named by
+                        # the telemetry writer; one without a length raises TypeError here)
+                        if len(v) != j - i:
+                            raise self._telemetry_length_error(sensor, len(v), t_s)
                         out[i:j] = v
             except SensorOutputError:
                 raise
@@ -419,13 +420,11 @@ class SensorSuite:
         return out
 
     @staticmethod
-    def _telemetry_length_error(sensor, v, t_s: float) -> "SensorOutputError":
+    def _telemetry_length_error(sensor, n: int, t_s: float) -> "SensorOutputError":
         cols = [c[0] for c in sensor.columns]
-        n = (f"{len(v)} value(s)" if hasattr(v, "__len__") and not isinstance(v, (str, bytes))
-             else f"{type(v).__name__} {v!r:.40}")
         return SensorOutputError(
             f"{_where(sensor)}: telemetry() must return one value per column it declares "
-            f"({len(cols)}: {', '.join(cols)}), got {n} at t = {t_s:.2f} s")
+            f"({len(cols)}: {', '.join(cols)}), got {n} value(s) at t = {t_s:.2f} s")
 
     def telemetry_last(self) -> list:
         """The values :meth:`telemetry` returned last (NaN before the first call)."""
