@@ -806,6 +806,25 @@ def test_resume_says_which_completed_runs_it_flies_again(finished_sweep, tmp_pat
     assert plan["resumed"][-1]["runs_left"] == n
 
 
+def test_resume_of_a_finished_sweep_flies_nothing_and_keeps_its_wall_time(finished_sweep,
+                                                                          tmp_path):
+    # the resume wrote its own ~0 s over the sweep's wall time in gates.json
+    import shutil
+    d = tmp_path / "copy"
+    shutil.copytree(finished_sweep, d)
+    before = json.loads((d / "gates.json").read_text())
+    records = (d / "results.jsonl").read_bytes()
+    r = _cli("-m", "harness.batch", "--resume", str(d), "--workers", "1", "--no-report",
+             "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "has a record: nothing to fly" in r.stderr
+    after = json.loads((d / "gates.json").read_text())
+    assert before["wall_time_s"] <= after["wall_time_s"] < before["wall_time_s"] + 1.0
+    assert {k: v for k, v in after.items() if k != "wall_time_s"} == {
+        k: v for k, v in before.items() if k != "wall_time_s"}
+    assert (d / "results.jsonl").read_bytes() == records       # no run flown again
+
+
 @pytest.mark.parametrize("case", RESUME_CASES, ids=[c[0] for c in RESUME_CASES])
 def test_resume_of_a_damaged_sweep_folder_is_one_line_exit_2(case, finished_sweep, tmp_path):
     import shutil

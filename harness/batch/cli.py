@@ -21,6 +21,7 @@ import argparse
 import contextlib
 import inspect
 import json
+import math
 import multiprocessing as mp
 import os
 import sys
@@ -65,6 +66,8 @@ class SweepResult:
         ``metrics.parquet``.
     failures : list of GateFailure
     wall_time_s : float
+        Wall time of the flying, s; of a resumed sweep, its flights' together (as
+        ``gates.json`` records it).
     verdicts : list of GateVerdict
         One per probabilistic gate (estimate, bound, n, verdict).
     stopped : str or None
@@ -126,7 +129,8 @@ def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
               workers: int | None = None, start_method: str = "spawn",
               progress: bool = True, resume: bool = False, report: bool = True,
               run_fn: Callable[..., dict] = fly_run,
-              scheduler: str | None = None, cluster: str | None = None) -> SweepResult:
+              scheduler: str | None = None, cluster: str | None = None,
+              worker_wait_s: float | None = None) -> SweepResult:
     """Fly every run of a sweep and evaluate its gates.
 
     Parameters
@@ -152,18 +156,26 @@ def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
     scheduler, cluster : str, optional
         Fly on a Dask cluster instead (:mod:`harness.batch.dask_executor`): a running
         scheduler's address (``tcp://HOST:8786``), or ``cluster="local"`` to start a
-        ``LocalCluster`` of ``workers`` processes.
+        ``LocalCluster`` of ``workers`` processes. A scheduler is reached once before anything
+        is written (a wrong address leaves no sweep folder).
+    worker_wait_s : float, optional
+        On a Dask cluster, how long it may have no worker before the sweep stops (resumable),
+        s; default :data:`~harness.batch.dask_executor.WORKER_WAIT_S`.
     """
     with contextlib.ExitStack() as held:      # the sweep folder's lock, while it flies
         return _run_sweep(sweep, held, out_dir=out_dir, workers=workers,
                           start_method=start_method, progress=progress, resume=resume,
-                          report=report, run_fn=run_fn, scheduler=scheduler, cluster=cluster)
+                          report=report, run_fn=run_fn, scheduler=scheduler, cluster=cluster,
+                          worker_wait_s=worker_wait_s)
 
 
 def _run_sweep(sweep, held: contextlib.ExitStack, *, out_dir, workers, start_method, progress,
-               resume, report, run_fn, scheduler, cluster) -> SweepResult:
+               resume, report, run_fn, scheduler, cluster, worker_wait_s) -> SweepResult:
     """:func:`run_sweep`, its folder locked in ``held`` (:func:`journal.sweep_lock`) before
     anything in it is read for a resume or checked for a new sweep."""
+    if scheduler is not None:       # unreachable: said before a folder or plan is written
+        from .dask_executor import probe_scheduler
+        probe_scheduler(scheduler)
     old_plan: dict | None = None
     if resume:
         if out_dir is None:
@@ -238,27 +250,44 @@ def _run_sweep(sweep, held: contextlib.ExitStack, *, out_dir, workers, start_met
             bar.set_postfix_str(f"not completed: {bad['n']}", refresh=False)
             bar.update(1)
 
+    # a resumed sweep's wall time is its flights' together (a resume of a finished sweep
+    # wrote its own ~0 s over the whole sweep's)
+    earlier_s = _earlier_wall_s(out) if resume else 0.0
+    if resume and not jobs:
+        print(f"run-sweep: every run of {out} has a record: nothing to fly; the table and "
+              "gates are evaluated again", file=sys.stderr)
     t0 = time.perf_counter()
     stopped: Stopped | None = None
     # SIGTERM/SIGHUP stop it as Ctrl-C does; after the first, the others are ignored until
     # the table is written (a second Ctrl-C cut the table and said that no run had flown)
     with stop_on_signals() as restore_signals:
         try:
-            _call(_engine(scheduler, cluster), jobs, workers=n, start_method=start_method,
-                  run_timeout_s=sw.run_timeout_s, run_fn=run_fn, on_done=on_done,
-                  grace_s=sw.run_grace_s)
+            if jobs:
+                _call(_engine(scheduler, cluster, worker_wait_s), jobs, workers=n,
+                      start_method=start_method, run_timeout_s=sw.run_timeout_s, run_fn=run_fn,
+                      on_done=on_done, grace_s=sw.run_grace_s)
         except Stopped as exc:
             stopped = exc
         finally:
             if bar is not None:
                 bar.close()
-    wall = time.perf_counter() - t0
+    wall = earlier_s + (time.perf_counter() - t0)
     try:
         with stops.ignored():
             return _finish(sw, runs, out, wall, None if stopped is None else stopped.cause,
                            report)
     finally:
         restore_signals()
+
+
+def _earlier_wall_s(out: Path) -> float:
+    """The wall time an earlier flight of the sweep in ``out`` recorded in its gates.json, s
+    (0 without a readable one: a sweep killed before its table)."""
+    try:
+        v = json.loads((out / GATES_FILE).read_text()).get("wall_time_s")
+    except (OSError, ValueError, AttributeError):
+        return 0.0
+    return float(v) if isinstance(v, (int, float)) and math.isfinite(v) and v >= 0 else 0.0
 
 
 def _call(fn: Callable[..., list[dict]], *args: Any, **kwargs: Any) -> list[dict]:
@@ -303,14 +332,28 @@ def _finish(sw: Sweep, runs: list, out: Path, wall: float, stopped: str | None,
     return res
 
 
-def _engine(scheduler: str | None, cluster: str | None) -> Callable[..., list[dict]]:
+def _engine(scheduler: str | None, cluster: str | None,
+            worker_wait_s: float | None = None) -> Callable[..., list[dict]]:
     """The local process executor, or the Dask one bound to its scheduler or cluster."""
     if scheduler is None and cluster is None:
         return execute
     from functools import partial
 
+    from .dask_executor import WORKER_WAIT_S
     from .dask_executor import execute as dask_execute
-    return partial(dask_execute, scheduler=scheduler, cluster=cluster)
+    return partial(dask_execute, scheduler=scheduler, cluster=cluster,
+                   worker_wait_s=WORKER_WAIT_S if worker_wait_s is None else worker_wait_s)
+
+
+def _positive_s(text: str) -> float:
+    """An argparse type: a finite time > 0 s."""
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"expected a time in seconds > 0, got {text!r}")
+    return v
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -334,6 +377,10 @@ def _parser() -> argparse.ArgumentParser:
                       "cluster: its scheduler's address, e.g. tcp://HOST:8786 (docs/sweeps.md)")
     dask.add_argument("--cluster", choices=["local"], help="start a Dask LocalCluster of "
                       "--workers processes and fly on it")
+    p.add_argument("--worker-wait-s", metavar="SECONDS", type=_positive_s, default=None,
+                   help="on a Dask cluster: how long it may have no worker before the sweep "
+                   "stops, keeping what finished (--resume flies the rest); meanwhile a "
+                   "warning says so every minute (default: 600)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     log.add_log_level_option(p)
     return p
@@ -396,12 +443,14 @@ def _main(argv: list[str] | None) -> int:
             res = run_sweep(None, out_dir=args.resume, workers=args.workers,
                             start_method=args.start_method, progress=not args.no_progress,
                             resume=True, report=not args.no_report,
-                            scheduler=args.scheduler, cluster=args.cluster)
+                            scheduler=args.scheduler, cluster=args.cluster,
+                            worker_wait_s=args.worker_wait_s)
             return _summary(res)
         sw = load_sweep(args.sweep)
         res = run_sweep(sw, out_dir=args.out, report=not args.no_report, workers=args.workers,
                         start_method=args.start_method, progress=not args.no_progress,
-                        scheduler=args.scheduler, cluster=args.cluster)
+                        scheduler=args.scheduler, cluster=args.cluster,
+                        worker_wait_s=args.worker_wait_s)
     except ValueError as exc:
         print(f"run-sweep: error: {exc}", file=sys.stderr)
         return 2

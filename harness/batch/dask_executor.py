@@ -46,8 +46,16 @@ CLUSTERS = ("local",)
 #: Dask re-runs a task that raised this many times (a lost worker's tasks are rescheduled
 #: whatever this is, up to ``distributed.scheduler.allowed-failures`` lost workers per task).
 DEFAULT_RETRIES = 2
-#: Seconds to reach the scheduler before giving up with a ValueError.
-CONNECT_TIMEOUT_S = 30.0
+#: Seconds to reach the scheduler before giving up with a ValueError (Dask's own default,
+#: 30 s, kept a mistyped address waiting half a minute).
+CONNECT_TIMEOUT_S = 10.0
+#: Default of ``worker_wait_s`` (``run-sweep --worker-wait-s``): how long a sweep waits on a
+#: cluster with no worker before it stops (what finished kept, resumable), s.
+WORKER_WAIT_S = 600.0
+#: While a cluster has no worker, the sweep says so this often, s (the first time at once).
+NO_WORKER_WARN_EVERY_S = 60.0
+#: How often the sweep asks the scheduler how many workers it has, s.
+WORKER_POLL_S = 2.0
 #: A child process that has not begun its run this long after the job was sent is stopped, s
 #: (its imports take 1-2 s; this only catches a child that hangs before flying).
 CHILD_START_LIMIT_S = 300.0
@@ -351,6 +359,79 @@ def _client(scheduler: str | None, cluster: str | None, workers: int):
                          f"{CONNECT_TIMEOUT_S:g} s ({type(exc).__name__}: {exc})") from exc
 
 
+def probe_scheduler(address: str) -> None:
+    """Connect to the scheduler at ``address`` and disconnect: ValueError naming
+    ``--scheduler`` if it cannot be reached within :data:`CONNECT_TIMEOUT_S`. A sweep calls
+    it before it writes anything, so that a wrong address leaves no sweep folder behind."""
+    check_scheduler_address(address)
+    try:
+        import distributed  # noqa: F401
+    except ImportError as exc:
+        raise ValueError("--scheduler / --cluster need Dask: pip install "
+                         "'yak54-smc-harness[dask]' (dask[distributed])") from exc
+    dask_log = logging.getLogger("distributed")
+    level = dask_log.level
+    dask_log.setLevel(max(logging.WARNING, logging.getLogger().getEffectiveLevel()))
+    try:
+        client, _ = _client(address, None, 1)
+        client.close()
+    finally:
+        dask_log.setLevel(level)
+
+
+class _WorkerWatch(threading.Thread):
+    """Watches a cluster's workers while a sweep waits for its runs.
+
+    With no worker, Dask holds the tasks until one joins, and the sweep used to wait without
+    a word. This says so at once and every :data:`NO_WORKER_WARN_EVERY_S`, and after
+    ``limit_s`` with none cancels the runs not finished: the sweep then stops as on a lost
+    scheduler (what finished kept, the rest ``not run``, resumable), with :attr:`gave_up`
+    set so the stop names its cause.
+    """
+
+    def __init__(self, client, address: str, pending: Callable[[], list],
+                 limit_s: float | None) -> None:
+        super().__init__(name="dask-worker-watch", daemon=True)
+        self.client, self.address, self.pending, self.limit_s = client, address, pending, limit_s
+        self.gave_up = False
+        self._end = threading.Event()
+
+    def stop(self) -> None:
+        self._end.set()
+        self.join(timeout=WORKER_POLL_S + 5.0)
+
+    def run(self) -> None:
+        since: float | None = None
+        said = -math.inf
+        while not self._end.wait(WORKER_POLL_S):
+            try:
+                n = len(self.client.nthreads())
+            except Exception:   # noqa: BLE001 - a lost scheduler is the sweep's to say
+                continue
+            now = time.monotonic()
+            if n:
+                if since is not None:
+                    log.warning("the Dask cluster has %d worker(s) again", n)
+                since = None
+                continue
+            since = now if since is None else since
+            left = len(self.pending())
+            if now - said >= NO_WORKER_WARN_EVERY_S:
+                said = now
+                tail = (f"; the sweep stops in {self.limit_s - (now - since):.0f} s without "
+                        "one" if self.limit_s is not None else "")
+                log.warning("the Dask cluster at %s has no worker: %d run(s) wait for one "
+                            "(start workers with: dask worker %s; Ctrl-C stops the sweep, "
+                            "--resume continues)%s", self.address, left, self.address, tail)
+            if self.limit_s is not None and now - since >= self.limit_s:
+                self.gave_up = True
+                try:
+                    self.client.cancel(self.pending())
+                except Exception as exc:   # noqa: BLE001
+                    log.warning("could not cancel the waiting runs: %s", exc)
+                return
+
+
 #: The address schemes a scheduler is reached by from here (Dask's tcp and tls).
 SCHEDULER_SCHEMES = ("tcp", "tls")
 
@@ -377,7 +458,8 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1, start_method: str = "spa
             run_timeout_s: float | None = None, run_fn: Callable[..., dict] = fly_run,
             on_done: Callable[[int, dict], None] | None = None,
             grace_s: float = GRACE_S, scheduler: str | None = None,
-            cluster: str | None = None, retries: int = DEFAULT_RETRIES) -> list[dict]:
+            cluster: str | None = None, retries: int = DEFAULT_RETRIES,
+            worker_wait_s: float | None = WORKER_WAIT_S) -> list[dict]:
     """Run jobs ``(scenario, overrides, out_dir[, options])`` on a Dask cluster.
 
     The interface of :func:`harness.batch.executor.execute`, plus where to run.
@@ -400,6 +482,10 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1, start_method: str = "spa
     retries : int
         Dask's ``retries=`` of each task (a task that raised; the tasks of a lost worker are
         rescheduled by Dask in any case).
+    worker_wait_s : float or None
+        How long the cluster may have no worker at all before the sweep stops, s (None:
+        without end). Meanwhile a warning says so every minute; the stop is
+        :class:`~harness.batch.executor.Stopped`, as on a lost scheduler.
 
     Returns the records in job order, each with ``dask_worker`` (where it ran). A task that
     Dask gave up on (it lost more workers than ``distributed.scheduler.allowed-failures``)
@@ -420,6 +506,9 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1, start_method: str = "spa
         raise ValueError(f"--cluster: expected one of {CLUSTERS}, got {cluster!r}")
     if not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers: expected an integer >= 1, got {workers!r}")
+    if worker_wait_s is not None and not (isinstance(worker_wait_s, (int, float))
+                                          and worker_wait_s > 0):
+        raise ValueError(f"--worker-wait-s: expected a time > 0 s, got {worker_wait_s!r}")
     try:
         from distributed import as_completed
     except ImportError as exc:
@@ -446,6 +535,9 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1, start_method: str = "spa
     token = uuid.uuid4().hex[:8]
     futures: dict[Any, int] = {}
     done: dict[int, dict] = {}
+    watch = _WorkerWatch(client, scheduler or client.scheduler.address,
+                         lambda: [f for f, i in list(futures.items()) if i not in done],
+                         worker_wait_s)
     try:
         for idx, (sc, ov, out, *opt) in enumerate(jobs):
             fut = client.submit(fly_on_worker, run_fn, sc, dict(ov),
@@ -453,6 +545,7 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1, start_method: str = "spa
                                 token, key=f"{Path(out).name}-{idx}-{token}",
                                 retries=retries, pure=False)
             futures[fut] = idx
+        watch.start()
         try:
             for fut in as_completed(list(futures)):
                 idx = futures[fut]
@@ -471,11 +564,16 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1, start_method: str = "spa
             # Dask's own tracebacks about the closed connection are then ours to say, once
             import re
             why = re.search(r"reason: ([\w-]+)", str(exc))
-            raise Stopped([done.get(i) for i in range(len(jobs))],
-                          "the loss of the Dask scheduler"
-                          + (f" ({why.group(1)})" if why else "")) from None
+            if watch.gave_up:
+                cause = f"no Dask worker for {worker_wait_s:g} s (--worker-wait-s)"
+            else:
+                cause = ("the loss of the Dask scheduler"
+                         + (f" ({why.group(1)})" if why else ""))
+            raise Stopped([done.get(i) for i in range(len(jobs))], cause) from None
         _log_rescheduled(client, {f.key: futures[f] for f in futures}, jobs)
     finally:
+        if watch.is_alive():
+            watch.stop()
         for fut in futures:
             if not fut.done():
                 fut.cancel()

@@ -133,6 +133,11 @@ def test_scheduler_and_cluster_options(tmp_path, capsys, monkeypatch):
                    "--out", str(tmp_path / "o"), "--no-progress"])
     assert rc == 2
     assert "cannot reach the Dask scheduler" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()      # reached before anything is written
+    for bad in ("0", "-3", "nan", "soon"):
+        with pytest.raises(SystemExit):
+            cli.main([str(f), "--cluster", "local", "--worker-wait-s", bad])
+        assert "--worker-wait-s: expected a time in seconds > 0" in capsys.readouterr().err
 
 
 # ------------------------------------------------------------------------------ real clusters
@@ -195,6 +200,56 @@ def dask_cluster(tmp_path):
         _stop(procs)
         for fh in logs:
             fh.close()
+
+
+@pytest.fixture
+def dask_scheduler_alone(tmp_path):
+    """A real scheduler on loopback, no worker."""
+    port = _free_port()
+    fh = open(tmp_path / "scheduler.log", "w")
+    proc = subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1",
+                             "--port", str(port), "--no-dashboard"], stdout=fh,
+                            stderr=subprocess.STDOUT, cwd=tmp_path, start_new_session=True)
+    addr = f"tcp://127.0.0.1:{port}"
+    try:
+        from distributed import Client
+        with Client(addr, timeout=CLUSTER_START_LIMIT_S):
+            pass
+        yield addr
+    finally:
+        _stop([proc])
+        fh.close()
+
+
+#: --worker-wait-s of the test below, s.
+NO_WORKER_WAIT_S = 4.0
+
+
+def test_a_cluster_without_workers_is_said_and_stops_the_sweep_resumable(
+        dask_scheduler_alone, tmp_path):
+    # Dask holds tasks until a worker joins: the sweep waited without a word, for ever
+    import json
+
+    import pandas as pd
+    f = tmp_path / "s.toml"
+    f.write_text(SWEEP_TOML)
+    out = tmp_path / "o"
+    t0 = time.monotonic()
+    r = subprocess.run([str(Path(sys.executable).with_name("run-sweep")), str(f), "--scheduler",
+                        dask_scheduler_alone, "--out", str(out), "--no-progress", "--no-report",
+                        "--worker-wait-s", str(NO_WORKER_WAIT_S)],
+                       capture_output=True, text=True, timeout=SWEEP_LIMIT_S)
+    took = time.monotonic() - t0
+    assert r.returncode == 130, r.stderr
+    assert "Traceback" not in r.stderr, r.stderr
+    assert (f"has no worker: {N_RUNS} run(s) wait for one (start workers with: dask worker "
+            f"{dask_scheduler_alone}") in r.stderr
+    assert f"stopped by no Dask worker for {NO_WORKER_WAIT_S:g} s" in r.stderr
+    assert took >= NO_WORKER_WAIT_S
+    gates = json.loads((out / "gates.json").read_text())
+    assert gates["stopped_by"].startswith("no Dask worker") and gates["not_run"] == N_RUNS
+    assert (pd.read_parquet(out / "metrics.parquet")["status"] == "not run").all()
+    assert (out / "sweep.json").is_file()       # what --resume flies the runs from
 
 
 @pytest.fixture(scope="module")
