@@ -493,6 +493,31 @@ def test_thesis_report_refuses_a_folder_it_did_not_write(case, earlier):
     _earlier_unchanged(work, before)
 
 
+#: Files of the user's, beside an earlier report (of another run), named as files the next
+#: report of straight_108m writes; each was overwritten without a word.
+CLASHES = ["figures/straight_108m__errors.png", "runs/straight_108m/run.log",
+           "runs/straight_108m/errors.png"]
+
+
+@pytest.mark.parametrize("option, rel", [("--out", r) for r in CLASHES] + [
+    ("--publish", r) for r in CLASHES if not r.startswith("runs/")])   # published: no runs/
+def test_thesis_report_refuses_to_overwrite_a_users_file_of_its_name(option, rel, earlier,
+                                                                      tmp_path):
+    work, before = earlier
+    d = _fake_earlier_report(tmp_path / "rep")
+    (d / rel).parent.mkdir(parents=True, exist_ok=True)
+    (d / rel).write_bytes(b"the user's own")
+    snap = _digest(d)
+    args = (["--out", str(d)] if option == "--out"
+            else ["--out", str(tmp_path / "new"), "--publish", str(d)])
+    r = _cli("-m", "harness.thesis.report", "--only", "straight_108m", *args, cwd=work)
+    _check_one_line(r, 2, [option, rel, "not the earlier report's",
+                           "nothing was written or deleted"])
+    assert _digest(d) == snap
+    assert not (tmp_path / "new" / "runs").exists()         # refused before anything flew
+    _earlier_unchanged(work, before)
+
+
 def test_thesis_report_replaces_only_what_an_earlier_report_wrote(earlier, tmp_path):
     work, before = earlier
     out = _fake_earlier_report(tmp_path / "out")

@@ -19,7 +19,9 @@ it wrote, with its sha256). ``--out`` or ``--publish`` into a folder that holds 
 report replaces that report: the files its manifest lists are removed first (so old and new
 never mix), and nothing else in the folder is touched, inside its run folders and
 ``figures/`` too; a file the user put there is never taken into the next manifest, whatever
-its name. A listed file whose sha256 has changed (a ``report.md`` edited by hand) makes the
+its name, and one that has the name of a file the report writes (its own
+``figures/<label>__errors.png``, a ``run.log`` in a run folder) makes the report refuse the
+folder rather than overwrite it. A listed file whose sha256 has changed (a ``report.md`` edited by hand) makes the
 report refuse the folder, as does a non-empty folder that is not an earlier report or a
 manifest that cannot be read: one line, exit 2, the folder left as it was. A report written
 before manifests existed is recognised by its ``summary.json`` and its files are the ones it
@@ -319,6 +321,28 @@ def check_report_folder(folder: str | Path, option: str) -> dict[str, str | None
     return entries
 
 
+def check_no_clash(folder: str | Path, option: str, entries: Mapping[str, str | None],
+                   labels: Sequence[str], figures: Sequence[str] = REPORT_FIGURES,
+                   with_runs: bool = True) -> None:
+    """Raise :class:`ReportFolderError` if a file of the user's in ``folder`` (one the earlier
+    report, ``entries``, did not write) has the name of a file this report writes: the
+    report files, ``figures/<label>__<figure>`` and (``with_runs``) the files a run writes
+    into ``runs/<label>/``. Such a file was overwritten; now nothing is touched."""
+    d = Path(folder)
+    theirs = files_in(d) - set(entries)
+    ours = set(REPORT_FILES) | {MANIFEST} | {f"figures/{lbl}__{f}" for lbl in labels
+                                            for f in figures}
+    if with_runs:
+        ours |= {f"runs/{lbl}/{f}" for lbl in labels for f in RUN_FOLDER_FILES}
+    clash = sorted(theirs & ours)
+    if clash:
+        raise ReportFolderError(
+            f"{option} {d}: {', '.join(clash[:3])}{' ...' if len(clash) > 3 else ''} "
+            f"{'is' if len(clash) == 1 else 'are'} not the earlier report's (not in its "
+            f"{MANIFEST}) but named as a file this report writes; nothing was written or "
+            "deleted -- move the file(s) away, or give another folder")
+
+
 def clear_earlier_report(folder: str | Path, entries: Mapping[str, str | None]) -> int:
     """Remove the files an earlier report wrote (``entries``, from
     :func:`check_report_folder`) from ``folder``; returns how many.
@@ -386,6 +410,8 @@ def publish(out_dir: str | Path, dest: str | Path,
     src, dst = Path(out_dir), Path(dest)
     summary = json.loads((src / "summary.json").read_text())
     entries = check_report_folder(dst, "--publish")
+    check_no_clash(dst, "--publish", entries, [str(r["label"]) for r in summary["runs"]],
+                   figures, with_runs=False)
     n = clear_earlier_report(dst, entries)
     theirs = files_in(dst)            # what is left is the user's: never claimed
     dst.mkdir(parents=True, exist_ok=True)
@@ -429,9 +455,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"thesis-report: error: {exc}", file=sys.stderr)
         return 2
     try:        # both folders checked before anything flies or is deleted
+        labels = [r.label for r in runs]
         out_entries = check_report_folder(a.out, "--out")
+        check_no_clash(a.out, "--out", out_entries, labels)
         if a.publish:
-            check_report_folder(a.publish, "--publish")
+            pub_entries = check_report_folder(a.publish, "--publish")
+            check_no_clash(a.publish, "--publish", pub_entries, labels, PUBLISH_FIGURES,
+                           with_runs=False)
     except ReportFolderError as exc:
         print(f"thesis-report: error: {exc}", file=sys.stderr)
         return 2
