@@ -33,6 +33,7 @@ Stopping
 from __future__ import annotations
 
 import contextlib
+import logging
 import multiprocessing as mp
 import os
 import signal
@@ -157,7 +158,18 @@ def run_job(run_fn, scenario, overrides, out_dir, options) -> tuple[dict, bool]:
     t0 = time.perf_counter()
     try:
         with run_log(out_dir):
-            return run_fn(scenario, overrides, out_dir, **options), False
+            try:
+                return run_fn(scenario, overrides, out_dir, **options), False
+            except Exception as exc:
+                from harness.sim.logs import RUN_FILE
+                rec = error_record(exc, t0)
+                if not (Path(out_dir) / RUN_FILE).exists():
+                    # raised before the run claimed its folder (a KPI module this worker
+                    # cannot import, a scenario it cannot load): the folder says why, in
+                    # its run.log, instead of being left empty
+                    logging.getLogger(__name__).error("the run did not start: %s",
+                                                      rec["reason"])
+                raise
     except BaseException as exc:   # noqa: BLE001 - recorded, the sweep goes on
         return error_record(exc, t0), isinstance(exc, (KeyboardInterrupt, SystemExit))
 

@@ -83,3 +83,20 @@ def test_a_diverged_start_has_no_steady_rms(tmp_path):
                        overrides={"initial.ye_m": 1e6}, plots=False)
     assert res.status == "terminated" and "divergence" in res.reason
     assert math.isnan(res.metrics["steady_ye_rms_m"])
+
+
+def _raises_before_the_run(scenario, overrides, out_dir):
+    raise ValueError("KPI module 'mykpis': cannot import it: ImportError: not on this worker")
+
+
+def test_a_run_that_fails_before_it_starts_says_why_in_its_folder(tmp_path):
+    # a KPI module the worker cannot import: the journal said why, the run's folder was empty
+    from harness.batch.executor import run_job
+    out = tmp_path / "runs" / "0000-g"
+    rec, stop = run_job(_raises_before_the_run, "straight_108m", {}, str(out), {})
+    assert rec["status"] == "error" and not stop
+    assert "not on this worker" in rec["reason"]
+    log_text = (out / "run.log").read_text()
+    assert "ERROR" in log_text and "the run did not start: ValueError: KPI module 'mykpis'" \
+        in log_text
+    assert sorted(p.name for p in out.iterdir()) == ["run.log"]
