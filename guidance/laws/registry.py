@@ -154,18 +154,20 @@ def register_law(spec: LawSpec | Callable, *, replace: bool = False) -> LawSpec:
 def law(params_type: type, *, axes, equation: str = "",
         surface: Callable[[Any], SlidingSurface | None] | None = None,
         name: str | None = None,
-        vertical_surface: Callable[[Any], VerticalSurface | None] | None = None) -> Callable:
+        vertical_surface: Callable[[Any], VerticalSurface | None] | None = None,
+        memory: Callable[..., Any] | None = None) -> Callable:
     """Decorator: declare a function as a guidance law (its spec is ``fn.law_spec``).
 
     >>> @law(MyParams, axes={"lateral"}, equation="my (1)", surface=None)   # doctest: +SKIP
     ... def my_law(errors, motion, params): ...
 
     The function can then be named by import path (``"mymod:my_law"``) in a scenario, or
-    passed to :func:`register_law`.
+    passed to :func:`register_law`. ``memory`` is :attr:`LawSpec.memory`: a law with a state
+    (an integrator) keeps it in a field of its parameters, advanced by ``memory``.
     """
     def deco(fn):
         fn.law_spec = LawSpec(name or fn.__name__, params_type, fn, frozenset(axes), equation,
-                              surface, vertical_surface=vertical_surface)
+                              surface, memory=memory, vertical_surface=vertical_surface)
         return fn
     return deco
 

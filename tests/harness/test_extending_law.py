@@ -93,3 +93,54 @@ def test_unknown_law_is_refused_naming_file_and_field():
     # a law without a declared surface cannot start on one
     with pytest.raises(ScenarioError, match=r"initial\.chie_on_sliding_surface.*declares none"):
         load_scenario("straight_108m", {"guidance.law": "park_l1", "guidance.params": {}})
+
+
+#: A stateful law as docs/extending.md declares one: its state (how many lateral steps it
+#: has flown) a parameter field, advanced by ``memory``; s1 reports the state it flew with.
+COUNTING_LAW = '''
+import dataclasses
+from dataclasses import dataclass
+from guidance.laws import law
+from guidance.laws.params import Checked, param
+from guidance.messages import GuidanceCommand
+
+@dataclass(frozen=True)
+class CountParams(Checked):
+    steps: float = param(0.0, 0.0, 1e9)
+    dt_sum_s: float = param(0.0, 0.0, 1e9)
+
+def advance(e, m, p, dt_s):
+    return dataclasses.replace(p, steps=p.steps + 1.0, dt_sum_s=p.dt_sum_s + dt_s)
+
+@law(CountParams, axes={"lateral"}, surface=None, memory=advance)
+def counting(e, m, p):
+    return GuidanceCommand(phi_ref_rad=0.0, s1=p.steps + 1000.0 * p.dt_sum_s)
+'''
+
+
+def test_a_stateful_law_declared_with_memory_advances_in_flight_and_restarts_each_run(
+        tmp_path, monkeypatch):
+    from harness.api import run_scenario
+    (tmp_path / "countlaw.py").write_text(COUNTING_LAW)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    try:
+        ov = {"sim.duration_s": 6.0, "guidance.law": "countlaw:counting", "guidance.params": {},
+              "initial.chie_on_sliding_surface": False, "initial.chie_deg": 0.0}
+        s1 = []
+        for k in range(2):           # two runs in one process: each starts from steps = 0
+            res = run_scenario("straight_108m", out_dir=tmp_path / f"r{k}", plots=False,
+                               overrides=ov)
+            assert res.status == "completed", res.reason
+            t = pd.read_parquet(tmp_path / f"r{k}" / "telemetry.parquet",
+                                columns=["t_s", "s1"]).dropna()
+            s1.append(t["s1"].to_numpy())
+        assert (s1[0] == s1[1]).all()
+        # memory runs before each lateral step: the k-th step flies steps = k + 1 and the
+        # time since the first step, so s1 rises by 1 + 1000 * (guidance period) per step
+        steps = sorted(set(s1[0]))
+        period_s = 1.0 / res.scenario.rates.lateral_guidance_hz   # Table 7: 4 Hz
+        assert steps[0] == 1.0
+        assert steps[1] - steps[0] == pytest.approx(1.0 + 1000.0 * period_s, abs=1e-6)
+        assert len(steps) >= 10
+    finally:
+        sys.modules.pop("countlaw", None)
