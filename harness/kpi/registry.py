@@ -3,6 +3,7 @@ every registered KPI (see :mod:`harness.kpi`)."""
 from __future__ import annotations
 
 import importlib
+import inspect
 import logging
 import math
 from collections.abc import Callable, Mapping, Sequence
@@ -206,6 +207,21 @@ def kpi(name: str | Mapping[str, tuple[str, str]], *, unit: str = "", doc: str =
                          f"among {list(outs)}")
 
     def register(fn):
+        where = f"kpi {next(iter(outs))!r} ({getattr(fn, '__module__', '?')}." \
+                f"{getattr(fn, '__qualname__', '?')})"
+        if not callable(fn):
+            raise ValueError(f"{where}: expected a function of (df, run, settings), got "
+                             f"{type(fn).__name__} {fn!r:.40}")
+        try:
+            sig = inspect.signature(fn)
+        except (TypeError, ValueError):   # a builtin without a signature: called as it comes
+            sig = None
+        if sig is not None:
+            try:
+                sig.bind(None, None, None)
+            except TypeError:
+                raise ValueError(f"{where}: expected a function of (df, run, settings), got "
+                                 f"{getattr(fn, '__name__', type(fn).__name__)}{sig}") from None
         spec = KpiSpec(tuple(outs), tuple(u for u, _ in outs.values()),
                        tuple(d for _, d in outs.values()), fn,
                        None if columns is None else tuple(columns), when,
@@ -443,14 +459,22 @@ def compute_metrics(df: pd.DataFrame, *, settle_threshold_m: float = 10.0,
             notes.update({n: f"a column it reads is not in the log ({', '.join(missing)})"
                           for n in spec.names})
             continue
+        # a KPI sees the columns it declares (and ALWAYS_READ's) and no others: one reading
+        # an undeclared column worked while another KPI happened to declare it, not after
+        view = df if spec.columns is None else df[list(dict.fromkeys(
+            [c for c in ALWAYS_READ if c in df.columns] + list(spec.columns)))]
         try:
-            vals, why = spec.compute_noted(df, run, st)
+            vals, why = spec.compute_noted(view, run, st)
         except Exception as exc:   # noqa: BLE001 - one KPI's failure costs only its values
             # a KPI that raises, or returns what is not a number, is NaN with the reason in
             # the notes (and a warning), not the end of the run's metrics: every other
             # value is kept, and run.json and metrics.json are finished
             why_text = (f"the KPI ({spec.module}.{getattr(spec.fn, '__qualname__', '?')}) "
                         f"failed: {type(exc).__name__}: {exc}")
+            if (isinstance(exc, KeyError) and spec.columns is not None and exc.args
+                    and isinstance(exc.args[0], str) and exc.args[0] not in view.columns):
+                why_text += (f" (a column it does not declare: add {exc.args[0]!r} to its "
+                             f"columns=, which are {list(spec.columns)})")
             _log.warning("KPI %s: %s", "/".join(spec.names), why_text)
             vals, why = {n: math.nan for n in spec.names}, {n: why_text for n in spec.names}
         out.update(vals)

@@ -37,11 +37,15 @@ def k_inf_m(df, run, settings):
 def k_fine_m(df, run, settings):
     return float(df["ye_m"].abs().max())
 
-@kpi("k_column_m", unit="m", doc="reads a column the log lacks", columns=["ye_mm"])
+@kpi("k_column_m", unit="m", doc="reads a column the log lacks", columns=["ye_m", "ye_mm"])
 def k_column_m(df, run, settings):
     return 0.0
+
+@kpi("k_undeclared_m", unit="m", doc="reads ye_m, declares only t_s", columns=["t_s"])
+def k_undeclared_m(df, run, settings):
+    return float(df["ye_m"].abs().max())
 '''
-NAMES = ("k_raises", "k_bool", "k_text", "k_inf_m", "k_fine_m", "k_column_m")
+NAMES = ("k_raises", "k_bool", "k_text", "k_inf_m", "k_fine_m", "k_column_m", "k_undeclared_m")
 
 
 @pytest.fixture
@@ -70,7 +74,7 @@ def test_a_failing_kpi_costs_only_its_own_values(faulty_kpis, tmp_path):
     from harness.api import load_run
     assert metrics["k_fine_m"] == float(load_run(out).telemetry["ye_m"].abs().max())
     # the failing ones are null, each with its reason
-    for n in ("k_raises", "k_bool", "k_text", "k_column_m"):
+    for n in ("k_raises", "k_bool", "k_text", "k_column_m", "k_undeclared_m"):
         assert metrics[n] is None, n
     notes = metrics["metrics_notes"]
     assert "k_raises: the KPI (faultykpis.k_raises) failed: ZeroDivisionError: my KPI bug" in notes
@@ -78,6 +82,10 @@ def test_a_failing_kpi_costs_only_its_own_values(faulty_kpis, tmp_path):
            "expected a number (or None), got bool True" in notes
     assert "got str '1.5'" in notes
     assert "k_column_m: a column it reads is not in the log (ye_mm)" in notes
+    # ye_m is read for k_fine_m (and built-ins): a KPI that does not declare it used to get
+    # it anyway, and to fail only in a process where no other KPI declared it
+    assert ("k_undeclared_m: the KPI (faultykpis.k_undeclared_m) failed: KeyError: 'ye_m' (a "
+            "column it does not declare: add 'ye_m' to its columns=, which are ['t_s'])") in notes
     # an infinite value is null in the file, like NaN, and said
     assert metrics["k_inf_m"] is None
     assert "k_inf_m: the KPI returned inf" in notes
@@ -110,3 +118,15 @@ def test_metrics_that_cannot_be_computed_still_finish_the_run_files(tmp_path, mo
     assert meta["status"] == "completed" and meta["telemetry_rows"] == 2 * 50 + 1   # 50 Hz
     assert meta["metrics_error"] == "RuntimeError: cannot read the telemetry"
     assert json.loads((out / "metrics.json").read_text()) == {"status": "completed"}
+
+
+@pytest.mark.parametrize("fn, got", [(lambda df, ctx: 0.0, "<lambda>(df, ctx)"),
+                                     (lambda df, run, settings, extra: 0.0,
+                                      "<lambda>(df, run, settings, extra)"),
+                                     (3.0, "float 3.0")])
+def test_a_kpi_of_the_wrong_signature_is_refused_when_registered(fn, got):
+    # it was registered, then failed at the end of every run ("takes 2 positional arguments")
+    with pytest.raises(ValueError) as exc:
+        kpi.kpi("k_signature_m", unit="m", doc="wrong signature", columns=["ye_m"])(fn)
+    assert "expected a function of (df, run, settings), got " + got in str(exc.value)
+    assert "k_signature_m" not in kpi.names()
