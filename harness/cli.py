@@ -35,7 +35,7 @@ def _parser() -> argparse.ArgumentParser:
         "metrics.json and plots."))
     p.add_argument("scenario", nargs="?", help="scenario name in scenarios/ or a TOML path")
     p.add_argument("--out", metavar="DIR", type=log.folder_option, help="run directory (default: a new "
-                   "runs/<scenario>-<YYYYmmdd-HHMMSS>[-N])")
+                   "runs/<scenario>-<law>-<YYYYmmdd-HHMMSS>[-N])")
     p.add_argument("--seed", type=int, help="replace sim.seed")
     p.add_argument("--set", dest="overrides", action="append", default=[],
                    metavar="KEY=VALUE", help="override a scenario field by dotted path, "

@@ -82,6 +82,15 @@ class TelemetryChecksumError(ValueError):
     """``telemetry.parquet`` does not have the sha256 its run.json recorded."""
 
 
+class TelemetryValueError(ValueError):
+    """A telemetry row holds a value that is not a number: ``column`` is its column,
+    ``got`` what it held (for the caller to name whoever gave it)."""
+
+    def __init__(self, message: str, column: str, got: str) -> None:
+        super().__init__(message)
+        self.column, self.got = column, got
+
+
 class TelemetryWriter:
     """Incremental telemetry writer for fixed columns: a journal while the run flies, one
     Parquet file when it ends.
@@ -161,8 +170,9 @@ class TelemetryWriter:
             try:
                 float(v)
             except (ValueError, TypeError):
-                return ValueError(f"telemetry column {name!r}: expected a number, got "
-                                  f"{type(v).__name__} {v!r:.40}")
+                got = f"{type(v).__name__} {v!r:.40}"
+                return TelemetryValueError(f"telemetry column {name!r}: expected a number, "
+                                           f"got {got}", name, got)
         return ValueError("telemetry row: not a row of numbers")
 
     def _batch(self, block: np.ndarray) -> pa.RecordBatch:
@@ -341,7 +351,8 @@ def _dir_error(label: str, path: Path, exc: OSError) -> ValueError:
 
 def new_run_dir(scenario_name: str, parent: Path | None = None,
                 now: _dt.datetime | None = None) -> Path:
-    """Create ``parent/<scenario>-<YYYYmmdd-HHMMSS>[-N]``, never reusing an existing name."""
+    """Create ``parent/<scenario_name>-<YYYYmmdd-HHMMSS>[-N]``, never reusing an existing name
+    (the API names runs ``<scenario>-<law>``: :func:`harness.config.scenario.run_label`)."""
     parent = Path(DEFAULT_RUNS_DIR if parent is None else parent)
     try:
         parent.mkdir(parents=True, exist_ok=True)

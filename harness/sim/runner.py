@@ -152,7 +152,10 @@ class Runner:
         rates.update(lateral=r.lateral_guidance_hz, longitudinal=r.longitudinal_guidance_hz,
                      inner=r.inner_loop_hz, telemetry=r.telemetry_hz)
         self.sched = Scheduler(dt, rates)
-        self.columns = telemetry_columns(sc.sensors.columns())
+        try:
+            self.columns = telemetry_columns(sc.sensors.columns())
+        except ValueError:
+            raise self._column_clash(sc) from None
         self.law = law_spec(sc)
         self.aircraft_dir = aircraft_folder(sc)
         self.law_params = law_params(sc)
@@ -163,6 +166,23 @@ class Runner:
         self.seeds = seeds_for(sc.sim.seed)
 
     # ------------------------------------------------------------------ set-up
+    @staticmethod
+    def _column_clash(sc: Scenario) -> ScenarioError:
+        """The error for a sensor whose telemetry column has a name already taken (a flight
+        column, or another sensor's), naming the sensor(s)."""
+        from harness.fcc.sensors.registry import sensor_class
+        from harness.sim.telemetry import FLIGHT_COLUMNS
+        owner = {c[0]: "a flight column" for c in FLIGHT_COLUMNS}
+        said = []
+        for n in sc.sensors.names:
+            for c, _ in sensor_class(n).columns:
+                if c in owner:
+                    said.append(f"sensor {n!r} declares {c!r}, already {owner[c]}")
+                owner.setdefault(c, f"a column of sensor {n!r}")
+        return ScenarioError(f"{sc.source}: field 'sensors.plugins': expected sensors whose "
+                             f"telemetry columns have names of their own, got "
+                             f"{'; '.join(said) or 'a repeated column'}")
+
     def _aircraft_error(self, exc: AircraftLoadError) -> ScenarioError:
         return ScenarioError(f"{self.sc.source}: field 'aircraft.path': {exc}")
 
@@ -549,9 +569,12 @@ class Runner:
                     sensor_values = sensor_telemetry(t)   # GPS: the newest *valid* fix
                     self._t_last = t
                     agl = alt_agl()           # read once: the row logs it, the end check uses it
-                    append(make_row(truth, nav, err, engaged, cmd_lat, cmd_lon, phi_ref,
-                                    theta_ref, alt_ref, surf, t_lat, t_lon, t_inner,
-                                    sensor_values, agl, true_ye, true_ze))
+                    try:
+                        append(make_row(truth, nav, err, engaged, cmd_lat, cmd_lon, phi_ref,
+                                        theta_ref, alt_ref, surf, t_lat, t_lon, t_inner,
+                                        sensor_values, agl, true_ye, true_ze))
+                    except logs.TelemetryValueError as exc:     # named: whose value, when
+                        raise (sensors.value_error(exc.column, exc.got, t) or exc) from None
                     end = check_end(truth, err, engaged, lim, agl, finite_known)
                     if end is not None:
                         return "terminated", end, t

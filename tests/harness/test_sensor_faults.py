@@ -98,16 +98,80 @@ def test_a_sensor_that_raises_is_named_with_its_time(sensor_module, tmp_path):
     # -1 and +1 in the same row: the row's length was right and every column between the
     # two sensors moved by one
     (["fshort", "flong"], "sensor 'fshort' (faultysensors.Fshort): telemetry() must return"),
-    (["ftext"], "telemetry column 'ftext_alt_msl_m': expected a number, got str 'high'"),
+    # the telemetry writer's "telemetry column ...: expected a number" named no sensor
+    (["ftext"], "sensor 'ftext' (faultysensors.Ftext): telemetry() must return numbers, got "
+                "str 'high' for its column 'ftext_alt_msl_m' at t = 1.00 s"),
 ], ids=["short", "short-and-long", "not-a-number"])
 def test_sensor_telemetry_outside_its_columns_is_said_naming_them(sensor_module, tmp_path,
                                                                   names, said):
     with pytest.raises(ValueError) as info:
         _fly(tmp_path, sensor_module, *names)
     assert said in str(info.value)
-    if names != ["ftext"]:
-        assert isinstance(info.value, SensorOutputError)
+    assert isinstance(info.value, SensorOutputError)
     _kept_until_fault(tmp_path)
+
+
+#: Sensors that break the telemetry layout when the run is set up.
+LAYOUT = '''
+from dataclasses import dataclass
+from harness.fcc.sensors import Sensor
+
+@dataclass(frozen=True, slots=True)
+class Par:
+    rate_hz: float = 10.0
+    latency_s: float = 0.0
+
+class _Base(Sensor):
+    params_type = Par
+    def measure(self, truth):
+        return (truth.t_s, truth.tas_m_s)
+    def telemetry(self, s):
+        return s
+
+class Dup(_Base):
+    name = "dup"
+    columns = (("dup_t_s", "f8"), ("tas_m_s", "f8"))
+
+class Twin(_Base):
+    name = "twin"
+    columns = (("twin_t_s", "f8"), ("dup_t_s", "f8"))
+
+class Count(_Base):
+    name = "count"
+    columns = (("count_t_s", "f8"), ("count_n", "i8"))
+'''
+
+
+@pytest.fixture
+def layout_module(tmp_path, monkeypatch):
+    (tmp_path / "layoutsensors.py").write_text(LAYOUT)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    yield "layoutsensors"
+    from harness.fcc.sensors.registry import unregister_sensor
+    for n in ("dup", "twin", "count"):
+        try:
+            unregister_sensor(n)
+        except (KeyError, ValueError):
+            pass
+    sys.modules.pop("layoutsensors", None)
+
+
+@pytest.mark.parametrize("names, said", [
+    (["Dup"], "sensor 'dup' declares 'tas_m_s', already a flight column"),
+    (["Dup", "Twin"], "sensor 'twin' declares 'dup_t_s', already a column of sensor 'dup'"),
+    # NaN before the first sample became -2**63 in an integer column (True in a boolean one)
+    (["Count"], "layoutsensors.Count.columns must be a non-empty tuple of (name, kind) with "
+                "kind in ('f8',)"),
+], ids=["flight-column", "two-sensors", "integer-column"])
+def test_a_sensor_column_layout_that_cannot_be_logged_is_refused_naming_it(
+        layout_module, tmp_path, names, said):
+    from harness.config.scenario import ScenarioError
+    with pytest.raises(ScenarioError) as info:
+        run_scenario("straight_108m", out_dir=tmp_path / "run", plots=False, overrides={
+            **DURATION, "sensors.plugins": [f"{layout_module}:{n}" for n in names]})
+    assert said in str(info.value)
+    assert "'sensors.plugins" in str(info.value)
+    assert not (tmp_path / "run" / "telemetry.parquet").exists()
 
 
 def test_a_sensor_parameter_check_raising_typeerror_names_the_table(sensor_module, tmp_path):

@@ -32,8 +32,11 @@ TIME_EPS_S = 1e-9
 #: only the speed, never the samples.
 NOISE_BLOCK_ROWS = 1024
 
-#: Telemetry column kinds (those of :class:`harness.sim.logs.TelemetryWriter`).
-COLUMN_KINDS = ("f8", "i8", "b1")
+#: Telemetry column kinds of a sensor: floats only. A sensor's columns hold NaN until its
+#: first sample (and where it has none), which an integer or boolean column of
+#: :class:`harness.sim.logs.TelemetryWriter` cannot hold: NaN became -2**63 or True there, and
+#: 35.0 m/s in an integer column was logged 34. A flag or a count is logged as 0.0 / 1.0 / n.
+COLUMN_KINDS = ("f8",)
 
 
 # -- parameter checks (for the params dataclasses' __post_init__) ---------------------------
@@ -204,7 +207,8 @@ class Sensor:
     bias_fields : tuple of str
         Output fields whose bias a :class:`~harness.fcc.sensors.BiasStep` may set.
     columns : tuple of (str, str)
-        Telemetry columns (name, kind ``"f8"``/``"i8"``/``"b1"``), filled by :meth:`telemetry`.
+        Telemetry columns (name, kind ``"f8"``: floats, NaN before the first sample; a flag
+        or a count as 0.0 / 1.0 / n), filled by :meth:`telemetry`.
         Default: ``(("<name>_sample_t_s", "f8"),)``, the time of the newest sample.
 
     Methods to write
@@ -380,6 +384,7 @@ def check_sensor_class(cls) -> None:
             isinstance(c, tuple) and len(c) == 2 and isinstance(c[0], str)
             and c[0].isidentifier() and c[1] in COLUMN_KINDS for c in cols)):
         raise ValueError(f"{where}.columns must be a non-empty tuple of (name, kind) with kind "
-                         f"in {COLUMN_KINDS}, got {cols!r}")
+                         f"in {COLUMN_KINDS} (a sensor's column holds NaN before its first "
+                         f"sample: log a flag or a count as a float), got {cols!r}")
     if cls.measure is Sensor.measure:
         raise ValueError(f"{where} must implement measure(truth)")

@@ -426,6 +426,16 @@ class SensorSuite:
             f"{_where(sensor)}: telemetry() must return one value per column it declares "
             f"({len(cols)}: {', '.join(cols)}), got {n} value(s) at t = {t_s:.2f} s")
 
+    def value_error(self, column: str, got: str, t_s: float) -> "SensorOutputError | None":
+        """The error for a value that is not a number in ``column`` of a sensor (None: no
+        sensor has that column), naming the sensor and the time."""
+        for sensor, _, _ in self._tel_slots:
+            if any(c[0] == column for c in sensor.columns):
+                return SensorOutputError(
+                    f"{_where(sensor)}: telemetry() must return numbers, got {got} for its "
+                    f"column {column!r} at t = {t_s:.2f} s")
+        return None
+
     def telemetry_last(self) -> list:
         """The values :meth:`telemetry` returned last (NaN before the first call)."""
         return self._tel
