@@ -20,6 +20,7 @@ import dataclasses
 import functools
 import importlib
 from dataclasses import dataclass
+from pathlib import Path
 from importlib import metadata
 from typing import Any, Callable
 
@@ -187,15 +188,35 @@ def _entry_points() -> dict[str, metadata.EntryPoint]:
     return {ep.name: ep for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)}
 
 
+def import_failure(exc: BaseException, mod_name: str) -> str:
+    """Why importing the user's module ``mod_name`` failed, in one line: not found (its
+    folder not on ``PYTHONPATH``), an import of its own that failed, or the error its code
+    raised, with the file and line (a SyntaxError, a NameError, ...)."""
+    if isinstance(exc, ImportError):
+        missing = getattr(exc, "name", None)
+        if missing and not (mod_name == missing or mod_name.startswith(missing + ".")):
+            return (f"it imports {missing!r}, which cannot be imported ({exc}); install it, "
+                    "or put its folder on PYTHONPATH")
+        return f"cannot import {mod_name!r} ({exc}); is its folder on PYTHONPATH?"
+    if isinstance(exc, SyntaxError):
+        return (f"importing {mod_name!r} raised SyntaxError: {exc.msg} "
+                f"[at {Path(exc.filename or '?').name}:{exc.lineno}]")
+    import traceback
+    frames = [f for f in traceback.extract_tb(exc.__traceback__)
+              if "importlib" not in f.filename]
+    at = f" [at {Path(frames[-1].filename).name}:{frames[-1].lineno}]" if frames else ""
+    return f"importing {mod_name!r} raised {type(exc).__name__}: {exc}{at}"
+
+
 def _import(path: str, source: str) -> Any:
     mod_name, _, attr = path.partition(":")
     if not mod_name or not attr:
         raise ValueError(f"{source}: guidance law {path!r}: an import path is 'module:attribute'")
     try:
         obj = importlib.import_module(mod_name)
-    except ImportError as exc:
-        raise ValueError(f"{source}: guidance law {path!r}: cannot import {mod_name!r} ({exc}); "
-                         "is its folder on PYTHONPATH?") from None
+    except Exception as exc:    # noqa: BLE001 - the user's module, said in one line
+        raise ValueError(f"{source}: guidance law {path!r}: "
+                         f"{import_failure(exc, mod_name)}") from None
     for part in attr.split("."):
         try:
             obj = getattr(obj, part)

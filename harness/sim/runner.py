@@ -94,6 +94,26 @@ class RunOutcome:
     run_info: dict[str, Any] = field(default_factory=dict)
 
 
+def _finite_number(x: Any) -> bool:
+    """A finite real number (a float, an int, a numpy scalar; not a bool, a str, an array)."""
+    if type(x) is float:                # the law's usual output: one test
+        return x - x == 0.0
+    return (isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool)
+            and math.isfinite(x))
+
+
+def _number_or_nan(x: Any) -> bool:
+    """:func:`_finite_number`, or NaN (a longitudinal field left to the harness's loops)."""
+    return _finite_number(x) or (isinstance(x, (float, np.floating)) and x != x)
+
+
+def _shown(x: Any) -> str:
+    """A law's value as an error shows it: the number, or its type and text."""
+    if isinstance(x, (float, np.floating)) and not isinstance(x, bool):
+        return f"{float(x)!r}"
+    return f"{type(x).__name__} {x!r:.40}"
+
+
 def seeds_for(seed: int) -> dict[str, np.random.SeedSequence]:
     """The scenario seed's child sequences, one per stream of :data:`SEED_STREAMS`."""
     return dict(zip(SEED_STREAMS, np.random.SeedSequence(seed).spawn(len(SEED_STREAMS))))
@@ -532,11 +552,14 @@ class Runner:
                                 raise LawError(f"the guidance law {sc.guidance.law!r} raised "
                                                f"at t = {t:.2f} s: {type(exc).__name__}: "
                                                f"{exc}") from exc
-                            # the contract: a GuidanceCommand, and a bank reference from a
-                            # lateral law (NaN there became full right bank through the limit)
+                            # the contract: a GuidanceCommand, a finite bank reference from a
+                            # lateral law (NaN or inf there became full bank through the
+                            # limit), numbers (NaN: the fallback) in a longitudinal law's
                             if not isinstance(cmd, GuidanceCommand) or (
-                                    lat_now and cmd.phi_ref_rad != cmd.phi_ref_rad):
-                                raise self._law_output_error(cmd, t)
+                                    lat_now and not _finite_number(cmd.phi_ref_rad)) or (
+                                    lon_now and not (_number_or_nan(cmd.theta_ref_rad)
+                                                     and _number_or_nan(cmd.nz_ref_g))):
+                                raise self._law_output_error(cmd, t, lat_now, lon_now)
                         if lat_due:
                             t_lat = t
                             if lat_now:
@@ -587,11 +610,21 @@ class Runner:
             tick += stride
         return "completed", "", self._t_last
 
-    def _law_output_error(self, cmd: Any, t_s: float) -> LawOutputError:
+    def _law_output_error(self, cmd: Any, t_s: float, lat_now: bool = True,
+                          lon_now: bool = False) -> LawOutputError:
         """The error for a law output the contract does not allow (see :class:`LawOutputError`)."""
         if isinstance(cmd, GuidanceCommand):
-            got, expected = "phi_ref_rad = nan", ("a GuidanceCommand whose phi_ref_rad is a "
-                                                  "number (the law commands the lateral axis)")
+            if lat_now and not _finite_number(cmd.phi_ref_rad):
+                got, expected = (f"phi_ref_rad = {_shown(cmd.phi_ref_rad)}",
+                                 "a GuidanceCommand whose phi_ref_rad is a finite number (the "
+                                 "law commands the lateral axis)")
+            else:
+                bad = next(f for f in ("theta_ref_rad", "nz_ref_g")
+                           if not _number_or_nan(getattr(cmd, f)))
+                got, expected = (f"{bad} = {_shown(getattr(cmd, bad))}",
+                                 f"a GuidanceCommand whose {bad} is a finite number, or NaN for "
+                                 "the harness's own loop (the law commands the longitudinal "
+                                 "axis)")
         else:
             got, expected = f"{type(cmd).__name__} {cmd!r:.60}", "a GuidanceCommand"
         return LawOutputError(

@@ -50,6 +50,23 @@ def raises(e, m, p):
         raise ValueError("the law's own bug")
     return GuidanceCommand(phi_ref_rad=0.0)
 
+@law(P, axes={"lateral"}, equation="an infinite bank after 8 calls")
+def inf_bank(e, m, p):
+    return GuidanceCommand(phi_ref_rad=math.inf if _late("inf") else 0.0)
+
+@law(P, axes={"lateral"}, equation="a bank as text after 8 calls")
+def text_bank(e, m, p):
+    return GuidanceCommand(phi_ref_rad="0.1" if _late("text") else 0.0)
+
+@law(P, axes={"lateral"}, equation="a bank as a 1-element array after 8 calls")
+def array_bank(e, m, p):
+    import numpy as np
+    return GuidanceCommand(phi_ref_rad=np.array([0.1]) if _late("array") else 0.0)
+
+@law(P, axes={"lateral", "longitudinal"}, equation="an infinite theta_ref after 8 calls")
+def inf_theta(e, m, p):
+    return GuidanceCommand(phi_ref_rad=0.0, theta_ref_rad=-math.inf if _late("th") else 0.0)
+
 @law(P, axes={"longitudinal"}, equation="no vertical reference: the altitude hold flies")
 def no_vertical(e, m, p):
     return GuidanceCommand()
@@ -85,8 +102,14 @@ def _kept(out, reason_part):
     return run
 
 
-@pytest.mark.parametrize("law, got", [("nan_bank", "returning phi_ref_rad = nan"),
-                                      ("float_out", "returning float 0.3")])
+@pytest.mark.parametrize("law, got", [
+    ("nan_bank", "returning phi_ref_rad = nan"),
+    ("float_out", "returning float 0.3"),
+    # inf went through the roll limit as full bank; text and an array were a TypeError
+    # traceback from inside the runner or the roll loop
+    ("inf_bank", "returning phi_ref_rad = inf"),
+    ("text_bank", "returning phi_ref_rad = str '0.1'"),
+    ("array_bank", "returning phi_ref_rad = ndarray array([0.1])")])
 def test_a_law_output_outside_the_contract_stops_the_run_naming_law_and_time(
         laws, tmp_path, law, got):
     out = tmp_path / "run"
@@ -99,6 +122,19 @@ def test_a_law_output_outside_the_contract_stops_the_run_naming_law_and_time(
     run = _kept(out, got)
     # up to the fault the law flew wings level: no full bank was put in its place
     assert run.telemetry["phi_ref_rad"].abs().max() == 0.0
+
+
+def test_an_infinite_theta_ref_stops_the_run_and_nan_stays_the_fallback(laws, tmp_path):
+    # -inf went through the theta_ref limit as full nose-down; NaN is the altitude loop's
+    out = tmp_path / "run"
+    with pytest.raises(LawOutputError) as info:
+        run_scenario("straight_108m", out_dir=out, plots=False,
+                     overrides={**SET, "guidance.law": "badlaws:inf_theta"})
+    assert "'badlaws:inf_theta' returning theta_ref_rad = -inf at t = " in str(info.value)
+    assert "theta_ref_rad is a finite number, or NaN for the harness's own loop" in str(
+        info.value)
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["status"] == "error" and "theta_ref_rad = -inf" in meta["reason"]
 
 
 def test_a_law_that_raises_is_named_with_its_time_and_its_own_traceback(laws, tmp_path):
@@ -154,3 +190,35 @@ def test_a_sweep_whose_runs_gave_no_result_fails_without_gates(laws, tmp_path):
     assert "LawError: the guidance law 'badlaws:raises' raised at t = 2.25 s" in r.stdout
     gates = json.loads((out / "gates.json").read_text())
     assert gates["passed"] is False and len(gates["failed_runs"]) == 3
+
+
+#: User modules that fail when imported: (module source, what the one line must say).
+BROKEN_MODULES = {
+    "synbad": ("def f(:\n", "importing 'synbad' raised SyntaxError: invalid syntax "
+                             "[at synbad.py:1]"),
+    "namebad": ("x = undefined_name\n", "importing 'namebad' raised NameError: name "
+                                        "'undefined_name' is not defined [at namebad.py:1]"),
+    "depbad": ("import not_installed_dep_xyz\n", "it imports 'not_installed_dep_xyz', which "
+                                                 "cannot be imported"),
+}
+
+
+@pytest.mark.parametrize("mod", sorted(BROKEN_MODULES))
+@pytest.mark.parametrize("as_what", ["law", "sensor"])
+def test_a_user_module_that_fails_to_import_is_one_line_naming_why(mod, as_what, tmp_path):
+    # a SyntaxError or NameError was a traceback (only ImportError was caught), and a module
+    # whose own import failed was said to be missing from PYTHONPATH
+    src, said = BROKEN_MODULES[mod]
+    (tmp_path / f"{mod}.py").write_text(src)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(tmp_path)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
+    sets = (["--set", f'guidance.law="{mod}:f"', "--set", "guidance.params={}"]
+            if as_what == "law" else ["--set", f'sensors.plugins=["{mod}"]'])
+    r = subprocess.run([sys.executable, "-m", "harness.cli", "straight_108m", "--no-plots",
+                        "--out", str(tmp_path / "run"), *sets], cwd=tmp_path, env=env,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+    field = "guidance.law" if as_what == "law" else "sensors.plugins.0"
+    assert f"field '{field}'" in r.stderr and said in r.stderr
+    assert not (tmp_path / "run").exists()

@@ -108,7 +108,11 @@ def load_plugin(spec: str) -> tuple[str, ...]:
     if not isinstance(spec, str) or not spec:
         raise ValueError(f"a plugin is 'module' or 'module:Class', got {spec!r}")
     mod_name, _, attr = spec.partition(":")
-    module = importlib.import_module(mod_name)
+    try:
+        module = importlib.import_module(mod_name)
+    except Exception as exc:    # noqa: BLE001 - the user's module: why, in one line
+        from guidance.laws.registry import import_failure
+        raise ImportError(import_failure(exc, mod_name)) from None
     if attr:
         cls = getattr(module, attr)
         register_sensor(cls)
