@@ -13,6 +13,9 @@ import sys
 
 from harness import log, stops
 
+#: Exit code of a run stopped by a guidance law or sensor that raised (LawError,
+#: SensorError): neither a flight's end (1) nor bad input (2).
+EXIT_BLOCK_ERROR = 3
 #: Metrics shown in the one-screen summary, with their display format.
 SUMMARY_METRICS = (
     ("settle_time_10m_s", "settle to 10 m", "{:.2f} s"),
@@ -89,7 +92,9 @@ class TerminalProgress:
 def run_scenario_main(argv: list[str] | None = None) -> int:
     """Entry point of ``run-scenario``; returns the process exit code.
 
-    0: completed; 1: terminated (the reason is printed); 2: bad input; 130: interrupted.
+    0: completed; 1: terminated (the reason is printed); 2: bad input; 3: a block of the
+    user's (a guidance law, a sensor) raised in flight (its traceback, then one line; the
+    run's files say ``error``); 130: interrupted.
     """
     args = _parser().parse_args(argv)
     log.configure(args.log_level)
@@ -110,7 +115,9 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
         print("run-scenario: error: give a scenario name or path (or --list)", file=sys.stderr)
         return 2
     from harness.api import run_scenario
+    from harness.fcc.sensors.suite import SensorError
     from harness.sim.logs import describe_os_error
+    from harness.sim.runner import LawError
     progress = TerminalProgress() if sys.stderr.isatty() else None
     try:
         overrides = dict(parse_override(s) for s in args.overrides)
@@ -124,6 +131,20 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
             progress.close()
         print(f"run-scenario: error: {exc}", file=sys.stderr)
         return 2
+    except (LawError, SensorError) as exc:
+        # the bug is in the user's block: its own traceback (not the harness's frames around
+        # it), then one line saying which block, when, and where the run's files are
+        if progress is not None:
+            progress.close()
+        import traceback
+        cause = exc.__cause__
+        if cause is not None:
+            traceback.print_exception(type(cause), cause, cause.__traceback__, file=sys.stderr)
+        where = getattr(exc, "out_dir", None)
+        print(f"run-scenario: error: {exc}" + (f" (its traceback above; the run's files, "
+                                               f"status error, are in {where})" if where
+                                               else ""), file=sys.stderr)
+        return EXIT_BLOCK_ERROR
     except OSError as exc:      # a path that cannot be written, a full disk: not a flight's end
         if progress is not None:
             progress.close()

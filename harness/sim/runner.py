@@ -34,6 +34,7 @@ from harness.config.scenario import (Scenario, ScenarioError, aircraft_folder, l
 from harness.fcc.autopilot import Autopilot
 from harness.fcc.navigation import Navigator
 from harness.fcc.sensors import SensorSuite
+from harness.fcc.sensors.suite import SensorError
 from harness.jsbsim.adapter import JSBSimIO
 from harness.jsbsim.airframe import (AircraftLoadError, TrimError, airframe_constants, new_fdm,
                                      trim_level)
@@ -355,6 +356,8 @@ class Runner:
             status, reason = "interrupted", str(exc)
         except Exception as exc:   # record the failure in run.json, then re-raise
             status, reason = "error", f"{type(exc).__name__}: {exc}"
+            if isinstance(exc, (LawError, SensorError)):
+                exc.out_dir = self.out_dir        # where the files of the run it ended are
             raise
         finally:
             # a second stop signal (a second Ctrl-C too) must not cut the files being closed:

@@ -170,6 +170,25 @@ def test_the_cli_says_it_in_one_line_exit_2_and_keeps_the_files(laws, tmp_path):
     _kept(out, "phi_ref_rad = nan")
 
 
+def test_the_cli_shows_a_raising_laws_own_traceback_then_one_line_exit_3(laws, tmp_path):
+    # it was Python's own traceback through the harness and exit 1, the code of 'terminated'
+    out = tmp_path / "cli"
+    r = subprocess.run([sys.executable, "-m", "harness.cli", "straight_108m", "--no-plots",
+                        "--out", str(out), "--set", 'guidance.law="badlaws:raises"',
+                        "--set", "guidance.params={}", "--set", "initial.chie_deg=0",
+                        "--set", "initial.chie_on_sliding_surface=false"],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    from harness.cli import EXIT_BLOCK_ERROR
+    assert r.returncode == EXIT_BLOCK_ERROR == 3, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert "badlaws.py" in r.stderr and "ValueError: the law's own bug" in r.stderr
+    assert lines[-1] == (f"run-scenario: error: the guidance law 'badlaws:raises' raised at "
+                         f"t = {BREAK_T_S:.2f} s: ValueError: the law's own bug (its traceback "
+                         f"above; the run's files, status error, are in {out})")
+    assert "LawError" not in r.stderr                 # not the harness's own traceback
+    _kept(out, "LawError: the guidance law 'badlaws:raises' raised")
+
+
 def test_a_sweep_whose_runs_gave_no_result_fails_without_gates(laws, tmp_path):
     # every run ended 'error' (its law raised) and the sweep has no gates: it used to end
     # "all 0 gates passed", exit 0
