@@ -1,6 +1,7 @@
 """``run-scenario``: fly one scenario and write its run directory.
 
     run-scenario NAME_OR_PATH [--out DIR] [--seed N] [--set key=value ...] [--no-plots]
+                 [--kpi-module MOD ...]
     run-scenario --list
 """
 from __future__ import annotations
@@ -44,6 +45,9 @@ def _parser() -> argparse.ArgumentParser:
                    metavar="KEY=VALUE", help="override a scenario field by dotted path, "
                    "value in TOML syntax (repeatable), e.g. --set guidance.params.k=0.3")
     p.add_argument("--no-plots", action="store_true", help="do not write the figures")
+    p.add_argument("--kpi-module", nargs="+", default=[], metavar="MOD",
+                   help="modules of your own KPIs (harness.kpi.kpi; on PYTHONPATH), imported "
+                   "before the flight: their values are in metrics.json")
     p.add_argument("--list", action="store_true", help="list the scenarios and exit")
     log.add_log_level_option(p)
     return p
@@ -120,6 +124,12 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
     from harness.sim.runner import LawError
     progress = TerminalProgress() if sys.stderr.isatty() else None
     try:
+        if args.kpi_module:
+            from harness.kpi import load_kpi_modules
+            try:
+                load_kpi_modules(args.kpi_module)
+            except ValueError as exc:
+                raise ValueError(f"--kpi-module: {exc}") from None
         overrides = dict(parse_override(s) for s in args.overrides)
         res = run_scenario(args.scenario, out_dir=args.out, seed=args.seed,
                            overrides=overrides, plots=not args.no_plots,

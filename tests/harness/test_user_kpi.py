@@ -73,6 +73,31 @@ def test_user_kpi_gated_in_a_two_worker_sweep(user_kpi_module, tmp_path):
     kpi.check_kpi(next(s for s in kpi.all_kpis() if "time_outside_band_s" in s.names))
 
 
+def test_run_scenario_flies_a_kpi_module_given_on_its_command_line(user_kpi_module, tmp_path):
+    # run-scenario had no way to a user KPI but an installed package: the value was missing
+    # from metrics.json without a word
+    import os
+    import subprocess
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [sys.path[0]] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
+    out = tmp_path / "run"
+    r = subprocess.run([sys.executable, "-m", "harness.cli", "straight_108m", "--no-plots",
+                        "--out", str(out), "--set", "sim.duration_s=14.0",
+                        "--set", "metrics.settle_min_s=5.0",
+                        "--kpi-module", user_kpi_module], cwd=tmp_path, env=env,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    m = json.loads((out / "metrics.json").read_text())
+    # physics, as in the sweep above: at least the flight time across the band gap
+    assert FASTEST_S * 0.95 <= m["time_outside_band_s"] <= m["settle_time_10m_s"] + 0.1
+    r = subprocess.run([sys.executable, "-m", "harness.cli", "straight_108m", "--no-plots",
+                        "--out", str(tmp_path / "bad"), "--kpi-module", "no_such_kpi_module"],
+                       cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "--kpi-module: KPI module 'no_such_kpi_module': cannot import it" in r.stderr
+    assert not (tmp_path / "bad").exists()
+
+
 def test_a_kpi_module_that_does_not_import_names_the_field():
     with pytest.raises(ConfigError, match=r"band\.toml: field 'kpi_modules': expected "
                        r"importable modules .*'no_such_kpi_module'"):
