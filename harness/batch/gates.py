@@ -135,13 +135,16 @@ class GateFailure:
     bound: str
     reason: str
     overrides: Mapping[str, Any] = field(default_factory=dict)
+    #: Why the metric has no value, from the run's ``metrics_notes`` ("" when it has one).
+    note: str = ""
 
     def text(self) -> str:
         v = f"{self.value:.4g}" if isinstance(self.value, float) else repr(self.value)
         ov = ", ".join(f"{k}={x!r}" for k, x in self.overrides.items())
+        why = f" ({self.note})" if self.note else ""
         return (f"GATE FAILED {self.gate}: run {self.run_id} ({self.scenario}"
-                + (f"; {ov}" if ov else "") + f"): {self.metric} = {v}, gate {self.bound}"
-                f" -- {self.reason}")
+                + (f"; {ov}" if ov else "") + f"): {self.metric} = {v}{why}, gate "
+                f"{self.bound} -- {self.reason}")
 
 
 def evaluate_gates(table, gates: Sequence[Gate], override_keys: Sequence[str] = ()
@@ -163,9 +166,20 @@ def evaluate_gates(table, gates: Sequence[Gate], override_keys: Sequence[str] = 
             ok, v = g.check(r)
             if not ok:
                 ov = {k: r[k] for k in override_keys if k in r and _present(r[k])}
+                note = "" if _present(v) else metric_note(r.get("metrics_notes"), g.metric)
                 out.append(GateFailure(g.name, r["run_id"], r["scenario"], r["group"],
-                                       g.metric, v, g.bound_text(), g.reason, ov))
+                                       g.metric, v, g.bound_text(), g.reason, ov, note))
     return out
+
+
+def metric_note(notes: Any, metric: str) -> str:
+    """The reason ``metrics_notes`` gives for ``metric`` ("" if none): the notes are
+    ``"name: reason; name: reason"`` (:func:`harness.kpi.compute_metrics`)."""
+    if not isinstance(notes, str):
+        return ""
+    import re
+    m = re.search(rf"(?:^|; ){re.escape(metric)}: (.*?)(?=; [A-Za-z_][A-Za-z0-9_]*: |$)", notes)
+    return m.group(1) if m else ""
 
 
 def _present(v: Any) -> bool:

@@ -12,6 +12,9 @@ from typing import Any
 from .schema import RunSpec
 
 #: Columns every metrics row has before the override and metric columns.
+#: The metrics' notes (``metrics.json``'s ``metrics_notes``: why a metric is undefined),
+#: kept as text in the table.
+NOTES_COLUMN = "metrics_notes"
 BASE_COLUMNS = ("run_id", "group", "scenario", "status", "reason", "wall_time_s", "run_dir")
 
 #: Columns of a sweep with ``montecarlo`` blocks, after the base columns: the draw index
@@ -73,8 +76,10 @@ def metrics_table(runs: Sequence[RunSpec], results: Sequence[dict], root: Path):
         else:
             df[k] = [None if v is None else (v if isinstance(v, str) else json.dumps(v))
                      for v in raw]
-    metric_cols = [c for c in df.columns
-                   if c not in BASE_COLUMNS and c not in ov_keys and c not in MC_COLUMNS]
+    metric_cols = [c for c in df.columns if c not in BASE_COLUMNS and c not in ov_keys
+                   and c not in MC_COLUMNS and c != NOTES_COLUMN]
+    if NOTES_COLUMN in df.columns:   # text: why a metric is undefined (it became NaN here)
+        df[NOTES_COLUMN] = [v if isinstance(v, str) else None for v in df[NOTES_COLUMN]]
     for c in metric_cols:
         df[c] = pd.to_numeric(df[c], errors="coerce")
     return df, ov_keys

@@ -297,7 +297,10 @@ def check_kpi(spec: KpiSpec) -> None:
             "theta_ref_rad": 0.1 * np.cos(t / 4.0)}
     for c in spec.columns or ():
         cols.setdefault(c, np.linspace(-1.0, 1.0, n))
-    df = pd.DataFrame(cols)
+    # the frame compute_metrics gives it: its declared columns and ALWAYS_READ's, no other
+    # (a KPI reading ye_m without declaring it passed here, where ye_m was always present)
+    df = pd.DataFrame(cols if spec.columns is None else {
+        c: cols[c] for c in dict.fromkeys([*ALWAYS_READ, *spec.columns])})
     scenario = {"sensors": {"gps": {"outages_s": [[20.0, 25.0]]}},
                 "metrics": {"settle_threshold_m": 10.0, "steady_window_s": None}}
     # runs of several kinds, so that every KPI's `when` selects at least one
@@ -324,8 +327,12 @@ def check_kpi(spec: KpiSpec) -> None:
             continue
         ran += 1
         before = df.copy()
-        a = spec.compute(df, run, st)
-        b = spec.compute(df.copy(), run, st)
+        try:
+            a = spec.compute(df, run, st)
+            b = spec.compute(df.copy(), run, st)
+        except Exception as exc:   # the contract's own verdict, with what the KPI raised
+            raise AssertionError(f"{who}: raised on the contract's run: "
+                                 f"{type(exc).__name__}: {exc}") from exc
         assert df.equals(before), f"{who}: changed the telemetry frame"
         for k in spec.names:
             assert isinstance(a[k], float), f"{who}: {k} is {type(a[k]).__name__}, not a float"
@@ -333,7 +340,11 @@ def check_kpi(spec: KpiSpec) -> None:
                 f"{who}: {k} not deterministic ({a[k]} then {b[k]})"
         for label, frame in (("an empty log", df.iloc[0:0]),
                              ("a run that never engaged", df.assign(guidance_engaged=False))):
-            got = spec.compute(frame, run_info(meta, frame, True), st)
+            try:
+                got = spec.compute(frame, run_info(meta, frame, True), st)
+            except Exception as exc:
+                raise AssertionError(f"{who}: raised on {label}: {type(exc).__name__}: "
+                                     f"{exc}") from exc
             for k in spec.names:
                 if k in SETTING_ECHOES:
                     continue

@@ -130,3 +130,30 @@ def test_a_kpi_of_the_wrong_signature_is_refused_when_registered(fn, got):
         kpi.kpi("k_signature_m", unit="m", doc="wrong signature", columns=["ye_m"])(fn)
     assert "expected a function of (df, run, settings), got " + got in str(exc.value)
     assert "k_signature_m" not in kpi.names()
+
+
+def test_the_kpi_contract_catches_an_undeclared_column_and_says_assertionerror(faulty_kpis):
+    # check_kpi's frame held ye_m whatever the KPI declared, so this passed; and a KPI that
+    # raised came out of the contract as its own exception, not the documented AssertionError
+    spec = next(s for s in kpi.all_kpis() if "k_undeclared_m" in s.names)
+    with pytest.raises(AssertionError, match=r"k_undeclared_m .*raised on the contract's run: "
+                                             r"KeyError: 'ye_m'"):
+        kpi.check_kpi(spec)
+
+
+def test_a_gate_on_a_kpi_that_failed_says_why_it_has_no_value(faulty_kpis, tmp_path):
+    # it printed "k_raises = nan" and the reason, in metrics_notes, was lost from the table
+    from harness import batch
+    sweep = batch.sweep_from_dict({
+        "name": "why", "kpi_modules": ["faultykpis"], "scenarios": ["straight_108m"],
+        "defaults": {"sim.duration_s": 4.0},
+        "gates": [{"name": "bounded", "metric": "k_raises", "max": 1.0, "reason": "a bound"}]},
+        file="why.toml")
+    res = batch.run_sweep(sweep, out_dir=tmp_path / "out", workers=1, progress=False,
+                          report=False)
+    (f,) = res.failures
+    assert ("k_raises = nan (the KPI (faultykpis.k_raises) failed: ZeroDivisionError: my KPI "
+            "bug), gate k_raises <= 1") in f.text()
+    assert "k_bool: the KPI" in res.table["metrics_notes"].iloc[0]       # text, kept
+    gates = json.loads((res.out_dir / "gates.json").read_text())
+    assert gates["failures"][0]["note"].endswith("ZeroDivisionError: my KPI bug")
