@@ -747,10 +747,19 @@ def parse_override(item: str) -> tuple[str, Any]:
 
 
 def resolve_scenario_path(name_or_path: str | Path) -> Path:
-    """A path to an existing file, or the name of a file in ``scenarios/`` (``.toml`` optional)."""
+    """A path to an existing file, or the name of a file in ``scenarios/`` (``.toml`` optional).
+
+    A path with a folder in it (``my/straight_108m.toml``) is that file or an error: it used
+    to fall back to the shipped scenario of the same file name when it did not exist (from
+    another working directory), and the shipped one flew in its place without a word.
+    """
     p = Path(name_or_path)
     if p.suffix == ".toml" and p.is_file():
         return p
+    if len(p.parts) > 1:
+        raise ScenarioError(f"{name_or_path}: no such scenario file (a path is taken as "
+                            f"given, relative to the working directory {Path.cwd()}; a bare "
+                            f"name is looked up in {SCENARIO_DIR})")
     cand = SCENARIO_DIR / (p.name if p.suffix == ".toml" else f"{p.name}.toml")
     if cand.is_file():
         return cand

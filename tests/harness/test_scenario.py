@@ -152,3 +152,19 @@ def test_schema_doc_names_every_key():
             key = re.escape(f.name.removesuffix("_rad"))   # _rad keys appear as `x_rad` / `x_deg`
             assert re.search(rf"[`.\[]{key}(_rad|_deg)?[`\]]", doc), \
                 f"{cls.__name__}.{f.name} missing from docs/scenario-schema.md"
+
+
+def test_a_scenario_path_that_does_not_exist_is_not_replaced_by_the_shipped_one(
+        tmp_path, monkeypatch):
+    # "my/straight_108m.toml" missing from the working directory fell back to
+    # scenarios/straight_108m.toml by its file name: the shipped scenario flew in its place
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ScenarioError, match=r"my/straight_108m.toml: no such scenario file "
+                                            r"\(a path is taken as given"):
+        load_scenario("my/straight_108m.toml")
+    (tmp_path / "my").mkdir()
+    src = (Path(__file__).resolve().parents[2] / "scenarios" / "straight_108m.toml").read_text()
+    (tmp_path / "my" / "straight_108m.toml").write_text(src.replace(
+        'description = "', 'description = "my copy: ', 1))
+    assert load_scenario("my/straight_108m.toml").description.startswith("my copy: ")
+    assert not load_scenario("straight_108m").description.startswith("my copy: ")
