@@ -157,13 +157,18 @@ def test_a_vertical_law_without_a_vertical_reference_is_the_documented_fallback(
     assert run.telemetry["theta_ref_rad"].notna().all()       # the altitude hold's
 
 
+def _cli_with_law(law: str, out, cwd):
+    """run-scenario straight_108m flying ``badlaws:<law>`` from the course it starts on."""
+    return subprocess.run([sys.executable, "-m", "harness.cli", "straight_108m", "--no-plots",
+                           "--out", str(out), "--set", f'guidance.law="badlaws:{law}"',
+                           "--set", "guidance.params={}", "--set", "initial.chie_deg=0",
+                           "--set", "initial.chie_on_sliding_surface=false"],
+                          cwd=cwd, capture_output=True, text=True, timeout=120)
+
+
 def test_the_cli_says_it_in_one_line_exit_2_and_keeps_the_files(laws, tmp_path):
     out = tmp_path / "cli"
-    r = subprocess.run([sys.executable, "-m", "harness.cli", "straight_108m", "--no-plots",
-                        "--out", str(out), "--set", 'guidance.law="badlaws:nan_bank"',
-                        "--set", "guidance.params={}", "--set", "initial.chie_deg=0",
-                        "--set", "initial.chie_on_sliding_surface=false"],
-                       cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    r = _cli_with_law("nan_bank", out, tmp_path)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
     assert "field 'guidance.law'" in r.stderr and "phi_ref_rad = nan" in r.stderr
@@ -173,11 +178,7 @@ def test_the_cli_says_it_in_one_line_exit_2_and_keeps_the_files(laws, tmp_path):
 def test_the_cli_shows_a_raising_laws_own_traceback_then_one_line_exit_3(laws, tmp_path):
     # it was Python's own traceback through the harness and exit 1, the code of 'terminated'
     out = tmp_path / "cli"
-    r = subprocess.run([sys.executable, "-m", "harness.cli", "straight_108m", "--no-plots",
-                        "--out", str(out), "--set", 'guidance.law="badlaws:raises"',
-                        "--set", "guidance.params={}", "--set", "initial.chie_deg=0",
-                        "--set", "initial.chie_on_sliding_surface=false"],
-                       cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    r = _cli_with_law("raises", out, tmp_path)
     from harness.cli import EXIT_BLOCK_ERROR
     assert r.returncode == EXIT_BLOCK_ERROR == 3, r.stderr
     lines = r.stderr.strip().splitlines()
