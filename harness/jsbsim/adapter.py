@@ -28,6 +28,17 @@ HARDOVER_PIN_RAD = 25.0 * DEG2RAD
 
 #: Surface command / position properties the aircraft model exposes (aircraft/yak54/README.md).
 SURFACES = ("aileron", "elevator", "rudder")
+#: The kinds of flight-control property per surface (harness.jsbsim.airframe.fcs_properties).
+FCS_KINDS = ("cmd-rad", "servo-cmd-rad", "servo-filter-rad", "pos-rad")
+#: The throttle command, normalised 0..1.
+THROTTLE_CMD = "fcs/throttle-cmd-norm"
+
+
+def fcs_property(surface: str, kind: str) -> str:
+    """``fcs/<surface>-<kind>``: the one spelling of a surface's flight-control property
+    (``kind`` one of :data:`FCS_KINDS`)."""
+    return f"fcs/{surface}-{kind}"
+
 #: The YAK-54 model's fault hooks (aircraft/yak54/yak54.xml): the side force at zero
 #: sideslip, and one multiplier per aerodynamic coefficient. An airframe of one's own may
 #: have none (harness.sim.disturbances.apply_aircraft_faults).
@@ -87,10 +98,10 @@ class JSBSimIO:
         self._ny = n("accelerations/Ny").get_double_value
         self._t = n("simulation/sim-time-sec").get_double_value
         # writes at the inner-loop rate
-        self._cmd_set = tuple(n(f"fcs/{s}-cmd-rad").set_double_value for s in SURFACES)
-        self._thr_set = n("fcs/throttle-cmd-norm").set_double_value
-        self._pos_get = tuple(n(f"fcs/{s}-pos-rad").get_double_value for s in SURFACES)
-        self._thr_get = n("fcs/throttle-cmd-norm").get_double_value
+        self._cmd_set = tuple(n(fcs_property(s, "cmd-rad")).set_double_value for s in SURFACES)
+        self._thr_set = n(THROTTLE_CMD).set_double_value
+        self._pos_get = tuple(n(fcs_property(s, "pos-rad")).get_double_value for s in SURFACES)
+        self._thr_get = n(THROTTLE_CMD).get_double_value
         self._pinned: dict[int, float] = {}   # surface index -> command held by a hard-over
 
     # ---------------------------------------------------------------- generic access

@@ -26,7 +26,7 @@ import jsbsim
 
 from guidance.units import FT_M, LB_KG
 from harness import resources
-from harness.jsbsim.adapter import SURFACES
+from harness.jsbsim.adapter import FCS_KINDS, SURFACES, THROTTLE_CMD, fcs_property
 from harness.jsbsim.envelope import ALT_RANGE_M, GAMMA_TRIM_MAX_RAD, TAS_RANGE_M_S
 from harness.log import JSBSIM_LOGGER
 
@@ -256,8 +256,7 @@ def fcs_properties() -> tuple[str, ...]:
     ``fcs/<s>-servo-filter-rad``) and the surface position it reads (``fcs/<s>-pos-rad``),
     and the throttle command (``fcs/throttle-cmd-norm``): the layout of
     ``aircraft/yak54/Systems/hs5645mg-servos.xml``."""
-    per = ("cmd-rad", "servo-cmd-rad", "servo-filter-rad", "pos-rad")
-    return tuple(f"fcs/{s}-{k}" for s in SURFACES for k in per) + ("fcs/throttle-cmd-norm",)
+    return tuple(fcs_property(s, k) for s in SURFACES for k in FCS_KINDS) + (THROTTLE_CMD,)
 
 
 def _check_fcs_properties(fdm, xml: Path) -> None:
@@ -422,10 +421,10 @@ def trim_level(fdm: jsbsim.FGFDMExec, tas_m_s: float, alt_msl_m: float = DEFAULT
 
     # --- initial conditions (JSBSim units) -------------------------------------------------
     for s in SURFACES:
-        fdm[f"fcs/{s}-cmd-rad"] = 0.0
+        fdm[fcs_property(s, "cmd-rad")] = 0.0
     for name in NORM_CHANNELS:
         fdm[name] = 0.0
-    fdm["fcs/throttle-cmd-norm"] = 0.5
+    fdm[THROTTLE_CMD] = 0.5
     fdm["ic/lat-geod-deg"] = lat
     fdm["ic/long-gc-deg"] = lon
     fdm["ic/h-sl-ft"] = alt / FT_M
@@ -487,8 +486,8 @@ def trim_level(fdm: jsbsim.FGFDMExec, tas_m_s: float, alt_msl_m: float = DEFAULT
     # integration suspended (aircraft state frozen) until their state has converged onto the
     # constant input. Trim status stays on meanwhile, so that the actuators skip their rate
     # limit and fill their delay lines with the trimmed servo position.
-    cmd = {s: fdm[f"fcs/{s}-servo-cmd-rad"] for s in SURFACES}
-    throttle = fdm["fcs/throttle-cmd-norm"]
+    cmd = {s: fdm[fcs_property(s, "servo-cmd-rad")] for s in SURFACES}
+    throttle = fdm[THROTTLE_CMD]
     _set_commands(fdm, cmd, throttle)
     fdm[TRIM_BYPASS_PROPERTY] = 0.0
     n_settle = math.ceil(SERVO_SETTLE_S / fdm.get_delta_t())
@@ -500,7 +499,7 @@ def trim_level(fdm: jsbsim.FGFDMExec, tas_m_s: float, alt_msl_m: float = DEFAULT
     finally:
         fdm.resume_integration()
         fdm.set_trim_status(False)
-    unsettled = max(abs(fdm[f"fcs/{s}-servo-filter-rad"] - cmd[s]) for s in SURFACES)
+    unsettled = max(abs(fdm[fcs_property(s, "servo-filter-rad")] - cmd[s]) for s in SURFACES)
     if unsettled > SERVO_SETTLE_TOL_RAD:
         raise TrimError(f"servo filters did not settle on the trimmed commands after "
                         f"{n_settle} frames: {unsettled:.2e} rad off (is each "
@@ -543,7 +542,7 @@ def trim_level(fdm: jsbsim.FGFDMExec, tas_m_s: float, alt_msl_m: float = DEFAULT
 
 def _set_commands(fdm: jsbsim.FGFDMExec, cmd: dict[str, float], throttle: float) -> None:
     for s in SURFACES:
-        fdm[f"fcs/{s}-cmd-rad"] = cmd[s]
+        fdm[fcs_property(s, "cmd-rad")] = cmd[s]
     for name in NORM_CHANNELS:
         fdm[name] = 0.0
-    fdm["fcs/throttle-cmd-norm"] = throttle
+    fdm[THROTTLE_CMD] = throttle

@@ -104,7 +104,7 @@ def _surface_column(fdm, trim, which: str) -> np.ndarray:
     out, pos = [], []
     for sign in (1.0, -1.0):
         if which == "throttle":
-            fdm["fcs/throttle-cmd-norm"] = trim.throttle_norm + sign * THROTTLE_STEP
+            fdm[airframe.THROTTLE_CMD] = trim.throttle_norm + sign * THROTTLE_STEP
         else:
             fdm[f"fcs/{which}-cmd-rad"] = getattr(trim, f"{which}_rad") + sign * SURFACE_STEP_RAD
         fdm.set_trim_status(True)      # actuators skip rate limit and fill their delay line
@@ -119,7 +119,7 @@ def _surface_column(fdm, trim, which: str) -> np.ndarray:
         pos.append(fdm["fcs/throttle-pos-norm"] if which == "throttle"
                    else fdm[f"fcs/{which}-pos-rad"])
     if which == "throttle":
-        fdm["fcs/throttle-cmd-norm"] = trim.throttle_norm
+        fdm[airframe.THROTTLE_CMD] = trim.throttle_norm
     else:
         fdm[f"fcs/{which}-cmd-rad"] = getattr(trim, f"{which}_rad")
     return (out[0] - out[1]) / (pos[0] - pos[1])

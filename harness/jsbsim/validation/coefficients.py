@@ -15,6 +15,7 @@ import numpy as np
 
 from guidance.units import FT_M, LBF_N, PSF_PA
 from harness.jsbsim.adapter import SURFACES
+from harness.jsbsim.adapter import fcs_property
 from harness.jsbsim.airframe import new_fdm
 from harness.jsbsim.validation import appendix_a as ref
 
@@ -92,7 +93,7 @@ def fly_state(fdm, state: AeroState) -> FlownState:
     fdm["ic/r-rad_sec"] = state.r_rad_s
     for s, v in zip(SURFACES, (state.aileron_cmd_rad, state.elevator_cmd_rad,
                                state.rudder_cmd_rad)):
-        fdm[f"fcs/{s}-cmd-rad"] = v
+        fdm[fcs_property(s, "cmd-rad")] = v
     fdm["aero/Cy0"] = state.cy0
     for c, f in zip(COEFFICIENTS, state.factors):
         fdm[FACTOR_PROPERTY[c]] = f
