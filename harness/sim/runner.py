@@ -95,6 +95,22 @@ class RunOutcome:
     run_info: dict[str, Any] = field(default_factory=dict)
 
 
+def _stop_inside(exc: BaseException) -> BaseException | None:
+    """The stop (KeyboardInterrupt, :class:`RunInterrupted`) a SystemError carries as its
+    cause or context: Python raised it inside a callback from C++, which could only return
+    'a result with an exception set'. None for any other error."""
+    if not isinstance(exc, SystemError):
+        return None
+    seen: set[int] = set()
+    e: BaseException | None = exc
+    while e is not None and id(e) not in seen:
+        seen.add(id(e))
+        if isinstance(e, (KeyboardInterrupt, RunInterrupted)):
+            return e
+        e = e.__cause__ or e.__context__
+    return None
+
+
 def _finite_number(x: Any) -> bool:
     """A finite real number (a float, an int, a numpy scalar; not a bool, a str, an array)."""
     if type(x) is float:                # the law's usual output: one test
@@ -355,10 +371,18 @@ class Runner:
         except RunInterrupted as exc:
             status, reason = "interrupted", str(exc)
         except Exception as exc:   # record the failure in run.json, then re-raise
-            status, reason = "error", f"{type(exc).__name__}: {exc}"
-            if isinstance(exc, (LawError, SensorError)):
-                exc.out_dir = self.out_dir        # where the files of the run it ended are
-            raise
+            stop = _stop_inside(exc)
+            if stop is not None:
+                # a stop signal raised inside a callback from JSBSim's C++ (its messages)
+                # comes out of the call as a SystemError: the run was interrupted, not broken
+                status, reason = "interrupted", (
+                    "keyboard interrupt (SIGINT)" if isinstance(stop, KeyboardInterrupt)
+                    else str(stop))
+            else:
+                status, reason = "error", f"{type(exc).__name__}: {exc}"
+                if isinstance(exc, (LawError, SensorError)):
+                    exc.out_dir = self.out_dir    # where the files of the run it ended are
+                raise
         finally:
             # a second stop signal (a second Ctrl-C too) must not cut the files being closed:
             # it left telemetry.parquet.tmp, the journal, and run.json saying 'running'

@@ -125,6 +125,41 @@ def test_nan_state_terminates(tmp_path, monkeypatch):
     assert abs(run.telemetry["t_s"].iloc[-1] - 1.0) < 0.021
 
 
+@pytest.mark.parametrize("stop", ["sigint", "sigterm"])
+def test_a_stop_inside_a_jsbsim_callback_mid_flight_is_interrupted_not_error(
+        tmp_path, monkeypatch, stop):
+    # a stop signal raised inside JSBSim's message callback comes out of fdm.run() as a
+    # SystemError ('returned a result with an exception set'): the run was recorded 'error'
+    real_setup = runner_mod.Runner._setup
+
+    class Fdm:                         # the trimmed FGFDMExec, whose run() the signal hits
+        def __init__(self, fdm):
+            self._fdm, self.n = fdm, 0
+
+        def __getattr__(self, name):
+            return getattr(self._fdm, name)
+
+        def run(self):
+            self.n += 1
+            if self.n == 400:          # 2 s of 200 Hz steps
+                try:
+                    raise (KeyboardInterrupt() if stop == "sigint"
+                           else runner_mod.RunInterrupted("SIGTERM"))
+                except BaseException as inner:
+                    raise SystemError("<built-in method run> returned a result with an "
+                                      "exception set") from inner
+            return self._fdm.run()
+    def setup(self):
+        real_setup(self)
+        self.fdm = Fdm(self.fdm)
+    monkeypatch.setattr(runner_mod.Runner, "_setup", setup)
+    run, res = fly(tmp_path, duration_s=4.0)
+    assert res.status == "interrupted", (res.status, res.reason)
+    assert res.reason == ("keyboard interrupt (SIGINT)" if stop == "sigint" else "SIGTERM")
+    assert json.loads((tmp_path / "run.json").read_text())["status"] == "interrupted"
+    assert 1.9 < run.telemetry["t_s"].iloc[-1] < 2.0
+
+
 def test_imu_fast_path_reads_the_truth_field_for_field(tmp_path, monkeypatch):
     # the 100 Hz AHRS + accelerometer slots read imu_truth(), not a whole Truth: each of its
     # values must be the same field of truth() at that instant, exactly
