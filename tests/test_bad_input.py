@@ -850,6 +850,16 @@ def test_resume_of_a_finished_sweep_flies_nothing_and_keeps_its_wall_time(finish
     assert (d / "results.jsonl").read_bytes() == records       # no run flown again
 
 
+def test_the_report_of_a_sweep_is_rewritten_from_a_relative_folder(finished_sweep, tmp_path):
+    # python -m harness.batch.report DIR with a relative DIR: a ValueError traceback
+    import shutil
+    shutil.copytree(finished_sweep, tmp_path / "copy")
+    (tmp_path / "copy" / "report.html").unlink(missing_ok=True)
+    r = _cli("-m", "harness.batch.report", "copy", cwd=tmp_path)
+    assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
+    assert (tmp_path / "copy" / "report.html").is_file()
+
+
 @pytest.mark.parametrize("case", RESUME_CASES, ids=[c[0] for c in RESUME_CASES])
 def test_resume_of_a_damaged_sweep_folder_is_one_line_exit_2(case, finished_sweep, tmp_path):
     import shutil

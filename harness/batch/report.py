@@ -68,6 +68,17 @@ def _worse_high(gates: Sequence[Gate], kpi: str) -> bool:
     return not gs or any(g.max is not None for g in gs) or not any(g.min is not None for g in gs)
 
 
+def _abs(gates: Sequence[Gate], kpi: str) -> bool:
+    """Whether the gates judge |kpi| (``use_abs``): the report then shows and ranks |kpi|."""
+    return any(g.metric == kpi and g.use_abs for g in gates)
+
+
+def _values(rows, kpi: str, gates: Sequence[Gate]):
+    """The KPI of ``rows`` as floats, |x| where the gates judge |kpi|."""
+    x = rows[kpi].astype(float)
+    return x.abs() if _abs(gates, kpi) else x
+
+
 def _groups(table) -> list[tuple[str, Any]]:
     """(label, rows) per variant (one unlabelled group when the sweep has none)."""
     if "variant" in table.columns and table["variant"].notna().any():
@@ -80,13 +91,20 @@ def _fig_dist(kpi, table, gates, verdicts, path) -> None:
     import matplotlib.pyplot as plt
     fig, (ah, ac) = plt.subplots(1, 2, figsize=(10, 3.6))
     for label, rows in _groups(table):
-        x = rows.loc[rows["status"] == "completed", kpi].to_numpy(float)
+        rows = rows[rows["status"] != "not run"]
+        # the runs with a value: completed, and defined (a run that never settled has no
+        # settle time); the CDF is over every run flown, as the gates count them, so it stays
+        # below 1 by the share without a value (it reached 1 over the settled runs alone)
+        x = _values(rows[rows["status"] == "completed"], kpi, gates).to_numpy(float)
         x = x[np.isfinite(x)]
         if x.size == 0:
             continue
-        ah.hist(x, bins=min(40, max(5, x.size // 5)), alpha=0.55, label=f"{label} (n={x.size})")
+        n_all = len(rows)
+        ah.hist(x, bins=min(40, max(5, x.size // 5)), alpha=0.55,
+                label=f"{label}: {x.size} of {n_all} runs with a value")
         xs = np.sort(x)
-        ac.step(xs, np.arange(1, xs.size + 1) / xs.size, where="post", label=label)
+        ac.step(xs, np.arange(1, xs.size + 1) / n_all, where="post",
+                label=f"{label} (of {n_all} runs)")
     for g in gates:
         if g.metric != kpi:
             continue
@@ -94,8 +112,9 @@ def _fig_dist(kpi, table, gates, verdicts, path) -> None:
             if b is not None:
                 for a in (ah, ac):
                     a.axvline(b, color="k", ls=ls, lw=1)
-                ah.annotate(g.name, (b, ah.get_ylim()[1] * 0.95), fontsize=7, rotation=90,
-                            va="top", ha="right")
+                only = f" ({', '.join(g.variants)})" if g.variants else ""
+                ah.annotate(g.name + only, (b, ah.get_ylim()[1] * 0.95), fontsize=7,
+                            rotation=90, va="top", ha="right")
         if g.probability is not None:
             ac.axhline(g.probability, color="r", ls="--", lw=0.8)
         if g.quantile is not None:
@@ -103,10 +122,11 @@ def _fig_dist(kpi, table, gates, verdicts, path) -> None:
     for v in verdicts:
         if v.metric == kpi and v.kind == "quantile" and math.isfinite(v.bound):
             ac.axvline(v.bound, color="r", lw=1, label=f"{v.gate}: {100 * v.confidence:g} % bound")
-    ah.set_xlabel(kpi)
+    shown = f"|{kpi}|" if _abs(gates, kpi) else kpi
+    ah.set_xlabel(shown)
     ah.set_ylabel("runs")
-    ac.set_xlabel(kpi)
-    ac.set_ylabel("empirical CDF")
+    ac.set_xlabel(shown)
+    ac.set_ylabel("empirical CDF (share of the runs flown)")
     ac.set_ylim(0, 1.02)
     for a in (ah, ac):
         a.grid(alpha=0.3)
@@ -187,9 +207,13 @@ def _fig_bars(kpi, params, sens, path) -> None:
     plt.close(fig)
 
 
-def _paired(table, kpis) -> list[dict]:
+def _paired(table, kpis, gates: Sequence[Gate] = ()) -> list[dict]:
     """Per (group, scenario) with several variants on the same draws: each later variant
-    against the first, per KPI."""
+    against the first, per KPI (|KPI| where the gates judge it so).
+
+    The differences and tests are over the draws where both runs completed with a value;
+    the draws where only one side has one (the other did not complete, or e.g. never
+    settled) are counted apart, not dropped in silence."""
     out = []
     if "variant" not in table.columns:
         return out
@@ -203,13 +227,20 @@ def _paired(table, kpis) -> list[dict]:
             o = t[t["variant"] == other].set_index("draw")
             common = base.index.intersection(o.index)
             for k in kpis:
-                ok = (base.loc[common, "status"] == "completed") & \
-                     (o.loc[common, "status"] == "completed")
-                d = (o.loc[common, k] - base.loc[common, k])[ok].to_numpy(float)
-                d = d[np.isfinite(d)]
+                va = _values(base.loc[common], k, gates)
+                vb = _values(o.loc[common], k, gates)
+                has_a = ((base.loc[common, "status"] == "completed") & va.notna()
+                         & np.isfinite(va)).to_numpy()
+                has_b = ((o.loc[common, "status"] == "completed") & vb.notna()
+                         & np.isfinite(vb)).to_numpy()
+                d = (vb - va).to_numpy(float)[has_a & has_b]
                 pos, neg, p_sign = stats.sign_test(d)
                 out.append({"group": grp, "scenario": sc, "a": vs[0], "b": other, "kpi": k,
-                            "n": int(d.size), "median": float(np.median(d)) if d.size else math.nan,
+                            "draws": int(len(common)), "n": int(d.size),
+                            "only_a": int((has_a & ~has_b).sum()),
+                            "only_b": int((has_b & ~has_a).sum()),
+                            "neither": int((~has_a & ~has_b).sum()),
+                            "median": float(np.median(d)) if d.size else math.nan,
                             "mean": float(d.mean()) if d.size else math.nan,
                             "b_higher": pos, "b_lower": neg, "p_sign": p_sign,
                             "p_wilcoxon": stats.wilcoxon_test(d), "d": d})
@@ -261,7 +292,7 @@ def write_report(out_dir: str | Path, sw, table, verdicts: Sequence[GateVerdict]
     h: list[str] = [
         "<!DOCTYPE html><html><head><meta charset='utf-8'>",
         f"<title>sweep {_e(sw.name)}</title><style>body{{font-family:sans-serif;margin:2em;"
-        "max-width:1100px}}table{border-collapse:collapse;font-size:12px}td,th{border:1px solid"
+        "max-width:1100px}table{border-collapse:collapse;font-size:12px}td,th{border:1px solid"
         " #bbb;padding:2px 6px}th{background:#eee}.pass{color:#060}.fail{color:#b00;"
         "font-weight:bold}img{max-width:100%}</style></head><body>",
         f"<h1>Sweep {_e(sw.name)}</h1><p>{_e(sw.description)}</p>"]
@@ -304,7 +335,7 @@ def write_report(out_dir: str | Path, sw, table, verdicts: Sequence[GateVerdict]
     for kpi in kpis:
         high = _worse_high(sw.gates, kpi)
         t = table[table["status"] != "not run"].copy()
-        key = t[kpi].astype(float).fillna(math.inf if high else -math.inf)
+        key = _values(t, kpi, sw.gates).fillna(math.inf if high else -math.inf)
         key[t["status"] != "completed"] = math.inf if high else -math.inf
         worst = t.loc[key.sort_values(ascending=not high).index[:WORST_PER_KPI]]
         worst_tables.append((kpi, worst))
@@ -354,20 +385,26 @@ def write_report(out_dir: str | Path, sw, table, verdicts: Sequence[GateVerdict]
             _fig_bars(kpi, params, sens, out / f)
             h.append(f"<img src='{f}' alt='PRCC and correlation-ratio bars'>")
     # ---- paired comparison
-    paired = _paired(table, kpis)
+    paired = _paired(table, kpis, sw.gates)
     if paired:
         h.append("<h2>Paired comparison (the same draws)</h2><p>Per draw, the difference "
-                 "b &minus; a of each KPI, over the draws where both runs completed; "
-                 "two-sided exact sign test and Wilcoxon signed-rank test.</p><table><tr>"
-                 + "".join(f"<th>{c}</th>" for c in ("block", "a", "b", "KPI", "n pairs",
-                                                      "median b&minus;a", "mean b&minus;a",
-                                                      "b higher", "b lower", "p sign",
-                                                      "p Wilcoxon")) + "</tr>")
+                 "b &minus; a of each KPI (of |KPI| where its gates judge |KPI|), over the "
+                 "draws where both runs completed with a value; two-sided exact sign test and "
+                 "Wilcoxon signed-rank test on those pairs. The draws where only one side has "
+                 "a value (the other did not complete, or has none, e.g. never settled) are "
+                 "not in the tests: they are counted in <i>only a</i> / <i>only b</i>, and "
+                 "often decide the comparison.</p><table><tr>"
+                 + "".join(f"<th>{c}</th>" for c in ("block", "a", "b", "KPI", "draws",
+                                                      "pairs tested", "only a", "only b",
+                                                      "neither", "median b&minus;a",
+                                                      "mean b&minus;a", "b higher", "b lower",
+                                                      "p sign", "p Wilcoxon")) + "</tr>")
         for e in paired:
             h.append("<tr>" + "".join(f"<td>{c}</td>" for c in (
                 _e(f"{e['group']} / {Path(e['scenario']).stem}"), _e(e["a"]), _e(e["b"]),
-                _e(e["kpi"]), e["n"], _fmt(e["median"]), _fmt(e["mean"]), e["b_higher"],
-                e["b_lower"], _fmt(e["p_sign"]), _fmt(e["p_wilcoxon"]))) + "</tr>")
+                _e(e["kpi"]), e["draws"], e["n"], e["only_a"], e["only_b"], e["neither"],
+                _fmt(e["median"]), _fmt(e["mean"]), e["b_higher"], e["b_lower"],
+                _fmt(e["p_sign"]), _fmt(e["p_wilcoxon"]))) + "</tr>")
         h.append("</table>")
         f = f"{REPORT_DIR}/paired.png"
         _fig_paired(paired, out / f)
@@ -393,7 +430,10 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"report: error: {exc}", file=sys.stderr)
         return 2
-    table["run_dir"] = [str(Path(d).relative_to(Path(args[0]))) for d in table["run_dir"]]
+    # load_sweep_result made run_dir absolute (resolved): back to the folder's own relative
+    # form (with a relative DIR, relative_to(DIR) raised ValueError, a traceback)
+    root = Path(args[0]).resolve()
+    table["run_dir"] = [str(Path(d).relative_to(root)) for d in table["run_dir"]]
     print(write_report(args[0], sw, table, evaluate_probabilistic(table, sw.gates)))
     return 0
 

@@ -341,3 +341,64 @@ def test_small_mc_lateral_sweep_report_and_bounds(tmp_path, capsys):
     assert "paired.png" in pngs and "kpi0_dist.png" in pngs
     worst = t.sort_values("settle_time_10m_s").iloc[-1]
     assert f"href='{worst['run_dir']}/'" in html
+
+
+def _paired_table():
+    """Two laws on the same 6 draws: b settles on every draw and beats a on the 3 where a
+    settles too; a never settles on the other 3 (NaN), and the signed KPI y is gated |y|."""
+    import pandas as pd
+    rows = []
+    for d in range(6):
+        a_settle = 30.0 + d if d < 3 else math.nan
+        rows.append({"run_id": f"{2 * d:04d}", "group": "mc", "scenario": "c.toml",
+                     "status": "completed", "variant": "a", "draw": d, "run_dir": "runs/x",
+                     "settle_time_10m_s": a_settle, "y_m": -10.0 - d})
+        rows.append({"run_id": f"{2 * d + 1:04d}", "group": "mc", "scenario": "c.toml",
+                     "status": "completed", "variant": "b", "draw": d, "run_dir": "runs/x",
+                     "settle_time_10m_s": 5.0 + d, "y_m": 2.0})
+    return pd.DataFrame(rows)
+
+
+def test_the_paired_comparison_counts_the_draws_only_one_law_has_a_value_on():
+    # the draws where one side never settled were dropped without a word: "n pairs 3,
+    # p = 0.25" for a law that did better on all 6 draws
+    from harness.batch.gates import Gate
+    from harness.batch.report import _paired
+    gates = [Gate("y", "y_m", "r", max=5.0, use_abs=True)]
+    got = {e["kpi"]: e for e in _paired(_paired_table(), ["settle_time_10m_s", "y_m"], gates)}
+    s = got["settle_time_10m_s"]
+    assert (s["draws"], s["n"], s["only_a"], s["only_b"], s["neither"]) == (6, 3, 0, 3, 0)
+    assert s["b_lower"] == 3 and s["median"] == -25.0      # (5 + d) - (30 + d), d = 0..2
+    # |y| is what the gate judges: b's |2| against a's |-10 - d|, lower on all 6
+    y = got["y_m"]
+    assert y["n"] == 6 and y["b_lower"] == 6 and y["median"] == 2.0 - 12.5
+
+
+def test_the_cdf_is_over_every_run_flown_and_abs_gates_rank_by_abs(tmp_path):
+    # the CDF reached 1 over the runs with a value alone, and a use_abs gate's worst runs
+    # were ranked by the signed value (the runs that failed |y| <= 5 left out of the list)
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from harness.batch import report
+    from harness.batch.gates import Gate
+    seen = {}
+    real_step = matplotlib.axes.Axes.step
+
+    def step(self, x, y, *a, **k):
+        seen[k.get("label")] = (list(x), list(y))
+        return real_step(self, x, y, *a, **k)
+    matplotlib.axes.Axes.step = step
+    try:
+        report._fig_dist("settle_time_10m_s", _paired_table(), [], [], tmp_path / "d.png")
+    finally:
+        matplotlib.axes.Axes.step = real_step
+        plt.close("all")
+    xa, ya = seen["a (of 6 runs)"]
+    assert xa == [30.0, 31.0, 32.0] and ya[-1] == 0.5        # 3 of 6 runs with a value
+    assert seen["b (of 6 runs)"][1][-1] == 1.0
+    t = _paired_table()
+    gates = [Gate("y", "y_m", "r", max=5.0, use_abs=True)]
+    assert report._values(t, "y_m", gates).tolist() == t["y_m"].abs().tolist()
+    assert report._values(t, "y_m", []).tolist() == t["y_m"].tolist()
