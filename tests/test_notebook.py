@@ -66,8 +66,14 @@ def test_notebook_executes_against_runs_made_here(tmp_path, monkeypatch):
         "grids": [{"name": "ye", "scenarios": ["straight_108m"],
                    "params": {"initial.ye_m": [108.0, -108.0]}}],
         "gates": [{"name": "band", "metric": "steady_ye_max_m", "max": 10.0,
-                   "reason": "thesis 10 m band"}]}, file="nbtest")
+                   "reason": "thesis 10 m band"},
+                  # cannot pass: 98 m to close at ~35 m/s takes 2.8 s (the notebook said
+                  # "0 gate failure(s)" for a sweep whose probabilistic gates all failed)
+                  {"name": "p_fast", "metric": "settle_time_10m_s", "max": 1.0,
+                   "probability": 0.5, "confidence": 0.9, "reason": "cannot pass"}]},
+        file="nbtest")
     sw = run_sweep(small, out_dir=tmp_path / "sweep", workers=1, progress=False)
+    assert not sw.passed
     monkeypatch.setenv("NB_RUN_DIR", str(smc.out_dir))
     monkeypatch.setenv("NB_SWEEP_DIR", str(sw.out_dir))
     monkeypatch.setenv("NB_COMPARE_DIRS", os.pathsep.join([str(smc.out_dir),
@@ -83,6 +89,8 @@ def test_notebook_executes_against_runs_made_here(tmp_path, monkeypatch):
     assert f"run: {smc.out_dir}" in text                    # it used our runs, made none
     assert not (tmp_path / "nb").exists()
     assert "2 runs;" in text
+    assert "sweep FAILED" in text and "FAIL p_fast: P(settle_time_10m_s <= 1" in text
+    assert "2 of 2 runs completed; the boxes are of those" in text
     images = [o for o in outs if o.output_type == "display_data" and "image/png" in o.data]
     assert len(images) >= 6                                  # errors, phase, roll, KPIs, scatter, compare
     html = "".join(o.data.get("text/html", "") for o in outs
@@ -149,5 +157,6 @@ def test_notebook_on_a_killed_run_and_two_runs_of_one_law(tmp_path, monkeypatch)
         "NB_COMPARE_DIRS": os.pathsep.join(str(r.out_dir) for r in seeds),
         "NB_WORK_DIR": str(tmp_path / "nb")})
     assert "status cut - cut at t = " in text
+    assert "sweep PASSED" in text                           # a sweep without gates
     assert "smc_lateral (seed1)" in html and "smc_lateral (seed2)" in html
     assert not (tmp_path / "nb").exists()                   # it flew nothing of its own
