@@ -158,6 +158,9 @@ def evaluate_gates(table, gates: Sequence[Gate], override_keys: Sequence[str] = 
     for g in gates:
         if g.probabilistic:          # a verdict on all runs: evaluate_probabilistic
             continue
+        # a KPI no run has a value of: it does not apply to these runs (its `when`), and
+        # every run failed the gate with '= None' and no word of why
+        nowhere = g.metric != "status" and not any(_present(r.get(g.metric)) for r in rows)
         for r in rows:
             if r.get("status") == "not run":     # a stopped sweep: nothing to judge
                 continue
@@ -166,7 +169,11 @@ def evaluate_gates(table, gates: Sequence[Gate], override_keys: Sequence[str] = 
             ok, v = g.check(r)
             if not ok:
                 ov = {k: r[k] for k in override_keys if k in r and _present(r[k])}
-                note = "" if _present(v) else metric_note(r.get("metrics_notes"), g.metric)
+                note = "" if _present(v) or isinstance(v, str) else (
+                    metric_note(r.get("metrics_notes"), g.metric)
+                    or ("no run of the sweep has this KPI: it does not apply to these "
+                        "runs (see harness.kpi.describe())" if nowhere
+                        else "no value, and no reason recorded"))
                 out.append(GateFailure(g.name, r["run_id"], r["scenario"], r["group"],
                                        g.metric, v, g.bound_text(), g.reason, ov, note))
     return out

@@ -91,6 +91,9 @@ def load_sweep_result(out_dir: str | Path):
     p = Path(out_dir)
     f = p / METRICS_FILE
     if not f.is_file():
+        if p.exists() and not p.is_dir():
+            raise ValueError(f"{p}: not a sweep directory (a file; expected the folder a sweep "
+                             f"wrote, which holds {METRICS_FILE})")
         if not p.is_dir():
             raise ValueError(f"{p}: not a sweep directory (it does not exist)")
         if (p / PLAN_FILE).is_file():          # a sweep stopped before its table was written

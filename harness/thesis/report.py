@@ -71,6 +71,8 @@ def _copy_figures(records, out: Path, names: Sequence[str]) -> dict[str, list[st
         for f in rec.get("figures", []):
             if f not in names:
                 continue
+            if not rec.get("out_dir"):
+                continue
             src = Path(rec["out_dir"]) / f
             if src.is_file():
                 dst = figs / f"{rec['label']}__{f}"
@@ -108,6 +110,26 @@ def _html_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
 
 _ROW_HEADER = ("quantity", "thesis", "ours", "tolerance", "independent value",
                "our pinned band", "verdict", "source", "why this tolerance")
+
+
+def _run_dir_in(run_dir: str | None, report_dir: Path) -> str | None:
+    """A run's folder as the report's summary.json records it: relative to the report's
+    folder when it is inside it (``runs/<label>``), else None (a published report holds no
+    runs: it recorded the temporary folder it was made in, /tmp/... )."""
+    if not run_dir:
+        return None
+    try:
+        return Path(run_dir).resolve().relative_to(report_dir.resolve()).as_posix()
+    except ValueError:
+        return None
+
+
+def _run_dir_of(rec: Mapping[str, Any], report_dir: Path) -> Path | None:
+    """Where a summary.json record's run folder is (relative ones: from the report's folder)."""
+    d = rec.get("out_dir")
+    if not d:
+        return None
+    return Path(d) if Path(d).is_absolute() else report_dir / d
 
 
 def write_report(records: Sequence[Mapping[str, Any]], out_dir: str | Path,
@@ -208,7 +230,7 @@ def write_report(records: Sequence[Mapping[str, Any]], out_dir: str | Path,
                          f"{html.escape(title)}</title><style>{style}</style></head><body>\n"
                          + "\n".join(ht) + "\n</body></html>\n")
     summary = {"commit": commit, "totals": totals, "wall_time_s": wall_time_s,
-               "runs": [{k: v for k, v in r.items()} for r in records]}
+               "runs": [dict(r, out_dir=_run_dir_in(r.get("out_dir"), out)) for r in records]}
     (out / "summary.json").write_text(json.dumps(summary, indent=1, default=_json_default))
     return md_path, html_path
 
@@ -409,6 +431,9 @@ def publish(out_dir: str | Path, dest: str | Path,
     """
     src, dst = Path(out_dir), Path(dest)
     summary = json.loads((src / "summary.json").read_text())
+    for rec in summary["runs"]:               # its run folders, wherever src is now
+        d = _run_dir_of(rec, src)
+        rec["out_dir"] = None if d is None else str(d)
     entries = check_report_folder(dst, "--publish")
     check_no_clash(dst, "--publish", entries, [str(r["label"]) for r in summary["runs"]],
                    figures, with_runs=False)

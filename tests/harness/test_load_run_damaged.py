@@ -120,6 +120,9 @@ def test_a_path_that_is_no_folder_says_so(tmp_path, what):
 
 @pytest.mark.parametrize("case, said", [
     ("missing", "not a sweep directory (it does not exist)"),
+    # the table's own file given: it said "it does not exist"
+    ("a file", "not a sweep directory (a file; expected the folder a sweep wrote, which holds "
+               "metrics.parquet)"),
     ("plan only", "the sweep has no metrics.parquet yet; run-sweep --resume"),
     ("foreign table", "expected a sweep's table (columns run_id, status, run_dir, ...), but "
                       "it has no run_id, status, run_dir"),
@@ -131,7 +134,9 @@ def test_load_sweep_result_says_what_the_folder_is(tmp_path, case, said):
     import pandas as pd
     from harness.batch import load_sweep_result
     d = tmp_path / "sw"
-    if case != "missing":
+    if case == "a file":
+        d.write_text("x")
+    elif case != "missing":
         d.mkdir()
     if case == "plan only":
         (d / "sweep.json").write_text("{}")

@@ -74,6 +74,19 @@ def test_write_report_md_html_and_figure_links(tmp_path):
     assert 'src="figures/straight_500m__errors.png"' in h
     summary = json.loads((tmp_path / "rep" / "summary.json").read_text())
     assert summary["runs"][0]["label"] == "straight_500m"
+    # the run is outside the report's folder: no path of this machine's recorded for it
+    # (the published report listed /tmp/tr/runs/... for every run)
+    assert summary["runs"][0]["out_dir"] is None
+    inside = tmp_path / "rep2" / "runs" / "straight_500m"
+    inside.mkdir(parents=True)
+    (inside / "errors.png").write_bytes(b"\x89PNG fake")
+    rp.write_report([dict(recs[0], out_dir=str(inside))], tmp_path / "rep2")
+    rec = json.loads((tmp_path / "rep2" / "summary.json").read_text())["runs"][0]
+    assert rec["out_dir"] == "runs/straight_500m"             # relative to the report
+    assert rp.publish(tmp_path / "rep2", tmp_path / "pub") == 0
+    assert (tmp_path / "pub" / "figures" / "straight_500m__errors.png").is_file()
+    assert json.loads((tmp_path / "pub" / "summary.json").read_text())["runs"][0][
+        "out_dir"] is None
 
 
 def test_programme_only_rejects_unknown_names():

@@ -360,3 +360,25 @@ def test_a_record_appended_after_a_line_cut_by_a_kill_is_kept(tmp_path):
     assert got["a"]["metrics"]["x"] == 1.0 and math.isnan(got["c"]["metrics"]["x"])
     lines = (tmp_path / journal.JOURNAL_FILE).read_text(encoding="utf-8").splitlines()
     assert len(lines) == 3 and lines[1].endswith('"sta')    # the cut line kept as it was
+
+
+def test_a_gate_failure_without_a_value_always_says_why():
+    # a gate on a KPI that no run computes (it does not apply to them) failed every run with
+    # "= None" and an empty reason
+    from harness.batch.gates import Gate, evaluate_gates
+    rows = [{"run_id": "0000", "group": "g", "scenario": "s.toml", "status": "completed",
+             "settle_time_10m_s": math.nan, "max_abs_ze_m": None, "steady_ye_max_m": 3.0,
+             "metrics_notes": "settle_time_10m_s: outside the 10 m band at the end of the run"},
+            {"run_id": "0001", "group": "g", "scenario": "s.toml", "status": "completed",
+             "settle_time_10m_s": 7.0, "max_abs_ze_m": None, "steady_ye_max_m": math.nan,
+             "metrics_notes": None}]
+    gates = [Gate("ze", "max_abs_ze_m", "r", max=2.0),
+             Gate("settle", "settle_time_10m_s", "r", max=8.0),
+             Gate("band", "steady_ye_max_m", "r", max=10.0)]
+    notes = {(f.gate, f.run_id): f.note for f in evaluate_gates(rows, gates)}
+    assert notes[("ze", "0000")] == notes[("ze", "0001")] == (
+        "no run of the sweep has this KPI: it does not apply to these runs (see "
+        "harness.kpi.describe())")
+    assert notes[("settle", "0000")] == "outside the 10 m band at the end of the run"
+    assert ("settle", "0001") not in notes                               # 7 s passes
+    assert notes[("band", "0001")] == "no value, and no reason recorded"
