@@ -359,16 +359,21 @@ def _client(scheduler: str | None, cluster: str | None, workers: int):
                          f"{CONNECT_TIMEOUT_S:g} s ({type(exc).__name__}: {exc})") from exc
 
 
-def probe_scheduler(address: str) -> None:
-    """Connect to the scheduler at ``address`` and disconnect: ValueError naming
-    ``--scheduler`` if it cannot be reached within :data:`CONNECT_TIMEOUT_S`. A sweep calls
-    it before it writes anything, so that a wrong address leaves no sweep folder behind."""
-    check_scheduler_address(address)
+def _need_dask() -> None:
+    """ValueError naming the extra to install when Dask distributed is not importable."""
     try:
         import distributed  # noqa: F401
     except ImportError as exc:
         raise ValueError("--scheduler / --cluster need Dask: pip install "
                          "'yak54-smc-harness[dask]' (dask[distributed])") from exc
+
+
+def probe_scheduler(address: str) -> None:
+    """Connect to the scheduler at ``address`` and disconnect: ValueError naming
+    ``--scheduler`` if it cannot be reached within :data:`CONNECT_TIMEOUT_S`. A sweep calls
+    it before it writes anything, so that a wrong address leaves no sweep folder behind."""
+    check_scheduler_address(address)
+    _need_dask()
     dask_log = logging.getLogger("distributed")
     level = dask_log.level
     dask_log.setLevel(max(logging.WARNING, logging.getLogger().getEffectiveLevel()))
@@ -509,11 +514,8 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1, start_method: str = "spa
     if worker_wait_s is not None and not (isinstance(worker_wait_s, (int, float))
                                           and worker_wait_s > 0):
         raise ValueError(f"--worker-wait-s: expected a time > 0 s, got {worker_wait_s!r}")
-    try:
-        from distributed import as_completed
-    except ImportError as exc:
-        raise ValueError("--scheduler / --cluster need Dask: pip install "
-                         "'yak54-smc-harness[dask]' (dask[distributed])") from exc
+    _need_dask()
+    from distributed import as_completed
 
     from harness.log import ENV_LEVEL
     level = os.environ.get(ENV_LEVEL)
