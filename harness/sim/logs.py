@@ -73,9 +73,12 @@ RUN_FOLDER_FILES = (RUN_FILE, METRICS_FILE, TELEMETRY_FILE, PARTIAL_TELEMETRY_FI
 DEFAULT_RUNS_DIR = Path("runs")
 
 _ARROW_TYPES = {"f8": pa.float64(), "i8": pa.int64(), "b1": pa.bool_()}
-#: The journal's codec: LZ4, not zstd. The journal lives only while the run flies, and zstd
-#: cost 8 us per telemetry row (a 300 s run: 4.4 MB) where LZ4 costs 1.9 us (5.2 MB).
-_IPC_OPTIONS = pa.ipc.IpcWriteOptions(compression="lz4")
+#: The journal is not compressed. It lives only while the run flies (the Parquet file is
+#: zstd), and telemetry barely compresses: on straight_500m's rows LZ4 made the journal 1.55x
+#: smaller (1.1 MB against 1.7 MB per simulated minute) for 6.6 us of CPU per row written,
+#: about a third of the harness's cost over raw JSBSim stepping (zstd: 8 us). Uncompressed, a
+#: 3600 s run's journal is about 100 MB until its Parquet file replaces it.
+_IPC_OPTIONS = pa.ipc.IpcWriteOptions(compression=None)
 
 
 class TelemetryChecksumError(ValueError):
