@@ -316,6 +316,50 @@ def test_3d_law_is_7_5_when_unsaturated():
     assert c.lift_req_n == pytest.approx(11.0 * math.hypot(a_lat, a_ver), rel=1e-12)
 
 
+def test_longitudinal_law_is_5_5_when_unsaturated():
+    """(5.5) with the reaching law of section 7.5.1, written out here from the model (3.25):
+    L/m = g cos γ − c3 c4/(1 + c4² z²) V² sin γe + V γ̇p − V (kΔ s2/(|s2| + ε) + k s2),
+    n = L/(m g), θ_ref = γ + α(L) on the lift curve at the airspeed's q̄. The defaults are the thesis's
+    (c3 0.17, c4 0.69: Table 7.1's chosen pair; kΔ2 1.2, k2 0.5, ε 0.4: section 7.5.1), typed
+    here, not read from the law. Every term is exercised: a k × 0.7 or a dropped γ̇p fails."""
+    mass_kg, s_ref_m2, cl0, cl_alpha = 11.0, 1.0126, 0.1470, 4.5465   # Table 6.1, App. A, Table 1
+    p = make_params("smc_longitudinal", dict(mass_kg=mass_kg, s_ref_m2=s_ref_m2, cl0=cl0,
+                                             cl_alpha_per_rad=cl_alpha))
+    rho = 1.1673
+    for v, gam, ze, ge, gpdot in ((34.0, 0.05, 0.3, 0.03, 0.0), (36.0, -0.02, 0.3, -0.01, 0.004),
+                                  (31.0, 0.1, -0.4, 0.02, -0.003)):
+        va = v / math.cos(gam)                  # still air: Vg is the horizontal speed
+        m = MeasuredMotion(vg_m_s=v, gamma_rad=gam, va_m_s=va, rho_kg_m3=rho, g_m_s2=G)
+        e = PathErrors(ye_m=0.0, chie_rad=0.0, chip_rad=0.0, chipdot_rad_s=0.0, ze_m=ze,
+                       gammae_rad=ge, gammapdot_rad_s=gpdot, leg_kind="straight")
+        s2 = ge - 0.17 * math.atan(0.69 * ze)
+        a_ver = (G * math.cos(gam) - 0.17 * 0.69 / (1 + (0.69 * ze) ** 2) * v * v * math.sin(ge)
+                 + v * gpdot - v * (1.2 * s2 / (abs(s2) + 0.4) + 0.5 * s2))
+        n = a_ver / G
+        assert 0.0 < n < 2.0                      # unsaturated: the formula, not a clamp
+        c = LAWS["smc_longitudinal"].fn(e, m, p)
+        assert c.s2 == pytest.approx(s2, abs=EXACT)
+        assert c.load_factor_req == pytest.approx(n, rel=1e-12)
+        assert c.nz_ref_g == pytest.approx(n, rel=1e-12)
+        assert c.lift_req_n == pytest.approx(mass_kg * a_ver, rel=1e-12)
+        alpha = (mass_kg * a_ver / (0.5 * rho * va * va * s_ref_m2) - cl0) / cl_alpha
+        assert c.theta_ref_rad == pytest.approx(gam + alpha, abs=1e-12)   # still air: γa = γ
+        # the same vertical line as the 3-D law (7.5) with φ = 0 (no lateral demand)
+        c3d = LAWS["smc_3d"].fn(e, m, make_params(*PRESETS["mimo_7_5"]))
+        assert c3d.lift_req_n == pytest.approx(c.lift_req_n, rel=1e-12)
+
+
+def test_longitudinal_law_clamps_the_load_factor_to_0_and_2_g():
+    """Section 7.3.1's structural bound: far below the path the demand is clamped to 2 g, far
+    above to 0 g (the law's n_min / n_max defaults)."""
+    p = make_params("smc_longitudinal", dict(YAK54_AIRFRAME))
+    m = MeasuredMotion(vg_m_s=35.0, gamma_rad=0.0, va_m_s=35.0, g_m_s2=G)
+    for ze, ge, n in ((200.0, -0.3, 2.0), (-200.0, 0.3, 0.0)):
+        e = PathErrors(ye_m=0.0, chie_rad=0.0, chip_rad=0.0, chipdot_rad_s=0.0, ze_m=ze,
+                       gammae_rad=ge, leg_kind="straight")
+        assert LAWS["smc_longitudinal"].fn(e, m, p).load_factor_req == n
+
+
 def test_sat_is_the_boundary_layer():
     assert sat(0.1, 0.3) == pytest.approx(0.25)   # the example of section 6.2.5
     assert sat(-0.1, 0.7) == pytest.approx(-0.125)  # one eighth, section 6.3.3
