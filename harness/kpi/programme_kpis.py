@@ -13,7 +13,7 @@ from guidance.units import RAD2DEG
 
 from .measures import (CONVERGED_BAND_M, REACH_S1, RECOVERY_FRACTION, STEADY_AFTER_LEG_S,
                        _engaged_rows, _finite_max, _finite_min, engage_time_s,
-                       leg_change_times, reach_point, steady_window)
+                       leg_change_times, reach_point, steady_window, undefined)
 from .registry import RunInfo, is_vertical, kpi
 
 _NAN1 = math.nan
@@ -189,6 +189,34 @@ def _steady_rows_3d(t: np.ndarray, legs: np.ndarray, t_ret: float, ye: np.ndarra
             both = max(rec.values())
             steady &= t >= t_ret + (both if math.isfinite(both) else np.inf)
     return steady, out
+
+
+@kpi("s2_reaching_rate_per_s", unit="1/s", doc="flown reaching rate of the vertical sliding "
+     "variable after the GPS return: minus the least-squares slope of ln|s2| against time from "
+     "the largest |s2| in the 2 s after the scenario's last GPS outage ends until |s2| first "
+     f"falls to {RECOVERY_FRACTION:.0%} of it (the reaching law s2' = -k s2 inside the "
+     "boundary layer gives k; NaN: no outage, or |s2| never falls that far)",
+     columns=("t_s", "s2"), when=is_vertical)
+def _s2_reaching_rate(df, run, st):
+    e = _engaged_rows(df)
+    t_ret = _gps_return_s(run)
+    if not math.isfinite(t_ret):
+        return undefined("the scenario has no GPS outage")
+    t = e["t_s"].to_numpy(dtype=float)
+    s2 = np.abs(e["s2"].to_numpy(dtype=float))
+    j = (t >= t_ret) & (t < t_ret + 2.0)
+    if not (j & np.isfinite(s2)).any():
+        return undefined("no s2 in the 2 s after the GPS return")
+    k = int(np.nanargmax(np.where(j, s2, np.nan)))
+    done = np.flatnonzero((t > t[k]) & (s2 <= RECOVERY_FRACTION * s2[k]))
+    if not len(done):
+        return undefined(f"|s2| never fell to {RECOVERY_FRACTION:.0%} of its "
+                         f"{s2[k]:.3g} at the GPS return")
+    tt, ss = t[k:done[0] + 1], s2[k:done[0] + 1]
+    ok = np.isfinite(ss) & (ss > 0.0)
+    if ok.sum() < 3:
+        return undefined("fewer than 3 samples of s2 between the GPS return and its recovery")
+    return float(-np.polyfit(tt[ok], np.log(ss[ok]), 1)[0])
 
 
 @kpi("steady_true_pos_err_m", unit="m", doc="largest max(|true_ye|, |true_ze|), the "

@@ -1,5 +1,6 @@
 """The built-in KPIs of every run: lateral settle, peak roll reference, overshoot, steady
-window, sliding variables; the vertical ones when the run has vertical guidance.
+window, sliding variables, the lateral specific force; the vertical ones when the run has
+vertical guidance.
 
 Registration order is the order of ``metrics.json``."""
 from __future__ import annotations
@@ -7,6 +8,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from guidance.units import G0_M_S2
 
 from .measures import (_engaged, _max_abs, _rms, _since_engaged, engage_time_s, overshoot_m,
                        steady_window)
@@ -133,3 +136,20 @@ def _max_theta(df, run, st):
     e = _engaged(df)
     return (math.degrees(_max_abs(e["theta_ref_rad"])) if "theta_ref_rad" in e.columns
             else _NAN1)
+
+
+@kpi({"max_abs_ay_g": ("g", "largest |a_y| after engagement: the aircraft's true body lateral "
+                       "specific force (ay_m_s2) in g; the yaw channel flies turns at a_y = 0 "
+                       "(harness.fcc.autopilot), so this is the worst side force of the "
+                       "run's turn entries, exits and wind"),
+      "steady_ay_max_g": ("g", "largest |a_y| (true body lateral specific force, g) over the "
+                          "steady window: the autopilot's requirement is |a_y| < 0.01 g in a "
+                          "steady bank (tests/harness/test_yaw_channel.py)")},
+     columns=("t_s", "ay_m_s2"), steady=("steady_ay_max_g",))
+def _ay(df, run, st):
+    e = _engaged(df)
+    if not len(e):
+        return {"max_abs_ay_g": _NAN1, "steady_ay_max_g": _NAN1}
+    w = steady_window(df, st.steady_window_s)
+    return {"max_abs_ay_g": _max_abs(e["ay_m_s2"]) / G0_M_S2,
+            "steady_ay_max_g": _max_abs(w["ay_m_s2"]) / G0_M_S2}

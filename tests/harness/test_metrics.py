@@ -174,3 +174,20 @@ def test_false_convergence_of_a_limit_cycling_vertical_run(tmp_path):
             in res.metrics[NOTES_KEY])
     df = pd.read_parquet(tmp_path / "run" / "telemetry.parquet", columns=["t_s", "ze_m"])
     assert settle_time_s(df["t_s"], df["ze_m"], 10.0) > 85.0      # the old rule's "settled"
+
+
+def test_lateral_specific_force_in_g_peak_and_steady_window():
+    # a turn entry with a side-force spike of 0.05 g at t = 3 s, then a steady bank whose
+    # a_y settles to +/-0.002 g; the steady window is the last third of the engaged run
+    g = 9.80665
+    t = np.arange(0.0, 10.0, 1.0)
+    ay_g = np.array([0.3, 0.0, 0.01, -0.05, 0.02, 0.004, 0.003, -0.002, 0.002, 0.001])
+    eng = np.array([False] + [True] * 9)
+    m = compute_metrics(_df(t, np.zeros(10), engaged=eng, ay_m_s2=ay_g * g))
+    assert m["max_abs_ay_g"] == pytest.approx(0.05)        # the 0.3 g before engagement is out
+    # engaged 1..9 s: last third t >= 9 - 8/3 = 6.33 -> samples at 7, 8, 9
+    assert m["steady_ay_max_g"] == pytest.approx(0.002)
+    cut = compute_metrics(_df(t, np.zeros(10), engaged=eng, ay_m_s2=ay_g * g),
+                          status="terminated")
+    assert cut["max_abs_ay_g"] == pytest.approx(0.05)      # a peak before the end is kept
+    assert math.isnan(cut["steady_ay_max_g"])

@@ -202,6 +202,30 @@ def test_3d_gps_return_metrics_on_a_hand_made_log():
     assert m["steady_pos_err_m"] == pytest.approx(500.0 * math.exp(-math.log(10.0)), rel=0.01)
 
 
+def test_vertical_reaching_rate_after_the_gps_return_on_a_hand_made_log():
+    # s2 near 0 until the GPS returns at 200 s, then 0.3 exp(-0.25 (t - 200)) on the 10 Hz
+    # guidance ticks, held between them on the 50 Hz log: the fit from the peak to 10 % of
+    # it (ln 10 / 0.25 = 9.2 s later) gives 0.25 /s
+    t = np.round(np.arange(0.0, 300.0, 0.02), 2)
+    tick = np.floor(t * 10.0) / 10.0
+    s2 = np.where(t >= 200.0, 0.3 * np.exp(-0.25 * np.clip(tick - 200.0, 0.0, None)), 0.001)
+    meta = {"scenario": {"sensors": {"gps": {"outages_s": [[195.0, 200.0]]}}, "metrics": {}}}
+    m = kpi.compute_metrics(_frame(t, s2=s2), meta=meta)
+    assert m["s2_reaching_rate_per_s"] == pytest.approx(0.25, rel=0.02)
+    # half the rate: half the value (the KPI reads the reaching gain, not a threshold time)
+    s2_slow = np.where(t >= 200.0, 0.3 * np.exp(-0.125 * np.clip(tick - 200.0, 0.0, None)),
+                       0.001)
+    m2 = kpi.compute_metrics(_frame(t, s2=s2_slow), meta=meta)
+    assert m2["s2_reaching_rate_per_s"] == pytest.approx(0.125, rel=0.02)
+    # no GPS outage: undefined, with the reason
+    m3 = kpi.compute_metrics(_frame(t, s2=s2), meta={"scenario": {"metrics": {}}})
+    assert math.isnan(m3["s2_reaching_rate_per_s"])
+    assert "s2_reaching_rate_per_s: the scenario has no GPS outage" in m3[kpi.NOTES_KEY]
+    # |s2| that never falls to 10 % of its peak: undefined
+    m4 = kpi.compute_metrics(_frame(t, s2=np.where(t >= 200.0, 0.3, 0.001)), meta=meta)
+    assert math.isnan(m4["s2_reaching_rate_per_s"])
+
+
 def test_piecewise_crossing_metric_on_a_hand_made_log():
     t = np.arange(0.0, 100.0, 0.5)
     ye = -1000.0 + 10.0 * t                       # crosses -400 m at t = 60 s
