@@ -8,7 +8,8 @@ with ``git archive`` into a temporary folder (the parts a commit does not have, 
 added later, are linked from this checkout), so that the two sides are the two commits. Each side runs in its own process. Telemetry must be equal
 column by column (same columns, dtypes and values; NaN where the other has NaN) and
 ``metrics.json`` equal key by key; ``--added-columns`` / ``--added-metrics`` name what a stated
-change adds, which must be in the working tree's output only. File bytes are reported too, but Parquet settings may
+change adds, which must be in the working tree's output only (an added metric's reason in
+``metrics_notes`` is part of it). File bytes are reported too, but Parquet settings may
 change bytes without changing a value. Exit status 1 if any case differs.
 
 The cases cover every sensor and navigation path: noise on and off, GPS outage and dropouts,
@@ -20,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 import tarfile
@@ -30,6 +32,9 @@ import numpy as np
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
+#: metrics.json's key for the KPIs' reasons (harness.kpi.NOTES_KEY, spelled here: the comparing
+#: process imports neither side's package)
+NOTES_KEY = "metrics_notes"
 #: What a side consists of: the packages and the data files they read.
 TREE_PARTS = ("harness", "guidance", "aircraft", "scenarios")
 
@@ -96,6 +101,21 @@ def _fly(tree: Path, cases: dict, out: Path) -> None:
                    env=env, check=True)
 
 
+def _without_metrics(metrics: dict, names) -> dict:
+    """``metrics`` without the keys ``names``, and without their entries in the notes
+    (``metrics_notes``: "name: reason; name: reason"), which a stated change adds with them."""
+    out = {k: v for k, v in metrics.items() if k not in names}
+    notes = out.get(NOTES_KEY)
+    if isinstance(notes, str) and names:
+        kept = [n for n in re.split(r"; (?=[A-Za-z_][A-Za-z0-9_]*: )", notes)
+                if n.split(": ", 1)[0] not in names]
+        if kept:
+            out[NOTES_KEY] = "; ".join(kept)
+        else:
+            del out[NOTES_KEY]
+    return out
+
+
 def _compare(a: Path, b: Path, added_columns=(), added_metrics=()) -> tuple[bool, str]:
     ta = pd.read_parquet(a / "telemetry.parquet")
     tb = pd.read_parquet(b / "telemetry.parquet")
@@ -113,8 +133,8 @@ def _compare(a: Path, b: Path, added_columns=(), added_metrics=()) -> tuple[bool
             notes.append(f"added metric {c!r}: expected in the working tree's metrics only")
     ta = ta.drop(columns=[c for c in added_columns if c in ta.columns])
     tb = tb.drop(columns=[c for c in added_columns if c in tb.columns])
-    ma = {k: v for k, v in ma.items() if k not in added_metrics}
-    mb = {k: v for k, v in mb.items() if k not in added_metrics}
+    ma = _without_metrics(ma, added_metrics)
+    mb = _without_metrics(mb, added_metrics)
     if list(ta.columns) != list(tb.columns) or len(ta) != len(tb):
         notes.append(f"shape/columns differ: {ta.shape} vs {tb.shape}")
     else:
