@@ -95,6 +95,30 @@ def test_ci_settle_bounds_are_twice_the_on_surface_time(ci):
     assert checked >= 7
 
 
+def test_the_law_defaults_run_is_the_scenario_flown_with_the_law_s_defaults(ci):
+    """The law_defaults block replaces the scenario's guidance.params by the settings in which
+    it departs from the law's defaults: with the defaults as shipped it must resolve to the
+    scenario's own parameters (ci.toml says "the scenario's own flight, bit for bit"), and it
+    must set nothing else, or a change of a default would not fly. The law's defaults are
+    section 7.5.1's gains, which the scenario writes out: a default changed on purpose, or a
+    scenario gain, fails here until the block (and the bounds of its gates) are revisited."""
+    import dataclasses
+
+    from guidance.laws import LAWS
+    runs = [r for r in ci.runs() if r.group == "law_defaults"]
+    assert runs
+    for r in runs:
+        sc_own = prepare_scenario(r.scenario)
+        sc_def = prepare_scenario(r.scenario, overrides=r.scenario_overrides)
+        assert set(r.scenario_overrides) == {"guidance.params"}
+        assert law_params(sc_def) == law_params(sc_own), r.scenario
+        # what the block sets differs from the law's defaults (else it need not be set)
+        defaults = LAWS[sc_own.guidance.law].params_type
+        dflt = {f.name: f.default for f in dataclasses.fields(defaults)}
+        for k, v in r.scenario_overrides["guidance.params"].items():
+            assert dflt[k] != v, f"law_defaults sets {k} = {v}, the law's own default"
+
+
 def test_on_surface_time_reproduces_the_thesis_straight_flights():
     # sections 6.4.1.1/6.4.1.2: 108 m -> 10 m in ~6.5 s, 500 m in ~19 s at about 35 m/s
     assert on_surface_settle_time_s(108.0, 35.0, 0.9, 0.012, 10.0) == pytest.approx(6.5, abs=1.0)
