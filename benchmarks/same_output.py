@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import subprocess
 import sys
 import tarfile
@@ -32,9 +31,6 @@ import numpy as np
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
-#: metrics.json's key for the KPIs' reasons (harness.kpi.NOTES_KEY, spelled here: the comparing
-#: process imports neither side's package)
-NOTES_KEY = "metrics_notes"
 #: What a side consists of: the packages and the data files they read.
 TREE_PARTS = ("harness", "guidance", "aircraft", "scenarios")
 
@@ -102,17 +98,14 @@ def _fly(tree: Path, cases: dict, out: Path) -> None:
 
 
 def _without_metrics(metrics: dict, names) -> dict:
-    """``metrics`` without the keys ``names``, and without their entries in the notes
-    (``metrics_notes``: "name: reason; name: reason"), which a stated change adds with them."""
+    """``metrics`` without the keys ``names``, and without their reasons in the notes
+    (:data:`harness.kpi.NOTES_KEY`), which a stated change adds with them; the notes
+    compared as name -> reason."""
+    from harness.kpi.registry import NOTES_KEY, split_notes
     out = {k: v for k, v in metrics.items() if k not in names}
-    notes = out.get(NOTES_KEY)
-    if isinstance(notes, str) and names:
-        kept = [n for n in re.split(r"; (?=[A-Za-z_][A-Za-z0-9_]*: )", notes)
-                if n.split(": ", 1)[0] not in names]
-        if kept:
-            out[NOTES_KEY] = "; ".join(kept)
-        else:
-            del out[NOTES_KEY]
+    notes = {k: v for k, v in split_notes(out.pop(NOTES_KEY, None)).items() if k not in names}
+    if notes:
+        out[NOTES_KEY] = notes
     return out
 
 

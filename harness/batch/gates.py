@@ -182,11 +182,8 @@ def evaluate_gates(table, gates: Sequence[Gate], override_keys: Sequence[str] = 
 def metric_note(notes: Any, metric: str) -> str:
     """The reason ``metrics_notes`` gives for ``metric`` ("" if none): the notes are
     ``"name: reason; name: reason"`` (:func:`harness.kpi.compute_metrics`)."""
-    if not isinstance(notes, str):
-        return ""
-    import re
-    m = re.search(rf"(?:^|; ){re.escape(metric)}: (.*?)(?=; [A-Za-z_][A-Za-z0-9_]*: |$)", notes)
-    return m.group(1) if m else ""
+    from harness.kpi.registry import split_notes
+    return split_notes(notes).get(metric, "")
 
 
 def _present(v: Any) -> bool:

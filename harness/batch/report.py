@@ -229,9 +229,9 @@ def _paired(table, kpis, gates: Sequence[Gate] = ()) -> list[dict]:
             for k in kpis:
                 va = _values(base.loc[common], k, gates)
                 vb = _values(o.loc[common], k, gates)
-                has_a = ((base.loc[common, "status"] == "completed") & va.notna()
+                has_a = ((base.loc[common, "status"] == "completed")
                          & np.isfinite(va)).to_numpy()
-                has_b = ((o.loc[common, "status"] == "completed") & vb.notna()
+                has_b = ((o.loc[common, "status"] == "completed")
                          & np.isfinite(vb)).to_numpy()
                 d = (vb - va).to_numpy(float)[has_a & has_b]
                 pos, neg, p_sign = stats.sign_test(d)

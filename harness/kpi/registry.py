@@ -6,6 +6,7 @@ import importlib
 import inspect
 import logging
 import math
+import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -412,6 +413,25 @@ def run_info(meta: Mapping[str, Any] | None, df: pd.DataFrame | None = None,
 #: Key of ``metrics.json`` that says why each undefined KPI is undefined (a string
 #: ``"name: reason; ..."``, present only when some KPI has a reason).
 NOTES_KEY = "metrics_notes"
+_NOTE_START = re.compile(r"; (?=[A-Za-z_][A-Za-z0-9_]*: )")
+
+
+def join_notes(notes: Mapping[str, str]) -> str:
+    """:data:`NOTES_KEY`'s text: ``"name: reason; name: reason"`` (a string, so that a
+    sweep's table holds it in one column)."""
+    return "; ".join(f"{n}: {r}" for n, r in notes.items())
+
+
+def split_notes(text: Any) -> dict[str, str]:
+    """KPI name -> reason, from :data:`NOTES_KEY`'s text (:func:`join_notes`); {} for
+    anything that is not a string (no notes, or NaN in a sweep's table)."""
+    if not isinstance(text, str) or not text:
+        return {}
+    out = {}
+    for part in _NOTE_START.split(text):
+        name, _, reason = part.partition(": ")
+        out[name] = reason
+    return out
 
 
 def compute_metrics(df: pd.DataFrame, *, settle_threshold_m: float = 10.0,
@@ -491,7 +511,7 @@ def compute_metrics(df: pd.DataFrame, *, settle_threshold_m: float = 10.0,
         out.update(vals)
         notes.update(why)
     if notes:
-        out[NOTES_KEY] = "; ".join(f"{n}: {r}" for n, r in notes.items())
+        out[NOTES_KEY] = join_notes(notes)
     return out
 
 

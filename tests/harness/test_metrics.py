@@ -215,3 +215,13 @@ def test_airspeed_error_against_the_scenario_reference():
         mb = compute_metrics(_df(t, np.zeros(6), engaged=eng, tas_m_s=tas),
                              meta={"scenario": {"autopilot": bad, "initial": {"tas_m_s": 35.0}}})
         assert math.isnan(mb["max_abs_tas_err_m_s"]) and why in mb[NOTES_KEY]
+
+
+def test_notes_are_written_and_read_by_one_pair_of_functions():
+    # a reason may itself hold "; " and ": " (a KPI's exception text); the gates and
+    # same_output read the notes back with split_notes, compute_metrics writes join_notes
+    from harness.kpi.registry import join_notes, split_notes
+    notes = {"settle_time_10m_s": "outside the 10 m band at the end of the run",
+             "my_kpi": "the KPI (m.f) failed: KeyError: 'x'; see its columns: ye_m"}
+    assert split_notes(join_notes(notes)) == notes
+    assert split_notes(None) == {} and split_notes(math.nan) == {} and split_notes("") == {}
