@@ -155,29 +155,18 @@ def _ay(df, run, st):
             "steady_ay_max_g": _max_abs(w["ay_m_s2"]) / G0_M_S2}
 
 
-def _airspeed_reference_m_s(run) -> float | str:
-    """The run's constant airspeed reference, m/s, or why it has none (a str): the
-    autopilot's ``tas_ref_m_s``, else the initial airspeed, as the runner flies it."""
-    ap = run.scenario.get("autopilot", {})
-    if ap.get("throttle_mode", "airspeed") != "airspeed":
-        return "the throttle is fixed (autopilot.throttle_mode): no airspeed reference"
-    if ap.get("tas_schedule"):
-        return "the airspeed reference steps (autopilot.tas_schedule)"
-    ref = ap.get("tas_ref_m_s")
-    ref = run.scenario.get("initial", {}).get("tas_m_s") if ref is None else ref
-    if not isinstance(ref, (int, float)) or not math.isfinite(ref):
-        return "the scenario records no airspeed reference"
-    return float(ref)
-
-
 @kpi("max_abs_tas_err_m_s", unit="m/s", doc="largest |TAS - TAS_ref| after engagement: the "
-     "true airspeed (tas_m_s) against the throttle loop's constant reference "
-     "(autopilot.tas_ref_m_s, else initial.tas_m_s); how far a manoeuvre takes the aircraft "
-     "off the speed the guidance design assumes (NaN: a fixed throttle or a stepped reference)",
-     columns=("t_s", "tas_m_s"))
+     "true airspeed (tas_m_s) against the throttle loop's reference as flown (tas_ref_m_s); how "
+     "far a manoeuvre takes the aircraft off the speed the guidance design assumes (NaN: a "
+     "fixed throttle, or a reference that steps, whose steps would be counted as errors)",
+     columns=("t_s", "tas_m_s", "tas_ref_m_s"))
 def _tas_err(df, run, st):
-    ref = _airspeed_reference_m_s(run)
-    if isinstance(ref, str):
-        return undefined(ref)
     e = _engaged(df)
-    return _max_abs(e["tas_m_s"] - ref) if len(e) else _NAN1
+    if not len(e):
+        return _NAN1
+    ref = e["tas_ref_m_s"].to_numpy(dtype=float)
+    if not np.isfinite(ref).any():
+        return undefined("the throttle is fixed (autopilot.throttle_mode): no airspeed reference")
+    if np.nanmax(ref) != np.nanmin(ref):
+        return undefined("the airspeed reference steps (autopilot.tas_schedule)")
+    return _max_abs(e["tas_m_s"].to_numpy(dtype=float) - ref)

@@ -493,6 +493,7 @@ class Runner:
         write_surfaces, append = io.write_surfaces, writer.append
         check_end, truth_finite = self._check_end, self._state_finite
         make_row = functools.partial(telemetry_row, self.io, self.lon_law)
+        airspeed_loop = self.throttle_fixed != self.throttle_fixed   # NaN: the throttle loop flies
         isfinite = math.isfinite
         lim = sc.limits
         dt_s = sched.dt_s
@@ -549,7 +550,8 @@ class Runner:
                             self._t_last = t
                             append(make_row(truth, nav, err, engaged, cmd_lat, cmd_lon, phi_ref,
                                             theta_ref, alt_ref, surf, t_lat, t_lon, t_inner,
-                                            sensor_values, None, true_ye, true_ze))
+                                            sensor_values, None, true_ye, true_ze,
+                                            self.tas_ref if airspeed_loop else NAN))
                             return "terminated", check_end(truth, err, engaged, lim), t
                         for name in sens:
                             sample(name, truth)
@@ -622,7 +624,8 @@ class Runner:
                     try:
                         append(make_row(truth, nav, err, engaged, cmd_lat, cmd_lon, phi_ref,
                                         theta_ref, alt_ref, surf, t_lat, t_lon, t_inner,
-                                        sensor_values, agl, true_ye, true_ze))
+                                        sensor_values, agl, true_ye, true_ze,
+                                        self.tas_ref if airspeed_loop else NAN))
                     except logs.TelemetryValueError as exc:     # named: whose value, when
                         raise (sensors.value_error(exc.column, exc.got, t) or exc) from None
                     end = check_end(truth, err, engaged, lim, agl, finite_known)

@@ -50,6 +50,9 @@ FLIGHT_COLUMNS: tuple[tuple[str, str], ...] = (
     ("ay_m_s2", "f8"), ("nav_nz_g", "f8"),
     # the law's required load factor (GuidanceCommand.nz_ref_g; NaN for laws without one)
     ("nz_ref_g", "f8"),
+    # the throttle loop's true-airspeed reference as flown (autopilot.tas_ref_m_s or the
+    # initial airspeed, then autopilot.tas_schedule's steps; NaN with a fixed throttle)
+    ("tas_ref_m_s", "f8"),
     # the aircraft's true errors on the segment guidance was on, at the same guidance ticks
     # as ye_m / ze_m (which are the navigation solution's): true − guidance's = what the
     # navigation error put between them (PathManager.position_errors)
@@ -73,7 +76,7 @@ def columns(sensor_columns) -> tuple[tuple[str, str], ...]:
 
 def row(io, lon_law, tr, nav, err, engaged, cmd_lat, cmd_lon, phi_ref, theta_ref, alt_ref,
     surf, t_lat, t_lon, t_inner, sensor_values, alt_agl_m=None, true_ye_m=NAN,
-    true_ze_m=NAN) -> list[float]:
+    true_ze_m=NAN, tas_ref_m_s=NAN) -> list[float]:
     """One telemetry row, in :func:`columns` order.
 
     ``io`` is the run's JSBSim adapter (surface positions, height above terrain), ``lon_law``
@@ -81,7 +84,8 @@ def row(io, lon_law, tr, nav, err, engaged, cmd_lat, cmd_lon, phi_ref, theta_ref
     command's), ``tr`` the truth now; the rest are the blocks' latest outputs, and
     ``alt_agl_m`` the height above terrain now if the caller has read it (else read here);
     ``true_ye_m``, ``true_ze_m`` the true position's errors at the last path-manager update
-    (NaN before the first).
+    (NaN before the first); ``tas_ref_m_s`` the throttle loop's airspeed reference now (NaN
+    with a fixed throttle).
     """
     a, e, r = io.surfaces()
     if err is None:
@@ -112,6 +116,7 @@ def row(io, lon_law, tr, nav, err, engaged, cmd_lat, cmd_lon, phi_ref, theta_ref
         *nv,
         tr.ay_m_s2, NAN if nav is None else nav.nz_g,
         cmd_lon.nz_ref_g if engaged and lon_law else NAN,
+        tas_ref_m_s,
         true_ye_m, true_ze_m,
         t_lat, t_lon, t_inner,
         *sensor_values,

@@ -193,27 +193,25 @@ def test_lateral_specific_force_in_g_peak_and_steady_window():
     assert math.isnan(cut["steady_ay_max_g"])
 
 
-def test_airspeed_error_against_the_scenario_reference():
-    # 35 m/s reference (initial.tas_m_s, no autopilot.tas_ref_m_s): a pull-up slows the
-    # aircraft to 31.5 m/s after engagement; the 20 m/s before engagement is out
+def test_airspeed_error_against_the_logged_reference():
+    # a 35 m/s reference (tas_ref_m_s, as the runner logs it): a pull-up slows the aircraft
+    # to 31.5 m/s after engagement; the 20 m/s before engagement is out
     t = np.arange(0.0, 6.0, 1.0)
     tas = np.array([20.0, 35.0, 34.0, 31.5, 33.0, 35.2])
     eng = np.array([False] + [True] * 5)
-    ap = {"throttle_mode": "airspeed", "throttle_fixed": None, "tas_ref_m_s": None,
-          "tas_schedule": []}
-    meta = {"scenario": {"autopilot": ap, "initial": {"tas_m_s": 35.0}}}
-    m = compute_metrics(_df(t, np.zeros(6), engaged=eng, tas_m_s=tas), meta=meta)
+    m = compute_metrics(_df(t, np.zeros(6), engaged=eng, tas_m_s=tas,
+                            tas_ref_m_s=np.full(6, 35.0)))
     assert m["max_abs_tas_err_m_s"] == pytest.approx(3.5)
-    # the autopilot's own reference wins over the initial airspeed
-    meta2 = {"scenario": {"autopilot": {**ap, "tas_ref_m_s": 30.0}, "initial": {"tas_m_s": 35.0}}}
-    m2 = compute_metrics(_df(t, np.zeros(6), engaged=eng, tas_m_s=tas), meta=meta2)
+    # a reference stepped before engagement is a constant one for the KPI
+    ref = np.array([30.0, 30.0, 30.0, 30.0, 30.0, 30.0])
+    ref[0] = 35.0
+    m2 = compute_metrics(_df(t, np.zeros(6), engaged=eng, tas_m_s=tas, tas_ref_m_s=ref))
     assert m2["max_abs_tas_err_m_s"] == pytest.approx(5.2)
-    # no constant reference: NaN, with the reason in the notes
-    for bad, why in (({**ap, "throttle_mode": "fixed"}, "the throttle is fixed"),
-                     ({**ap, "tas_schedule": [{"start_s": 2.0, "tas_m_s": 30.0}]},
+    # no reference to judge against: NaN, with the reason in the notes
+    for bad, why in ((np.full(6, np.nan), "the throttle is fixed"),
+                     (np.array([35.0, 35.0, 35.0, 30.0, 30.0, 30.0]),
                       "the airspeed reference steps")):
-        mb = compute_metrics(_df(t, np.zeros(6), engaged=eng, tas_m_s=tas),
-                             meta={"scenario": {"autopilot": bad, "initial": {"tas_m_s": 35.0}}})
+        mb = compute_metrics(_df(t, np.zeros(6), engaged=eng, tas_m_s=tas, tas_ref_m_s=bad))
         assert math.isnan(mb["max_abs_tas_err_m_s"]) and why in mb[NOTES_KEY]
 
 
