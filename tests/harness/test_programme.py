@@ -211,12 +211,14 @@ def test_vertical_reaching_rate_after_the_gps_return_on_a_hand_made_log():
     s2 = np.where(t >= 200.0, 0.3 * np.exp(-0.25 * np.clip(tick - 200.0, 0.0, None)), 0.001)
     meta = {"scenario": {"sensors": {"gps": {"outages_s": [[195.0, 200.0]]}}, "metrics": {}}}
     m = kpi.compute_metrics(_frame(t, s2=s2), meta=meta)
-    assert m["s2_reaching_rate_per_s"] == pytest.approx(0.25, rel=0.02)
+    # the 10 Hz hold delays every sample of the fit alike, so the slope is kept: exact to
+    # about 1e-4 (measured 5.5e-5), held to 1e-3
+    assert m["s2_reaching_rate_per_s"] == pytest.approx(0.25, rel=1e-3)
     # half the rate: half the value (the KPI reads the reaching gain, not a threshold time)
     s2_slow = np.where(t >= 200.0, 0.3 * np.exp(-0.125 * np.clip(tick - 200.0, 0.0, None)),
                        0.001)
     m2 = kpi.compute_metrics(_frame(t, s2=s2_slow), meta=meta)
-    assert m2["s2_reaching_rate_per_s"] == pytest.approx(0.125, rel=0.02)
+    assert m2["s2_reaching_rate_per_s"] == pytest.approx(0.125, rel=1e-3)
     # no GPS outage: undefined, with the reason
     m3 = kpi.compute_metrics(_frame(t, s2=s2), meta={"scenario": {"metrics": {}}})
     assert math.isnan(m3["s2_reaching_rate_per_s"])
