@@ -1,4 +1,6 @@
-"""Our own value of every known difference with the thesis, pinned with a band.
+"""Our own value of every known difference with the thesis, pinned with a band (and of the
+regression guards, :data:`GUARDS`: quantities with no thesis number that a mutation pass
+showed a regression moves).
 
 A target listed as a difference (``reproduced=False``) has a cause in words; most have no
 independent value, so on their own they could only fail by moving *towards* the thesis. As
@@ -57,6 +59,14 @@ FLOORS: dict[str, tuple[float, str]] = {
                "below it"),
     "": (0.005, "half the thesis's own 0.01 sliding-variable bound (Fig. 7.11)"),
 }
+#: The regression guards' own units (:data:`GUARDS`): KPIs of the truth, or a fit to the
+#: log, with no sensor resolution in them, so the 5 % relative floor is their only floor.
+#: (A known difference in g keeps the 0.5-unit fallback of :func:`floor_for`.)
+GUARD_FLOORS: dict[str, tuple[float, str]] = {
+    "g": (0.0, "read on the true specific force: no resolution floor"),
+    "m/s": (0.0, "read on the true airspeed: no resolution floor"),
+    "1/s": (0.0, "a least-squares fit over the log: no resolution floor"),
+}
 RULE = (f"band = [min - m, max + m] of seeds {PIN_SEEDS[0]}-{PIN_SEEDS[-1]}, "
         f"m = max({RANGE_MARGIN:g} x (max - min), {REL_FLOOR:.0%} of |mean|, unit floor); "
         "about mean +/- 3.5 sigma of the seed spread")
@@ -67,12 +77,72 @@ def pinned_targets() -> tuple[tt.Target, ...]:
     return tuple(t for t in tt.ALL_TARGETS if not t.reproduced and t.kind == "compare")
 
 
-def floor_for(t: tt.Target) -> float:
-    """Absolute floor of a target's margin (:data:`FLOORS`; 0.5 of the unit otherwise)."""
-    return FLOORS.get(t.unit_text, (0.5, ""))[0]
+@dataclass(frozen=True)
+class Guard:
+    """A quantity of ours pinned with no thesis number beside it: a regression guard.
+
+    Each was found by a mutation pass, where a regression of one block moved it clearly
+    beyond the seeds' spread while every thesis comparison stayed inside its band; the CI
+    sweep gates it with ``min_from_pin`` / ``max_from_pin`` like a known difference.
+
+    Attributes
+    ----------
+    scenario, metric : str
+        The scenario file, flown as written, and the KPI.
+    unit_text : str
+        The KPI's unit (its floor in :data:`FLOORS`).
+    why : str
+        What a regression of which block does to it (the pass's figures).
+    use_abs : bool
+        Pin |value|.
+    """
+
+    scenario: str
+    metric: str
+    unit_text: str
+    why: str
+    use_abs: bool = False
 
 
-def compared_value(t: tt.Target, v: Any) -> float:
+#: The regression guards (:class:`Guard`).
+GUARDS: tuple[Guard, ...] = (
+    Guard("circle_400m_6_35", "max_abs_ay_g", "g",
+          "peak side force of the turn entries: 0.064-0.066 g with the yaw channel's turn "
+          "feed-forward removed"),
+    Guard("3d_nominal", "max_abs_ay_g", "g",
+          "peak side force of the 3-D path's turns: 0.050-0.052 g without the turn "
+          "feed-forward, 0.036-0.037 g without the path manager's turn anticipation"),
+    Guard("3d_nominal", "steady_ye_max_m", "m",
+          "|ye| after the first leg (issue 10's 3 m target is not met): 6.41-7.32 m without "
+          "the path manager's turn anticipation"),
+    Guard("sim_vs_flight_circle", "steady_ye_max_m", "m",
+          "the Cy0 circle's standing offset, held by the yaw channel: 80.9-82.2 m without the "
+          "turn feed-forward"),
+    Guard("3d_disturbance", "s2_reaching_rate_per_s", "1/s",
+          "the vertical reaching rate after the GPS return: 0.223-0.229 /s with (7.5)'s k2 x "
+          "0.7 (flown by the CI sweep's law_defaults run, the same flight as the scenario's)"),
+    Guard("3d_disturbance", "max_abs_tas_err_m_s", "m/s",
+          "the airspeed excursion of the GPS-return recovery: 5.24-5.38 m/s with the airspeed "
+          "loop's proportional gain halved"),
+    Guard("lon_m200m_gp10", "max_abs_tas_err_m_s", "m/s",
+          "the airspeed excursion of the Table 7.1 climb with the largest one: 8.47-8.49 m/s "
+          "with the airspeed loop's proportional gain halved"),
+)
+
+
+def pinned_quantities() -> tuple[tt.Target | Guard, ...]:
+    """Everything :data:`PINS_FILE` pins: the known differences, then the regression guards."""
+    return pinned_targets() + GUARDS
+
+
+def floor_for(t: tt.Target | Guard) -> float:
+    """Absolute floor of a pin's margin (:data:`FLOORS`, and :data:`GUARD_FLOORS` for a
+    guard; 0.5 of the unit otherwise)."""
+    floors = {**FLOORS, **GUARD_FLOORS} if isinstance(t, Guard) else FLOORS
+    return floors.get(t.unit_text, (0.5, ""))[0]
+
+
+def compared_value(t: tt.Target | Guard, v: Any) -> float:
     """The value a target's verdict looks at (|v| for a ``use_abs`` target), NaN if none."""
     x = math.nan if v is None else float(v)
     return abs(x) if t.use_abs else x
@@ -161,9 +231,9 @@ def fly_seeds(scenarios: Sequence[str], out_dir: str | Path, workers: int | None
 
 
 def make_pins(metrics: Mapping[str, Mapping[int, Mapping[str, Any]]]) -> list[dict[str, Any]]:
-    """The pins of every pinned target from the seeds' metrics (raises on a missing value)."""
+    """The pins of every pinned quantity from the seeds' metrics (raises on a missing value)."""
     pins = []
-    for t in pinned_targets():
+    for t in pinned_quantities():
         vals = {s: compared_value(t, m.get(t.metric)) for s, m in metrics[t.scenario].items()}
         bad = [s for s, v in vals.items() if not math.isfinite(v)]
         if bad:
@@ -181,7 +251,7 @@ def write_pins(path: str | Path = PINS_FILE, workers: int | None = None,
                out_dir: str | Path | None = None, progress=None) -> dict[str, Any]:
     """Fly the seeds and write ``pins.json``; returns the document."""
     from harness.sim.logs import code_state, git_commit
-    scen = sorted({t.scenario for t in pinned_targets()})
+    scen = sorted({t.scenario for t in pinned_quantities()})
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="pins-") as tmp:
         metrics = fly_seeds(scen, out_dir or tmp, workers, progress=progress)
@@ -190,6 +260,7 @@ def write_pins(path: str | Path = PINS_FILE, workers: int | None = None,
            "code_dirty": bool(state.get("code_dirty", False)),
            "seeds": list(PIN_SEEDS), "rule": RULE,
            "floors": {u: {"value": v, "reason": r} for u, (v, r) in FLOORS.items()},
+           "guard_floors": {u: {"value": v, "reason": r} for u, (v, r) in GUARD_FLOORS.items()},
            "wall_time_s": round(time.perf_counter() - t0, 1),
            "scenario_sha256": {s: scenario_digest(s) for s in scen},
            "pins": make_pins(metrics)}

@@ -30,7 +30,7 @@ def pins():
 
 
 def test_every_known_difference_has_a_current_pin(pins):
-    want = {(t.scenario, t.metric) for t in tp.pinned_targets()}
+    want = {(t.scenario, t.metric) for t in tp.pinned_quantities()}
     assert set(pins) == want, (f"pinned {sorted(set(pins) - want)} are no longer differences, "
                                f"{sorted(want - set(pins))} have no pin: {REGEN}")
     doc = tp.pins_document()
@@ -40,7 +40,7 @@ def test_every_known_difference_has_a_current_pin(pins):
 
 
 def test_pin_bands_follow_the_stated_rule(pins):
-    for t in tp.pinned_targets():
+    for t in tp.pinned_quantities():
         pin = pins[(t.scenario, t.metric)]
         assert sorted(pin.values) == list(tp.PIN_SEEDS)
         lo, hi, m = tp.band(list(pin.values.values()), tp.floor_for(t))
@@ -60,7 +60,7 @@ def test_ci_sweep_gates_every_pin_on_both_sides(pins):
 
 
 def _target(sc, metric):
-    return next(t for t in tp.pinned_targets() if (t.scenario, t.metric) == (sc, metric))
+    return next(t for t in tp.pinned_quantities() if (t.scenario, t.metric) == (sc, metric))
 
 
 def test_leaving_the_pin_fails_on_either_side(pins):
