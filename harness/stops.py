@@ -12,6 +12,8 @@ marks the stretch where it must not be cut:
 * :func:`ignore_from_now`: a command whose files are all written and which only prints and
   leaves; a signal then would only turn its exit code into -SIGINT during the interpreter's
   tear-down.
+* :func:`ctrl_c_once`: a command's Ctrl-C raises once; every later one is dropped, also in
+  the stretches between the marked ones (a run's result returned, its summary printed).
 
 Python runs signal handlers in the main thread only, so off it each of these does nothing.
 """
@@ -84,3 +86,22 @@ def ignore_from_now() -> None:
     if _main_thread():
         for sig in STOP_SIGNALS:
             signal.signal(sig, signal.SIG_IGN)
+
+
+def ctrl_c_once() -> None:
+    """A command's Ctrl-C: the first raises KeyboardInterrupt (the run stops and writes what
+    it has), every later one is dropped wherever it lands. :func:`held` and :func:`ignored`
+    put this handler back after their stretch, so it holds between them too: in returning
+    the run's result and printing its summary a second Ctrl-C met Python's own handler, and
+    the command left with a traceback and -SIGINT after the files were all written."""
+    if not _main_thread():
+        return
+    pressed: list[int] = []
+
+    def handler(signum, frame):
+        if pressed:
+            return
+        pressed.append(signum)
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, handler)
