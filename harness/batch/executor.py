@@ -141,8 +141,16 @@ def fly_run(scenario: str, overrides: Mapping[str, Any], out_dir: str, *,
 
 
 def error_record(exc: BaseException, t0: float) -> dict[str, Any]:
-    """The ``error`` record of a run that raised: the exception and where it was raised."""
-    where = traceback.extract_tb(exc.__traceback__)[-1:]
+    """The ``error`` record of a run that raised: the exception and where it was raised.
+
+    "Where" is the innermost frame of the exception's first cause: a law's own line for a
+    law that raised (the harness re-raises it as a ``LawError`` from its step loop)."""
+    first, seen = exc, {id(exc)}
+    while first.__cause__ is not None and id(first.__cause__) not in seen:
+        first = first.__cause__
+        seen.add(id(first))
+    where = traceback.extract_tb((first if first.__traceback__ is not None
+                                  else exc).__traceback__)[-1:]
     at = f" [at {Path(where[0].filename).name}:{where[0].lineno}]" if where else ""
     return {"status": "error", "reason": f"{type(exc).__name__}: {exc}{at}",
             "wall_time_s": time.perf_counter() - t0, "metrics": {}}
@@ -163,7 +171,12 @@ def run_job(run_fn, scenario, overrides, out_dir, options) -> tuple[dict, bool]:
             except Exception as exc:
                 from harness.sim.logs import RUN_FILE
                 rec = error_record(exc, t0)
-                if not (Path(out_dir) / RUN_FILE).exists():
+                if (Path(out_dir) / RUN_FILE).exists():
+                    # the whole traceback (a law's own frames too) in the run's run.log: the
+                    # table's reason is one line, and a sweep has no terminal to print it on
+                    logging.getLogger(__name__).error("the run stopped with an error: %s",
+                                                      rec["reason"], exc_info=exc)
+                else:
                     # raised before the run claimed its folder (a KPI module this worker
                     # cannot import, a scenario it cannot load): the folder says why, in
                     # its run.log, instead of being left empty

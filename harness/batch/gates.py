@@ -98,7 +98,7 @@ class Gate:
         parts.append(m)
         if self.max is not None:
             parts.append(f"<= {self.max:g}")
-        parts.append(f"(run {'/'.join(self.allow_status)})")
+        parts.append(f"(of a run that {' or '.join(self.allow_status)})")
         return " ".join(parts)
 
     def check(self, row: Mapping[str, Any]) -> tuple[bool, Any]:
@@ -108,7 +108,7 @@ class Gate:
             return v in self.allowed, v
         status = row.get("status")
         if status not in self.allow_status:
-            return False, f"run {status}"
+            return False, RunStatus(str(status))
         v = row.get(self.metric)
         try:
             x = float(v)
@@ -120,6 +120,11 @@ class Gate:
             x = abs(x)
         ok = (self.max is None or x <= self.max) and (self.min is None or x >= self.min)
         return ok, float(v)
+
+
+class RunStatus(str):
+    """A gate's value when the run's status is not one the gate accepts (``allow_status``):
+    the status itself (``"error"``, ``"terminated"``, ...), never a metric's value."""
 
 
 @dataclass(frozen=True)
@@ -139,11 +144,15 @@ class GateFailure:
     note: str = ""
 
     def text(self) -> str:
-        v = f"{self.value:.4g}" if isinstance(self.value, float) else repr(self.value)
         ov = ", ".join(f"{k}={x!r}" for k, x in self.overrides.items())
         why = f" ({self.note})" if self.note else ""
+        if isinstance(self.value, RunStatus):    # the run never gave the KPI a flight to judge
+            got = f"no {self.metric}: the run ended '{self.value}'"
+        else:
+            v = f"{self.value:.4g}" if isinstance(self.value, float) else repr(self.value)
+            got = f"{self.metric} = {v}"
         return (f"GATE FAILED {self.gate}: run {self.run_id} ({self.scenario}"
-                + (f"; {ov}" if ov else "") + f"): {self.metric} = {v}{why}, gate "
+                + (f"; {ov}" if ov else "") + f"): {got}{why}, gate "
                 f"{self.bound} -- {self.reason}")
 
 

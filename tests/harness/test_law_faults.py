@@ -210,6 +210,17 @@ def test_a_sweep_whose_runs_gave_no_result_fails_without_gates(laws, tmp_path):
     assert "LawError: the guidance law 'badlaws:raises' raised at t = 2.25 s" in r.stdout
     gates = json.loads((out / "gates.json").read_text())
     assert gates["passed"] is False and len(gates["failed_runs"]) == 3
+    # where: the law's own line, not the step loop's re-raise (it said [at runner.py:NNN]);
+    # the whole traceback, the law's frames too, in each run's run.log (a sweep has no
+    # terminal to print it on; the table's reason is one line)
+    line = next(i for i, t in enumerate(LAWS.splitlines(), 1) if "raise ValueError" in t)
+    assert f"bug [at badlaws.py:{line}]" in r.stdout
+    runs = sorted(p for p in (out / "runs").iterdir() if p.is_dir())
+    assert len(runs) == 3
+    for d in runs:
+        log = (d / "run.log").read_text()
+        assert "Traceback (most recent call last)" in log and 'badlaws.py", line' in log
+        assert "ValueError: the law's own bug" in log
 
 
 #: User modules that fail when imported: (module source, what the one line must say).

@@ -202,7 +202,10 @@ def test_gate_evaluation_bounds_nan_status_and_selection():
     assert {f.run_id for f in sw.evaluate_gates(rows, [lenient])} == {"other", "nometric"}
     f = next(f for f in sw.evaluate_gates(rows, gates) if f.run_id == "term"
              and f.gate == "settle")
-    assert "settle_time_10m_s = 'run terminated'" in f.text()
+    # it read "settle_time_10m_s = 'run terminated', gate ... (run completed)": a status
+    # shown as the KPI's value, and the gate's condition as if the run had completed
+    assert ("no settle_time_10m_s: the run ended 'terminated', gate settle_time_10m_s <= 10 "
+            "(of a run that completed)") in f.text()
     f = next(f for f in sw.evaluate_gates(rows, gates) if f.run_id == "slow")
     assert "run slow" in f.text() and "settle_time_10m_s = 10.01" in f.text()
     assert "settle_time_10m_s <= 10" in f.text()
