@@ -45,10 +45,10 @@ class _Faulty(Sensor):
         if s.t_s < 1.0 - 1e-9 or self.fault == "raise":
             return (s.t_s, s.alt_msl_m)
         return {"short": (s.t_s,), "long": (s.t_s, s.alt_msl_m, 0.0),
-                "text": (s.t_s, "high")}[self.fault]
+                "text": (s.t_s, "high"), "bare": s.alt_msl_m}[self.fault]
 
-# Fraise, Fshort, Flong, Ftext: one class each (a scenario names them module:Class)
-for _fault in ("raise", "short", "long", "text"):
+# Fraise, Fshort, Flong, Ftext, Fbare: one class each (a scenario names them module:Class)
+for _fault in ("raise", "short", "long", "text", "bare"):
     _name = "f" + _fault
     globals()[_name.capitalize()] = register_sensor(type(_name.capitalize(), (_Faulty,), {
         "name": _name, "fault": _fault, "__module__": __name__,
@@ -64,7 +64,7 @@ def sensor_module(tmp_path, monkeypatch):
     monkeypatch.syspath_prepend(str(tmp_path))
     yield "faultysensors"
     from harness.fcc.sensors.registry import unregister_sensor
-    for n in ("fraise", "fshort", "flong", "ftext"):
+    for n in ("fraise", "fshort", "flong", "ftext", "fbare"):
         unregister_sensor(n)
     sys.modules.pop("faultysensors", None)
 
@@ -92,16 +92,19 @@ def test_a_sensor_that_raises_is_named_with_its_time(sensor_module, tmp_path):
 
 
 @pytest.mark.parametrize("names, said", [
-    (["fshort"], "sensor 'fshort' (faultysensors.Fshort): telemetry() must return one value "
-                 "per column it declares (2: fshort_t_s, fshort_alt_msl_m), got 1 value(s) "
-                 "at t = 1.00 s"),
+    (["fshort"], "sensor 'fshort' (faultysensors.Fshort): telemetry() must return a tuple of "
+                 "one value per column it declares (2: fshort_t_s, fshort_alt_msl_m), got 1 "
+                 "value(s) at t = 1.00 s"),
+    # a bare number was "raised ... TypeError: object of type 'float' has no len()", exit 3
+    (["fbare"], "sensor 'fbare' (faultysensors.Fbare): telemetry() must return a tuple of "
+                "one value per column it declares (2: fbare_t_s, fbare_alt_msl_m), got float "),
     # -1 and +1 in the same row: the row's length was right and every column between the
     # two sensors moved by one
     (["fshort", "flong"], "sensor 'fshort' (faultysensors.Fshort): telemetry() must return"),
     # the telemetry writer's "telemetry column ...: expected a number" named no sensor
     (["ftext"], "sensor 'ftext' (faultysensors.Ftext): telemetry() must return numbers, got "
                 "str 'high' for its column 'ftext_alt_msl_m' at t = 1.00 s"),
-], ids=["short", "short-and-long", "not-a-number"])
+], ids=["short", "bare-number", "short-and-long", "not-a-number"])
 def test_sensor_telemetry_outside_its_columns_is_said_naming_them(sensor_module, tmp_path,
                                                                   names, said):
     with pytest.raises(ValueError) as info:

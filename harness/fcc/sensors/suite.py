@@ -408,9 +408,13 @@ class SensorSuite:
                     v = sensor.telemetry(s)
                     if v is not None:
                         # one value per column (a value that is not a number is named by
-                        # the telemetry writer; one without a length raises TypeError here)
+                        # the telemetry writer)
+                        if type(v) is not tuple and not isinstance(v, (tuple, list)):
+                            raise self._telemetry_length_error(
+                                sensor, f"{type(v).__name__} {v!r:.40} (not a tuple)", t_s)
                         if len(v) != j - i:
-                            raise self._telemetry_length_error(sensor, len(v), t_s)
+                            raise self._telemetry_length_error(sensor, f"{len(v)} value(s)",
+                                                               t_s)
                         out[i:j] = v
             except SensorOutputError:
                 raise
@@ -420,11 +424,13 @@ class SensorSuite:
         return out
 
     @staticmethod
-    def _telemetry_length_error(sensor, n: int, t_s: float) -> "SensorOutputError":
+    def _telemetry_length_error(sensor, got: str, t_s: float) -> "SensorOutputError":
+        """``got``: how many values ``telemetry()`` returned, or what it returned if that was
+        not a tuple or list (a bare number for a one-column sensor)."""
         cols = [c[0] for c in sensor.columns]
         return SensorOutputError(
-            f"{_where(sensor)}: telemetry() must return one value per column it declares "
-            f"({len(cols)}: {', '.join(cols)}), got {n} value(s) at t = {t_s:.2f} s")
+            f"{_where(sensor)}: telemetry() must return a tuple of one value per column it "
+            f"declares ({len(cols)}: {', '.join(cols)}), got {got} at t = {t_s:.2f} s")
 
     def value_error(self, column: str, got: str, t_s: float) -> "SensorOutputError | None":
         """The error for a value that is not a number in ``column`` of a sensor (None: no
