@@ -367,6 +367,7 @@ def new_run_dir(scenario_name: str, parent: Path | None = None,
         cand = parent / (base if n == 0 else f"{base}-{n}")
         try:
             cand.mkdir()
+            _MADE_DIRS.add(cand.resolve())
             return cand
         except FileExistsError:
             continue
@@ -386,9 +387,12 @@ def prepare_out_dir(out_dir: Path) -> Path:
     """
     out_dir = Path(out_dir)
     try:
+        existed = out_dir.is_dir()
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise _dir_error("--out", out_dir, exc) from None
+    if not existed:
+        _MADE_DIRS.add(out_dir.resolve())
     for f in (RUN_FILE, TELEMETRY_FILE, PARTIAL_TELEMETRY_FILE):
         if (out_dir / f).exists():
             raise ValueError(f"--out {out_dir}: already holds {f}; choose a new directory "
@@ -413,14 +417,28 @@ def prepare_out_dir(out_dir: Path) -> Path:
 
 
 def release_out_dir(out_dir: Path) -> None:
-    """Remove this process's claim on ``out_dir`` (a run that never started)."""
+    """Remove this process's claim on ``out_dir`` (a run that never started), and the folder
+    itself if this process created it and it is empty now (a folder that was there before,
+    or holds anything, stays)."""
     path = Path(out_dir) / RUN_FILE
     try:
         meta = json.loads(path.read_text())
     except (OSError, ValueError):
-        return
+        meta = {}
     if meta.get("reason") == "claimed" and (meta.get("process") or {}).get("pid") == os.getpid():
         _unlink_quietly(path)
+    made = Path(out_dir).resolve()
+    if made in _MADE_DIRS:
+        _MADE_DIRS.discard(made)
+        try:
+            made.rmdir()             # only if empty: never what another writer put there
+        except OSError:
+            pass
+
+
+#: Run folders this process created (:func:`new_run_dir`, :func:`prepare_out_dir`): the only
+#: ones :func:`release_out_dir` may remove, and only when empty.
+_MADE_DIRS: set[Path] = set()
 
 
 @functools.lru_cache(maxsize=1)

@@ -48,7 +48,7 @@ def test_a_gate_on_a_crashed_run_fails(gust_run):
     band = sw.Gate("band", "steady_ye_max_m", "the 10 m band's gate of the issue", max=BAND_M)
     f = sw.evaluate_gates([_row(gust_run)], [band])
     assert [x.gate for x in f] == ["band"]
-    assert "'run terminated'" in f[0].text()
+    assert "the run ended 'terminated'" in f[0].text()
     # a gate on something a crash still has fails as well, unless the gate allows the status
     phi = sw.Gate("phi", "max_abs_phi_ref_deg", "the roll limit", max=PHI_LIMIT_DEG)
     assert [x.gate for x in sw.evaluate_gates([_row(gust_run)], [phi])] == ["phi"]

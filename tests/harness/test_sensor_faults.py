@@ -174,7 +174,28 @@ def test_a_sensor_column_layout_that_cannot_be_logged_is_refused_naming_it(
             **DURATION, "sensors.plugins": [f"{layout_module}:{n}" for n in names]})
     assert said in str(info.value)
     assert "'sensors.plugins" in str(info.value)
-    assert not (tmp_path / "run" / "telemetry.parquet").exists()
+    # the folder the run would have written is not left behind, empty
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_refused_run_removes_only_a_folder_it_made_and_only_empty(layout_module, tmp_path):
+    from harness.config.scenario import ScenarioError
+    bad = {**DURATION, "sensors.plugins": [f"{layout_module}:Dup"]}
+    runs = tmp_path / "runs"
+    with pytest.raises(ScenarioError):          # a default-named run folder under runs_dir
+        run_scenario("straight_108m", runs_dir=runs, plots=False, overrides=bad)
+    assert list(runs.iterdir()) == []
+    mine = tmp_path / "mine"                    # a folder that was there before stays
+    mine.mkdir()
+    (mine / "notes.txt").write_text("the user's")
+    with pytest.raises(ScenarioError):
+        run_scenario("straight_108m", out_dir=mine, plots=False, overrides=bad)
+    assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(ScenarioError):
+        run_scenario("straight_108m", out_dir=empty, plots=False, overrides=bad)
+    assert empty.is_dir() and list(empty.iterdir()) == []
 
 
 def test_a_sensor_parameter_check_raising_typeerror_names_the_table(sensor_module, tmp_path):
