@@ -1,8 +1,9 @@
 """Build step that ships the top-level data folders inside the ``harness`` package.
 
 All metadata is in ``pyproject.toml``; this file only extends ``build_py``. A wheel gets copies of
-``aircraft/`` and ``scenarios/`` (sweeps included) as ``harness/_data/aircraft`` and
-``harness/_data/scenarios``, where :mod:`harness.resources` looks first. An editable install
+``aircraft/``, ``scenarios/`` (sweeps included) and ``docs/examples/`` (the worked examples of
+``docs/extending.md``) as ``harness/_data/aircraft``, ``harness/_data/scenarios`` and
+``harness/_data/docs/examples``, where :mod:`harness.resources` looks first. An editable install
 copies nothing: it reads the checkout's own folders. ``MANIFEST.in`` puts both folders in the
 sdist, so a wheel built from the sdist (``python -m build``) has them too.
 """
@@ -12,7 +13,7 @@ from pathlib import Path
 from setuptools import setup
 from setuptools.command.build_py import build_py
 
-DATA_FOLDERS = ("aircraft", "scenarios")
+DATA_FOLDERS = ("aircraft", "scenarios", "docs/examples")
 TARGET = Path("harness") / "_data"
 
 

@@ -12,7 +12,7 @@ import math
 import os
 import sys
 
-from harness import log, stops
+from harness import log, resources, stops
 
 #: Exit code of a run stopped by a guidance law or sensor that raised (LawError,
 #: SensorError): neither a flight's end (1) nor bad input (2).
@@ -49,8 +49,18 @@ def _parser() -> argparse.ArgumentParser:
                    help="modules of your own KPIs (harness.kpi.kpi; on PYTHONPATH), imported "
                    "before the flight: their values are in metrics.json")
     p.add_argument("--list", action="store_true", help="list the scenarios and exit")
+    p.add_argument("--where", nargs="?", const="all", choices=sorted(WHERE) + ["all"],
+                   help="print the folder of the shipped aircraft, scenarios, sweeps or "
+                   "docs examples (all: each with its name) and exit; e.g. cp -r "
+                   "\"$(run-scenario --where aircraft)/yak54\" mine/")
     log.add_log_level_option(p)
     return p
+
+
+#: ``--where NAME``: the :mod:`harness.resources` function that gives the shipped folder (the
+#: checkout's own folders in an editable install, the package's copies in a wheel).
+WHERE = {"aircraft": "aircraft_root", "scenarios": "scenario_dir", "sweeps": "sweep_dir",
+         "examples": "examples_dir"}
 
 
 def _fmt(v, fmt: str) -> str:
@@ -108,6 +118,12 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
         from harness import figure_process
         drawer = figure_process.start()
     from harness.config.scenario import ScenarioError, list_scenarios, parse_override
+    if args.where:
+        for name, fn in WHERE.items():
+            if args.where in (name, "all"):
+                folder = getattr(resources, fn)()
+                print(folder if args.where == name else f"{name:<10} {folder}")
+        return 0
     if args.list:
         rows = list_scenarios()
         width = max((len(n) for n, _ in rows), default=0)

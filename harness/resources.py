@@ -75,6 +75,12 @@ def sweep_dir() -> Path:
     return scenario_dir() / "sweeps"
 
 
+def examples_dir() -> Path:
+    """Folder of the worked examples of ``docs/extending.md`` (``mylaw.py`` …), shipped with
+    the package as the scenarios are."""
+    return _data_root() / "docs" / "examples"
+
+
 def docs_dir() -> Path:
     """Default parent of the generated documentation (validation dossier, inner-loop figures).
 

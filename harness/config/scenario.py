@@ -614,7 +614,7 @@ def _validate_aircraft(sc: Scenario, err) -> None:
     folder = aircraft_folder(sc)
     if not (folder / f"{folder.name}.xml").is_file():
         err("aircraft.path", "an aircraft folder holding <folder name>.xml (relative paths from "
-            "the scenario file's folder)", f"{sc.aircraft.path!r} ({folder / (folder.name + '.xml')}"
+            "the scenario file's folder; from the current folder in --set)", f"{sc.aircraft.path!r} ({folder / (folder.name + '.xml')}"
             " does not exist)")
 
 
@@ -802,7 +802,27 @@ def load_scenario(name_or_path: str | Path, overrides: Mapping[str, Any] | None 
     """
     path = resolve_scenario_path(name_or_path)
     raw = read_toml(path, ScenarioError)
-    return scenario_from_dict(raw, file=str(path), overrides=overrides, default_name=path.stem)
+    return scenario_from_dict(raw, file=str(path), overrides=_paths_from_cwd(overrides),
+                              default_name=path.stem)
+
+
+def _paths_from_cwd(overrides: Mapping[str, Any] | None) -> Mapping[str, Any] | None:
+    """The overrides with a relative ``aircraft.path`` made absolute from the current folder.
+
+    A path in the scenario file is taken from the file's folder; one given by ``--set`` (or
+    an API or sweep override) is the caller's, typed where the command runs. It used to be
+    taken from the scenario's folder too: for a shipped scenario, the installed package's."""
+    if not overrides:
+        return overrides
+    def here(v: str) -> str:
+        return v if not v or Path(v).expanduser().is_absolute() else str(Path.cwd() / v)
+    out = dict(overrides)
+    for key, val in overrides.items():
+        if key == "aircraft.path" and isinstance(val, str):
+            out[key] = here(val)
+        elif key == "aircraft" and isinstance(val, Mapping) and isinstance(val.get("path"), str):
+            out[key] = {**val, "path": here(val["path"])}
+    return out
 
 
 def list_scenarios(folder: Path = SCENARIO_DIR) -> list[tuple[str, str]]:

@@ -96,3 +96,25 @@ def test_relative_aircraft_path_is_taken_from_the_scenario_folder(heavy, tmp_pat
     assert aircraft_folder(load_scenario(scn)) == (tmp_path / "ac" / "heavy54").resolve()
     with pytest.raises(ScenarioError, match=r"aircraft\.path.*does not exist"):
         load_scenario(scn, {"aircraft.path": "nowhere/x"})
+
+
+def test_a_relative_aircraft_path_in_an_override_is_taken_from_the_current_folder(
+        heavy, tmp_path, monkeypatch):
+    # --set aircraft.path="ac/heavy54" with a shipped scenario was looked up beside the
+    # installed scenario file; a command-line path is the folder it is typed in's
+    from harness.config.scenario import SCENARIO_DIR, aircraft_folder, load_scenario
+    shutil.copytree(heavy, tmp_path / "ac" / "heavy54")
+    monkeypatch.chdir(tmp_path)
+    want = (tmp_path / "ac" / "heavy54").resolve()
+    assert aircraft_folder(load_scenario("straight_108m", {"aircraft.path": "ac/heavy54"})) \
+        == want
+    assert aircraft_folder(load_scenario("straight_108m",
+                                         {"aircraft": {"path": "ac/heavy54"}})) == want
+    # the file's own relative path is still the file's folder's
+    scn = tmp_path / "elsewhere" / "mine.toml"
+    scn.parent.mkdir()
+    (scn.parent / "ac").mkdir()
+    shutil.copytree(heavy, scn.parent / "ac" / "heavy54")
+    text = (SCENARIO_DIR / "straight_108m.toml").read_text()
+    scn.write_text(text.replace("[guidance]", f'[aircraft]\npath = "ac/heavy54"\n\n[guidance]'))
+    assert aircraft_folder(load_scenario(scn)) == (scn.parent / "ac" / "heavy54").resolve()

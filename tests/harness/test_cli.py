@@ -88,3 +88,24 @@ def test_the_command_leaves_at_once_with_its_code_and_complete_files(tmp_path):
                           "sim.nope=1"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
     assert "Traceback" not in bad.stderr
+
+
+def test_where_prints_the_shipped_folders_a_pip_install_copies_from():
+    # docs/extending.md's worked examples copy the shipped aircraft and law from these (with a
+    # pip install they are inside site-packages, which the docs could not name)
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    def where(*a):
+        r = subprocess.run([sys.executable, "-m", "harness.cli", "--where", *a],
+                           capture_output=True, text=True, timeout=60)
+        assert r.returncode == 0, r.stderr
+        return r.stdout
+    assert (Path(where("aircraft").strip()) / "yak54" / "yak54.xml").is_file()
+    assert (Path(where("scenarios").strip()) / "straight_500m.toml").is_file()
+    assert (Path(where("sweeps").strip()) / "ci.toml").is_file()
+    assert (Path(where("examples").strip()) / "mylaw.py").is_file()
+    listed = dict(line.split(None, 1) for line in where().splitlines())
+    assert sorted(listed) == ["aircraft", "examples", "scenarios", "sweeps"]
+    assert listed["examples"].strip() == where("examples").strip()
