@@ -367,7 +367,7 @@ PROGRAMME_TARGETS: tuple[Target, ...] = (
            f"{(_EQ800[30] + _EQ800[40]) / 2:.0f} m", reproduced=False,
            reference_value=_EQ800[35],
            difference="(6.34) on a circle balances the missing feed-forward with k sat(s1) "
-           "only at a standing offset (thesis-map); the independent value is that "
+           "only at a standing offset (docs/thesis-readings.md); the independent value is that "
            f"equilibrium in still air at 35 m/s ({_EQ800[35]:.0f} m); the thesis's 55 m is "
            f"the equilibrium at about 30 m/s ({_EQ800[30]:.0f} m)", unit="m",
            thesis_tolerance=0.25 * 55.0),

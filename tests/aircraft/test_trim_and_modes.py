@@ -34,7 +34,7 @@ def test_full_trim_succeeds_and_matches_hand_trim(trims):
 
 
 def test_trim_matches_thesis_map_reading_of_tables():
-    """thesis-map.md: from Tables 1-2 at 500 m, alpha ~1.9 deg, delta_e ~-0.8 deg at 25 m/s and
+    """docs/thesis-readings.md: from Tables 1-2 at 500 m, alpha ~1.9 deg, delta_e ~-0.8 deg at 25 m/s and
     ~0.0/0.0 at 35 m/s without the thrust pitching terms (which move delta_e by ~0.1 deg).
     The map quotes "about" one decimal without its rho, g or e: agree to one unit of that
     digit, 0.1 deg (we get 1.85 deg at 25 m/s; the report lists the difference)."""
@@ -78,7 +78,7 @@ def test_jsbsim_modes_equal_independent_model(jsb_modes):
 
 
 def test_modes_against_thesis_appendix_b(jsb_modes):
-    """Table 9 and thesis-map.md's expectation from the non-dimensional tables."""
+    """Table 9 and docs/thesis-readings.md's expectation from the non-dimensional tables."""
     modes, _ = jsb_modes
     sp, ph = modes["short period"], modes["phugoid"]
     # Table 9: -11.5 +/- 2.08i (wn 11.7, zeta 0.984); the thesis linearised at about 36 m/s
@@ -87,7 +87,7 @@ def test_modes_against_thesis_appendix_b(jsb_modes):
     # Table 9: -0.118 +/- 0.187i (wn 0.221, zeta 0.533); depends on the thrust law
     assert ph.wn_rad_s == pytest.approx(0.221, rel=0.05)
     assert ph.zeta == pytest.approx(0.533, abs=0.05)
-    # thesis-map: roll ~ -26 /s, Dutch roll wn ~ 6.9 rad/s zeta ~ 0.35, spiral ~ +0.006 /s
+    # docs/thesis-readings.md: roll ~ -26 /s, Dutch roll wn ~ 6.9 rad/s zeta ~ 0.35, spiral ~ +0.006 /s
     assert modes["roll"].eigenvalue.real == pytest.approx(-26.0, rel=0.02)
     assert modes["Dutch roll"].wn_rad_s == pytest.approx(6.9, rel=0.03)
     assert modes["Dutch roll"].zeta == pytest.approx(0.35, abs=0.03)

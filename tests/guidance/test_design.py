@@ -13,7 +13,7 @@ from tests.guidance import thesis_tables as thesis
 KM_PRINT_TOL = 1.1e-3
 #: Table 4.2 prints 4 decimals of degrees.
 DEG_PRINT_TOL = 6e-5
-#: Path lengths: thesis-map reports ≈2 % for most rows with a 1 m trapezoidal grid; the
+#: Path lengths: docs/thesis-readings.md reports ≈2 % for most rows with a 1 m trapezoidal grid; the
 #: printed values are rounded to 10 m, so 3 % for Table 6.2 except the y0 = 500 m row,
 #: whose printed 800 m is not reproduced (we get ≈860 m, +7.5 %).
 LEN_TOL_REL = 0.03

@@ -31,7 +31,7 @@ def fly_circle(law, params, radius, wind_e=5.0, t_end=400.0):
 @pytest.mark.parametrize("y0,t10_thesis", [(500.0, 19.0), (108.0, 6.5)])
 def test_6_34_from_the_surface_matches_the_flights(y0, t10_thesis):
     """Sections 6.4.1.1-2: 108 m → 10 m in ≈6.5 s, 500 m → 10 m in ≈19 s, peak roll command
-    at |ye| ≈ 55 m. Started on the surface χe(0) = −c1 atan(c2 y0) at 35 m/s (thesis-map)."""
+    at |ye| ≈ 55 m. Started on the surface χe(0) = −c1 atan(c2 y0) at 35 m/s (docs/thesis-readings.md)."""
     p = make_params(*PRESETS["straight_6_34"])
     tr = fly_straight("smc_lateral", p, y0, -0.9 * math.atan(0.012 * y0), t_end=40.0)
     assert tr.first_time(np.abs(tr.ye_m) < 10.0) == pytest.approx(t10_thesis, rel=0.10)
@@ -44,7 +44,7 @@ def test_6_34_from_the_surface_matches_the_flights(y0, t10_thesis):
 
 
 def test_6_34_from_parallel_flight_is_slower():
-    """thesis-map: started parallel to the track, k = 0.24 gives a gentle reaching phase."""
+    """docs/thesis-readings.md: started parallel to the track, k = 0.24 gives a gentle reaching phase."""
     p = make_params(*PRESETS["straight_6_34"])
     on = fly_straight("smc_lateral", p, 500.0, -0.9 * math.atan(6.0), t_end=80.0)
     par = fly_straight("smc_lateral", p, 500.0, 0.0, t_end=80.0)

@@ -278,7 +278,7 @@ def test_user_law_by_import_path_by_registration_and_refusals(user_laws, monkeyp
 def test_vertical_laws_on_path_fly_level_at_trim():
     """On the path and on course (all errors 0) the 3-D law asks for n = cos γ and φ = 0,
     and θ_ref is the trim α from the Appendix A lift model: at 35 m/s, 500 m,
-    α = (m g / (q̄ S) − CL0) / CLα ≈ 0.0° (thesis-map: trim α ≈ 0.0°); at 25 m/s ≈ 1.8°."""
+    α = (m g / (q̄ S) − CL0) / CLα ≈ 0.0° (docs/thesis-readings.md: trim α ≈ 0.0°); at 25 m/s ≈ 1.8°."""
     rho = 1.1673
     mass_kg, s_ref_m2, cl0, cl_alpha = 11.0, 1.0126, 0.1470, 4.5465   # Table 6.1, App. A, Table 1
     for law in ("smc_3d", "smc_longitudinal"):
@@ -291,7 +291,7 @@ def test_vertical_laws_on_path_fly_level_at_trim():
             assert c.load_factor_req == pytest.approx(1.0, abs=EXACT)
             assert c.lift_req_n == pytest.approx(mass_kg * G, rel=EXACT)
             assert c.theta_ref_rad == pytest.approx(alpha, abs=EXACT)   # γ = 0: θ_ref = α
-            if va == 35.0:      # thesis-map's "α ≈ 0.0°", printed to one decimal
+            if va == 35.0:      # docs/thesis-readings.md's "α ≈ 0.0°", printed to one decimal
                 assert abs(math.degrees(alpha)) < 0.05
             if law == "smc_3d":
                 assert c.phi_ref_rad == 0.0

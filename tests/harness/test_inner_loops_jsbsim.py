@@ -14,7 +14,7 @@ DEG = math.pi / 180.0
 #: Usual flight-control stability requirement (MIL-F-9490D): 6 dB gain, 45° phase margin.
 MIN_GAIN_MARGIN_DB = 6.0
 MIN_PHASE_MARGIN_DEG = 45.0
-#: The thesis-map's modal numbers (from Tables 1-2 at 35 m/s) and Table 9 are printed to
+#: docs/thesis-readings.md's modal numbers (from Tables 1-2 at 35 m/s) and Table 9 are printed to
 #: two or three significant figures; accept 5 % on rates and frequencies, 0.03 on damping.
 MODE_REL_TOL = 0.05
 ZETA_ABS_TOL = 0.03
@@ -33,7 +33,7 @@ def test_modes_match_the_thesis_derivatives(model):
     ev = model.eig()
     real = sorted(e.real for e in ev if abs(e.imag) < 1e-9)
     roll_mode, spiral = real[0], real[-1]
-    assert roll_mode == pytest.approx(-26.0, rel=MODE_REL_TOL)        # thesis-map: ≈ −26 /s
+    assert roll_mode == pytest.approx(-26.0, rel=MODE_REL_TOL)        # docs/thesis-readings.md: ≈ −26 /s
     assert 0.0 < spiral < 0.01                                         # ≈ +0.006 /s, unstable
     cplx = sorted((e for e in ev if e.imag > 1e-9), key=abs)
     phugoid, dutch_roll, short_period = cplx

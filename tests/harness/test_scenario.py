@@ -26,7 +26,7 @@ def test_straight_scenarios_are_the_thesis_law_6_34():
         assert (p["c1"], p["c2"], p["k"], p["eps"], p["feedforward"]) == (0.9, 0.012, 0.24, 0.7, False)
         assert sc.initial.ye_m == ye
         assert sc.guidance.phi_ref_limit_rad == pytest.approx(math.radians(35.0))
-        # on the sliding surface: chi_e(0) = -c1 atan(c2 ye(0))  (thesis-map, (6.1))
+        # on the sliding surface: chi_e(0) = -c1 atan(c2 ye(0))  (docs/thesis-readings.md, (6.1))
         assert initial_course_error_rad(sc) == pytest.approx(-0.9 * math.atan(0.012 * ye))
 
 

@@ -185,7 +185,7 @@ def thesis_lateral_denominator_roots():
     return np.roots(ref.THESIS_LATERAL_DENOMINATOR)
 
 
-#: thesis-map.md's expectation from the non-dimensional tables at 35 m/s, 500 m.
+#: docs/thesis-readings.md's expectation from the non-dimensional tables at 35 m/s, 500 m.
 THESIS_MAP_EXPECTED = {"roll": "about -26 /s", "Dutch roll": "wn about 6.9 rad/s, zeta about 0.35",
                        "spiral": "about +0.006 /s",
                        "short period": "near Table 9 (-11.5 +/- 2.08i)",

@@ -59,7 +59,7 @@ def trim_section(aircraft_dir=None) -> list[str]:
                    f"{j.elevator_pos_rad * RAD2DEG:+.4f} | {h.elevator_rad * RAD2DEG:+.4f} | "
                    f"{j.elevator_rad * RAD2DEG:+.4f} | {j.throttle_norm:.4f} | {h.thrust_n:.2f} | "
                    f"{lin:.1e} | {ang:.1e} |")
-    out += ["", "Against thesis-map.md's reading of Tables 1-2 (no thrust pitching terms; the "
+    out += ["", "Against docs/thesis-readings.md's reading of Tables 1-2 (no thrust pitching terms; the "
             "thesis prints no trim table):", "",
             "| V m/s | α deg map | α deg ours (no CmT) | δe deg map | δe deg ours (no CmT) | "
             "δe deg ours (with CmT, CmTα) |", "|---|---|---|---|---|---|"]
@@ -85,7 +85,7 @@ def mode_section(aircraft_dir=None) -> tuple[list[str], dict]:
            "Eigenvalues 1/s (ωn rad/s and ζ in brackets for pairs). Longitudinal from the "
            "(Vt, α, θ, q) block of JSBSim's A, lateral from (β, φ, p, r); the largest entry "
            f"coupling the blocks is {coupling:.1e} /s.", "",
-           "| mode | " + " | ".join(c for c, _ in cols) + " | thesis-map expects |",
+           "| mode | " + " | ".join(c for c, _ in cols) + " | docs/thesis-readings.md expects |",
            "|---|" + "---|" * (len(cols) + 1)]
     for n in MODE_NAMES:
         cells = []

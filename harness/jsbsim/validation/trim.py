@@ -22,7 +22,7 @@ THRUST_STATIC_N = 150.0
 PITCH_SPEED_M_S = 70.0
 TRIM_SPEEDS_M_S = (25.0, 30.0, 35.0, 40.0)
 
-#: thesis-map.md's reading of Tables 1-2 at 500 m (the thesis prints no trim table):
+#: docs/thesis-readings.md's reading of Tables 1-2 at 500 m (the thesis prints no trim table):
 #: alpha, delta_e in deg, without the thrust pitching terms.
 THESIS_MAP_TRIM_DEG = {25.0: (1.9, -0.8), 35.0: (0.0, 0.0)}
 
@@ -58,7 +58,7 @@ def hand_trim(tas_m_s: float, alt_msl_m: float = DEFAULT_ALT_MSL_M,
               lat_deg: float = DEFAULT_LAT_DEG, thrust_moments: bool = True) -> HandTrim:
     """Solve level trim from the Appendix A equations (Tables 1-2), independent of JSBSim.
 
-    ``thrust_moments=False`` drops CmT and CmT_alpha (as thesis-map.md's numbers do).
+    ``thrust_moments=False`` drops CmT and CmT_alpha (as docs/thesis-readings.md's numbers do).
     """
     lo = ref.LONGITUDINAL
     qs = 0.5 * isa_density_kg_m3(alt_msl_m) * tas_m_s ** 2 * ref.S_M2
