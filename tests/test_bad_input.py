@@ -901,3 +901,50 @@ def test_an_empty_folder_option_is_refused(argv, tmp_path):
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "expected a folder path, got an empty one" in r.stderr
     assert not any(tmp_path.iterdir())                 # nothing written here
+
+
+def _listener(reply: bytes | None):
+    """A loopback TCP server that is not a Dask scheduler: it accepts and sends ``reply``
+    (None: nothing, as an HTTP server waiting for its request). Returns (port, stop)."""
+    import socket
+    import threading
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(8)
+    conns = []
+
+    def serve():
+        while True:
+            try:
+                c, _ = srv.accept()
+            except OSError:
+                return
+            conns.append(c)
+            if reply is not None:
+                c.sendall(reply)
+    threading.Thread(target=serve, daemon=True).start()
+
+    def stop():
+        srv.close()
+        for c in conns:
+            c.close()
+    return srv.getsockname()[1], stop
+
+
+@pytest.mark.parametrize("reply, needle", [
+    (None, "no Dask scheduler answered within 15 s"),            # held the sweep for ever
+    (b"SSH-2.0-OpenSSH_9.6\r\n" * 4, "not a Dask scheduler"),    # a numpy MemoryError
+], ids=["silent-port", "other-protocol"])
+def test_a_scheduler_address_that_is_not_dask_is_one_line_exit_2(earlier, reply, needle):
+    pytest.importorskip("distributed")
+    work, before = earlier
+    port, stop = _listener(reply)
+    try:
+        sweep = _plain(work, "tiny_sweep.toml", TINY_SWEEP)
+        r = _cli("-m", "harness.batch", str(sweep), "--scheduler", f"tcp://127.0.0.1:{port}",
+                 "--no-progress", "--out", "never", cwd=work, timeout=60)
+    finally:
+        stop()
+    _check_one_line(r, 2, [f"--scheduler tcp://127.0.0.1:{port}", needle])
+    assert not (work / "never").exists()
+    _earlier_unchanged(work, before)

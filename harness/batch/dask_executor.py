@@ -49,6 +49,9 @@ DEFAULT_RETRIES = 2
 #: Seconds to reach the scheduler before giving up with a ValueError (Dask's own default,
 #: 30 s, kept a mistyped address waiting half a minute).
 CONNECT_TIMEOUT_S = 10.0
+#: How much longer than :data:`CONNECT_TIMEOUT_S` the scheduler probe waits for Dask's own
+#: verdict before it says that nothing answered.
+PROBE_GRACE_S = 5.0
 #: Default of ``worker_wait_s`` (``run-sweep --worker-wait-s``): how long a sweep waits on a
 #: cluster with no worker before it stops (what finished kept, resumable), s.
 WORKER_WAIT_S = 600.0
@@ -377,11 +380,37 @@ def probe_scheduler(address: str) -> None:
     dask_log = logging.getLogger("distributed")
     level = dask_log.level
     dask_log.setLevel(max(logging.WARNING, logging.getLogger().getEffectiveLevel()))
+    box: dict[str, Any] = {}
+
+    def connect() -> None:
+        try:
+            client, _ = _client(address, None, 1)
+            client.close()
+        except BaseException as exc:     # noqa: BLE001 - said below, on the caller's thread
+            box["error"] = exc
+        box["done"] = True
+    # Dask's own timeout covers the TCP connect, not its handshake: a port that accepts and
+    # never answers (an HTTP server: the dashboard's 8787 for the scheduler's 8786) held
+    # the sweep for ever, and one that answers with other bytes was a numpy MemoryError
+    # traceback from Dask's frame reader; both are "not a Dask scheduler", one line, exit 2
+    worker = threading.Thread(target=connect, name="dask-scheduler-probe", daemon=True)
     try:
-        client, _ = _client(address, None, 1)
-        client.close()
+        worker.start()
+        worker.join(CONNECT_TIMEOUT_S + PROBE_GRACE_S)
     finally:
         dask_log.setLevel(level)
+    exc = box.get("error")
+    if not box.get("done"):
+        raise ValueError(f"--scheduler {address}: something listens there but no Dask "
+                         f"scheduler answered within {CONNECT_TIMEOUT_S + PROBE_GRACE_S:g} s "
+                         "(is it the dashboard's port, 8787, instead of the scheduler's?)")
+    if isinstance(exc, ValueError):
+        raise exc
+    if isinstance(exc, (KeyboardInterrupt, SystemExit)):
+        raise exc
+    if exc is not None:
+        raise ValueError(f"--scheduler {address}: not a Dask scheduler, or one that could not "
+                         f"be spoken to ({type(exc).__name__}: {str(exc)[:120]})") from None
 
 
 class _WorkerWatch(threading.Thread):
