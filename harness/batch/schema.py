@@ -46,7 +46,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from harness.config.engine import ConfigError, Ctx, read_toml
+from harness.config.engine import ConfigError, Ctx, plain, read_toml
 from harness.kpi import load_kpi_modules
 from harness.kpi import names as kpi_names
 
@@ -585,6 +585,7 @@ def sweep_from_dict(raw: Mapping[str, Any], *, file: str = "<dict>",
     scenario name, field or value fails here, before anything flies.
     """
     ctx = Ctx(file, SweepError)
+    raw = plain(dict(raw)) if isinstance(raw, Mapping) else raw   # numpy values: Python's
     _keys(raw, ("name", "description", "scenarios", "grids", "gates", "defaults",
                 "run_timeout_s", "kpi_modules", "seed", "run_grace_s", "report_kpis"),
           ("name",), "", ctx)

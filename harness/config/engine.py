@@ -99,8 +99,23 @@ def _describe(v: Any) -> str:
     return f"{type(v).__name__} {v!r}"
 
 
+def plain(v: Any) -> Any:
+    """``v`` with numpy scalars and arrays (and tuples) made the Python values TOML gives:
+    ``np.int64(3)`` -> 3, ``np.arange(3)`` -> [0, 1, 2], recursively through tables and
+    arrays; anything else unchanged (a notebook's loop variables are numpy's)."""
+    if type(v).__module__ == "numpy" and hasattr(v, "tolist"):
+        return v.tolist()
+    if isinstance(v, dict):
+        return {k: plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [plain(x) for x in v]
+    return v
+
+
 def convert(tp: Any, raw: Any, path: str, ctx: Ctx, base: Any = None) -> Any:
     """Convert one raw TOML value to the annotated type, or fail naming the field."""
+    if type(raw).__module__ == "numpy":
+        raw = plain(raw)
     origin = typing.get_origin(tp)
     args = typing.get_args(tp)
     if origin in (typing.Union, types.UnionType):
@@ -148,7 +163,10 @@ def convert(tp: Any, raw: Any, path: str, ctx: Ctx, base: Any = None) -> Any:
     if tp is float:
         if isinstance(raw, bool) or not isinstance(raw, (int, float)):
             ctx.fail(path, "a number", _describe(raw))
-        return float(raw)
+        try:
+            return float(raw)
+        except OverflowError:      # an integer of more digits than a float holds
+            ctx.fail(path, "a number within +-1.8e308", f"an integer of {len(str(raw))} digits")
     if tp is int:
         if isinstance(raw, bool) or not isinstance(raw, int):
             ctx.fail(path, "an integer", _describe(raw))
@@ -300,6 +318,10 @@ def apply_overrides(raw: dict, overrides: Mapping[str, Any] | None, file: str,
     """
     out = copy.deepcopy(raw)
     for key, value in (overrides or {}).items():
+        if not isinstance(key, str):
+            raise error(f"{file}: override {key!r}: expected a dotted field name "
+                        f"(e.g. 'sim.seed'), got {type(key).__name__} {key!r}")
+        value = plain(value)
         parts = key.split(".")
         node: Any = out
         for i, part in enumerate(parts[:-1]):

@@ -168,3 +168,28 @@ def test_a_scenario_path_that_does_not_exist_is_not_replaced_by_the_shipped_one(
         'description = "', 'description = "my copy: ', 1))
     assert load_scenario("my/straight_108m.toml").description.startswith("my copy: ")
     assert not load_scenario("straight_108m").description.startswith("my copy: ")
+
+
+def test_numpy_values_from_a_notebook_are_taken_as_the_python_values_they_hold():
+    # np.int64(3) for sim.seed was "expected an integer, got int64", np.float32 "expected a
+    # number", np.bool_ "expected true or false, got bool np.True_", an array "expected an
+    # array, got ndarray"
+    import numpy as np
+    from harness.config.scenario import load_scenario
+    sc = load_scenario("3d_nominal", {
+        "sim.seed": np.int64(3), "sim.duration_s": np.float32(5.0),
+        "initial.chie_on_sliding_surface": np.bool_(False), "initial.chie_deg": np.float64(1),
+        "sensors.gps.outages_s": np.array([[1.0, 2.0]]),
+        "guidance.params": {"eps2": np.float32(2.0), "roll_on_weight": np.bool_(True)}})
+    assert (sc.sim.seed, sc.sim.duration_s) == (3, 5.0) and type(sc.sim.seed) is int
+    assert sc.sensors.gps.outages_s == ((1.0, 2.0),)
+    assert sc.guidance.params["eps2"] == 2.0 and sc.guidance.params["roll_on_weight"] is True
+
+
+def test_an_integer_too_large_for_a_float_and_a_key_that_is_no_name_are_said():
+    from harness.config.scenario import ScenarioError, load_scenario
+    with pytest.raises(ScenarioError, match=r"field 'initial\.ye_m': expected a number within "
+                                            r"\+-1\.8e308, got an integer of 401 digits"):
+        load_scenario("straight_108m", {"initial.ye_m": 10 ** 400})     # was OverflowError
+    with pytest.raises(ScenarioError, match=r"override 1: expected a dotted field name"):
+        load_scenario("straight_108m", {1: 2})                         # was AttributeError

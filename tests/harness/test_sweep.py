@@ -385,3 +385,18 @@ def test_a_gate_failure_without_a_value_always_says_why():
     assert notes[("settle", "0000")] == "outside the 10 m band at the end of the run"
     assert ("settle", "0001") not in notes                               # 7 s passes
     assert notes[("band", "0001")] == "no value, and no reason recorded"
+
+
+def test_a_sweep_built_in_a_notebook_takes_numpy_values():
+    # list(np.arange(3)) as a grid's values was "expected an integer, got int64" per run
+    import numpy as np
+    from harness.batch import sweep_from_dict
+    sw = sweep_from_dict({"name": "np", "defaults": {"sim.duration_s": np.float64(2.0)},
+                          "grids": [{"name": "seeds", "scenarios": ["straight_108m"],
+                                     "params": {"sim.seed": np.arange(1, 4),
+                                                "initial.ye_m": list(np.linspace(50, 70, 3))}}]})
+    runs = [r for r in sw.runs() if r.group == "seeds"]
+    assert len(runs) == 9                  # a grid: every combination
+    assert {(r.overrides["sim.seed"], r.overrides["initial.ye_m"]) for r in runs} == {
+        (s, y) for s in (1, 2, 3) for y in (50.0, 60.0, 70.0)}
+    assert all(type(r.overrides["sim.seed"]) is int for r in runs)
