@@ -476,6 +476,15 @@ REPORT_REFUSED = [
     ("--publish to a file", lambda w: [
         "--only", "straight_108m", "--out", str(w / "rep_new2"), "--publish",
         str(_a_file(w))], "report_here.txt", ["--publish", "report_here.txt", "is a file"]),
+    # both were a FileNotFoundError / NotADirectoryError traceback, after every flight
+    ("--publish under a file", lambda w: [
+        "--only", "straight_108m", "--out", str(w / "rep_new3"), "--publish",
+        str(_a_file(w) / "sub" / "pub")], "report_here.txt",
+     ["--publish", "report_here.txt/sub/pub", "expected a folder that can be created"]),
+    ("--publish where no folder can be made", lambda w: [
+        "--only", "straight_108m", "--out", str(w / "rep_new4"), "--publish",
+        "/proc/no_such_folder/pub"], "report_here.txt",
+     ["--publish /proc/no_such_folder/pub", "expected a folder that can be created"]),
 ]
 
 
@@ -489,7 +498,8 @@ def test_thesis_report_refuses_a_folder_it_did_not_write(case, earlier):
     r = _cli("-m", "harness.thesis.report", *args, cwd=work)
     _check_one_line(r, 2, needles)
     assert (_digest(target) if target.is_dir() else target.read_bytes()) == snap
-    assert not (work / "rep_new" / "runs").exists()          # refused before anything flew
+    for n in ("rep_new", "rep_new3", "rep_new4"):              # refused before anything flew
+        assert not (work / n / "runs").exists()
     _earlier_unchanged(work, before)
 
 

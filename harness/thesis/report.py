@@ -313,6 +313,30 @@ def _inside(folder: Path, rel: str) -> Path | None:
     return folder / p
 
 
+def _check_can_make(folder: str | Path, option: str) -> None:
+    """ReportFolderError unless ``folder`` exists or can be created: a folder that is made to
+    check is removed again (with its parents made for it), so that nothing is left when the
+    runs are stopped, and an impossible ``--publish`` is said before an hour of flights."""
+    from harness.sim.logs import describe_os_error
+    d = Path(folder)
+    if d.is_dir():
+        return
+    made, p = [], d
+    while not p.exists() and p != p.parent:
+        made.append(p)
+        p = p.parent
+    try:
+        d.mkdir(parents=True)
+    except OSError as exc:
+        raise ReportFolderError(f"{option} {d}: expected a folder that can be created "
+                                f"({describe_os_error(exc)})") from None
+    for q in made:                 # innermost first: only what this check created
+        try:
+            q.rmdir()
+        except OSError:
+            break
+
+
 def check_report_folder(folder: str | Path, option: str) -> dict[str, str | None]:
     """What writing a report into ``folder`` will replace; raises :class:`ReportFolderError`
     for a non-empty folder that is not an earlier report, or one whose files the user has
@@ -487,6 +511,7 @@ def main(argv: list[str] | None = None) -> int:
             pub_entries = check_report_folder(a.publish, "--publish")
             check_no_clash(a.publish, "--publish", pub_entries, labels, PUBLISH_FIGURES,
                            with_runs=False)
+            _check_can_make(a.publish, "--publish")
     except ReportFolderError as exc:
         print(f"thesis-report: error: {exc}", file=sys.stderr)
         return 2
@@ -539,6 +564,12 @@ def main(argv: list[str] | None = None) -> int:
                     publish(a.out, a.publish)
                 except ReportFolderError as exc:     # the folder changed while the runs flew
                     print(f"thesis-report: error: {exc}", file=sys.stderr)
+                    return 2
+                except OSError as exc:               # e.g. the disk filled meanwhile
+                    from harness.sim.logs import describe_os_error
+                    print(f"thesis-report: error: --publish {a.publish}: expected a folder "
+                          f"that can be written ({describe_os_error(exc)}); the report is in "
+                          f"{a.out}", file=sys.stderr)
                     return 2
     finally:
         restore_signals()

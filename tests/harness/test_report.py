@@ -168,3 +168,16 @@ def test_no_target_text_keeps_an_unformatted_placeholder():
             if isinstance(v, str) and placeholder.search(v):
                 found.append((t.scenario, t.metric, f.name, placeholder.search(v).group()))
     assert not found, found
+
+
+def test_the_publish_folder_check_leaves_nothing_it_made(tmp_path):
+    from harness.thesis.report import ReportFolderError, _check_can_make
+    _check_can_make(tmp_path / "a" / "b" / "c", "--publish")
+    assert list(tmp_path.iterdir()) == []             # made to check, and removed again
+    (tmp_path / "kept").mkdir()
+    _check_can_make(tmp_path / "kept" / "new", "--publish")
+    assert [p.name for p in tmp_path.iterdir()] == ["kept"]
+    assert list((tmp_path / "kept").iterdir()) == []
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(ReportFolderError, match="expected a folder that can be created"):
+        _check_can_make(tmp_path / "f" / "sub", "--publish")
