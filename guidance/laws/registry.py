@@ -198,6 +198,8 @@ def import_failure(exc: BaseException, mod_name: str) -> str:
             return (f"it imports {missing!r}, which cannot be imported ({exc}); install it, "
                     "or put its folder on PYTHONPATH")
         return f"cannot import {mod_name!r} ({exc}); is its folder on PYTHONPATH?"
+    if isinstance(exc, SystemExit):      # the command ended silently with its code
+        return f"importing {mod_name!r} called sys.exit({exc.code!r})"
     if isinstance(exc, SyntaxError):
         return (f"importing {mod_name!r} raised SyntaxError: {exc.msg} "
                 f"[at {Path(exc.filename or '?').name}:{exc.lineno}]")
@@ -214,7 +216,7 @@ def _import(path: str, source: str) -> Any:
         raise ValueError(f"{source}: guidance law {path!r}: an import path is 'module:attribute'")
     try:
         obj = importlib.import_module(mod_name)
-    except Exception as exc:    # noqa: BLE001 - the user's module, said in one line
+    except (Exception, SystemExit) as exc:    # noqa: BLE001 - the user's module, one line
         raise ValueError(f"{source}: guidance law {path!r}: "
                          f"{import_failure(exc, mod_name)}") from None
     for part in attr.split("."):
@@ -239,7 +241,7 @@ def resolve_law(name: str, *, source: str = "<law>") -> LawSpec:
     if name in eps:
         try:
             obj = eps[name].load()
-        except Exception as exc:    # a broken plug-in: say which one
+        except (Exception, SystemExit) as exc:    # a broken plug-in: say which one
             raise ValueError(f"{source}: guidance law {name!r} (entry point "
                              f"{eps[name].value!r}) failed to load: {exc}") from None
         return _as_spec(obj, where=f"{source}: entry point {name!r} ({eps[name].value})")

@@ -256,7 +256,7 @@ def load_kpi_modules(modules: Sequence[str] = ()) -> None:
         for ep in entry_points(group=ENTRY_POINT_GROUP):
             try:
                 ep.load()
-            except Exception as exc:   # noqa: BLE001 - named, not swallowed
+            except (Exception, SystemExit) as exc:   # noqa: BLE001 - named, not swallowed
                 raise ValueError(f"KPI entry point {ep.name} = {ep.value!r} "
                                  f"({ENTRY_POINT_GROUP}): {type(exc).__name__}: {exc}") from None
     for m in modules:
@@ -264,9 +264,10 @@ def load_kpi_modules(modules: Sequence[str] = ()) -> None:
             continue
         try:
             importlib.import_module(m)
-        except Exception as exc:       # noqa: BLE001 - named, not swallowed
+        except (Exception, SystemExit) as exc:       # noqa: BLE001 - named, not swallowed
+            from guidance.laws.registry import import_failure
             raise ValueError(f"KPI module {m!r}: cannot import it: "
-                             f"{type(exc).__name__}: {exc}") from None
+                             f"{import_failure(exc, m)}") from None
         _LOADED_MODULES.add(m)
 
 

@@ -231,11 +231,13 @@ BROKEN_MODULES = {
                                         "'undefined_name' is not defined [at namebad.py:1]"),
     "depbad": ("import not_installed_dep_xyz\n", "it imports 'not_installed_dep_xyz', which "
                                                  "cannot be imported"),
+    # the command ended with the module's exit code and nothing said
+    "exitbad": ("import sys\nsys.exit(7)\n", "importing 'exitbad' called sys.exit(7)"),
 }
 
 
 @pytest.mark.parametrize("mod", sorted(BROKEN_MODULES))
-@pytest.mark.parametrize("as_what", ["law", "sensor"])
+@pytest.mark.parametrize("as_what", ["law", "sensor", "kpi"])
 def test_a_user_module_that_fails_to_import_is_one_line_naming_why(mod, as_what, tmp_path):
     # a SyntaxError or NameError was a traceback (only ImportError was caught), and a module
     # whose own import failed was said to be missing from PYTHONPATH
@@ -243,13 +245,15 @@ def test_a_user_module_that_fails_to_import_is_one_line_naming_why(mod, as_what,
     (tmp_path / f"{mod}.py").write_text(src)
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [str(tmp_path)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
-    sets = (["--set", f'guidance.law="{mod}:f"', "--set", "guidance.params={}"]
-            if as_what == "law" else ["--set", f'sensors.plugins=["{mod}"]'])
+    sets = {"law": ["--set", f'guidance.law="{mod}:f"', "--set", "guidance.params={}"],
+            "sensor": ["--set", f'sensors.plugins=["{mod}"]'],
+            "kpi": ["--kpi-module", mod]}[as_what]
     r = subprocess.run([sys.executable, "-m", "harness.cli", "straight_108m", "--no-plots",
                         "--out", str(tmp_path / "run"), *sets], cwd=tmp_path, env=env,
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1, r.stderr
-    field = "guidance.law" if as_what == "law" else "sensors.plugins.0"
-    assert f"field '{field}'" in r.stderr and said in r.stderr
+    field = {"law": "field 'guidance.law'", "sensor": "field 'sensors.plugins.0'",
+             "kpi": f"--kpi-module: KPI module {mod!r}: cannot import it"}[as_what]
+    assert field in r.stderr and said in r.stderr
     assert not (tmp_path / "run").exists()

@@ -110,7 +110,7 @@ def load_plugin(spec: str) -> tuple[str, ...]:
     mod_name, _, attr = spec.partition(":")
     try:
         module = importlib.import_module(mod_name)
-    except Exception as exc:    # noqa: BLE001 - the user's module: why, in one line
+    except (Exception, SystemExit) as exc:    # noqa: BLE001 - the user's module, one line
         from guidance.laws.registry import import_failure
         raise ImportError(import_failure(exc, mod_name)) from None
     if attr:
