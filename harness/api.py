@@ -220,6 +220,11 @@ def load_run(run_dir: str | Path, *, verify: bool = True) -> Run:
         if not isinstance(meta, dict):
             raise ValueError(f"{p / logs.RUN_FILE}: expected a JSON object (the run's record), "
                              f"got a JSON {type(meta).__name__}")
+    for key, kind in (("process", dict), ("telemetry_sha256", str), ("telemetry_columns", list)):
+        if key in meta and meta[key] is not None and not isinstance(meta[key], kind):
+            raise ValueError(f"{p / logs.RUN_FILE}: field {key!r}: expected a JSON "
+                             f"{ {dict: 'object', str: 'string', list: 'array'}[kind] }, got "
+                             f"{type(meta[key]).__name__} {meta[key]!r:.40}")
     status, reason, cut = str(meta.get("status", "unknown")), str(meta.get("reason", "")), False
     notes: list[str] = []
 
@@ -244,7 +249,11 @@ def load_run(run_dir: str | Path, *, verify: bool = True) -> Run:
             notes.append(f"{logs.TELEMETRY_FILE} not verified: "
                          + ("there is no run.json" if not meta else
                             "run.json records no telemetry_sha256"))
-        df = pd.read_parquet(tel)
+        try:
+            df = pd.read_parquet(tel)
+        except Exception as exc:      # noqa: BLE001 - pyarrow's ArrowInvalid, OSError, ...
+            raise ValueError(f"{tel}: not a readable Parquet file ({type(exc).__name__}: "
+                             f"{str(exc)[:160]}); the file was damaged after the run") from None
         if gone():         # killed after the telemetry was closed, before run.json was
             status = "cut"
             notes.insert(0, f"{whose()} after {logs.TELEMETRY_FILE} was written")

@@ -43,7 +43,15 @@ def _digest(d):
     (logs.METRICS_FILE, '{"status": "compl', "metrics.json: not readable JSON"),
     (logs.METRICS_FILE, "[1]", "metrics.json: expected a JSON object of metric -> value, got "
                                "a JSON list"),
-], ids=["run.json a list", "metrics.json cut", "metrics.json a list"])
+    # these three were an AttributeError / TypeError from inside load_run
+    (logs.RUN_FILE, '{"status": "running", "process": 5}', "run.json: field 'process': "
+                                                           "expected a JSON object, got int 5"),
+    (logs.RUN_FILE, '{"status": "completed", "telemetry_sha256": 5}',
+     "run.json: field 'telemetry_sha256': expected a JSON string, got int 5"),
+    (logs.RUN_FILE, '{"status": "completed", "telemetry_columns": 5}',
+     "run.json: field 'telemetry_columns': expected a JSON array, got int 5"),
+], ids=["run.json a list", "metrics.json cut", "metrics.json a list", "process not an object",
+        "sha256 not a string", "columns not an array"])
 def test_a_record_of_the_wrong_shape_is_named(base, tmp_path, file, text, said):
     d = _copy(base, tmp_path)
     (d / file).write_text(text)
@@ -147,3 +155,15 @@ def test_load_sweep_result_says_what_the_folder_is(tmp_path, case, said):
     with pytest.raises(ValueError, match=None) as info:
         load_sweep_result(d)
     assert said in str(info.value)
+
+
+def test_a_damaged_parquet_file_read_unverified_is_named(base, tmp_path):
+    # with verify=False (or no checksum recorded) it was pyarrow's bare ArrowInvalid
+    d = _copy(base, tmp_path)
+    tel = d / logs.TELEMETRY_FILE
+    tel.write_bytes(b"not parquet at all" * 10)
+    snap = _digest(d)
+    with pytest.raises(ValueError) as info:
+        load_run(d, verify=False)
+    assert str(tel) in str(info.value) and "not a readable Parquet file" in str(info.value)
+    assert _digest(d) == snap
