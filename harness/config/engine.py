@@ -201,6 +201,7 @@ def build(cls: type, raw: dict, prefix: str, ctx: Ctx, base: Any = None) -> Any:
     raw = dict(raw)
 
     shown_as: dict[str, str] = {}
+    written_deg: dict[str, Any] = {}        # the degree value as the file wrote it
     # degree spelling: a _deg key becomes the _rad field
     for rad_key in flds:
         dk = deg_key(rad_key)
@@ -210,6 +211,7 @@ def build(cls: type, raw: dict, prefix: str, ctx: Ctx, base: Any = None) -> Any:
         if rad_key in raw:
             ctx.fail(p, f"either {dk} or {rad_key}, not both", "both")
         v = raw.pop(dk)
+        written_deg[rad_key] = v
         if isinstance(v, list) and all(isinstance(x, (int, float)) and
                                        not isinstance(x, bool) for x in v):
             raw[rad_key] = [math.radians(x) for x in v]
@@ -270,11 +272,16 @@ def build(cls: type, raw: dict, prefix: str, ctx: Ctx, base: Any = None) -> Any:
         # TypeError is a user component's check too (its __post_init__), said as one
         m = re.match(r"^\w+\.(\w+)[ :]", str(exc))
         where = prefix or "<top level>"
+        said_deg = ""
         if m and (m.group(1) in flds or m.group(1) in kwargs):
             key = shown_as.get(m.group(1), m.group(1))
             where = f"{prefix}.{key}" if prefix else key
+            if m.group(1) in written_deg:     # the component checks radians; the file wrote
+                w = written_deg[m.group(1)]   # degrees: say what it wrote, in its unit
+                said_deg = (f" (the file's {key} = {w!r} deg; the component checks its "
+                            f"{m.group(1)} in rad)")
         got = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
-        ctx.fail(where, "values the component accepts", got)
+        ctx.fail(where, "values the component accepts", got + said_deg)
     hook = getattr(obj, "_validate", None)
     if hook is not None:
         def err(sub: str, expected: str, got: str) -> None:

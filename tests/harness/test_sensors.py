@@ -312,3 +312,17 @@ def test_ahrs_packet_is_truth_plus_error_quantised_field_by_field(case):
             want_v = quantise(tr.v_north_m_s * s.params.groundspeed_scale
                               + p.velocity_noise_std_m_s * n[6], p.velocity_quantum_m_s)
             assert got.velocity_valid and got.v_north_m_s == want_v
+
+
+def test_a_sensor_field_written_in_degrees_is_refused_with_the_degrees_written():
+    # the refusal showed only the radian value the component checks (-0.01745...)
+    from harness.config.scenario import ScenarioError, load_scenario
+    with pytest.raises(ScenarioError) as info:
+        load_scenario("straight_108m", {"sensors.ahrs.attitude_noise_std_deg": -1.0})
+    msg = str(info.value)
+    assert "field 'sensors.ahrs.attitude_noise_std_deg'" in msg
+    assert "(the file's attitude_noise_std_deg = -1.0 deg; the component checks its " \
+           "attitude_noise_std_rad in rad)" in msg
+    with pytest.raises(ScenarioError) as info:
+        load_scenario("straight_108m", {"sensors.ahrs.attitude_bias_deg": [200.0, 0.0, 0.0]})
+    assert "attitude_bias_deg = [200.0, 0.0, 0.0] deg" in str(info.value)
