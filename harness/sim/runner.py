@@ -16,6 +16,7 @@ import functools
 import logging
 import math
 import signal
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -345,15 +346,32 @@ class Runner:
                         telemetry_rows=0, finished_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
             logs.write_final_json(self.out_dir / logs.RUN_FILE, info)
             raise
-        status, reason, t_end = "completed", "", 0.0
+        # None until the loop returns or a handler below says why it ended: a stop signal
+        # that landed inside one of those handlers (a sweep's SIGTERM just after the
+        # terminal's SIGHUP) escaped them, and the files were closed as 'completed' with
+        # the telemetry cut where the first signal stopped it
+        status, reason, t_end = None, "", 0.0
         old_handlers: dict[int, Any] = {}
         if threading.current_thread() is threading.main_thread():
+            stopping: list[int] = []
+
             def _on_stop(signum, frame):
+                # the first stop signal raises; later ones are dropped (the run is already
+                # stopping, and a second exception would cut its handling short)
+                if stopping:
+                    return
+                stopping.append(signum)
+                if signum == signal.SIGINT:
+                    raise KeyboardInterrupt
                 name = signal.Signals(signum).name
                 raise RunInterrupted(name + (" (hangup: the terminal closed)"
                                              if name == "SIGHUP" else ""))
             for sig in RAISING_SIGNALS:
                 old_handlers[sig] = signal.signal(sig, _on_stop)
+            # Python's own Ctrl-C handler too; a command's own (stops.ctrl_c_once: a Ctrl-C
+            # raises once) and a sweep worker's SIG_IGN are left as they are
+            if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+                old_handlers[signal.SIGINT] = signal.signal(signal.SIGINT, _on_stop)
         write_error: OSError | None = None
         try:
             # JSBSim's set-up calls back into Python with its messages: a stop signal raised
@@ -384,6 +402,14 @@ class Runner:
                     exc.out_dir = self.out_dir    # where the files of the run it ended are
                 raise
         finally:
+            if status is None:       # an exception the handlers above did not see through
+                exc = sys.exc_info()[1]
+                stop = (exc if isinstance(exc, (KeyboardInterrupt, RunInterrupted))
+                        else None if exc is None else _stop_inside(exc))
+                status, reason = (
+                    ("interrupted", "keyboard interrupt (SIGINT)"
+                     if isinstance(stop, KeyboardInterrupt) else str(stop)) if stop is not None
+                    else ("error", f"{type(exc).__name__}: {exc}"))
             # a second stop signal (a second Ctrl-C too) must not cut the files being closed:
             # it left telemetry.parquet.tmp, the journal, and run.json saying 'running'
             try:

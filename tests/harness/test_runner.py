@@ -308,3 +308,48 @@ def test_heartbeats_are_bounded_by_wall_time(tmp_path, monkeypatch, interval_s, 
         assert len(beats) == math.ceil(rows / batch_rows)
     else:
         assert beats == [run.telemetry["t_s"].iloc[batch_rows - 1]]
+
+
+def test_a_second_stop_signal_while_the_first_is_handled_is_dropped(tmp_path):
+    # a terminal's SIGHUP to a sweep, then the sweep's own SIGTERM to its worker: the second
+    # landed in the runner's handling of the first and raised again (seen in a sweep: the
+    # run's files closed as 'completed' with the telemetry cut where the first had stopped
+    # it, 2343 of 3001 rows; the sweep recorded 'error' and --resume never flew it again).
+    # The handler is called here as the signals would call it, the second inside the first's
+    # unwinding, where a real signal lands at random
+    import json
+    import signal
+
+    from harness.api import run_scenario
+
+    def on_progress(t_s, duration_s):
+        if t_s >= 3.0:
+            handler = signal.getsignal(signal.SIGTERM)
+            try:
+                handler(signal.SIGHUP, None)
+            finally:
+                handler(signal.SIGTERM, None)     # dropped: the run is already stopping
+    res = run_scenario("straight_108m", out_dir=tmp_path / "run", plots=False,
+                       overrides={"sim.duration_s": 8.0}, on_progress=on_progress)
+    meta = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert res.status == meta["status"] == "interrupted"
+    assert meta["reason"] == "SIGHUP (hangup: the terminal closed)"
+    assert meta["telemetry_rows"] < 8 * 50
+
+
+def test_a_base_exception_out_of_the_flight_closes_the_files_as_error_not_completed(tmp_path):
+    # anything the runner's handlers do not name (SystemExit from a law's sys.exit(), a stop
+    # raised inside the handling of another) closed the files as 'completed', cut short
+    import json
+
+    from harness.api import run_scenario
+
+    def on_progress(t_s, duration_s):
+        if t_s >= 3.0:
+            raise SystemExit(7)
+    with pytest.raises(SystemExit):
+        run_scenario("straight_108m", out_dir=tmp_path / "run", plots=False,
+                     overrides={"sim.duration_s": 8.0}, on_progress=on_progress)
+    meta = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert (meta["status"], meta["reason"]) == ("error", "SystemExit: 7")
+    assert meta["telemetry_rows"] < 8 * 50
