@@ -220,5 +220,6 @@ def main(argv: list[str] | None = None) -> int:
     os._exit(code)
 
 
-if __name__ == "__main__":   # python -m harness.cli
-    main()
+if __name__ == "__main__":   # python -m harness.cli: the command itself
+    from harness.commands import run_scenario
+    run_scenario()

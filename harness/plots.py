@@ -230,12 +230,13 @@ def plot_run(run_dir: str | Path) -> list[Path]:
     """Write the figure set of a run directory; returns the files written."""
     df, meta = load_columns(run_dir)
     d = Path(run_dir)
-    out = [plot_ground_track(df, meta, d / "ground_track.png"),
-           plot_errors(df, meta, d / "errors.png"),
-           plot_phase_portrait(df, meta, d / "phase_portrait.png"),
-           plot_roll(df, meta, d / "roll.png")]
+    track, errors, portrait, roll, vertical = logs.RUN_FIGURES
+    out = [plot_ground_track(df, meta, d / track),
+           plot_errors(df, meta, d / errors),
+           plot_phase_portrait(df, meta, d / portrait),
+           plot_roll(df, meta, d / roll)]
     if has_vertical(df, meta):
-        out.append(plot_vertical(df, meta, d / "vertical.png"))
+        out.append(plot_vertical(df, meta, d / vertical))
     return [p for p in out if p is not None]
 
 

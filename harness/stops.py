@@ -14,6 +14,12 @@ marks the stretch where it must not be cut:
   tear-down.
 * :func:`ctrl_c_once`: a command's Ctrl-C raises once; every later one is dropped, also in
   the stretches between the marked ones (a run's result returned, its summary printed).
+* :func:`first_stop_raises`: the same for all three (SIGTERM and SIGHUP raise
+  :class:`StopRequested`), installed by the console scripts (:mod:`harness.commands`) before
+  they import their command, so that a stop in the imports or the set-up is one line too.
+* :func:`blocked`: a process started inside the block does not take the terminal's Ctrl-C
+  through its start-up (it inherits the blocked mask and unblocks it once it ignores it); a
+  Ctrl-C meanwhile waits and reaches this process at the block's end.
 
 Python runs signal handlers in the main thread only, so off it each of these does nothing.
 """
@@ -23,6 +29,11 @@ import contextlib
 import signal
 import threading
 from collections.abc import Iterator
+
+class StopRequested(BaseException):
+    """Raised by SIGTERM or SIGHUP where a command stops on them (Ctrl-C raises
+    KeyboardInterrupt); the argument is the signal's name."""
+
 
 #: The signals a run or a sweep stops on.
 STOP_SIGNALS: tuple[int, ...] = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP")
@@ -68,9 +79,9 @@ def held() -> Iterator[None]:
 @contextlib.contextmanager
 def ignored(signals: tuple[int, ...] = STOP_SIGNALS) -> Iterator[None]:
     """Ignore ``signals`` (the stop signals) for the block, then put back the handlers that
-    were there. A process started inside the block inherits the ignoring: the sweep's
-    workers are started under ``ignored((signal.SIGINT,))``, so that a terminal's Ctrl-C to
-    the process group reaches only the parent, and not their imports with a traceback."""
+    were there; one that arrives meanwhile is dropped. A process started inside the block
+    inherits the ignoring (to start one that must not take a Ctrl-C, :func:`blocked`, which
+    drops nothing)."""
     if not _main_thread():
         yield
         return
@@ -105,3 +116,52 @@ def ctrl_c_once() -> None:
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGINT, handler)
+
+
+def first_stop_raises() -> None:
+    """A command's stops before its own handling: the first Ctrl-C raises KeyboardInterrupt,
+    the first SIGTERM or SIGHUP :class:`StopRequested`; every later one is dropped (the
+    command is already stopping). A Ctrl-C ignored on entry (a background job) stays
+    ignored."""
+    if not _main_thread():
+        return
+    pressed: list[int] = []
+
+    def handler(signum, frame):
+        if pressed:
+            return
+        pressed.append(signum)
+        if signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        raise StopRequested(signal.Signals(signum).name)
+    for sig in STOP_SIGNALS:
+        if not (sig == signal.SIGINT and signal.getsignal(sig) is signal.SIG_IGN):
+            signal.signal(sig, handler)
+
+
+@contextlib.contextmanager
+def blocked(signals: tuple[int, ...] = (signal.SIGINT,)) -> Iterator[None]:
+    """Block ``signals`` in this thread for the block (the signal mask; threads and processes
+    started inside inherit it), then put the mask back: one that arrived meanwhile is
+    delivered then. A worker started inside must ignore, then unblock, them itself
+    (:func:`unblock`); the way CPython starts its own multiprocessing resource tracker."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    # multiprocessing's resource tracker, started by the first process a block starts,
+    # *unblocks* SIGINT and SIGTERM in the thread that starts it (CPython 3.11's
+    # resource_tracker.ensure_running): started first, outside the mask, it leaves it alone
+    from multiprocessing import resource_tracker
+    resource_tracker.ensure_running()
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, signals)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def unblock(signals: tuple[int, ...] = (signal.SIGINT,)) -> None:
+    """Unblock ``signals`` in this thread (a worker started under :func:`blocked`, once it
+    ignores them: a Ctrl-C that waited is then dropped)."""
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, signals)

@@ -165,3 +165,43 @@ def test_an_installed_copy_says_it_has_no_checkout(monkeypatch):
     monkeypatch.setattr(resources, "source_checkout", lambda: None)
     st = logs.code_state()
     assert st["code_dirty"] is None and "no git checkout" in st["code_changes"]
+
+
+@pytest.mark.parametrize("theirs", ["metrics.json", "roll.png"])
+def test_out_holding_a_file_the_run_writes_is_refused_untouched(tmp_path, theirs):
+    # a user's metrics.json or roll.png beside their notes was overwritten without a word
+    from harness.api import run_scenario
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / theirs).write_text("the user's")
+    (out / "notes.txt").write_text("kept")
+    with pytest.raises(ValueError, match=f"already holds {theirs}, a file the run writes"):
+        run_scenario("straight_108m", out_dir=out, plots=True,
+                     overrides={"sim.duration_s": 2.0})
+    assert (out / theirs).read_text() == "the user's"
+    assert sorted(p.name for p in out.iterdir()) == sorted([theirs, "notes.txt"])
+
+
+def test_a_claim_left_by_a_killed_set_up_does_not_lock_the_folder(tmp_path):
+    # killed between claiming --out and flying, the claim (run.json running/claimed) made the
+    # folder refused for ever ("already holds run.json") and read as no run at all
+    import json
+
+    from harness.api import load_run, run_scenario
+    out = tmp_path / "run"
+    out.mkdir()
+    dead = {"pid": 2 ** 22 + 12345, "host": logs.process_info()["host"],
+            "boot_id": logs.process_info()["boot_id"]}
+    (out / "run.json").write_text(json.dumps({"status": "running", "reason": "claimed",
+                                              "process": dead}))
+    res = run_scenario("straight_108m", out_dir=out, plots=False,
+                       overrides={"sim.duration_s": 2.0})
+    assert res.status == "completed" and load_run(out).status == "completed"
+    # a claim whose process lives, or a run that has telemetry, still refuses the folder
+    live = tmp_path / "live"
+    live.mkdir()
+    (live / "run.json").write_text(json.dumps({"status": "running", "reason": "claimed",
+                                               "process": logs.process_info()}))
+    with pytest.raises(ValueError, match="already holds run.json"):
+        run_scenario("straight_108m", out_dir=live, plots=False,
+                     overrides={"sim.duration_s": 2.0})

@@ -1,6 +1,4 @@
 """``python -m harness.batch ...`` is ``run-sweep ...``."""
-import sys
+from harness.commands import run_sweep
 
-from harness.batch.cli import main
-
-sys.exit(main())
+run_sweep()

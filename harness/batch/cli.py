@@ -37,6 +37,7 @@ from . import journal
 from .executor import StopRequested, Stopped, execute, fly_run, stop_on_signals
 from .gates import GateFailure, GateVerdict, evaluate_gates, evaluate_probabilistic
 from .schema import Sweep, load_sweep
+from .report import REPORT_FILE
 from .table import GATES_FILE, METRICS_FILE, PLAN_FILE, metrics_table
 
 
@@ -117,10 +118,16 @@ def _completed_run(d: Path) -> bool:
 
 
 def _holds_a_sweep(out: Path) -> bool:
-    return any((out / f).exists() for f in (METRICS_FILE, PLAN_FILE, journal.JOURNAL_FILE))
+    return any((out / f).exists() for f in (METRICS_FILE, PLAN_FILE, journal.JOURNAL_FILE,
+                                             GATES_FILE, REPORT_FILE))
 
 
 def _holds_a_sweep_error(out: Path) -> ValueError:
+    if not any((out / f).exists() for f in (METRICS_FILE, PLAN_FILE, journal.JOURNAL_FILE)):
+        # a user's gates.json or report.html: it was overwritten without a word
+        f = next(f for f in (GATES_FILE, REPORT_FILE) if (out / f).exists())
+        return ValueError(f"--out {out}: already holds {f}, a file a sweep writes; choose a "
+                          "new directory (nothing is overwritten)")
     return ValueError(f"--out {out}: already holds a sweep; choose a new directory (sweeps "
                       "are never overwritten; run-sweep --resume DIR finishes a stopped one)")
 
@@ -268,6 +275,12 @@ def _run_sweep(sweep, held: contextlib.ExitStack, *, out_dir, workers, start_met
                       on_done=on_done, grace_s=sw.run_grace_s)
         except Stopped as exc:
             stopped = exc
+        except (KeyboardInterrupt, StopRequested) as exc:
+            # after the executor returned, every run recorded (closing the bar, leaving it):
+            # the stop keeps its word, and the table of what finished is still written (it
+            # was lost, and the command said that no run had flown)
+            stopped = Stopped([], "SIGINT" if isinstance(exc, KeyboardInterrupt)
+                              else str(exc.args[0]))
         finally:
             if bar is not None:
                 bar.close()
@@ -394,11 +407,16 @@ def main(argv: list[str] | None = None) -> int:
     when stopped by Ctrl-C, SIGTERM or SIGHUP (one line; the table of what finished is
     written).
     """
+    _DONE.clear()
     try:
         code = _main(argv)
-    except (KeyboardInterrupt, StopRequested) as exc:   # outside the runs (loading)
+    except (KeyboardInterrupt, StopRequested) as exc:   # outside the runs' own handling
         name = "SIGINT" if isinstance(exc, KeyboardInterrupt) else exc.args[0]
-        print(f"run-sweep: stopped by {name} before any run was flown", file=sys.stderr)
+        if _DONE:       # it said "before any run was flown" after every file was written
+            print(f"run-sweep: stopped by {name} after the sweep's files were written "
+                  f"({_DONE[0].out_dir})", file=sys.stderr)
+        else:
+            print(f"run-sweep: stopped by {name} before any run was flown", file=sys.stderr)
         code = 130
     if argv is None:
         # the command: everything is written, and a stop during the interpreter's tear-down
@@ -460,9 +478,15 @@ def _main(argv: list[str] | None) -> int:
     return _summary(res)
 
 
+#: The sweep whose files are written (its result), once :func:`run_sweep` has returned: what
+#: :func:`main` says of a stop after it.
+_DONE: list = []
+
+
 def _summary(res: SweepResult) -> int:
     """:func:`_print_summary` with the stop signals ignored: the files are written, so a
     stop now would only cut the summary (and leave by a KeyboardInterrupt)."""
+    _DONE.append(res)
     with stops.ignored():
         return _print_summary(res)
 

@@ -23,6 +23,7 @@ import logging
 import math
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tarfile
@@ -347,9 +348,14 @@ def _client(scheduler: str | None, cluster: str | None, workers: int):
     from distributed import Client
     if cluster is not None:
         from distributed import LocalCluster
-        made = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                            dashboard_address=None,
-                            silence_logs=logging.getLogger("distributed").level)
+        # the cluster's processes (and its event-loop thread, which starts them) are made
+        # with Ctrl-C blocked: the terminal's Ctrl-C reaches the whole process group, and
+        # each nanny and worker printed its KeyboardInterrupt traceback, the workers died,
+        # and the stop took 15 s; the sweep (this thread) still takes it at once
+        with stops.blocked((signal.SIGINT,)):
+            made = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                dashboard_address=None,
+                                silence_logs=logging.getLogger("distributed").level)
         try:
             return Client(made), made
         except BaseException:

@@ -53,10 +53,9 @@ from harness.log import run_log
 GRACE_S = 10.0
 
 
-class StopRequested(BaseException):
-    """Raised in the caller's main thread by SIGTERM or SIGHUP inside
-    :func:`stop_on_signals` (Ctrl-C raises :class:`KeyboardInterrupt`); the argument is the
-    signal's name."""
+#: Raised in the caller's main thread by SIGTERM or SIGHUP inside :func:`stop_on_signals`
+#: (Ctrl-C raises :class:`KeyboardInterrupt`); the argument is the signal's name.
+StopRequested = stops.StopRequested
 
 
 class Stopped(Exception):
@@ -194,6 +193,7 @@ def _worker(conn, run_fn) -> None:
     # Ctrl-C reaches the whole process group: the parent alone decides, and stops a run
     # with SIGTERM (the runner then writes its files as interrupted)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    stops.unblock((signal.SIGINT,))   # started under stops.blocked: a waiting Ctrl-C drops
     devnull = os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, 1)              # keep JSBSim's C++ chatter off the progress bar
     while True:
@@ -286,7 +286,10 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1,
     def new_slot() -> _Slot:
         parent, child = ctx.Pipe()
         p = ctx.Process(target=_worker, args=(child, run_fn), daemon=True)
-        with stops.ignored((signal.SIGINT,)):
+        # the terminal's Ctrl-C reaches the whole process group: the worker must not take it
+        # in its start-up (a traceback from its imports); blocked, not ignored, so that one
+        # pressed meanwhile still stops the sweep (ignored, it was dropped: the sweep ran on)
+        with stops.blocked((signal.SIGINT,)):
             p.start()
         child.close()
         return _Slot(p, parent)

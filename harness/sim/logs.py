@@ -62,6 +62,10 @@ TELEMETRY_FILE = "telemetry.parquet"
 PARTIAL_TELEMETRY_FILE = "telemetry.partial.arrows"
 RUN_FILE = "run.json"
 METRICS_FILE = "metrics.json"
+#: The figures a run draws into its folder (:func:`harness.plots.plot_run`; vertical.png only
+#: with vertical guidance).
+RUN_FIGURES = ("ground_track.png", "errors.png", "phase_portrait.png", "roll.png",
+               "vertical.png")
 #: The figures :func:`harness.plots.plot_run` draws into a run directory.
 RUN_FIGURES = ("ground_track.png", "errors.png", "phase_portrait.png", "roll.png",
                "vertical.png")
@@ -393,10 +397,13 @@ def prepare_out_dir(out_dir: Path) -> Path:
         raise _dir_error("--out", out_dir, exc) from None
     if not existed:
         _MADE_DIRS.add(out_dir.resolve())
-    for f in (RUN_FILE, TELEMETRY_FILE, PARTIAL_TELEMETRY_FILE):
+    _drop_stale_claim(out_dir)
+    # a file the run writes (a user's metrics.json or roll.png was overwritten without a
+    # word); anything else in the folder stays beside the run, and run.log is appended to
+    for f in (RUN_FILE, TELEMETRY_FILE, PARTIAL_TELEMETRY_FILE, METRICS_FILE, *RUN_FIGURES):
         if (out_dir / f).exists():
-            raise ValueError(f"--out {out_dir}: already holds {f}; choose a new directory "
-                             "(runs are never overwritten)")
+            raise ValueError(f"--out {out_dir}: already holds {f}, a file the run writes; "
+                             "choose a new directory (nothing is overwritten)")
     claim = json.dumps({"status": "running", "reason": "claimed", "process": process_info()})
     try:
         fd = os.open(out_dir / RUN_FILE, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
@@ -414,6 +421,24 @@ def prepare_out_dir(out_dir: Path) -> Path:
         raise _dir_error("--out", out_dir, exc) from None
     os.close(fd)
     return out_dir
+
+
+def _drop_stale_claim(out_dir: Path) -> None:
+    """Remove a claim (run.json ``running``/``claimed``, :func:`prepare_out_dir`) whose
+    process is gone and whose run never started (no telemetry, no journal, no metrics): a run
+    killed in its set-up. Its folder was refused for ever ("already holds run.json") and
+    read as no run at all."""
+    path = out_dir / RUN_FILE
+    try:
+        meta = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return
+    if (isinstance(meta, dict) and meta.get("reason") == "claimed"
+            and meta.get("status") == "running"
+            and process_alive(meta.get("process")) is False
+            and not any((out_dir / f).exists()
+                        for f in (TELEMETRY_FILE, PARTIAL_TELEMETRY_FILE, METRICS_FILE))):
+        _unlink_quietly(path)
 
 
 def release_out_dir(out_dir: Path) -> None:

@@ -573,11 +573,14 @@ def main(argv: list[str] | None = None) -> int:
                     return 2
     finally:
         restore_signals()
+    if argv is None:
+        stops.ignore_from_now()   # every file is written: a stop would only cut the summary
     print(f"report    {md}\n          {htm}")
     fails = sum(_count(r)["FAIL"] for r in compare(records).values())
     fails += _count(compare_orderings(records))["FAIL"]
     return 0 if fails == 0 else 1
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+if __name__ == "__main__":      # python -m harness.thesis.report: the command itself
+    from harness.commands import thesis_report
+    thesis_report()

@@ -26,7 +26,7 @@ def test_run_dirs_never_overwrite(tmp_path):
 
 def test_out_dir_with_a_run_is_refused(tmp_path):
     (tmp_path / logs.RUN_FILE).write_text("{}")
-    with pytest.raises(ValueError, match="never overwritten"):
+    with pytest.raises(ValueError, match="already holds run.json.*nothing is overwritten"):
         logs.prepare_out_dir(tmp_path)
 
 

@@ -400,3 +400,34 @@ def test_a_sweep_built_in_a_notebook_takes_numpy_values():
     assert {(r.overrides["sim.seed"], r.overrides["initial.ye_m"]) for r in runs} == {
         (s, y) for s in (1, 2, 3) for y in (50.0, 60.0, 70.0)}
     assert all(type(r.overrides["sim.seed"]) is int for r in runs)
+
+
+def test_a_stop_right_after_the_last_run_still_writes_the_table(tmp_path, monkeypatch):
+    # a Ctrl-C that landed after the executor returned (closing the progress bar) left no
+    # table and gates, and the command said "stopped by SIGINT before any run was flown"
+    import harness.batch.cli as cli
+    real = cli._call
+
+    def executor_then_ctrl_c(*a, **kw):
+        out = real(*a, **kw)
+        raise KeyboardInterrupt
+    monkeypatch.setattr(cli, "_call", executor_then_ctrl_c)
+    s = _sweep(scenarios=["straight_108m"], defaults={"sim.duration_s": 3.0})
+    res = sw.run_sweep(s, out_dir=tmp_path / "o", workers=1, start_method="fork",
+                       progress=False, report=False)
+    assert res.stopped == "SIGINT"
+    assert res.table["status"].tolist() == ["completed"]        # what finished, tabled
+    assert (tmp_path / "o" / "metrics.parquet").is_file()
+    assert (tmp_path / "o" / "gates.json").is_file()
+
+
+@pytest.mark.parametrize("theirs", ["gates.json", "report.html"])
+def test_a_new_sweep_does_not_overwrite_a_users_file_it_would_write(tmp_path, theirs):
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / theirs).write_text("the user's")
+    s = _sweep(scenarios=["straight_108m"], defaults={"sim.duration_s": 3.0})
+    with pytest.raises(ValueError, match=f"already holds {theirs}, a file a sweep writes"):
+        sw.run_sweep(s, out_dir=out, workers=1, progress=False)
+    assert (out / theirs).read_text() == "the user's"
+    assert sorted(p.name for p in out.iterdir()) == [theirs]
