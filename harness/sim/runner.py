@@ -202,6 +202,7 @@ class Runner:
         self.pose = initial_pose(sc)
         self.mission = build_mission(sc)
         self.seeds = seeds_for(sc.sim.seed)
+        self._bank_limited: list[float] = []   # the law's bank commands beyond the limit
 
     # ------------------------------------------------------------------ set-up
     @staticmethod
@@ -470,6 +471,7 @@ class Runner:
             if status != "error":
                 status, reason = "error", f"OSError: {logs.describe_os_error(exc)}"
         info.pop("heartbeat", None)
+        info["law_output"] = self._law_output_summary()
         info.update(status=status, reason=reason, wall_time_s=wall, sim_time_s=t_end,
                     telemetry_rows=writer.rows,
                     telemetry_file=(logs.TELEMETRY_FILE if writer.complete
@@ -620,6 +622,8 @@ class Runner:
                             if lat_now:
                                 cmd_lat = cmd
                                 phi_ref = max(-phi_limit, min(phi_limit, cmd_lat.phi_ref_rad))
+                                if phi_ref != cmd_lat.phi_ref_rad:     # held to the limit
+                                    self._bank_limited.append(cmd_lat.phi_ref_rad)
                         if lon_due:
                             t_lon = t
                             th = nz_ref = NAN
@@ -665,6 +669,22 @@ class Runner:
                 fdm_run()
             tick += stride
         return "completed", "", self._t_last
+
+    def _law_output_summary(self) -> dict[str, Any]:
+        """run.json's record of the law's bank commands that ``guidance.phi_ref_limit`` held
+        to the limit (telemetry logs the limited reference only): how many, and the
+        largest. One beyond 90 deg is no bank at all (a law in degrees, or a sign of its
+        bug): it is said in the log too, once."""
+        raw = getattr(self, "_bank_limited", [])
+        biggest = max(raw, key=abs) if raw else None
+        if biggest is not None and abs(biggest) > math.pi / 2:
+            _log.warning("the guidance law %r commanded a bank of %.4g rad (%.4g deg), held to "
+                         "the %.4g deg limit (%d such commands): a law in degrees?",
+                         self.sc.guidance.law, biggest, math.degrees(biggest),
+                         math.degrees(self.sc.guidance.phi_ref_limit_rad), len(raw))
+        return {"phi_ref_limit_rad": self.sc.guidance.phi_ref_limit_rad,
+                "bank_commands_limited": len(raw),
+                "largest_bank_command_rad": biggest}
 
     def _law_output_error(self, cmd: Any, t_s: float, lat_now: bool = True,
                           lon_now: bool = False) -> LawOutputError:

@@ -67,6 +67,10 @@ def array_bank(e, m, p):
 def inf_theta(e, m, p):
     return GuidanceCommand(phi_ref_rad=0.0, theta_ref_rad=-math.inf if _late("th") else 0.0)
 
+@law(P, axes={"lateral"}, equation="50 rad of bank after 8 calls (a law in degrees)")
+def huge_bank(e, m, p):
+    return GuidanceCommand(phi_ref_rad=50.0 if _late("huge") else 0.0)
+
 @law(P, axes={"longitudinal"}, equation="no vertical reference: the altitude hold flies")
 def no_vertical(e, m, p):
     return GuidanceCommand()
@@ -257,3 +261,27 @@ def test_a_user_module_that_fails_to_import_is_one_line_naming_why(mod, as_what,
              "kpi": f"--kpi-module: KPI module {mod!r}: cannot import it"}[as_what]
     assert field in r.stderr and said in r.stderr
     assert not (tmp_path / "run").exists()
+
+
+def test_a_bank_command_held_to_the_limit_is_recorded_and_a_wild_one_said(laws, tmp_path,
+                                                                          caplog):
+    # 50 rad (a law in degrees) was flown as the 35 deg limit without a word: telemetry logs
+    # the limited reference, max_abs_phi_ref_deg read 35.0
+    import logging
+    out = tmp_path / "run"
+    with caplog.at_level(logging.WARNING, logger="harness.sim.runner"):
+        res = run_scenario("straight_108m", out_dir=out, plots=False,
+                           overrides={**SET, "guidance.law": "badlaws:huge_bank"})
+    assert res.status == "completed"
+    lo = json.loads((out / "run.json").read_text())["law_output"]
+    # calls 9.. of the 4 Hz law in 6 s: from t = 2.25 s to 6.0 s
+    assert lo["bank_commands_limited"] == 16 and lo["largest_bank_command_rad"] == 50.0
+    assert lo["phi_ref_limit_rad"] == pytest.approx(math.radians(35.0))
+    assert "commanded a bank of 50 rad (2865 deg)" in caplog.text
+    assert "a law in degrees?" in caplog.text
+    # a law held within the limit has nothing to record
+    ok = run_scenario("straight_108m", out_dir=tmp_path / "ok", plots=False,
+                      overrides={"sim.duration_s": 6.0})
+    lo = json.loads((tmp_path / "ok" / "run.json").read_text())["law_output"]
+    assert (lo["bank_commands_limited"], lo["largest_bank_command_rad"]) == (0, None)
+    assert ok.status == "completed"
