@@ -105,7 +105,9 @@ def build(params_type: type, values: dict, source: str, table: str = "") -> Any:
     unknown = sorted(set(values) - set(names))
     if unknown:
         _fail(source, f"{prefix}{unknown[0]}", f"a known parameter of {params_type.__name__} "
-              f"(one of {', '.join(sorted(names))})", f"unknown parameter(s) {unknown}")
+              f"(one of {', '.join(sorted(names))})", f"unknown parameter(s) {unknown}"
+              + (" (if they are another law's: with a new guidance.law, --set 'guidance.params={}' "
+                 "starts from the new law's defaults)" if table.endswith("params") else ""))
     missing = [f.name for f in dataclasses.fields(params_type)
                if f.name not in values and f.default is dataclasses.MISSING
                and f.default_factory is dataclasses.MISSING]

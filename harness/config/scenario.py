@@ -631,7 +631,10 @@ def _validate_law(sc: Scenario, err) -> None:
         raise ScenarioError(str(exc)) from None
     if sc.initial.chie_on_sliding_surface and law_surface(sc) is None:
         err("initial.chie_on_sliding_surface", "a law that declares a sliding surface "
-            "(LawSpec.surface)", f"law {sc.guidance.law!r}, which declares none")
+            "(LawSpec.surface)", f"law {sc.guidance.law!r}, which declares none (start it on "
+            "a course of its own instead: initial.chie_on_sliding_surface = false with "
+            "initial.chie_deg = ..., e.g. --set initial.chie_on_sliding_surface=false --set "
+            "initial.chie_deg=0)")
 
 
 def law_spec(sc: Scenario):
