@@ -139,6 +139,9 @@ class KpiSpec:
                 notes[n] = got[n].reason
             elif math.isinf(out[n]):       # metrics.json holds it as null, like NaN: say so
                 notes[n] = f"the KPI returned {out[n]}"
+            elif got[n] is None:           # a null in metrics.json, and no word of why
+                notes[n] = ("the KPI returned None, with no reason (a KPI says why with "
+                            "harness.kpi.measures.undefined(reason))")
             if n in self.steady and run.status != COMPLETED:
                 out[n] = math.nan
                 notes[n] = f"run {run.status}: no steady state"
@@ -282,13 +285,19 @@ def unregister_kpi(name: str) -> None:
     _LOADED_MODULES.discard(spec.module)
 
 
-def check_kpi(spec: KpiSpec) -> None:
+def check_kpi(spec: "KpiSpec | str") -> None:
     """The KPI contract every built-in and user KPI must pass; raises AssertionError.
 
+    ``spec``: the KPI's :class:`KpiSpec` or one of its names (``check_kpi("my_kpi")``).
     On a synthetic 60 s run (every declared column present, vertical, a GPS outage) each
     name gives a float, the same twice and on a copy of the frame (deterministic, the frame
     unchanged); on an empty log and on a run that never engaged, every name is NaN.
     """
+    if isinstance(spec, str):
+        if spec not in _REGISTRY:
+            raise ValueError(f"check_kpi: no KPI named {spec!r} is registered (import its "
+                             "module first: harness.kpi.load_kpi_modules([...]))")
+        spec = _REGISTRY[spec]
     n = 601
     t = np.arange(n) * 0.1
     cols = {"t_s": t, "guidance_engaged": t >= 1.0, "lat_guidance_t_s": t,

@@ -65,3 +65,19 @@ def test_metrics_read_back_only_the_declared_columns():
     # the time and memory of all of them)
     assert {"t_s", "ye_m", "chie_rad", "s1", "s2", "leg", "vg_m_s"} <= need
     assert not need & {"north_m", "east_m", "p_rad_s", "aileron_cmd_rad", "nav_lat_deg"}
+
+
+def test_check_kpi_takes_a_name_and_says_an_unknown_one():
+    # check_kpi("my_kpi") was AttributeError: 'str' object has no attribute 'columns'
+    kpi.check_kpi("settle_time_10m_s")
+    with pytest.raises(ValueError, match="no KPI named 'no_such_kpi' is registered"):
+        kpi.check_kpi("no_such_kpi")
+
+
+def test_a_kpi_that_returns_none_gets_a_note_saying_so():
+    # null in metrics.json with no metrics_notes entry: a gate on it said "no reason recorded"
+    from harness.kpi.registry import KpiSettings, RunInfo
+    spec = kpi.KpiSpec(("gives_none",), ("",), ("d",), lambda df, run, st: None, (), None, "t")
+    vals, notes = spec.compute_noted(pd.DataFrame({"t_s": [0.0]}), RunInfo(), KpiSettings())
+    assert math.isnan(vals["gives_none"])
+    assert "returned None, with no reason" in notes["gives_none"]
