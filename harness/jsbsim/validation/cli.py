@@ -96,8 +96,17 @@ def write_manifest(out: Path) -> None:
                 "the one below, when it writes here again", "files": files}, indent=1) + "\n")
 
 
+#: The command's two names (``yak54-validate`` is the older); messages use the one typed.
+PROGS = ("airframe-validate", "yak54-validate")
+
+
+def _prog() -> str:
+    name = Path(sys.argv[0]).name if sys.argv and sys.argv[0] else ""
+    return name if name in PROGS else PROGS[0]
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="yak54-validate", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog=_prog(), description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=None,
                         help="folder for report.md and the figures (default docs/validation "
                         "for the YAK-54, DIR/validation for --aircraft DIR)")
@@ -157,7 +166,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _error(message: str) -> int:
     """One line on stderr, exit status 2 (bad input)."""
-    print(f"yak54-validate: error: {message}", file=sys.stderr)
+    print(f"{_prog()}: error: {message}", file=sys.stderr)
     return 2
 
 
