@@ -33,7 +33,7 @@ import re
 import socket
 import subprocess
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -641,6 +641,32 @@ def git_commit(repo: Path | None = None) -> str:
 
 #: At most this many modified files are listed in run.json (the count is always there).
 MAX_LISTED_CHANGES = 50
+
+
+#: Top-level packages of the project: a module outside them is the user's.
+OWN_PACKAGES = ("harness", "guidance")
+
+
+def user_code(modules: Iterable[str]) -> dict[str, dict[str, Any]]:
+    """run.json's ``user_code``: for each module of the user's among ``modules`` (a law, a
+    sensor plug-in, a KPI module: any outside :data:`OWN_PACKAGES`), the file it was
+    imported from and its sha256, so that the code that flew can be told from an edited
+    copy (the project's own code is ``code_commit`` and ``code_changes``)."""
+    import sys
+    out: dict[str, dict[str, Any]] = {}
+    for name in sorted(set(modules)):
+        if not name or name.split(".")[0] in OWN_PACKAGES or name == "__main__":
+            continue
+        mod = sys.modules.get(name)
+        path = getattr(mod, "__file__", None)
+        rec: dict[str, Any] = {"file": path, "sha256": None}
+        if path:
+            try:
+                rec["sha256"] = file_sha256(Path(path))
+            except OSError:
+                pass
+        out[name] = rec
+    return out
 
 
 def code_state(repo: Path | None = None) -> dict[str, Any]:

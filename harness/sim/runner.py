@@ -317,6 +317,9 @@ class Runner:
             # which law flew: the scenario's name for it, its code, equation and surface
             "law": {"law": sc.guidance.law, **self.law.describe(self.law_params)},
             "aircraft": to_plain(self._airframe_constants()),
+            # the user's own code that flew (a law, sensor plug-ins; KPI modules are added
+            # when the metrics are computed): file and sha256
+            "user_code": logs.user_code(self._user_modules()),
         }
         logs.write_json(self.out_dir / logs.RUN_FILE, info)
 
@@ -472,6 +475,10 @@ class Runner:
                 status, reason = "error", f"OSError: {logs.describe_os_error(exc)}"
         info.pop("heartbeat", None)
         info["law_output"] = self._law_output_summary()
+        kpis = sys.modules.get("harness.kpi.registry")      # loaded by the metrics above
+        if kpis is not None:
+            info["user_code"] = logs.user_code(
+                [*self._user_modules(), *(k.module for k in kpis.all_kpis())])
         info.update(status=status, reason=reason, wall_time_s=wall, sim_time_s=t_end,
                     telemetry_rows=writer.rows,
                     telemetry_file=(logs.TELEMETRY_FILE if writer.complete
@@ -669,6 +676,13 @@ class Runner:
                 fdm_run()
             tick += stride
         return "completed", "", self._t_last
+
+    def _user_modules(self) -> list[str]:
+        """The modules of the law and the sensors this run flies (a user's among them)."""
+        from harness.fcc.sensors.registry import sensor_class
+        mods = [getattr(self.law.fn, "__module__", "")]
+        mods += [sensor_class(n).__module__ for n in self.sc.sensors.names]
+        return mods
 
     def _law_output_summary(self) -> dict[str, Any]:
         """run.json's record of the law's bank commands that ``guidance.phi_ref_limit`` held

@@ -285,3 +285,16 @@ def test_a_bank_command_held_to_the_limit_is_recorded_and_a_wild_one_said(laws, 
     lo = json.loads((tmp_path / "ok" / "run.json").read_text())["law_output"]
     assert (lo["bank_commands_limited"], lo["largest_bank_command_rad"]) == (0, None)
     assert ok.status == "completed"
+
+
+def test_run_json_names_the_file_and_sha256_of_the_users_law(laws, tmp_path):
+    # the user's modules were recorded by name only: an edited law left no trace
+    import hashlib
+    out = tmp_path / "run"
+    run_scenario("straight_108m", out_dir=out, plots=False,
+                 overrides={**SET, "guidance.law": "badlaws:no_vertical"})
+    code = json.loads((out / "run.json").read_text())["user_code"]
+    f = laws / "badlaws.py"
+    assert code["badlaws"] == {"file": str(f),
+                               "sha256": hashlib.sha256(f.read_bytes()).hexdigest()}
+    assert not any(m.split(".")[0] in ("harness", "guidance") for m in code)
