@@ -204,3 +204,18 @@ def test_a_sensor_parameter_check_raising_typeerror_names_the_table(sensor_modul
         _fly(tmp_path, sensor_module, "fraise", **{"sensors.fraise.rate_hz": 100.0})
     assert ("field 'sensors.fraise': expected values the component accepts, got TypeError: "
             "rate_hz above 50 Hz") in str(info.value)
+
+
+@pytest.mark.parametrize("sensor, field, value, bound", [
+    ("gps", "north_m", 20000.0, "10000"),            # flew; 1e7 m a latitude of 123 deg
+    ("ahrs", "phi_rad", 100.0, "3.14159"),
+    ("airspeed", "tas_m_s", 1e6, "100"),
+    ("ahrs", "p_rad_s", -11.0, "10"),
+])
+def test_a_bias_step_beyond_what_a_static_bias_may_be_is_refused(sensor, field, value, bound):
+    from harness.config.scenario import ScenarioError, load_scenario
+    with pytest.raises(ScenarioError) as info:
+        load_scenario("straight_108m", {"sensors.bias_steps": [
+            {"t_s": 1.0, "sensor": sensor, "field": field, "value": value}]})
+    assert f"BiasStep.value for {sensor}.{field} must be at most {bound} in magnitude" \
+        in str(info.value)
