@@ -47,6 +47,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Literal, Protocol
 
+import numpy as np
+
 from guidance.units import DEG2RAD, G0_M_S2, RAD2DEG
 from harness.fcc.filters import ContinuousTF, DiscreteFilter
 from harness.messages import AutopilotReference, NavState, SurfaceCommand
@@ -77,6 +79,8 @@ class AttitudeLoopParams:
         if self.surface_sign not in (1.0, -1.0):
             raise ValueError(f"AttitudeLoopParams.surface_sign must be +1 or -1, "
                              f"got {self.surface_sign!r}")
+        for name in ("filter", "lead", "lag"):
+            _check_compensator("AttitudeLoopParams", name, getattr(self, name))
         rg = self.reference_gain
         if not (rg == "dc" or (isinstance(rg, (int, float)) and math.isfinite(rg) and rg > 0)):
             raise ValueError(f"AttitudeLoopParams.reference_gain must be 'dc' or a number > 0, "
@@ -127,6 +131,20 @@ def retuned_pitch_loop() -> AttitudeLoopParams:
                               lag=ContinuousTF((1.2, 1.2), (1.0, 0.05)), surface_sign=-1.0)
 
 
+def _check_compensator(owner: str, name: str, tf: ContinuousTF) -> None:
+    """ValueError naming ``owner.name`` unless the compensator is stable with a finite DC
+    gain. The loops start in their steady state at the trim (the hand-over): a pole at s = 0
+    has none (it was "DiscreteFilter.reset: no finite steady state", after the trim, naming
+    no field), and one in the right half-plane diverges ("Singular matrix")."""
+    poles = np.roots(np.asarray(tf.den, dtype=float))
+    if not (np.all(np.isfinite(poles)) and np.all(poles.real < 0.0)):
+        raise ValueError(
+            f"{owner}.{name} must be stable with a finite DC gain (every pole of den in the "
+            f"left half-plane, none at s = 0: the loop starts in its steady state at the "
+            f"trim), got num {list(tf.num)}, den {list(tf.den)} (poles "
+            f"{', '.join(f'{p:.4g}' for p in poles)})")
+
+
 @dataclass(frozen=True, slots=True)
 class AltitudeLoopParams:
     """Outer altitude loop: θ_ref = θ_trim + Klag_alt(Filter_alt(h_ref − h)).
@@ -149,6 +167,8 @@ class AltitudeLoopParams:
         if not (math.isfinite(self.error_unit_m) and self.error_unit_m > 0.0):
             raise ValueError(f"AltitudeLoopParams.error_unit_m must be > 0 m, "
                              f"got {self.error_unit_m!r}")
+        for name in ("lag", "filter"):
+            _check_compensator("AltitudeLoopParams", name, getattr(self, name))
 
     @property
     def rad_per_m(self) -> float:

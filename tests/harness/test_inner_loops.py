@@ -307,3 +307,18 @@ def test_yaw_gain_schedule_is_the_piecewise_linear_table_of_each_gain():
         assert got == pytest.approx(tuple(np.interp(x, v, g) for g in tables), abs=1e-12)
     mid = v[len(v) // 2]
     assert p.gains(math.nan) == p.gains(mid) == p.gains(math.inf)   # no airspeed: the middle
+
+
+@pytest.mark.parametrize("table, den", [
+    ("roll.lag", [1.0, 0.0]),          # an integrator: "DiscreteFilter.reset: no finite
+    ("pitch.filter", [1.0, -100.0]),   # steady state" / "Singular matrix", naming no field
+    ("altitude.lag", [1.0, 0.0]),
+])
+def test_a_compensator_without_a_steady_state_is_refused_naming_its_table(table, den):
+    from harness.config.scenario import ScenarioError, load_scenario
+    with pytest.raises(ScenarioError) as info:
+        load_scenario("straight_108m", {f"autopilot.loops.{table}.num": [1.0],
+                                        f"autopilot.loops.{table}.den": den})
+    msg = str(info.value)
+    assert f"field 'autopilot.loops.{table}'" in msg
+    assert "must be stable with a finite DC gain" in msg
