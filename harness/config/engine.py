@@ -364,6 +364,8 @@ def read_toml(path: Path, error: type[ValueError]) -> dict:
             data = fh.read()
     except OSError as exc:
         raise error(f"{path}: cannot read the file: {exc.strerror or exc}") from None
+    if data.startswith(b"\xef\xbb\xbf"):       # a UTF-8 byte-order mark (Windows editors):
+        data = data[3:]                          # "Invalid statement (at line 1, column 1)"
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -759,6 +759,15 @@ def resolve_scenario_path(name_or_path: str | Path) -> Path:
     p = Path(name_or_path)
     if p.suffix == ".toml" and p.is_file():
         return p
+    shipped = SCENARIO_DIR / (p.name if p.suffix == ".toml" else f"{p.name}.toml")
+    if len(p.parts) > 1 or not shipped.is_file():     # (a bare name is the shipped one's)
+        if p.is_dir():
+            raise ScenarioError(f"{name_or_path}: a folder, not a scenario file (expected a "
+                                f"TOML file, or a name in {SCENARIO_DIR}; see run-scenario "
+                                "--list)")
+        if p.is_file() and p.suffix != ".toml":
+            raise ScenarioError(f"{name_or_path}: not a scenario file (expected a .toml "
+                                f"file, got a {p.suffix or 'suffix-less'} file)")
     if len(p.parts) > 1:
         raise ScenarioError(f"{name_or_path}: no such scenario file (a path is taken as "
                             f"given, relative to the working directory {Path.cwd()}; a bare "

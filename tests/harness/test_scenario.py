@@ -193,3 +193,31 @@ def test_an_integer_too_large_for_a_float_and_a_key_that_is_no_name_are_said():
         load_scenario("straight_108m", {"initial.ye_m": 10 ** 400})     # was OverflowError
     with pytest.raises(ScenarioError, match=r"override 1: expected a dotted field name"):
         load_scenario("straight_108m", {1: 2})                         # was AttributeError
+
+
+def test_a_scenario_path_that_is_a_folder_or_not_toml_is_said_as_such(tmp_path, monkeypatch):
+    # both said "no such scenario file" of a path that exists
+    from harness.config.scenario import ScenarioError, load_scenario
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "notes.py").write_text("x = 1\n")
+    (tmp_path / "adir").mkdir()
+    with pytest.raises(ScenarioError, match=r"notes\.py: not a scenario file \(expected a "
+                                            r"\.toml file, got a \.py file\)"):
+        load_scenario("notes.py")
+    with pytest.raises(ScenarioError, match="adir: a folder, not a scenario file"):
+        load_scenario("adir")
+
+
+def test_a_scenario_saved_with_a_byte_order_mark_loads(tmp_path):
+    # "not valid TOML: Invalid statement (at line 1, column 1)"
+    from harness.config.scenario import SCENARIO_DIR, load_scenario
+    f = tmp_path / "bom.toml"
+    f.write_bytes(b"\xef\xbb\xbf" + (SCENARIO_DIR / "straight_108m.toml").read_bytes())
+    assert load_scenario(f).name == "straight_108m"
+
+
+def test_a_folder_named_as_a_shipped_scenario_does_not_hide_it(tmp_path, monkeypatch):
+    from harness.config.scenario import load_scenario
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "straight_108m").mkdir()          # e.g. an earlier --out straight_108m
+    assert load_scenario("straight_108m").name == "straight_108m"
