@@ -135,6 +135,20 @@ class Grid:
                 out.append(({**var, **seeded, **v}, i, name))
         return out
 
+    def count(self) -> int:
+        """How many runs the block gives (without building them)."""
+        lists = [len(v) for _, v in self.params]
+        if self.mode == "montecarlo":
+            per = len(self.variants())
+            n = self.samples * per
+        elif not lists:
+            n = 1
+        elif self.mode == "grid":
+            n = math.prod(lists)
+        else:
+            n = min(lists)
+        return n * len(self.scenarios)
+
     def combinations(self) -> list[dict[str, Any]]:
         """The swept values of each run, in order (one empty dict when nothing is swept)."""
         if self.mode == "montecarlo":
@@ -413,7 +427,7 @@ def _grid(tab: Any, i: int, ctx: Ctx, sweep_seed: int = 0) -> Grid:
         ctx.fail(f"{w}.set.{clash[0]}", "a key in either set or params, not both", "both")
     if not mc:
         return Grid(name, scen, mode, tuple(params), fixed)
-    samples = _int(tab["samples"], f"{w}.samples", ctx, 1, 1_000_000)
+    samples = _int(tab["samples"], f"{w}.samples", ctx, 1, MAX_RUNS)
     sampler = tab.get("sampler", "lhs")
     if sampler not in SAMPLERS:
         ctx.fail(f"{w}.sampler", f"one of {', '.join(map(repr, SAMPLERS))}", _desc(sampler))
@@ -650,12 +664,23 @@ def sweep_from_dict(raw: Mapping[str, Any], *, file: str = "<dict>",
     sw = Sweep(name, desc, scen, grids, gates, defaults,
                None if timeout is None else float(timeout), file, kpi_modules, seed, grace,
                report_kpis, raw=dict(raw))
+    total = len(scen) + sum(g.count() for g in grids)
+    if total > MAX_RUNS:     # 200 x 200 x 200 was built and checked in silence for hours
+        big = max(range(len(grids)), key=lambda i: grids[i].count())
+        ctx.fail(f"grids.{big}", f"a sweep of at most {MAX_RUNS:,} runs (split it, or sample "
+                 "it: mode = \"montecarlo\")", f"{total:,} runs ({grids[big].count():,} in "
+                 f"grid {grids[big].name!r})")
     runs = sw.runs()
     if not runs:
         ctx.fail("scenarios", "at least one run (scenarios or grids)", "none")
     if check_runs:
         _check_runs(sw, runs)
     return sw
+
+
+#: Most runs a sweep file may give (the largest Monte Carlo sample count): every run is
+#: built and checked before anything flies, about 0.6 ms each.
+MAX_RUNS = 1_000_000
 
 
 def _check_runs(sw: Sweep, runs: Sequence[RunSpec]) -> None:

@@ -431,3 +431,19 @@ def test_a_new_sweep_does_not_overwrite_a_users_file_it_would_write(tmp_path, th
         sw.run_sweep(s, out_dir=out, workers=1, progress=False)
     assert (out / theirs).read_text() == "the user's"
     assert sorted(p.name for p in out.iterdir()) == [theirs]
+
+
+def test_a_sweep_of_more_runs_than_can_be_checked_is_refused_before_it_is_built():
+    # a 200 x 200 x 200 grid was expanded and checked in silence (8 million runs, ~80 min)
+    import time as _t
+    t0 = _t.perf_counter()
+    with pytest.raises(sw.SweepError, match=r"field 'grids\.0': expected a sweep of at most "
+                                            r"1,000,000 runs .*got 8,000,001 runs "
+                                            r"\(8,000,000 in grid 'big'\)"):
+        _sweep(grids=[{"name": "big", "scenarios": ["straight_108m"], "params": {
+            "initial.ye_m": list(range(200)), "initial.along_track_m": list(range(200)),
+            "sim.seed": list(range(200))}}])
+    assert _t.perf_counter() - t0 < 5.0
+    ok = _sweep(grids=[{"name": "g", "scenarios": ["straight_108m", "straight_500m"],
+                        "params": {"initial.ye_m": [1.0, 2.0], "sim.seed": [1, 2, 3]}}])
+    assert sum(g.count() for g in ok.grids) + len(ok.scenarios) == len(ok.runs()) == 13
