@@ -198,6 +198,9 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
             print(f"  {label:<20} {_fmt(res.metrics[key], fmt)}")
     print(f"files     {res.out_dir}/  (telemetry.parquet, run.json, metrics.json"
           + (", " + ", ".join(p.name for p in res.plots) if res.plots else "") + ")")
+    if res.status == "interrupted":     # as run-sweep and thesis-report say a stop: one line
+        print(f"run-scenario: stopped ({res.reason}); the run's files, status interrupted, "
+              f"are in {res.out_dir}", file=sys.stderr)
     return {"completed": 0, "terminated": 1, "interrupted": 130}.get(res.status, 1)
 
 

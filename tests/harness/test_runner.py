@@ -197,6 +197,11 @@ def test_ctrl_c_interrupts_and_keeps_telemetry(tmp_path):
         if proc.poll() is None:
             proc.kill()
     assert rc == 130
+    # one line on stderr, as run-sweep and thesis-report say a stop (it said nothing there)
+    err = proc.stderr.read().decode()
+    assert err.strip().splitlines() == [
+        f"run-scenario: stopped (keyboard interrupt (SIGINT)); the run's files, status "
+        f"interrupted, are in {out}"], err
     meta = json.loads((out / "run.json").read_text())
     assert meta["status"] == "interrupted"
     df = pd.read_parquet(out / "telemetry.parquet")
