@@ -204,9 +204,14 @@ def _worker(conn, run_fn) -> None:
         if job is None:
             return
         idx, scenario, overrides, out_dir, options = job
-        conn.send(("start", idx, None))     # the run's wall-clock limit counts from here
-        out, stop = run_job(run_fn, scenario, overrides, out_dir, options)
-        conn.send(("done", idx, out))
+        try:
+            conn.send(("start", idx, None))     # the run's wall-clock limit counts from here
+            out, stop = run_job(run_fn, scenario, overrides, out_dir, options)
+            conn.send(("done", idx, out))
+        except (BrokenPipeError, ConnectionError, EOFError):
+            # the sweep is gone (killed): the run's files say what it flew; no one to tell,
+            # and a traceback on the terminal the sweep left would be noise
+            return
         if stop:
             return
 
