@@ -637,6 +637,35 @@ def _validate_law(sc: Scenario, err) -> None:
             "initial.chie_deg=0)")
 
 
+def events_after_the_end(sc: Scenario) -> list[str]:
+    """The scenario's timed events that start at or after the end of the run (they never
+    happen): gusts, actuator faults, airspeed steps, sensor bias steps and outages, and a
+    steady window. Not an error (a run shortened with ``--set sim.duration_s`` to try
+    something keeps its file's events), but said: in run.json's ``warnings`` and the log."""
+    end = sc.sim.duration_s
+    out = []
+
+    def late(what: str, t_s: float) -> None:
+        if t_s >= end:
+            out.append(f"{what} at t = {t_s:g} s is at or after the run's end "
+                       f"(sim.duration_s = {end:g} s): it never happens")
+    for i, g in enumerate(sc.disturbances.gusts):
+        late(f"disturbances.gusts.{i}", g.start_s)
+    for i, a in enumerate(sc.faults.actuators):
+        late(f"faults.actuators.{i}", a.start_s)
+    for i, step in enumerate(sc.autopilot.tas_schedule):
+        late(f"autopilot.tas_schedule.{i}", step.start_s)
+    for i, b in enumerate(sc.sensors.bias_steps):
+        late(f"sensors.bias_steps.{i}", b.t_s)
+    for name in sc.sensors.names:
+        for i, (t0, _t1) in enumerate(getattr(getattr(sc.sensors, name), "outages_s", ())):
+            late(f"sensors.{name}.outages_s.{i}", t0)
+    w = sc.metrics.steady_window_s
+    if w is not None:
+        late("metrics.steady_window_s", w[0])
+    return out
+
+
 def law_spec(sc: Scenario):
     """The :class:`guidance.laws.LawSpec` that ``guidance.law`` names."""
     from guidance.laws import resolve_law

@@ -320,6 +320,7 @@ class Runner:
             # the user's own code that flew (a law, sensor plug-ins; KPI modules are added
             # when the metrics are computed): file and sha256
             "user_code": logs.user_code(self._user_modules()),
+            "warnings": self._warnings(),
         }
         logs.write_json(self.out_dir / logs.RUN_FILE, info)
 
@@ -676,6 +677,15 @@ class Runner:
                 fdm_run()
             tick += stride
         return "completed", "", self._t_last
+
+    def _warnings(self) -> list[str]:
+        """What the scenario asks that this run will not do (events after its end), logged
+        once and recorded in run.json."""
+        from harness.config.scenario import events_after_the_end
+        said = events_after_the_end(self.sc)
+        for w in said:
+            _log.warning("%s: %s", self.sc.source, w)
+        return said
 
     def _user_modules(self) -> list[str]:
         """The modules of the law and the sensors this run flies (a user's among them)."""

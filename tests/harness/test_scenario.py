@@ -221,3 +221,25 @@ def test_a_folder_named_as_a_shipped_scenario_does_not_hide_it(tmp_path, monkeyp
     monkeypatch.chdir(tmp_path)
     (tmp_path / "straight_108m").mkdir()          # e.g. an earlier --out straight_108m
     assert load_scenario("straight_108m").name == "straight_108m"
+
+
+def test_events_after_the_end_of_the_run_are_warned_of_not_refused(tmp_path, caplog):
+    # a fault at 100 s in a 5 s run, an outage after it, a steady window past it: accepted
+    # in silence (every steady metric null, no note)
+    import json
+    import logging
+
+    from harness.api import run_scenario
+    ov = {"sim.duration_s": 5.0,
+          "faults.actuators": [{"surface": "aileron", "mode": "stuck", "start_s": 100.0}],
+          "sensors.gps.outages_s": [[1.0, 2.0], [100.0, 200.0]],
+          "metrics.steady_window_s": [10.0, 20.0]}
+    with caplog.at_level(logging.WARNING, logger="harness.sim.runner"):
+        res = run_scenario("straight_108m", out_dir=tmp_path / "run", plots=False,
+                           overrides=ov)
+    assert res.status == "completed"
+    warnings = json.loads((tmp_path / "run" / "run.json").read_text())["warnings"]
+    assert [w.split(" at t = ")[0] for w in warnings] == [
+        "faults.actuators.0", "sensors.gps.outages_s.1", "metrics.steady_window_s"]
+    assert all(w.endswith("(sim.duration_s = 5 s): it never happens") for w in warnings)
+    assert "faults.actuators.0 at t = 100 s" in caplog.text
