@@ -161,6 +161,13 @@ def _bad_option(a) -> str | None:
         v = getattr(a, attr, None)
         if v is not None and not (math.isfinite(v) and v >= 0):
             return f"{opt} {v:g}: expected a finite value >= 0"
+    for attr, opt, eq in (("c1", "--c1", "(5.1)"), ("c1c", "--c1c", "(5.1)"),
+                          ("c3", "--c3", "(5.2)")):
+        v = getattr(a, attr, None)
+        if v is not None and v > 1.0:
+            # |chi_e| <= pi/2 (and |gamma_e| likewise) needs c <= 1: the laws refuse more
+            return f"{opt} {v:g}: expected at most 1 (the surface {eq} keeps |error angle| " \
+                   "<= 90 deg only for c <= 1; the laws refuse more)"
     v = getattr(a, "phi_max_deg", None)
     if v is not None and v >= 90:
         return f"--phi-max-deg {v:g}: expected a bank limit below 90 deg"

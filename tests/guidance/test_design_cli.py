@@ -41,3 +41,14 @@ def test_log_level_after_the_subcommand_and_bad_level_refused(capsys):
 def test_plot_after_the_subcommand(capsys, tmp_path):
     out = _json(capsys, ["tables", "--plot", str(tmp_path), "--json"])
     assert out["figures"] and all(p.startswith(str(tmp_path)) for p in out["figures"])
+
+
+@pytest.mark.parametrize("opt", ["--c1", "--c1c"])
+def test_a_surface_coefficient_the_laws_refuse_is_refused(opt, capsys):
+    # --c1 5 gave results (exit 0) for a surface the law itself refuses
+    from guidance.design.cli import main
+    with pytest.raises(SystemExit) as exc:
+        code = main(["gains", opt, "5"])
+        raise SystemExit(code)
+    assert exc.value.code == 2
+    assert f"{opt} 5: expected at most 1" in capsys.readouterr().err
