@@ -223,6 +223,6 @@ def main(argv: list[str] | None = None) -> int:
     os._exit(code)
 
 
-if __name__ == "__main__":   # python -m harness.cli: the command itself
-    from harness.commands import run_scenario
-    run_scenario()
+if __name__ == "__main__":   # python -m harness.cli: the command itself (this module's main:
+    from harness.commands import _run    # importing it again as harness.cli, a stop there
+    sys.exit(_run("run-scenario", main, None))   # left the process killed by SIGINT)

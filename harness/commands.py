@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import importlib
 import sys
+from collections.abc import Callable
 
 from harness import stops
 
@@ -19,13 +20,16 @@ from harness import stops
 EXIT_STOPPED = 130
 
 
-def _run(name: str, module: str, argv: list[str] | None) -> int:
-    """The command's ``main(argv)``; with ``argv`` None (the command itself) its stops are
+def _run(name: str, module: "str | Callable[[list[str] | None], int]",
+         argv: list[str] | None) -> int:
+    """The command's ``main(argv)`` (``module``: the module whose ``main`` it is, imported
+    here, or that function itself); with ``argv`` None (the command itself) its stops are
     taken first (a caller in Python, with ``argv``, keeps its own handlers)."""
     if argv is None:
         stops.first_stop_raises()
     try:
-        return importlib.import_module(module).main(argv)
+        main = importlib.import_module(module).main if isinstance(module, str) else module
+        return main(argv)
     except (KeyboardInterrupt, stops.StopRequested) as exc:
         stops.ignore_from_now()          # leaving: a second stop would only cut this line
         sig = "SIGINT" if isinstance(exc, KeyboardInterrupt) else exc.args[0]

@@ -28,7 +28,7 @@ from __future__ import annotations
 import contextlib
 import signal
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 class StopRequested(BaseException):
     """Raised by SIGTERM or SIGHUP where a command stops on them (Ctrl-C raises
@@ -107,15 +107,21 @@ def ctrl_c_once() -> None:
     the command left with a traceback and -SIGINT after the files were all written."""
     if not _main_thread():
         return
+    signal.signal(signal.SIGINT, once(lambda signum: KeyboardInterrupt()))
+
+
+def once(stop: "Callable[[int], BaseException]") -> "Callable[[int, object], None]":
+    """A signal handler that raises ``stop(signum)`` for the first signal it gets and drops
+    every later one (whichever of the signals it is installed for): a command, or a run,
+    that is already stopping must not be cut short in its handling of the first."""
     pressed: list[int] = []
 
     def handler(signum, frame):
         if pressed:
             return
         pressed.append(signum)
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGINT, handler)
+        raise stop(signum)
+    return handler
 
 
 def first_stop_raises() -> None:
@@ -125,15 +131,8 @@ def first_stop_raises() -> None:
     ignored."""
     if not _main_thread():
         return
-    pressed: list[int] = []
-
-    def handler(signum, frame):
-        if pressed:
-            return
-        pressed.append(signum)
-        if signum == signal.SIGINT:
-            raise KeyboardInterrupt
-        raise StopRequested(signal.Signals(signum).name)
+    handler = once(lambda signum: KeyboardInterrupt() if signum == signal.SIGINT
+                   else StopRequested(signal.Signals(signum).name))
     for sig in STOP_SIGNALS:
         if not (sig == signal.SIGINT and signal.getsignal(sig) is signal.SIG_IGN):
             signal.signal(sig, handler)

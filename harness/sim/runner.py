@@ -358,19 +358,15 @@ class Runner:
         status, reason, t_end = None, "", 0.0
         old_handlers: dict[int, Any] = {}
         if threading.current_thread() is threading.main_thread():
-            stopping: list[int] = []
-
-            def _on_stop(signum, frame):
-                # the first stop signal raises; later ones are dropped (the run is already
-                # stopping, and a second exception would cut its handling short)
-                if stopping:
-                    return
-                stopping.append(signum)
+            def _stop(signum: int) -> BaseException:
                 if signum == signal.SIGINT:
-                    raise KeyboardInterrupt
+                    return KeyboardInterrupt()
                 name = signal.Signals(signum).name
-                raise RunInterrupted(name + (" (hangup: the terminal closed)"
-                                             if name == "SIGHUP" else ""))
+                return RunInterrupted(name + (" (hangup: the terminal closed)"
+                                              if name == "SIGHUP" else ""))
+            # the first stop signal raises; later ones are dropped (the run is already
+            # stopping, and a second exception would cut its handling short)
+            _on_stop = stops.once(_stop)
             for sig in RAISING_SIGNALS:
                 old_handlers[sig] = signal.signal(sig, _on_stop)
             # Python's own Ctrl-C handler too; a command's own (stops.ctrl_c_once: a Ctrl-C

@@ -582,5 +582,5 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":      # python -m harness.thesis.report: the command itself
-    from harness.commands import thesis_report
-    thesis_report()
+    from harness.commands import _run
+    sys.exit(_run("thesis-report", main, None))

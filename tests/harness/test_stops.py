@@ -72,6 +72,13 @@ import sys         # noqa: E402
 import time        # noqa: E402
 
 
+def _in_interpreter_start(code, sig, err) -> bool:
+    """The signal came while the interpreter itself started, before any code of the command
+    ran (under load, tens of ms are inside Python's start-up): killed with nothing said, or
+    Python's own "Fatal Python error: init_import_site" of a Ctrl-C in its site import."""
+    return (code == -sig and not err) or "Fatal Python error: init_import_site" in err
+
+
 def _stopped_early(argv, sig, after_s, cwd):
     """Start ``python -m <argv>`` (or ``python -c ...`` for argv starting with -c) in its own
     process group, send ``sig`` to the group (as a terminal does) ``after_s`` after the
@@ -95,8 +102,15 @@ def test_a_stop_in_run_scenarios_start_up_is_one_line_and_leaves_no_claim(
     # in the imports it was Python's traceback; a SIGTERM once the folder was claimed killed
     # the command with run.json 'running/claimed' left (the folder refused for ever after)
     out = tmp_path / "run"
-    code, err = _stopped_early(["harness.cli", "straight_500m", "--no-plots", "--out",
+    # as the console script starts it (python -m harness.cli: runpy's own frames around the
+    # command left the process killed by SIGINT after the command had said its line, now and
+    # then; the script's form never, 24 of 24 at 0.2 s)
+    code, err = _stopped_early(["-c", "from harness.commands import run_scenario; "
+                                "run_scenario()", "straight_500m", "--no-plots", "--out",
                                 str(out)], sig, after_s, tmp_path)
+    if _in_interpreter_start(code, sig, err):
+        assert not out.exists()                      # nothing of the command had run
+        return
     assert "Traceback" not in err, err
     assert code in (0, 130), (code, err)            # 0: it flew before the signal came
     if code == 130:
@@ -115,5 +129,8 @@ def test_a_ctrl_c_in_run_sweeps_start_up_is_one_line(tmp_path, after_s):
                                 "ci", "--workers", "1", "--no-progress", "--no-report",
                                 "--out", str(tmp_path / "sw")], signal.SIGINT, after_s,
                                tmp_path)
+    if _in_interpreter_start(code, signal.SIGINT, err):
+        assert not (tmp_path / "sw").exists()
+        return
     assert "Traceback" not in err, err
     assert code == 130 and len(err.strip().splitlines()) == 1, (code, err)
