@@ -35,6 +35,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import multiprocessing as mp
+import json
 import os
 import signal
 import threading
@@ -163,6 +164,10 @@ def run_job(run_fn, scenario, overrides, out_dir, options) -> tuple[dict, bool]:
     The local workers and the Dask engine's run processes both fly their jobs through here.
     """
     t0 = time.perf_counter()
+    # SIGTERM (the sweep stopping the run, or its time limit) and SIGHUP (the terminal) killed
+    # a worker still setting the run up, before the runner takes them: its folder was left
+    # empty or with only the claim. Here they raise, and the folder is marked (below)
+    restore = _stops_raise_in_worker()
     try:
         with run_log(out_dir):
             try:
@@ -183,7 +188,56 @@ def run_job(run_fn, scenario, overrides, out_dir, options) -> tuple[dict, bool]:
                                                       rec["reason"])
                 raise
     except BaseException as exc:   # noqa: BLE001 - recorded, the sweep goes on
-        return error_record(exc, t0), isinstance(exc, (KeyboardInterrupt, SystemExit))
+        stopped = isinstance(exc, (KeyboardInterrupt, StopRequested))
+        if not stopped:
+            return error_record(exc, t0), isinstance(exc, SystemExit)
+        reason = _mark_stopped(Path(out_dir), exc)
+        return {"status": "interrupted", "reason": reason,
+                "wall_time_s": time.perf_counter() - t0, "metrics": {}}, True
+    finally:
+        restore()
+
+
+def _stops_raise_in_worker() -> Callable[[], None]:
+    """In a worker's main thread, SIGTERM and SIGHUP raise :class:`StopRequested` (once)
+    until the function returned is called, which puts the handlers back; a no-op elsewhere."""
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+    handler = stops.once(lambda signum: StopRequested(signal.Signals(signum).name))
+    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    return lambda: stops.restore(old)
+
+
+def _mark_stopped(out_dir: Path, exc: BaseException) -> str:
+    """A run stopped before its runner took the signal: its folder says so (run.json
+    ``interrupted``) instead of being empty, holding only the claim, or saying ``running``
+    for a process that has gone (``run-sweep --resume`` flies it again either way). Returns
+    the reason."""
+    from harness.sim import logs
+    sig = "SIGINT" if isinstance(exc, KeyboardInterrupt) else str(exc.args[0] if exc.args else "")
+    reason = f"stopped by {sig} before its flight began (set-up)"
+    path = out_dir / logs.RUN_FILE
+    try:
+        meta = json.loads(path.read_text()) if path.is_file() else {}
+    except (OSError, ValueError):
+        return reason                # a record this cannot read: left as it is
+    if not isinstance(meta, dict):
+        return reason
+    if meta and not (meta.get("status") == "running"
+                     and (meta.get("process") or {}).get("pid") == os.getpid()):
+        return str(meta.get("reason") or reason)   # the run's own record (it took the stop)
+    with stops.ignored():
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)
+            meta.update(status="interrupted", reason=reason,
+                        telemetry_rows=meta.get("telemetry_rows", 0),
+                        process=logs.process_info(),
+                        finished_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
+            meta.pop("heartbeat", None)
+            logs.write_json(path, meta)
+        except OSError:
+            pass
+    return reason
 
 
 def _worker(conn, run_fn) -> None:
@@ -294,7 +348,10 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1,
         # the terminal's Ctrl-C reaches the whole process group: the worker must not take it
         # in its start-up (a traceback from its imports); blocked, not ignored, so that one
         # pressed meanwhile still stops the sweep (ignored, it was dropped: the sweep ran on)
-        with stops.blocked((signal.SIGINT,)):
+        # and held: a stop that lands inside p.start() (another thread took the signal)
+        # cut the child's start-up data short ("EOFError: Ran out of input" on the
+        # terminal); it is raised once the child has what it needs
+        with stops.held(), stops.blocked((signal.SIGINT,)):
             p.start()
         child.close()
         return _Slot(p, parent)

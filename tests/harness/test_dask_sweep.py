@@ -79,9 +79,11 @@ def test_child_records_error_crash_and_timeout_and_goes_on(tmp_path, importable_
                                           "completed"]
     assert "RuntimeError: boom in the law [at test_dask_sweep.py:" in got[1]["reason"]
     assert got[2]["reason"] == "worker process killed by signal SIGKILL during the run"
-    assert got[3]["reason"] == (     # the local executor's record, word for word
-        "over the run_timeout_s = 3 s wall-clock limit; SIGTERM, then 1 s of grace: the worker "
-        "ended (killed by signal SIGTERM) before the run wrote its files")
+    # the local executor's record, word for word; the hung stand-in takes the SIGTERM as a
+    # stop, as the runner does (the worker used to be killed by it)
+    assert got[3]["reason"] == (
+        "over the run_timeout_s = 3 s wall-clock limit; SIGTERM, then 1 s of grace: the run "
+        "wrote its files (interrupted)")
     assert HANG_TIMEOUT_S <= got[3]["wall_time_s"] < HANG_TIMEOUT_S + GRACE_S + 5.0
     assert (tmp_path / "r4" / "metrics.json").is_file()
 

@@ -447,3 +447,29 @@ def test_a_sweep_of_more_runs_than_can_be_checked_is_refused_before_it_is_built(
     ok = _sweep(grids=[{"name": "g", "scenarios": ["straight_108m", "straight_500m"],
                         "params": {"initial.ye_m": [1.0, 2.0], "sim.seed": [1, 2, 3]}}])
     assert sum(g.count() for g in ok.grids) + len(ok.scenarios) == len(ok.runs()) == 13
+
+
+@pytest.mark.parametrize("claimed", [False, True], ids=["empty-folder", "claimed-folder"])
+def test_a_worker_stopped_in_a_runs_set_up_marks_its_folder(tmp_path, claimed):
+    # SIGTERM (the sweep stopping it) or SIGHUP (the terminal) killed a worker still setting
+    # the run up: its folder was left empty, or with only the claim (run.json
+    # running/claimed for a process gone), 3 of 14 SIGHUPs to a 6-run sweep
+    import json
+
+    from harness.batch.executor import run_job
+    from harness.sim import logs
+
+    def set_up_then_stopped(scenario, overrides, out_dir):
+        if claimed:
+            logs.prepare_out_dir(Path(out_dir))
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5.0)                       # (the signal lands here)
+        raise AssertionError("not stopped")
+    before = signal.getsignal(signal.SIGTERM)
+    out = tmp_path / "run"
+    rec, stop = run_job(set_up_then_stopped, "s", {}, str(out), {})
+    assert signal.getsignal(signal.SIGTERM) is before          # put back
+    assert stop and rec["status"] == "interrupted"
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["status"] == "interrupted"
+    assert meta["reason"] == rec["reason"] == "stopped by SIGTERM before its flight began (set-up)"
