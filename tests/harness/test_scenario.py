@@ -243,3 +243,15 @@ def test_events_after_the_end_of_the_run_are_warned_of_not_refused(tmp_path, cap
         "faults.actuators.0", "sensors.gps.outages_s.1", "metrics.steady_window_s"]
     assert all(w.endswith("(sim.duration_s = 5 s): it never happens") for w in warnings)
     assert "faults.actuators.0 at t = 100 s" in caplog.text
+
+
+def test_refusals_of_a_changed_law_name_the_setting_that_fixes_them():
+    from harness.config.scenario import ScenarioError, load_scenario
+    # the thesis's gains kept for another law: said, with the reset
+    with pytest.raises(ScenarioError, match=r"--set 'guidance\.params=\{\}' starts from the "
+                                            r"new law's defaults"):
+        load_scenario("straight_108m", {"guidance.law": "park_l1"})
+    # a law without a surface, started on one: the course to give instead
+    with pytest.raises(ScenarioError, match=r"initial\.chie_on_sliding_surface=false --set "
+                                            r"initial\.chie_deg=0"):
+        load_scenario("straight_108m", {"guidance.law": "park_l1", "guidance.params": {}})
