@@ -188,14 +188,30 @@ def run_job(run_fn, scenario, overrides, out_dir, options) -> tuple[dict, bool]:
                                                       rec["reason"])
                 raise
     except BaseException as exc:   # noqa: BLE001 - recorded, the sweep goes on
-        stopped = isinstance(exc, (KeyboardInterrupt, StopRequested))
-        if not stopped:
+        stop = _stop_in(exc)
+        if stop is None:
             return error_record(exc, t0), isinstance(exc, SystemExit)
-        reason = _mark_stopped(Path(out_dir), exc)
+        reason = _mark_stopped(Path(out_dir), stop)
         return {"status": "interrupted", "reason": reason,
                 "wall_time_s": time.perf_counter() - t0, "metrics": {}}, True
     finally:
         restore()
+
+
+def _stop_in(exc: BaseException) -> BaseException | None:
+    """The stop (KeyboardInterrupt, :class:`StopRequested`) ``exc`` is, or carries as its
+    cause or context: a stop raised inside an import or a class being built comes out
+    wrapped ("RuntimeError: Error calling __set_name__ ...", a TypeError from ssl's enums),
+    and was recorded as the run's error, which ``--resume`` never flies again. None for
+    any other error."""
+    seen: set[int] = set()
+    e: BaseException | None = exc
+    while e is not None and id(e) not in seen:
+        seen.add(id(e))
+        if isinstance(e, (KeyboardInterrupt, StopRequested)):
+            return e
+        e = e.__cause__ or e.__context__
+    return None
 
 
 def _stops_raise_in_worker() -> Callable[[], None]:
@@ -218,7 +234,8 @@ def _mark_stopped(out_dir: Path, exc: BaseException) -> str:
     reason = f"stopped by {sig} before its flight began (set-up)"
     path = out_dir / logs.RUN_FILE
     try:
-        meta = json.loads(path.read_text()) if path.is_file() else {}
+        text = path.read_text() if path.is_file() else ""
+        meta = json.loads(text) if text.strip() else {}   # (an empty one: a claim cut short)
     except (OSError, ValueError):
         return reason                # a record this cannot read: left as it is
     if not isinstance(meta, dict):

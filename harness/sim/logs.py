@@ -405,6 +405,11 @@ def prepare_out_dir(out_dir: Path) -> Path:
             raise ValueError(f"--out {out_dir}: already holds {f}, a file the run writes; "
                              "choose a new directory (nothing is overwritten)")
     claim = json.dumps({"status": "running", "reason": "claimed", "process": process_info()})
+    with stops.held():     # created and written whole: a stop between left a 0-byte run.json
+        return _write_claim(out_dir, claim)
+
+
+def _write_claim(out_dir: Path, claim: str) -> Path:
     try:
         fd = os.open(out_dir / RUN_FILE, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
     except FileExistsError:
@@ -423,6 +428,11 @@ def prepare_out_dir(out_dir: Path) -> Path:
     return out_dir
 
 
+#: Age after which an empty run.json is a claim whose process was killed between creating and
+#: writing it, s (a live one is written within microseconds).
+STALE_EMPTY_CLAIM_S = 60.0
+
+
 def _drop_stale_claim(out_dir: Path) -> None:
     """Remove a claim (run.json ``running``/``claimed``, :func:`prepare_out_dir`) whose
     process is gone and whose run never started (no telemetry, no journal, no metrics): a run
@@ -430,7 +440,15 @@ def _drop_stale_claim(out_dir: Path) -> None:
     read as no run at all."""
     path = out_dir / RUN_FILE
     try:
-        meta = json.loads(path.read_text())
+        text = path.read_text()
+        if not text and time.time() - path.stat().st_mtime > STALE_EMPTY_CLAIM_S:
+            # a claim created and never written (killed in between: SIGKILL cannot be held);
+            # a fresh one may be another process's, between its create and its write
+            if not any((out_dir / f).exists()
+                       for f in (TELEMETRY_FILE, PARTIAL_TELEMETRY_FILE, METRICS_FILE)):
+                _unlink_quietly(path)
+            return
+        meta = json.loads(text)
     except (OSError, ValueError):
         return
     if (isinstance(meta, dict) and meta.get("reason") == "claimed"

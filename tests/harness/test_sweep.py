@@ -473,3 +473,35 @@ def test_a_worker_stopped_in_a_runs_set_up_marks_its_folder(tmp_path, claimed):
     meta = json.loads((out / "run.json").read_text())
     assert meta["status"] == "interrupted"
     assert meta["reason"] == rec["reason"] == "stopped by SIGTERM before its flight began (set-up)"
+
+
+def test_a_stop_wrapped_by_an_import_or_a_class_is_a_stop_not_the_runs_error(tmp_path):
+    # a Ctrl-C raised while a class was built came out as "RuntimeError: Error calling
+    # __set_name__ ...": recorded as the run's error, which --resume never flew again
+    import json
+
+    from harness.batch.executor import run_job
+
+    def set_up_stopped_inside_a_class(scenario, overrides, out_dir):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as ki:
+            raise RuntimeError("Error calling __set_name__ on 'Field' instance") from ki
+    rec, stop = run_job(set_up_stopped_inside_a_class, "s", {}, str(tmp_path / "run"), {})
+    assert stop and rec["status"] == "interrupted"
+    assert rec["reason"] == "stopped by SIGINT before its flight began (set-up)"
+    assert json.loads((tmp_path / "run" / "run.json").read_text())["status"] == "interrupted"
+
+
+def test_an_empty_run_json_left_by_a_kill_is_dropped_only_when_old(tmp_path):
+    # a claim created and never written (killed between the two) locked the folder; a fresh
+    # one may be another process's, between its create and its write
+    from harness.sim import logs
+    d = tmp_path / "run"
+    d.mkdir()
+    (d / "run.json").write_text("")
+    with pytest.raises(ValueError, match="already holds run.json"):
+        logs.prepare_out_dir(d)                                  # fresh: not ours to drop
+    old = time.time() - logs.STALE_EMPTY_CLAIM_S - 5
+    os.utime(d / "run.json", (old, old))
+    assert logs.prepare_out_dir(d) == d                          # stale: dropped, claimed
