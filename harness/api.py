@@ -157,7 +157,11 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
             # the figures start as soon as the telemetry is complete, beside the metrics
             outcome = Runner(sc, out, on_progress=on_progress, provenance=provenance,
                              on_telemetry=None if drawer is None else drawer.send).run()
-        except BaseException:
+        except BaseException as exc:
+            stop = stops.in_chain(exc, (KeyboardInterrupt, stops.StopRequested))
+            if stop is not None:             # a stop before the runner's own handlers: the
+                logs.mark_stopped(out, "SIGINT" if isinstance(stop, KeyboardInterrupt)
+                                  else str(stop.args[0]), claims=False)   # record it began
             logs.release_out_dir(out)        # a run that never started leaves no claim behind
             raise
         figs: list[Path] | None = []

@@ -164,3 +164,18 @@ def unblock(signals: tuple[int, ...] = (signal.SIGINT,)) -> None:
     ignores them: a Ctrl-C that waited is then dropped)."""
     if hasattr(signal, "pthread_sigmask"):
         signal.pthread_sigmask(signal.SIG_UNBLOCK, signals)
+
+
+def in_chain(exc: BaseException, kinds: tuple[type[BaseException], ...]
+             ) -> BaseException | None:
+    """The first exception of ``kinds`` among ``exc`` and its causes and contexts, or None: a
+    stop raised inside an import, a class being built or a callback from C++ comes out
+    wrapped in another error, and is still a stop."""
+    seen: set[int] = set()
+    e: BaseException | None = exc
+    while e is not None and id(e) not in seen:
+        seen.add(id(e))
+        if isinstance(e, kinds):
+            return e
+        e = e.__cause__ or e.__context__
+    return None

@@ -35,7 +35,6 @@ from __future__ import annotations
 import contextlib
 import logging
 import multiprocessing as mp
-import json
 import os
 import signal
 import threading
@@ -204,14 +203,7 @@ def _stop_in(exc: BaseException) -> BaseException | None:
     wrapped ("RuntimeError: Error calling __set_name__ ...", a TypeError from ssl's enums),
     and was recorded as the run's error, which ``--resume`` never flies again. None for
     any other error."""
-    seen: set[int] = set()
-    e: BaseException | None = exc
-    while e is not None and id(e) not in seen:
-        seen.add(id(e))
-        if isinstance(e, (KeyboardInterrupt, StopRequested)):
-            return e
-        e = e.__cause__ or e.__context__
-    return None
+    return stops.in_chain(exc, (KeyboardInterrupt, StopRequested))
 
 
 def _stops_raise_in_worker() -> Callable[[], None]:
@@ -231,30 +223,7 @@ def _mark_stopped(out_dir: Path, exc: BaseException) -> str:
     the reason."""
     from harness.sim import logs
     sig = "SIGINT" if isinstance(exc, KeyboardInterrupt) else str(exc.args[0] if exc.args else "")
-    reason = f"stopped by {sig} before its flight began (set-up)"
-    path = out_dir / logs.RUN_FILE
-    try:
-        text = path.read_text() if path.is_file() else ""
-        meta = json.loads(text) if text.strip() else {}   # (an empty one: a claim cut short)
-    except (OSError, ValueError):
-        return reason                # a record this cannot read: left as it is
-    if not isinstance(meta, dict):
-        return reason
-    if meta and not (meta.get("status") == "running"
-                     and (meta.get("process") or {}).get("pid") == os.getpid()):
-        return str(meta.get("reason") or reason)   # the run's own record (it took the stop)
-    with stops.ignored():
-        try:
-            out_dir.mkdir(parents=True, exist_ok=True)
-            meta.update(status="interrupted", reason=reason,
-                        telemetry_rows=meta.get("telemetry_rows", 0),
-                        process=logs.process_info(),
-                        finished_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
-            meta.pop("heartbeat", None)
-            logs.write_json(path, meta)
-        except OSError:
-            pass
-    return reason
+    return logs.mark_stopped(out_dir, sig)
 
 
 def _worker(conn, run_fn) -> None:

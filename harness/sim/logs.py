@@ -459,6 +459,40 @@ def _drop_stale_claim(out_dir: Path) -> None:
         _unlink_quietly(path)
 
 
+def mark_stopped(out_dir: Path, sig: str, *, claims: bool = True) -> str:
+    """Mark a run stopped by ``sig`` before its runner took the signal: run.json
+    ``interrupted`` where it is missing or empty, is this process's claim, or still says
+    ``running`` for this process (a stop between the runner's first record and its own
+    handlers: the folder read as 'cut', or was left with only the claim). A record of the
+    run's own end is left as it is. ``claims=False``: a missing, empty or claim-only run.json
+    is left to :func:`release_out_dir`. Returns the reason recorded (or found)."""
+    reason = f"stopped by {sig} before its flight began (set-up)"
+    path = out_dir / RUN_FILE
+    try:
+        text = path.read_text() if path.is_file() else ""
+        meta = json.loads(text) if text.strip() else {}   # (an empty one: a claim cut short)
+    except (OSError, ValueError):
+        return reason                # a record this cannot read: left as it is
+    if not isinstance(meta, dict):
+        return reason
+    if meta and not (meta.get("status") == "running"
+                     and (meta.get("process") or {}).get("pid") == os.getpid()):
+        return str(meta.get("reason") or reason)   # the run's own record (it took the stop)
+    if not claims and (not meta or meta.get("reason") == "claimed"):
+        return reason
+    with stops.ignored():
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)
+            meta.update(status="interrupted", reason=reason,
+                        telemetry_rows=meta.get("telemetry_rows", 0),
+                        process=process_info(), finished_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
+            meta.pop("heartbeat", None)
+            write_json(path, meta)
+        except OSError:
+            pass
+    return reason
+
+
 def release_out_dir(out_dir: Path) -> None:
     """Remove this process's claim on ``out_dir`` (a run that never started), and the folder
     itself if this process created it and it is empty now (a folder that was there before,

@@ -102,14 +102,7 @@ def _stop_inside(exc: BaseException) -> BaseException | None:
     'a result with an exception set'. None for any other error."""
     if not isinstance(exc, SystemError):
         return None
-    seen: set[int] = set()
-    e: BaseException | None = exc
-    while e is not None and id(e) not in seen:
-        seen.add(id(e))
-        if isinstance(e, (KeyboardInterrupt, RunInterrupted)):
-            return e
-        e = e.__cause__ or e.__context__
-    return None
+    return stops.in_chain(exc, (KeyboardInterrupt, RunInterrupted))
 
 
 def _finite_number(x: Any) -> bool:

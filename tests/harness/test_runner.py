@@ -358,3 +358,23 @@ def test_a_base_exception_out_of_the_flight_closes_the_files_as_error_not_comple
     meta = json.loads((tmp_path / "run" / "run.json").read_text())
     assert (meta["status"], meta["reason"]) == ("error", "SystemExit: 7")
     assert meta["telemetry_rows"] < 8 * 50
+
+
+def test_a_stop_between_the_runners_first_record_and_its_handlers_is_marked(tmp_path,
+                                                                            monkeypatch):
+    # run.json said 'running' (read later as 'cut') for a run stopped as it opened its
+    # telemetry, before it took the signals itself
+    import json
+
+    from harness.api import run_scenario
+    from harness.sim import logs
+
+    def stopped(*a, **kw):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(logs, "TelemetryWriter", stopped)
+    with pytest.raises(KeyboardInterrupt):
+        run_scenario("straight_108m", out_dir=tmp_path / "run", plots=False,
+                     overrides={"sim.duration_s": 2.0})
+    meta = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert (meta["status"], meta["reason"]) == (
+        "interrupted", "stopped by SIGINT before its flight began (set-up)")

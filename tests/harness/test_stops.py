@@ -55,11 +55,12 @@ def test_first_stop_raises_once_for_all_three(stops_restored):
 def test_blocked_holds_a_signal_until_its_end_and_drops_nothing(stops_restored):
     stops.first_stop_raises()
     done = []
+    import threading
     with pytest.raises(KeyboardInterrupt):
         with stops.blocked((signal.SIGINT,)):
-            signal.pthread_sigmask(signal.SIG_BLOCK, [])       # (the mask is this thread's)
-            import os
-            os.kill(os.getpid(), signal.SIGINT)
+            # to this thread: the mask is a thread's (a signal to the process goes to any
+            # thread that does not block it, and a test process has pyarrow's and others')
+            signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
             done.append("the block finished")
     assert done == ["the block finished"]
     assert signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, [])
