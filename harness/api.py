@@ -159,9 +159,8 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
                              on_telemetry=None if drawer is None else drawer.send).run()
         except BaseException as exc:
             stop = stops.in_chain(exc, (KeyboardInterrupt, stops.StopRequested))
-            if stop is not None:             # a stop before the runner's own handlers: the
-                logs.mark_stopped(out, "SIGINT" if isinstance(stop, KeyboardInterrupt)
-                                  else str(stop.args[0]), claims=False)   # record it began
+            if stop is not None:     # a stop before the runner's own handlers: the record
+                logs.mark_stopped(out, stops.signal_name(stop), claims=False)   # it began
             logs.release_out_dir(out)        # a run that never started leaves no claim behind
             raise
         figs: list[Path] | None = []

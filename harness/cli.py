@@ -139,8 +139,6 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
     from harness.sim.logs import describe_os_error
     from harness.sim.runner import LawError
     progress = TerminalProgress() if sys.stderr.isatty() else None
-    if argv is None:
-        stops.ctrl_c_once()     # the command: a second Ctrl-C never cuts what the first began
     try:
         if args.kpi_module:
             from harness.kpi import load_kpi_modules

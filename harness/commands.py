@@ -32,8 +32,7 @@ def _run(name: str, module: "str | Callable[[list[str] | None], int]",
         return main(argv)
     except (KeyboardInterrupt, stops.StopRequested) as exc:
         stops.ignore_from_now()          # leaving: a second stop would only cut this line
-        sig = "SIGINT" if isinstance(exc, KeyboardInterrupt) else exc.args[0]
-        print(f"{name}: stopped by {sig}", file=sys.stderr)
+        print(f"{name}: stopped by {stops.signal_name(exc)}", file=sys.stderr)
         return EXIT_STOPPED
 
 

@@ -12,11 +12,13 @@ marks the stretch where it must not be cut:
 * :func:`ignore_from_now`: a command whose files are all written and which only prints and
   leaves; a signal then would only turn its exit code into -SIGINT during the interpreter's
   tear-down.
-* :func:`ctrl_c_once`: a command's Ctrl-C raises once; every later one is dropped, also in
-  the stretches between the marked ones (a run's result returned, its summary printed).
-* :func:`first_stop_raises`: the same for all three (SIGTERM and SIGHUP raise
-  :class:`StopRequested`), installed by the console scripts (:mod:`harness.commands`) before
-  they import their command, so that a stop in the imports or the set-up is one line too.
+* :func:`first_stop_raises`: a command's first stop signal raises (Ctrl-C KeyboardInterrupt,
+  SIGTERM and SIGHUP :class:`StopRequested`) and every later one is dropped, also in the
+  stretches between the marked ones (a run's result returned, its summary printed: a second
+  Ctrl-C there met Python's own handler, and the command left with a traceback and -SIGINT
+  after its files were all written). The console scripts (:mod:`harness.commands`) install
+  it before they import their command, so that a stop in the imports is one line too;
+  :func:`held` and :func:`ignored` put it back after their stretch.
 * :func:`blocked`: a process started inside the block does not take the terminal's Ctrl-C
   through its start-up (it inherits the blocked mask and unblocks it once it ignores it); a
   Ctrl-C meanwhile waits and reaches this process at the block's end.
@@ -99,17 +101,6 @@ def ignore_from_now() -> None:
             signal.signal(sig, signal.SIG_IGN)
 
 
-def ctrl_c_once() -> None:
-    """A command's Ctrl-C: the first raises KeyboardInterrupt (the run stops and writes what
-    it has), every later one is dropped wherever it lands. :func:`held` and :func:`ignored`
-    put this handler back after their stretch, so it holds between them too: in returning
-    the run's result and printing its summary a second Ctrl-C met Python's own handler, and
-    the command left with a traceback and -SIGINT after the files were all written."""
-    if not _main_thread():
-        return
-    signal.signal(signal.SIGINT, once(lambda signum: KeyboardInterrupt()))
-
-
 def once(stop: "Callable[[int], BaseException]") -> "Callable[[int, object], None]":
     """A signal handler that raises ``stop(signum)`` for the first signal it gets and drops
     every later one (whichever of the signals it is installed for): a command, or a run,
@@ -122,6 +113,14 @@ def once(stop: "Callable[[int], BaseException]") -> "Callable[[int, object], Non
         pressed.append(signum)
         raise stop(signum)
     return handler
+
+
+def signal_name(stop: BaseException) -> str:
+    """The name of the signal a stop came from: ``SIGINT`` for KeyboardInterrupt, the name a
+    :class:`StopRequested` (or the runner's ``RunInterrupted``) carries."""
+    if isinstance(stop, KeyboardInterrupt):
+        return "SIGINT"
+    return str(stop.args[0]) if stop.args else type(stop).__name__
 
 
 def first_stop_raises() -> None:

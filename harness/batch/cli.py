@@ -279,8 +279,7 @@ def _run_sweep(sweep, held: contextlib.ExitStack, *, out_dir, workers, start_met
             # after the executor returned, every run recorded (closing the bar, leaving it):
             # the stop keeps its word, and the table of what finished is still written (it
             # was lost, and the command said that no run had flown)
-            stopped = Stopped([], "SIGINT" if isinstance(exc, KeyboardInterrupt)
-                              else str(exc.args[0]))
+            stopped = Stopped([], stops.signal_name(exc))
         finally:
             if bar is not None:
                 bar.close()
@@ -411,7 +410,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         code = _main(argv)
     except (KeyboardInterrupt, StopRequested) as exc:   # outside the runs' own handling
-        name = "SIGINT" if isinstance(exc, KeyboardInterrupt) else exc.args[0]
+        name = stops.signal_name(exc)
         if _DONE:       # it said "before any run was flown" after every file was written
             print(f"run-sweep: stopped by {name} after the sweep's files were written "
                   f"({_DONE[0].out_dir})", file=sys.stderr)

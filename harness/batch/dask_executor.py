@@ -591,10 +591,10 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1, start_method: str = "spa
                 if on_done is not None:
                     on_done(idx, res)
         except (KeyboardInterrupt, StopRequested) as exc:
-            cause = "SIGINT" if isinstance(exc, KeyboardInterrupt) else str(exc.args[0])
             with stops.ignored():   # a second stop signal must not cut the runs' last writes
                 _stop_in_flight(client, token, futures, jobs, done, grace_s, on_done)
-            raise Stopped([done.get(i) for i in range(len(jobs))], cause) from None
+            raise Stopped([done.get(i) for i in range(len(jobs))],
+                          stops.signal_name(exc)) from None
         except SchedulerLost as exc:
             # no scheduler to stop anything on: what finished is kept, the rest is 'not run'
             # (run-sweep --resume flies it on a cluster that is back), as after a Ctrl-C;

@@ -190,7 +190,8 @@ def run_job(run_fn, scenario, overrides, out_dir, options) -> tuple[dict, bool]:
         stop = _stop_in(exc)
         if stop is None:
             return error_record(exc, t0), isinstance(exc, SystemExit)
-        reason = _mark_stopped(Path(out_dir), stop)
+        from harness.sim import logs
+        reason = logs.mark_stopped(Path(out_dir), stops.signal_name(stop))
         return {"status": "interrupted", "reason": reason,
                 "wall_time_s": time.perf_counter() - t0, "metrics": {}}, True
     finally:
@@ -214,16 +215,6 @@ def _stops_raise_in_worker() -> Callable[[], None]:
     handler = stops.once(lambda signum: StopRequested(signal.Signals(signum).name))
     old = {sig: signal.signal(sig, handler) for sig in (signal.SIGTERM, signal.SIGHUP)}
     return lambda: stops.restore(old)
-
-
-def _mark_stopped(out_dir: Path, exc: BaseException) -> str:
-    """A run stopped before its runner took the signal: its folder says so (run.json
-    ``interrupted``) instead of being empty, holding only the claim, or saying ``running``
-    for a process that has gone (``run-sweep --resume`` flies it again either way). Returns
-    the reason."""
-    from harness.sim import logs
-    sig = "SIGINT" if isinstance(exc, KeyboardInterrupt) else str(exc.args[0] if exc.args else "")
-    return logs.mark_stopped(out_dir, sig)
 
 
 def _worker(conn, run_fn) -> None:
@@ -430,10 +421,10 @@ def execute(jobs: Sequence[tuple], *, workers: int = 1,
                       and now - s.started > run_timeout_s):
                     terminate(s)
     except (KeyboardInterrupt, StopRequested) as exc:
-        cause = "SIGINT" if isinstance(exc, KeyboardInterrupt) else str(exc.args[0])
         with stops.ignored():      # a second stop signal must not cut the runs' last writes
             _stop_in_flight(slots, grace_s, receive, finish)
-        raise Stopped([done.get(i) for i in range(len(jobs))], cause) from None
+        raise Stopped([done.get(i) for i in range(len(jobs))], stops.signal_name(exc)) \
+            from None
     finally:
         for s in slots:
             if s is None:

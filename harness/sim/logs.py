@@ -62,10 +62,6 @@ TELEMETRY_FILE = "telemetry.parquet"
 PARTIAL_TELEMETRY_FILE = "telemetry.partial.arrows"
 RUN_FILE = "run.json"
 METRICS_FILE = "metrics.json"
-#: The figures a run draws into its folder (:func:`harness.plots.plot_run`; vertical.png only
-#: with vertical guidance).
-RUN_FIGURES = ("ground_track.png", "errors.png", "phase_portrait.png", "roll.png",
-               "vertical.png")
 #: The figures :func:`harness.plots.plot_run` draws into a run directory.
 RUN_FIGURES = ("ground_track.png", "errors.png", "phase_portrait.png", "roll.png",
                "vertical.png")
@@ -400,8 +396,8 @@ def prepare_out_dir(out_dir: Path) -> Path:
     _drop_stale_claim(out_dir)
     # a file the run writes (a user's metrics.json or roll.png was overwritten without a
     # word); anything else in the folder stays beside the run, and run.log is appended to
-    for f in (RUN_FILE, TELEMETRY_FILE, PARTIAL_TELEMETRY_FILE, METRICS_FILE, *RUN_FIGURES):
-        if (out_dir / f).exists():
+    for f in RUN_FOLDER_FILES:
+        if f != "run.log" and (out_dir / f).exists():
             raise ValueError(f"--out {out_dir}: already holds {f}, a file the run writes; "
                              "choose a new directory (nothing is overwritten)")
     claim = json.dumps({"status": "running", "reason": "claimed", "process": process_info()})
@@ -439,24 +435,41 @@ def _drop_stale_claim(out_dir: Path) -> None:
     killed in its set-up. Its folder was refused for ever ("already holds run.json") and
     read as no run at all."""
     path = out_dir / RUN_FILE
-    try:
-        text = path.read_text()
-        if not text and time.time() - path.stat().st_mtime > STALE_EMPTY_CLAIM_S:
-            # a claim created and never written (killed in between: SIGKILL cannot be held);
-            # a fresh one may be another process's, between its create and its write
-            if not any((out_dir / f).exists()
-                       for f in (TELEMETRY_FILE, PARTIAL_TELEMETRY_FILE, METRICS_FILE)):
-                _unlink_quietly(path)
-            return
-        meta = json.loads(text)
-    except (OSError, ValueError):
+    meta = _record(path)
+    if meta is None or any((out_dir / f).exists()
+                           for f in (TELEMETRY_FILE, PARTIAL_TELEMETRY_FILE, METRICS_FILE)):
         return
-    if (isinstance(meta, dict) and meta.get("reason") == "claimed"
-            and meta.get("status") == "running"
-            and process_alive(meta.get("process")) is False
-            and not any((out_dir / f).exists()
-                        for f in (TELEMETRY_FILE, PARTIAL_TELEMETRY_FILE, METRICS_FILE))):
+    if not meta:
+        # a claim created and never written (killed in between: SIGKILL cannot be held); a
+        # fresh one may be another process's, between its create and its write
+        try:
+            stale = time.time() - path.stat().st_mtime > STALE_EMPTY_CLAIM_S
+        except OSError:
+            return
+    else:
+        stale = _is_claim(meta) and process_alive(meta.get("process")) is False
+    if stale:
         _unlink_quietly(path)
+
+
+def _record(path: Path) -> dict[str, Any] | None:
+    """A run.json as a dict: ``{}`` when it is missing or empty (a claim cut short), None
+    when it cannot be read or is not a JSON object."""
+    try:
+        text = path.read_text() if path.is_file() else ""
+        meta = json.loads(text) if text.strip() else {}
+    except (OSError, ValueError):
+        return None
+    return meta if isinstance(meta, dict) else None
+
+
+def _is_claim(meta: dict[str, Any]) -> bool:
+    """``meta`` is a claim (:func:`prepare_out_dir`): ``running``, reason ``claimed``."""
+    return meta.get("status") == "running" and meta.get("reason") == "claimed"
+
+
+def _this_process(meta: dict[str, Any]) -> bool:
+    return (meta.get("process") or {}).get("pid") == os.getpid()
 
 
 def mark_stopped(out_dir: Path, sig: str, *, claims: bool = True) -> str:
@@ -468,17 +481,12 @@ def mark_stopped(out_dir: Path, sig: str, *, claims: bool = True) -> str:
     is left to :func:`release_out_dir`. Returns the reason recorded (or found)."""
     reason = f"stopped by {sig} before its flight began (set-up)"
     path = out_dir / RUN_FILE
-    try:
-        text = path.read_text() if path.is_file() else ""
-        meta = json.loads(text) if text.strip() else {}   # (an empty one: a claim cut short)
-    except (OSError, ValueError):
+    meta = _record(path)
+    if meta is None:
         return reason                # a record this cannot read: left as it is
-    if not isinstance(meta, dict):
-        return reason
-    if meta and not (meta.get("status") == "running"
-                     and (meta.get("process") or {}).get("pid") == os.getpid()):
+    if meta and not (meta.get("status") == "running" and _this_process(meta)):
         return str(meta.get("reason") or reason)   # the run's own record (it took the stop)
-    if not claims and (not meta or meta.get("reason") == "claimed"):
+    if not claims and (not meta or _is_claim(meta)):
         return reason
     with stops.ignored():
         try:
@@ -498,11 +506,8 @@ def release_out_dir(out_dir: Path) -> None:
     itself if this process created it and it is empty now (a folder that was there before,
     or holds anything, stays)."""
     path = Path(out_dir) / RUN_FILE
-    try:
-        meta = json.loads(path.read_text())
-    except (OSError, ValueError):
-        meta = {}
-    if meta.get("reason") == "claimed" and (meta.get("process") or {}).get("pid") == os.getpid():
+    meta = _record(path)
+    if meta and _is_claim(meta) and _this_process(meta):
         _unlink_quietly(path)
     made = Path(out_dir).resolve()
     if made in _MADE_DIRS:

@@ -195,7 +195,8 @@ class Runner:
         self.pose = initial_pose(sc)
         self.mission = build_mission(sc)
         self.seeds = seeds_for(sc.sim.seed)
-        self._bank_limited: list[float] = []   # the law's bank commands beyond the limit
+        self._bank_limited = 0              # the law's bank commands beyond the limit:
+        self._bank_largest = 0.0            # how many, and the largest one
 
     # ------------------------------------------------------------------ set-up
     @staticmethod
@@ -362,8 +363,8 @@ class Runner:
             _on_stop = stops.once(_stop)
             for sig in RAISING_SIGNALS:
                 old_handlers[sig] = signal.signal(sig, _on_stop)
-            # Python's own Ctrl-C handler too; a command's own (stops.ctrl_c_once: a Ctrl-C
-            # raises once) and a sweep worker's SIG_IGN are left as they are
+            # Python's own Ctrl-C handler too; a command's own (stops.first_stop_raises: the
+            # first raises, once) and a sweep worker's SIG_IGN are left as they are
             if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
                 old_handlers[signal.SIGINT] = signal.signal(signal.SIGINT, _on_stop)
         write_error: OSError | None = None
@@ -398,8 +399,7 @@ class Runner:
         finally:
             if status is None:       # an exception the handlers above did not see through
                 exc = sys.exc_info()[1]
-                stop = (exc if isinstance(exc, (KeyboardInterrupt, RunInterrupted))
-                        else None if exc is None else _stop_inside(exc))
+                stop = stops.in_chain(exc, (KeyboardInterrupt, RunInterrupted))
                 status, reason = (
                     ("interrupted", "keyboard interrupt (SIGINT)"
                      if isinstance(stop, KeyboardInterrupt) else str(stop)) if stop is not None
@@ -620,7 +620,9 @@ class Runner:
                                 cmd_lat = cmd
                                 phi_ref = max(-phi_limit, min(phi_limit, cmd_lat.phi_ref_rad))
                                 if phi_ref != cmd_lat.phi_ref_rad:     # held to the limit
-                                    self._bank_limited.append(cmd_lat.phi_ref_rad)
+                                    self._bank_limited += 1
+                                    if abs(cmd_lat.phi_ref_rad) > abs(self._bank_largest):
+                                        self._bank_largest = cmd_lat.phi_ref_rad
                         if lon_due:
                             t_lon = t
                             th = nz_ref = NAN
@@ -688,16 +690,15 @@ class Runner:
         to the limit (telemetry logs the limited reference only): how many, and the
         largest. One beyond 90 deg is no bank at all (a law in degrees, or a sign of its
         bug): it is said in the log too, once."""
-        raw = getattr(self, "_bank_limited", [])
-        biggest = max(raw, key=abs) if raw else None
+        n = self._bank_limited
+        biggest = self._bank_largest if n else None
         if biggest is not None and abs(biggest) > math.pi / 2:
             _log.warning("the guidance law %r commanded a bank of %.4g rad (%.4g deg), held to "
                          "the %.4g deg limit (%d such commands): a law in degrees?",
                          self.sc.guidance.law, biggest, math.degrees(biggest),
-                         math.degrees(self.sc.guidance.phi_ref_limit_rad), len(raw))
+                         math.degrees(self.sc.guidance.phi_ref_limit_rad), n)
         return {"phi_ref_limit_rad": self.sc.guidance.phi_ref_limit_rad,
-                "bank_commands_limited": len(raw),
-                "largest_bank_command_rad": biggest}
+                "bank_commands_limited": n, "largest_bank_command_rad": biggest}
 
     def _law_output_error(self, cmd: Any, t_s: float, lat_now: bool = True,
                           lon_now: bool = False) -> LawOutputError:

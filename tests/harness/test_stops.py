@@ -8,14 +8,14 @@ from harness import stops
 
 
 @pytest.fixture
-def sigint_restored():
-    before = signal.getsignal(signal.SIGINT)
+def stops_restored():
+    before = {s: signal.getsignal(s) for s in stops.STOP_SIGNALS}
     yield
-    signal.signal(signal.SIGINT, before)
+    stops.restore(before)
 
 
-def test_ctrl_c_once_raises_the_first_and_drops_the_rest(sigint_restored):
-    stops.ctrl_c_once()
+def test_the_first_ctrl_c_raises_and_the_rest_are_dropped(stops_restored):
+    stops.first_stop_raises()
     with pytest.raises(KeyboardInterrupt):
         signal.raise_signal(signal.SIGINT)
     signal.raise_signal(signal.SIGINT)            # dropped: no exception
@@ -27,21 +27,14 @@ def test_ctrl_c_once_raises_the_first_and_drops_the_rest(sigint_restored):
     signal.raise_signal(signal.SIGINT)
 
 
-def test_held_raises_a_first_ctrl_c_at_the_end_of_its_stretch(sigint_restored):
-    stops.ctrl_c_once()
+def test_held_raises_a_first_ctrl_c_at_the_end_of_its_stretch(stops_restored):
+    stops.first_stop_raises()
     done = []
     with pytest.raises(KeyboardInterrupt):
         with stops.held():
             signal.raise_signal(signal.SIGINT)
             done.append("the stretch finished")
     assert done == ["the stretch finished"]
-
-
-@pytest.fixture
-def stops_restored():
-    before = {s: signal.getsignal(s) for s in stops.STOP_SIGNALS}
-    yield
-    stops.restore(before)
 
 
 def test_first_stop_raises_once_for_all_three(stops_restored):
@@ -54,8 +47,8 @@ def test_first_stop_raises_once_for_all_three(stops_restored):
 
 def test_blocked_holds_a_signal_until_its_end_and_drops_nothing(stops_restored):
     stops.first_stop_raises()
-    done = []
     import threading
+    done = []
     with pytest.raises(KeyboardInterrupt):
         with stops.blocked((signal.SIGINT,)):
             # to this thread: the mask is a thread's (a signal to the process goes to any
