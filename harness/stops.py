@@ -123,18 +123,18 @@ def signal_name(stop: BaseException) -> str:
     return str(stop.args[0]) if stop.args else type(stop).__name__
 
 
-def first_stop_raises() -> None:
+def first_stop_raises(signals: tuple[int, ...] = STOP_SIGNALS) -> dict:
     """A command's stops before its own handling: the first Ctrl-C raises KeyboardInterrupt,
     the first SIGTERM or SIGHUP :class:`StopRequested`; every later one is dropped (the
     command is already stopping). A Ctrl-C ignored on entry (a background job) stays
-    ignored."""
+    ignored. Returns the handlers replaced (for :func:`restore`); off the main thread,
+    nothing is done and ``{}`` returned."""
     if not _main_thread():
-        return
+        return {}
     handler = once(lambda signum: KeyboardInterrupt() if signum == signal.SIGINT
                    else StopRequested(signal.Signals(signum).name))
-    for sig in STOP_SIGNALS:
-        if not (sig == signal.SIGINT and signal.getsignal(sig) is signal.SIG_IGN):
-            signal.signal(sig, handler)
+    return {sig: signal.signal(sig, handler) for sig in signals
+            if not (sig == signal.SIGINT and signal.getsignal(sig) is signal.SIG_IGN)}
 
 
 @contextlib.contextmanager

@@ -410,10 +410,8 @@ def probe_scheduler(address: str) -> None:
         raise ValueError(f"--scheduler {address}: something listens there but no Dask "
                          f"scheduler answered within {CONNECT_TIMEOUT_S + PROBE_GRACE_S:g} s "
                          "(is it the dashboard's port, 8787, instead of the scheduler's?)")
-    if isinstance(exc, ValueError):
-        raise exc
-    if isinstance(exc, (KeyboardInterrupt, SystemExit)):
-        raise exc
+    if isinstance(exc, (ValueError, KeyboardInterrupt, SystemExit)):
+        raise exc                        # (ValueError: _client's own "cannot reach")
     if exc is not None:
         raise ValueError(f"--scheduler {address}: not a Dask scheduler, or one that could not "
                          f"be spoken to ({type(exc).__name__}: {str(exc)[:120]})") from None

@@ -166,7 +166,7 @@ def run_job(run_fn, scenario, overrides, out_dir, options) -> tuple[dict, bool]:
     # SIGTERM (the sweep stopping the run, or its time limit) and SIGHUP (the terminal) killed
     # a worker still setting the run up, before the runner takes them: its folder was left
     # empty or with only the claim. Here they raise, and the folder is marked (below)
-    restore = _stops_raise_in_worker()
+    previous = stops.first_stop_raises((signal.SIGTERM, signal.SIGHUP))
     try:
         with run_log(out_dir):
             try:
@@ -187,7 +187,10 @@ def run_job(run_fn, scenario, overrides, out_dir, options) -> tuple[dict, bool]:
                                                       rec["reason"])
                 raise
     except BaseException as exc:   # noqa: BLE001 - recorded, the sweep goes on
-        stop = _stop_in(exc)
+        # a stop raised inside an import or a class being built comes out wrapped
+        # ("RuntimeError: Error calling __set_name__ ...", a TypeError from ssl's enums): it
+        # was recorded as the run's error, which --resume never flies again
+        stop = stops.in_chain(exc, (KeyboardInterrupt, StopRequested))
         if stop is None:
             return error_record(exc, t0), isinstance(exc, SystemExit)
         from harness.sim import logs
@@ -195,26 +198,7 @@ def run_job(run_fn, scenario, overrides, out_dir, options) -> tuple[dict, bool]:
         return {"status": "interrupted", "reason": reason,
                 "wall_time_s": time.perf_counter() - t0, "metrics": {}}, True
     finally:
-        restore()
-
-
-def _stop_in(exc: BaseException) -> BaseException | None:
-    """The stop (KeyboardInterrupt, :class:`StopRequested`) ``exc`` is, or carries as its
-    cause or context: a stop raised inside an import or a class being built comes out
-    wrapped ("RuntimeError: Error calling __set_name__ ...", a TypeError from ssl's enums),
-    and was recorded as the run's error, which ``--resume`` never flies again. None for
-    any other error."""
-    return stops.in_chain(exc, (KeyboardInterrupt, StopRequested))
-
-
-def _stops_raise_in_worker() -> Callable[[], None]:
-    """In a worker's main thread, SIGTERM and SIGHUP raise :class:`StopRequested` (once)
-    until the function returned is called, which puts the handlers back; a no-op elsewhere."""
-    if threading.current_thread() is not threading.main_thread():
-        return lambda: None
-    handler = stops.once(lambda signum: StopRequested(signal.Signals(signum).name))
-    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGTERM, signal.SIGHUP)}
-    return lambda: stops.restore(old)
+        stops.restore(previous)
 
 
 def _worker(conn, run_fn) -> None:
