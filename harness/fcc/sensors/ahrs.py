@@ -17,7 +17,8 @@ import math
 from dataclasses import dataclass
 
 from guidance.units import DEG2RAD, wrap_pi
-from harness.fcc.sensors.base import (MAX_LATENCY_S, Sensor, check_magnitude, check_nonneg,
+from harness.fcc.sensors.base import (MAX_ERROR, MAX_LATENCY_S,
+                                      Sensor, check_magnitude, check_nonneg,
                                       check_rate, check_triple, in_windows, quantise)
 from harness.messages import AhrsSample
 
@@ -80,13 +81,12 @@ class AhrsParams:
             check_nonneg("AhrsParams", name, getattr(self, name))
         for name in ("attitude_bias_rad", "rate_bias_rad_s", "velocity_bias_m_s"):
             check_triple("AhrsParams", name, getattr(self, name))
-        # bounds: an error of half a turn, 10 rad/s, 100 m/s still makes a (bad) measurement
         for names, bound in ((("attitude_noise_std_rad", "heading_noise_std_rad",
-                               "attitude_quantum_rad", "attitude_bias_rad"), math.pi),
+                               "attitude_quantum_rad", "attitude_bias_rad"), MAX_ERROR["rad"]),
                              (("rate_noise_std_rad_s", "rate_quantum_rad_s",
-                               "rate_bias_rad_s"), 10.0),
+                               "rate_bias_rad_s"), MAX_ERROR["rad_s"]),
                              (("velocity_noise_std_m_s", "velocity_quantum_m_s",
-                               "velocity_bias_m_s"), 100.0),
+                               "velocity_bias_m_s"), MAX_ERROR["m_s"]),
                              (("latency_s",), MAX_LATENCY_S)):
             for name in names:
                 check_magnitude("AhrsParams", name, getattr(self, name), bound)

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from harness.fcc.sensors.base import (MAX_LATENCY_S, Sensor, check_finite, check_magnitude,
+from harness.fcc.sensors.base import (MAX_ERROR, MAX_LATENCY_S,
+                                      Sensor, check_finite, check_magnitude,
                                       check_nonneg, check_rate, quantise)
 from harness.messages import AirspeedSample
 
@@ -40,8 +41,8 @@ class AirspeedParams:
         for name in ("noise_std_m_s", "quantum_m_s", "latency_s"):
             check_nonneg("AirspeedParams", name, getattr(self, name))
         check_finite("AirspeedParams", "bias_m_s", self.bias_m_s)
-        for name, bound in (("noise_std_m_s", 100.0), ("quantum_m_s", 100.0),
-                            ("bias_m_s", 100.0), ("latency_s", MAX_LATENCY_S)):
+        for name, bound in (("noise_std_m_s", MAX_ERROR["m_s"]), ("quantum_m_s", MAX_ERROR["m_s"]),
+                            ("bias_m_s", MAX_ERROR["m_s"]), ("latency_s", MAX_LATENCY_S)):
             check_magnitude("AirspeedParams", name, getattr(self, name), bound)
 
 

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from harness.fcc.sensors.base import (MAX_LATENCY_S, Sensor, check_finite, check_magnitude,
+from harness.fcc.sensors.base import (MAX_ERROR, MAX_LATENCY_S,
+                                      Sensor, check_finite, check_magnitude,
                                       check_nonneg, check_rate, quantise)
 from harness.messages import AltimeterSample
 
@@ -53,9 +54,9 @@ class AltimeterParams:
             check_nonneg("AltimeterParams", name, getattr(self, name))
         for name in ("bias_m", "climb_rate_bias_m_s"):
             check_finite("AltimeterParams", name, getattr(self, name))
-        for names, bound in ((("noise_std_m", "quantum_m", "bias_m"), 1.0e4),
+        for names, bound in ((("noise_std_m", "quantum_m", "bias_m"), MAX_ERROR["m"]),
                              (("climb_rate_noise_std_m_s", "climb_rate_quantum_m_s",
-                               "climb_rate_bias_m_s"), 100.0),
+                               "climb_rate_bias_m_s"), MAX_ERROR["m_s"]),
                              (("latency_s",), MAX_LATENCY_S)):
             for name in names:
                 check_magnitude("AltimeterParams", name, getattr(self, name), bound)

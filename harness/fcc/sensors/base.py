@@ -63,6 +63,19 @@ def check_finite(owner: str, name: str, value: float) -> None:
 
 #: Largest latency of a built-in sensor, s (real ones deliver within a fraction of a second).
 MAX_LATENCY_S = 10.0
+#: Largest error (noise, quantum, bias, bias step) a built-in sensor's measurement may carry,
+#: by the unit the field is in: half a turn, 10 rad/s, 100 m/s, 1000 m/s², 10 km still make a
+#: (bad) measurement; 1e300 made angles, positions and speeds that overflowed downstream.
+MAX_ERROR = {"rad": math.pi, "rad_s": 10.0, "m_s": 100.0, "m_s2": 1000.0, "m": 1.0e4}
+
+
+def max_error_for(field: str) -> float | None:
+    """:data:`MAX_ERROR` for a field named with its unit (``phi_rad``, ``north_m``; the
+    longest unit suffix wins), None for a field in another unit."""
+    for unit in sorted(MAX_ERROR, key=len, reverse=True):
+        if field.endswith("_" + unit):
+            return MAX_ERROR[unit]
+    return None
 
 
 def check_magnitude(owner: str, name: str, value, at_most: float) -> None:

@@ -11,7 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from harness.fcc.sensors.base import (MAX_LATENCY_S, Sensor, check_magnitude, check_nonneg,
+from harness.fcc.sensors.base import (MAX_ERROR, MAX_LATENCY_S,
+                                      Sensor, check_magnitude, check_nonneg,
                                       check_rate, check_triple, check_windows, in_windows,
                                       ned_offset_to_latlon, quantise)
 from harness.messages import GpsFix
@@ -20,7 +21,7 @@ from harness.messages import GpsFix
 _LATLON_QUANTUM_DEG = 1e-7
 #: Largest GPS noise standard deviation and bias per axis, m: 10 km is past any receiver's
 #: error (1e300 m made latitudes of 1e294 deg, which the path manager then refused).
-MAX_POSITION_ERROR_M = 1.0e4
+MAX_POSITION_ERROR_M = MAX_ERROR["m"]
 # Table 6: altitude in 2 bytes; 0.1 m per count covers ±3276 m.
 _GPS_ALT_QUANTUM_M = 0.1
 

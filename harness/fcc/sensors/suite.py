@@ -16,7 +16,7 @@ from dataclasses import FrozenInstanceError, dataclass, replace
 
 import numpy as np
 
-from harness.fcc.sensors.base import TIME_EPS_S
+from harness.fcc.sensors.base import TIME_EPS_S, max_error_for
 from harness.fcc.sensors.registry import BUILTIN_SENSORS, load_plugin, registered, sensor_class
 
 
@@ -62,20 +62,13 @@ class BiasStep:
             raise ValueError(f"BiasStep.t_s must be a finite time >= 0 s, got {self.t_s!r}")
         if not math.isfinite(self.value):
             raise ValueError(f"BiasStep.value must be finite, got {self.value!r}")
-        bound = next((b for suffix, b in BIAS_STEP_BOUNDS if self.field.endswith(suffix)), None)
+        bound = max_error_for(self.field)
         if bound is not None and abs(self.value) > bound:
-            # the bound of the same sensor's static bias (a 20 km GPS step flew; 1e7 m was a
-            # latitude of 123 deg in the path manager)
+            # the bound of a static bias in those units (a 20 km GPS step flew; 1e7 m was a
+            # latitude of 123 deg in the path manager); a field in other units: finite only
             raise ValueError(f"BiasStep.value for {self.sensor}.{self.field} must be at most "
                              f"{bound:g} in magnitude (the bound of a static bias in those "
                              f"units), got {self.value!r}")
-
-
-#: |value| bounds of a bias step by the unit its field is in (the longest suffix first): the
-#: bounds the built-in sensors put on their static biases (an error that still makes a
-#: measurement). A user sensor's field in other units is held to finite only.
-BIAS_STEP_BOUNDS = (("_rad_s", 10.0), ("_rad", math.pi), ("_m_s2", 1000.0),
-                    ("_m_s", 100.0), ("_m", 1.0e4))
 
 
 #: Keys of the ``[sensors]`` table that are not sensors.
