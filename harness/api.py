@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 from harness import stops
 from harness.sim import logs
 from harness.sim.logs import TelemetryChecksumError
+from harness.config.engine import check_path_argument
 from harness.config.scenario import Scenario, load_scenario, run_label
 
 if TYPE_CHECKING:
@@ -132,6 +133,13 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
         starts it first of all). The same files either way; a child that fails is replaced
         by drawing here. The caller's process is let go when this returns.
     """
+    check_path_argument("run_scenario: out_dir", out_dir, optional=True)
+    check_path_argument("run_scenario: runs_dir", runs_dir, optional=True)
+    if overrides is not None and not isinstance(overrides, Mapping):
+        raise TypeError("run_scenario: overrides is a mapping of dotted keys to values "
+                        f"({{'guidance.params.k': 0.3}}), got {type(overrides).__name__}")
+    if plots not in (True, False):       # (numpy's bools too)
+        raise TypeError(f"run_scenario: plots is True or False, got {plots!r}")
     from harness.sim.runner import Runner   # heavy imports only when a run is made
     drawer = None
     if plots and figure_process is True:
@@ -207,6 +215,7 @@ def load_run(run_dir: str | Path, *, verify: bool = True) -> Run:
     ``telemetry.parquet``: its journal is read up to its last whole batch, ``cut`` is True,
     and ``status`` is ``cut`` when run.json still says ``running`` for a process that is gone.
     """
+    check_path_argument("load_run: run_dir", run_dir)
     p = Path(run_dir)
     if not p.is_dir():
         raise ValueError(f"{p}: not a run directory ("

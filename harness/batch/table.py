@@ -9,6 +9,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from harness.config.engine import check_path_argument
+
 from .schema import RunSpec
 
 #: Columns every metrics row has before the override and metric columns.
@@ -88,6 +90,7 @@ def metrics_table(runs: Sequence[RunSpec], results: Sequence[dict], root: Path):
 def load_sweep_result(out_dir: str | Path):
     """``metrics.parquet`` of a sweep directory as a DataFrame (``run_dir`` made absolute)."""
     import pandas as pd
+    check_path_argument("load_sweep_result: out_dir", out_dir)
     p = Path(out_dir)
     f = p / METRICS_FILE
     if not f.is_file():

@@ -17,6 +17,7 @@ from __future__ import annotations
 import copy
 import functools
 import math
+import os
 import re
 import tomllib
 import types
@@ -389,3 +390,15 @@ def to_plain(obj: Any) -> Any:
     if isinstance(obj, tuple):
         return [to_plain(v) for v in obj]
     return obj
+
+
+def check_path_argument(name: str, value: Any, *, optional: bool = False,
+                        what: str = "a folder's path") -> None:
+    """A TypeError naming the API argument ``name`` when ``value`` is not a path (str or
+    ``os.PathLike``): Python's own "expected str, bytes or os.PathLike object" names neither
+    the argument nor what it is for."""
+    if value is None and optional:
+        return
+    if not isinstance(value, (str, os.PathLike)):
+        raise TypeError(f"{name} is {what} (str or Path){' or None' if optional else ''}, "
+                        f"got {type(value).__name__} {value!r}")

@@ -8,8 +8,11 @@ import json
 import os
 import shutil
 
+import re
+
 import pytest
 
+from harness import api
 from harness.api import load_run, run_scenario
 from harness.sim import logs
 
@@ -167,3 +170,36 @@ def test_a_damaged_parquet_file_read_unverified_is_named(base, tmp_path):
         load_run(d, verify=False)
     assert str(tel) in str(info.value) and "not a readable Parquet file" in str(info.value)
     assert _digest(d) == snap
+
+
+# ---- arguments of the wrong type: a TypeError naming the argument, before anything is
+# read or made (Python's own "expected str, bytes or os.PathLike object" named neither)
+@pytest.mark.parametrize("call, says", [
+    (lambda: api.load_run(5), "load_run: run_dir is a folder's path"),
+    (lambda: api.load_run(None), "load_run: run_dir is a folder's path"),
+    (lambda: api.run_scenario(None), "scenario is a name in"),
+    (lambda: api.run_scenario(5, plots=False), "got int 5"),
+    (lambda: api.run_scenario("straight_108m", out_dir=3), "run_scenario: out_dir is a folder's"),
+    (lambda: api.run_scenario("straight_108m", runs_dir=[]), "run_scenario: runs_dir"),
+    (lambda: api.run_scenario("straight_108m", overrides=["sim.seed=2"]),
+     "overrides is a mapping"),
+    (lambda: api.run_scenario("straight_108m", plots="no"), "plots is True or False"),
+])
+def test_arguments_of_the_wrong_type_are_named(call, says, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(TypeError, match=re.escape(says)):
+        call()
+    assert not any(tmp_path.iterdir())          # nothing made
+
+
+def test_sweep_arguments_of_the_wrong_type_are_named(tmp_path, monkeypatch):
+    from harness.batch.cli import run_sweep
+    from harness.batch.table import load_sweep_result
+    monkeypatch.chdir(tmp_path)
+    for call, says in [(lambda: run_sweep(None), "sweep is a name in"),
+                       (lambda: run_sweep(5), "got int 5"),
+                       (lambda: run_sweep("ci", out_dir=4), "run_sweep: out_dir is a folder's"),
+                       (lambda: load_sweep_result(None), "load_sweep_result: out_dir")]:
+        with pytest.raises(TypeError, match=re.escape(says)):
+            call()
+    assert not any(tmp_path.iterdir())
