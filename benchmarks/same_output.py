@@ -60,6 +60,9 @@ CASES: dict[str, tuple[str, dict]] = {
             {"t_s": 30.0, "sensor": "gps", "field": "north_m", "value": 5.0}]}),
     "ideal": ("straight_108m", {"sim.duration_s": 40.0, **_ZERO_NOISE}),
     "sharp": ("sharp_turn_135", {"sim.duration_s": 80.0}),
+    # the one shipped law with a memory (its cross-track integrator), on a circle
+    "l1_memory": ("circle_400m_park", {"sim.duration_s": 90.0, "guidance.law": "ardupilot_l1",
+                                       "guidance.params": {}}),
 }
 
 _RUNNER = """

@@ -596,11 +596,19 @@ class Runner:
                         lat_now = engaged and lat_due and lat_law
                         lon_now = engaged and lon_due and lon_law
                         if lat_now or lon_now:
-                            try:
-                                if law_memory is not None:   # e.g. ArduPilot's integrator
-                                    law_p = law_memory(err, motion, law_p,
+                            if law_memory is not None:       # e.g. ArduPilot's integrator
+                                try:
+                                    new_p = law_memory(err, motion, law_p,
                                                        t - t_law if t_law == t_law else 0.0)
-                                    t_law = t
+                                except Exception as exc:
+                                    raise LawError(
+                                        f"the memory function of the guidance law "
+                                        f"{sc.guidance.law!r} raised at t = {t:.2f} s: "
+                                        f"{type(exc).__name__}: {exc}") from exc
+                                if type(new_p) is not type(law_p):
+                                    raise self._law_memory_error(new_p, law_p, t)
+                                law_p, t_law = new_p, t
+                            try:
                                 cmd = law_fn(err, motion, law_p)
                             except Exception as exc:   # (a stop is a BaseException)
                                 raise LawError(f"the guidance law {sc.guidance.law!r} raised "
@@ -721,6 +729,15 @@ class Runner:
             f"{self.sc.source}: field 'guidance.law': expected a law that returns {expected}, "
             f"got {self.sc.guidance.law!r} returning {got} at t = {t_s:.2f} s (the run stopped "
             f"there; its files are in {self.out_dir})")
+
+    def _law_memory_error(self, got: Any, params: Any, t_s: float) -> LawOutputError:
+        """The error for a law memory function that did not return the law's parameters."""
+        return LawOutputError(
+            f"{self.sc.source}: field 'guidance.law': expected a law whose memory function "
+            f"returns its parameters ({type(params).__name__}, e.g. dataclasses.replace(params, "
+            f"...)), got {self.sc.guidance.law!r}'s memory returning "
+            f"{type(got).__name__} {got!r:.60} at t = {t_s:.2f} s (the run stopped there; its "
+            f"files are in {self.out_dir})")
 
     @staticmethod
     def _state_finite(tr) -> bool:

@@ -74,6 +74,24 @@ def huge_bank(e, m, p):
 @law(P, axes={"longitudinal"}, equation="no vertical reference: the altitude hold flies")
 def no_vertical(e, m, p):
     return GuidanceCommand()
+
+def _memory_none(e, m, p, dt_s):
+    return None if _late("mem_none") else p
+
+def _memory_raises(e, m, p, dt_s):
+    if _late("mem_raises"):
+        raise ZeroDivisionError("the memory's own bug")
+    return p
+
+@law(P, axes={"lateral"}, equation="a memory that returns None after 8 calls",
+     memory=_memory_none)
+def memory_none(e, m, p):
+    return GuidanceCommand(phi_ref_rad=0.0)
+
+@law(P, axes={"lateral"}, equation="a memory that raises after 8 calls",
+     memory=_memory_raises)
+def memory_raises(e, m, p):
+    return GuidanceCommand(phi_ref_rad=0.0)
 '''
 #: The 9th call of the 4 Hz lateral law: its first is at t = 0.25 s, the first lateral tick
 #: with a complete navigation solution (the first GPS fix), so 0.25 + 8 * 0.25 s.
@@ -151,6 +169,31 @@ def test_a_law_that_raises_is_named_with_its_time_and_its_own_traceback(laws, tm
     assert isinstance(info.value.__cause__, ValueError)      # the law's traceback is kept
     assert not isinstance(info.value, ValueError)            # not read as bad input
     _kept(out, "LawError: the guidance law 'badlaws:raises' raised")
+
+
+def test_a_memory_that_returns_no_parameters_is_named_not_blamed_on_the_law(laws, tmp_path):
+    # before, the law was then called with None and its AttributeError read as the law's
+    out = tmp_path / "run"
+    with pytest.raises(LawOutputError) as info:
+        run_scenario("straight_108m", out_dir=out, plots=False,
+                     overrides={**SET, "guidance.law": "badlaws:memory_none"})
+    msg = str(info.value)
+    assert "expected a law whose memory function returns its parameters (P, " in msg
+    assert f"'badlaws:memory_none''s memory returning NoneType None at t = {BREAK_T_S:.2f} s" \
+        in msg
+    _kept(out, "memory returning NoneType None")
+
+
+def test_a_memory_that_raises_is_named_as_the_memory(laws, tmp_path):
+    out = tmp_path / "run"
+    with pytest.raises(LawError) as info:
+        run_scenario("straight_108m", out_dir=out, plots=False,
+                     overrides={**SET, "guidance.law": "badlaws:memory_raises"})
+    assert str(info.value) == (f"the memory function of the guidance law "
+                               f"'badlaws:memory_raises' raised at t = {BREAK_T_S:.2f} s: "
+                               f"ZeroDivisionError: the memory's own bug")
+    assert isinstance(info.value.__cause__, ZeroDivisionError)
+    _kept(out, "memory function of the guidance law")
 
 
 def test_a_vertical_law_without_a_vertical_reference_is_the_documented_fallback(laws, tmp_path):
