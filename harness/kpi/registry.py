@@ -257,21 +257,39 @@ def load_kpi_modules(modules: Sequence[str] = ()) -> None:
         _ENTRY_POINTS_LOADED = True
         from importlib.metadata import entry_points
         for ep in entry_points(group=ENTRY_POINT_GROUP):
+            where = f"KPI entry point {ep.name} = {ep.value!r} ({ENTRY_POINT_GROUP})"
+            before = set(_ORDER)
             try:
                 ep.load()
             except (Exception, SystemExit) as exc:   # noqa: BLE001 - named, not swallowed
-                raise ValueError(f"KPI entry point {ep.name} = {ep.value!r} "
-                                 f"({ENTRY_POINT_GROUP}): {type(exc).__name__}: {exc}") from None
+                raise ValueError(f"{where}: {type(exc).__name__}: {exc}") from None
+            _check_new(before, where)
     for m in modules:
         if m in _LOADED_MODULES:
             continue
+        before = set(_ORDER)
         try:
             importlib.import_module(m)
         except (Exception, SystemExit) as exc:       # noqa: BLE001 - named, not swallowed
             from guidance.laws.registry import import_failure
             raise ValueError(f"KPI module {m!r}: cannot import it: "
                              f"{import_failure(exc, m)}") from None
+        _check_new(before, f"KPI module {m!r}")
         _LOADED_MODULES.add(m)
+
+
+def _check_new(before: set, where: str) -> None:
+    """Hold the KPIs an import registered to the contract (:func:`check_kpi`), before
+    anything flies: one that breaks it used to be flown and gated, its fault found only by
+    the tests of the project's own KPIs. A KPI that breaks it is unregistered again, so
+    that a corrected module can be loaded in the same notebook."""
+    for spec in [s for s in _ORDER if s not in before]:
+        try:
+            check_kpi(spec)
+        except AssertionError as exc:
+            unregister_kpi(spec.names[0])
+            raise ValueError(f"{where}: {exc} (the contract of harness.kpi.check_kpi, "
+                             "docs/extending.md 'Your own KPI')") from None
 
 
 def unregister_kpi(name: str) -> None:

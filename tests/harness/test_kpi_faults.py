@@ -15,34 +15,57 @@ from harness import kpi
 from harness.api import run_scenario
 
 MODULE = '''
+import math
 from harness.kpi import kpi
+
+# Each KPI fails on a flight only: the contract's own synthetic runs (harness.kpi.check_kpi,
+# which a module's KPIs must pass when it is loaded) carry no scenario name, a flight does.
+# So these stand for a KPI that passed the contract and still fails on a real log.
+def _contract(df, run):
+    if "name" in run.scenario:
+        return None
+    e = df[df["guidance_engaged"]] if len(df) else df
+    return 0.0 if len(e) else math.nan
 
 @kpi("k_raises", unit="", doc="raises", columns=["ye_m"])
 def k_raises(df, run, settings):
+    if (c := _contract(df, run)) is not None:
+        return c
     raise ZeroDivisionError("my KPI bug")
 
 @kpi("k_bool", unit="", doc="a bool", columns=["ye_m"])
 def k_bool(df, run, settings):
+    if (c := _contract(df, run)) is not None:
+        return c
     return True
 
 @kpi("k_text", unit="m", doc="a string", columns=["ye_m"])
 def k_text(df, run, settings):
+    if (c := _contract(df, run)) is not None:
+        return c
     return "1.5"
 
 @kpi("k_inf_m", unit="m", doc="infinite", columns=["ye_m"])
 def k_inf_m(df, run, settings):
+    if (c := _contract(df, run)) is not None:
+        return c
     return float("inf")
 
 @kpi("k_fine_m", unit="m", doc="a number", columns=["ye_m"])
 def k_fine_m(df, run, settings):
-    return float(df["ye_m"].abs().max())
+    e = df[df["guidance_engaged"]]
+    return float(e["ye_m"].abs().max()) if len(e) else math.nan
 
 @kpi("k_column_m", unit="m", doc="reads a column the log lacks", columns=["ye_m", "ye_mm"])
 def k_column_m(df, run, settings):
+    if (c := _contract(df, run)) is not None:
+        return c
     return 0.0
 
 @kpi("k_undeclared_m", unit="m", doc="reads ye_m, declares only t_s", columns=["t_s"])
 def k_undeclared_m(df, run, settings):
+    if (c := _contract(df, run)) is not None:
+        return c
     return float(df["ye_m"].abs().max())
 '''
 NAMES = ("k_raises", "k_bool", "k_text", "k_inf_m", "k_fine_m", "k_column_m", "k_undeclared_m")
@@ -72,7 +95,8 @@ def test_a_failing_kpi_costs_only_its_own_values(faulty_kpis, tmp_path):
     assert math.isfinite(metrics["max_abs_phi_ref_deg"])
     # computed from the run's own telemetry, independently of the KPI machinery
     from harness.api import load_run
-    assert metrics["k_fine_m"] == float(load_run(out).telemetry["ye_m"].abs().max())
+    tel = load_run(out).telemetry
+    assert metrics["k_fine_m"] == float(tel["ye_m"][tel["guidance_engaged"]].abs().max())
     # the failing ones are null, each with its reason
     for n in ("k_raises", "k_bool", "k_text", "k_column_m", "k_undeclared_m"):
         assert metrics[n] is None, n
@@ -132,13 +156,65 @@ def test_a_kpi_of_the_wrong_signature_is_refused_when_registered(fn, got):
     assert "k_signature_m" not in kpi.names()
 
 
-def test_the_kpi_contract_catches_an_undeclared_column_and_says_assertionerror(faulty_kpis):
+def test_the_kpi_contract_catches_an_undeclared_column_and_says_assertionerror():
     # check_kpi's frame held ye_m whatever the KPI declared, so this passed; and a KPI that
     # raised came out of the contract as its own exception, not the documented AssertionError
-    spec = next(s for s in kpi.all_kpis() if "k_undeclared_m" in s.names)
-    with pytest.raises(AssertionError, match=r"k_undeclared_m .*raised on the contract's run: "
-                                             r"KeyError: 'ye_m'"):
-        kpi.check_kpi(spec)
+    @kpi.kpi("k_undeclared2_m", unit="m", doc="reads ye_m, declares only t_s", columns=["t_s"])
+    def k_undeclared2_m(df, run, settings):
+        return float(df["ye_m"].abs().max())
+    try:
+        spec = next(s for s in kpi.all_kpis() if "k_undeclared2_m" in s.names)
+        with pytest.raises(AssertionError, match=r"k_undeclared2_m .*raised on the contract's "
+                                                 r"run: KeyError: 'ye_m'"):
+            kpi.check_kpi(spec)
+    finally:
+        kpi.unregister_kpi("k_undeclared2_m")
+
+
+BREAKS_CONTRACT = '''
+from harness.kpi import kpi
+
+@kpi("k_sound_m", unit="m", doc="a sound KPI beside the broken one", columns=["ye_m"])
+def k_sound_m(df, run, settings):
+    e = df[df["guidance_engaged"]]
+    return float(e["ye_m"].abs().max()) if len(e) else float("nan")
+
+@kpi("k_int_m", unit="m", doc="returns 0 on an empty log, not NaN", columns=["ye_m"])
+def k_int_m(df, run, settings):
+    return len(df)
+'''
+
+
+def test_a_module_whose_kpi_breaks_the_contract_is_refused_when_loaded(tmp_path, monkeypatch):
+    # it was loaded, flown and gated: the contract ran only in the project's own tests
+    (tmp_path / "brokenkpis.py").write_text(BREAKS_CONTRACT)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    try:
+        with pytest.raises(ValueError) as exc:
+            kpi.load_kpi_modules(["brokenkpis"])
+        assert str(exc.value).startswith("KPI module 'brokenkpis': KPI k_int_m (brokenkpis): "
+                                         "k_int_m = 0.0 on an empty log, expected NaN")
+        assert "k_int_m" not in kpi.names()        # refused: not left registered
+    finally:
+        for n in ("k_sound_m", "k_int_m"):
+            if n in kpi.names():
+                kpi.unregister_kpi(n)
+        sys.modules.pop("brokenkpis", None)
+
+
+def test_run_scenario_with_a_kpi_module_that_breaks_the_contract_is_one_line_exit_2(tmp_path):
+    import os
+    import subprocess
+    (tmp_path / "brokenkpis.py").write_text(BREAKS_CONTRACT)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(tmp_path)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])}
+    r = subprocess.run([sys.executable, "-c", "from harness.commands import run_scenario; "
+                        "run_scenario()", "straight_108m", "--kpi-module", "brokenkpis",
+                        "--out", str(tmp_path / "run"), "--no-plots"],
+                       capture_output=True, text=True, env=env, cwd=tmp_path, timeout=120)
+    assert r.returncode == 2, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "k_int_m = 0.0 on an empty log" in r.stderr
+    assert not (tmp_path / "run").exists()       # refused before a folder was made
 
 
 def test_a_gate_on_a_kpi_that_failed_says_why_it_has_no_value(faulty_kpis, tmp_path):
