@@ -155,7 +155,7 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
     except (ScenarioError, ValueError) as exc:
         if progress is not None:
             progress.close()
-        print(f"run-scenario: error: {exc}", file=sys.stderr)
+        print(f"run-scenario: error: {exc}{_set_by(exc, args.overrides)}", file=sys.stderr)
         return 2
     except (LawError, SensorError) as exc:
         # the bug is in the user's block: its own traceback (not the harness's frames around
@@ -169,7 +169,8 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
         where = getattr(exc, "out_dir", None)
         print(f"run-scenario: error: {exc}" + (f" (its traceback above; the run's files, "
                                                f"status error, are in {where})" if where
-                                               else ""), file=sys.stderr)
+                                               else "") + _set_by(exc, args.overrides),
+              file=sys.stderr)
         return EXIT_BLOCK_ERROR
     except OSError as exc:      # a path that cannot be written, a full disk: not a flight's end
         if progress is not None:
@@ -200,6 +201,14 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
         print(f"run-scenario: stopped ({res.reason}); the run's files, status interrupted, "
               f"are in {res.out_dir}", file=sys.stderr)
     return {"completed": 0, "terminated": 1, "interrupted": 130}.get(res.status, 1)
+
+
+def _set_by(exc: BaseException, settings: list[str]) -> str:
+    """Says so when the fields the error names came from ``--set``: the message names the
+    scenario file (for a shipped one, its installed copy), where that value is not."""
+    from harness.config.engine import overridden_note
+    return overridden_note(str(exc), {s.partition("=")[0].strip(): None for s in settings},
+                           "--set")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -46,6 +46,7 @@ from pathlib import Path
 from typing import Any
 
 from harness import stops
+from harness.config.engine import overridden_note
 from harness.log import run_log
 
 
@@ -139,11 +140,14 @@ def fly_run(scenario: str, overrides: Mapping[str, Any], out_dir: str, *,
             "thesis_section": res.scenario.thesis_section}
 
 
-def error_record(exc: BaseException, t0: float) -> dict[str, Any]:
+def error_record(exc: BaseException, t0: float,
+                 overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The ``error`` record of a run that raised: the exception and where it was raised.
 
     "Where" is the innermost frame of the exception's first cause: a law's own line for a
-    law that raised (the harness re-raises it as a ``LawError`` from its step loop)."""
+    law that raised (the harness re-raises it as a ``LawError`` from its step loop). A
+    field the message names that the sweep set (``overrides``) is said to be the sweep's:
+    the message names the scenario file, which does not hold that value."""
     first, seen = exc, {id(exc)}
     while first.__cause__ is not None and id(first.__cause__) not in seen:
         first = first.__cause__
@@ -151,6 +155,7 @@ def error_record(exc: BaseException, t0: float) -> dict[str, Any]:
     where = traceback.extract_tb((first if first.__traceback__ is not None
                                   else exc).__traceback__)[-1:]
     at = f" [at {Path(where[0].filename).name}:{where[0].lineno}]" if where else ""
+    at += overridden_note(str(exc), overrides, "the sweep")
     return {"status": "error", "reason": f"{type(exc).__name__}: {exc}{at}",
             "wall_time_s": time.perf_counter() - t0, "metrics": {}}
 
@@ -173,7 +178,7 @@ def run_job(run_fn, scenario, overrides, out_dir, options) -> tuple[dict, bool]:
                 return run_fn(scenario, overrides, out_dir, **options), False
             except Exception as exc:
                 from harness.sim.logs import RUN_FILE
-                rec = error_record(exc, t0)
+                rec = error_record(exc, t0, overrides)
                 if (Path(out_dir) / RUN_FILE).exists():
                     # the whole traceback (a law's own frames too) in the run's run.log: the
                     # table's reason is one line, and a sweep has no terminal to print it on
@@ -192,7 +197,7 @@ def run_job(run_fn, scenario, overrides, out_dir, options) -> tuple[dict, bool]:
         # was recorded as the run's error, which --resume never flies again
         stop = stops.in_chain(exc, (KeyboardInterrupt, StopRequested))
         if stop is None:
-            return error_record(exc, t0), isinstance(exc, SystemExit)
+            return error_record(exc, t0, overrides), isinstance(exc, SystemExit)
         from harness.sim import logs
         reason = logs.mark_stopped(Path(out_dir), stops.signal_name(stop))
         return {"status": "interrupted", "reason": reason,

@@ -607,7 +607,8 @@ def sweep_from_dict(raw: Mapping[str, Any], *, file: str = "<dict>",
     try:
         load_kpi_modules(kpi_modules)      # before the gates: their KPIs become metrics
     except ValueError as exc:
-        ctx.fail("kpi_modules", "importable modules (on sys.path / PYTHONPATH)", str(exc))
+        ctx.fail("kpi_modules", "importable modules (on sys.path / PYTHONPATH) whose KPIs pass "
+                 "the KPI contract", str(exc))
     name = _str(raw["name"], "name", ctx)
     if not _SAFE_NAME.fullmatch(name):      # it names runs/sweep-<name>-<time>/: no paths
         ctx.fail("name", "a name of letters, digits, '_', '-' and '.', not starting with "

@@ -402,3 +402,32 @@ def check_path_argument(name: str, value: Any, *, optional: bool = False,
     if not isinstance(value, (str, os.PathLike)):
         raise TypeError(f"{name} is {what} (str or Path){' or None' if optional else ''}, "
                         f"got {type(value).__name__} {value!r}")
+
+
+_NAMED_FIELDS = re.compile(r"fields? ('[^']+'(?:, '[^']+')*)")
+
+
+def overridden_fields(message: str, overrides: Mapping[str, Any] | None) -> list[str]:
+    """The override keys behind the fields an error ``message`` names (``field 'a.b'``,
+    ``fields 'a', 'b'``): a key equal to a named field, a table above it or a field inside it.
+
+    A scenario's errors name the file and the field; a field given by ``--set`` (or an API or
+    sweep override) is then the user's typing, not the file's, and the message should say so.
+    """
+    if not overrides:
+        return []
+    named = [f for m in _NAMED_FIELDS.finditer(message)
+             for f in re.findall(r"'([^']+)'", m.group(1))]
+    keys = [str(k) for k in overrides]
+    return [k for k in keys
+            if any(k == f or f.startswith(k + ".") or k.startswith(f + ".") for f in named)]
+
+
+def overridden_note(message: str, overrides: Mapping[str, Any] | None, by: str) -> str:
+    """" (k was given by <by>, not by the scenario file)" for the :func:`overridden_fields`
+    of ``message``; "" when it names none."""
+    given = overridden_fields(message, overrides)
+    if not given:
+        return ""
+    return (f" ({', '.join(given)} {'was' if len(given) == 1 else 'were'} given by {by}, "
+            "not by the scenario file)")

@@ -742,8 +742,12 @@ def code_state(repo: Path | None = None) -> dict[str, Any]:
                 f"installed {resources.DISTRIBUTION} {resources.installed_version()} "
                 "(no git checkout)"), "code_changes_count": None}
     try:
-        out = subprocess.run(["git", "status", "--porcelain", "--", "."], cwd=repo,
-                             capture_output=True, text=True, timeout=10)
+        # --no-optional-locks: a plain `git status` refreshes the index under .git/index.lock;
+        # a run killed meanwhile (SIGKILL, a sweep's time limit) left the lock behind, and
+        # the user's next commit in the checkout failed ("index.lock: File exists"), as did
+        # one made while a sweep's runs were starting
+        out = subprocess.run(["git", "--no-optional-locks", "status", "--porcelain", "--", "."],
+                             cwd=repo, capture_output=True, text=True, timeout=10)
     except (OSError, subprocess.SubprocessError):
         out = None
     if out is None or out.returncode != 0:

@@ -164,3 +164,28 @@ def test_journal_batches_hold_the_arrays_pa_array_gives():
         assert a.to_pylist()[:2] == b.to_pylist()[:2]
         np.testing.assert_array_equal(a.to_numpy(zero_copy_only=False),
                                       b.to_numpy(zero_copy_only=False))
+
+
+def test_code_state_leaves_the_checkouts_index_alone(tmp_path):
+    # a plain `git status` rewrites a stale index under .git/index.lock: a run killed
+    # meanwhile left the lock, and the user's next commit failed. Seen: a stale index (a
+    # tracked file touched) is rewritten by `git status`, and must not be by code_state
+    import os
+    import subprocess
+    import time
+    from harness.sim.logs import code_state
+    git = ["git", "-c", "user.email=t@t", "-c", "user.name=t"]
+    subprocess.run([*git, "init", "-q"], cwd=tmp_path, check=True)
+    (tmp_path / "f.py").write_text("a = 1\n")
+    subprocess.run([*git, "add", "f.py"], cwd=tmp_path, check=True)
+    subprocess.run([*git, "commit", "-qm", "x"], cwd=tmp_path, check=True)
+    index = tmp_path / ".git" / "index"
+    future = time.time() + 5.0          # the file's stat no longer matches the index
+    os.utime(tmp_path / "f.py", (future, future))
+    before = index.stat().st_mtime_ns, index.read_bytes()
+    assert code_state(tmp_path)["code_dirty"] is False
+    assert (index.stat().st_mtime_ns, index.read_bytes()) == before
+    # the check can fail: git's own refresh does rewrite it
+    subprocess.run(["git", "status", "--porcelain"], cwd=tmp_path, check=True,
+                   capture_output=True)
+    assert index.read_bytes() != before[1]
