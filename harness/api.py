@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 from harness import stops
 from harness.sim import logs
 from harness.sim.logs import TelemetryChecksumError
-from harness.config.engine import check_path_argument
+from harness.config.engine import path_argument, plain
 from harness.config.scenario import Scenario, load_scenario, run_label
 
 if TYPE_CHECKING:
@@ -109,7 +109,8 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
                  plots: bool = True, runs_dir: str | Path | None = None,
                  on_progress: Callable[[float, float], None] | None = None,
                  command_line: Sequence[str] | None = None,
-                 figure_process: bool | FigureProcess = False) -> RunResult:
+                 figure_process: bool | FigureProcess = False,
+                 on_ctrl_c: str = "raise") -> RunResult:
     """Fly a scenario and write its run directory.
 
     Parameters
@@ -132,15 +133,38 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
         (:mod:`harness.figure_process`: its imports overlap the flight; ``run-scenario``
         starts it first of all). The same files either way; a child that fails is replaced
         by drawing here. The caller's process is let go when this returns.
+    on_ctrl_c : {"raise", "return"}
+        A run that Ctrl-C (SIGINT; in a notebook, "interrupt the kernel") stopped has its
+        files written and marked ``interrupted`` either way; then ``"raise"`` raises
+        KeyboardInterrupt, so that a loop of runs stops as the cell would (it used to go on
+        to the next run), and ``"return"`` returns its :class:`RunResult`, as
+        ``run-scenario`` does. A run stopped by SIGTERM or SIGHUP always returns.
     """
-    check_path_argument("run_scenario: out_dir", out_dir, optional=True)
-    check_path_argument("run_scenario: runs_dir", runs_dir, optional=True)
+    out_dir = path_argument("run_scenario: out_dir", out_dir, optional=True)
+    runs_dir = path_argument("run_scenario: runs_dir", runs_dir, optional=True)
     if overrides is not None and not isinstance(overrides, Mapping):
         raise TypeError("run_scenario: overrides is a mapping of dotted keys to values "
                         f"({{'guidance.params.k': 0.3}}), got {type(overrides).__name__}")
+    if on_ctrl_c not in ("raise", "return"):
+        raise ValueError(f"run_scenario: on_ctrl_c is 'raise' or 'return', got {on_ctrl_c!r}")
     if plots not in (True, False):       # (numpy's bools too)
         raise TypeError(f"run_scenario: plots is True or False, got {plots!r}")
-    from harness.sim.runner import Runner   # heavy imports only when a run is made
+    if seed is not None and overrides and "sim.seed" in overrides:
+        raise ValueError(f"run_scenario: seed={seed!r} and overrides['sim.seed']="
+                         f"{overrides['sim.seed']!r} both give the seed; give one")
+    if on_progress is not None and not callable(on_progress):
+        raise TypeError(f"run_scenario: on_progress is a function of (t_s, duration_s) or None, "
+                        f"got {type(on_progress).__name__} {on_progress!r:.40}")
+    if command_line is not None and (isinstance(command_line, (str, bytes)) or not all(
+            isinstance(a, str) for a in command_line)):
+        raise TypeError(f"run_scenario: command_line is a sequence of str (argv), got "
+                        f"{command_line!r:.60}")
+    # what run.json records of the call, before any folder is claimed: a value it could not
+    # record (an array of numbers) left the folder claimed by this process for its lifetime
+    provenance = {"overrides": {str(k): _plain_value(v) for k, v in (overrides or {}).items()},
+                  "command_line": [str(a) for a in (sys.argv if command_line is None
+                                                    else command_line)]}
+    from harness.sim.runner import CTRL_C_REASON, Runner   # heavy: only when a run is made
     drawer = None
     if plots and figure_process is True:
         from harness import figure_process as fp
@@ -154,13 +178,9 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
         from harness.kpi import load_kpi_modules
         load_kpi_modules()
         if out_dir is None:
-            out = logs.new_run_dir(run_label(sc), None if runs_dir is None else Path(runs_dir))
+            out = logs.new_run_dir(run_label(sc), runs_dir)
         else:
-            out = logs.prepare_out_dir(Path(out_dir))
-        provenance = {"overrides": {str(k): _plain_value(v)
-                                    for k, v in (overrides or {}).items()},
-                      "command_line": [str(a) for a in (sys.argv if command_line is None
-                                                        else command_line)]}
+            out = logs.prepare_out_dir(out_dir)
         try:
             # the figures start as soon as the telemetry is complete, beside the metrics
             outcome = Runner(sc, out, on_progress=on_progress, provenance=provenance,
@@ -184,20 +204,23 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
     finally:
         if drawer is not None:
             drawer.cancel()
+    if (on_ctrl_c == "raise" and outcome.status == "interrupted"
+            and outcome.reason == CTRL_C_REASON):
+        raise KeyboardInterrupt(f"run interrupted at t = {outcome.sim_time_s:.2f} s; its files "
+                                f"(status interrupted) are in {out}")
     return RunResult(out, outcome.status, outcome.reason, logs.metric_values(outcome.metrics),
                      sc, figs, outcome.wall_time_s)
 
 
 def _plain_value(v: Any) -> Any:
     """An override's value as JSON can hold it (anything else as its text)."""
+    v = plain(v)                          # numpy scalars and arrays: the values they hold
     if v is None or isinstance(v, (bool, int, float, str)):
         return v
     if isinstance(v, Mapping):
         return {str(k): _plain_value(x) for k, x in v.items()}
     if isinstance(v, (list, tuple)):
         return [_plain_value(x) for x in v]
-    if hasattr(v, "item"):               # numpy scalars
-        return _plain_value(v.item())
     return str(v)
 
 
@@ -215,8 +238,7 @@ def load_run(run_dir: str | Path, *, verify: bool = True) -> Run:
     ``telemetry.parquet``: its journal is read up to its last whole batch, ``cut`` is True,
     and ``status`` is ``cut`` when run.json still says ``running`` for a process that is gone.
     """
-    check_path_argument("load_run: run_dir", run_dir)
-    p = Path(run_dir)
+    p = path_argument("load_run: run_dir", run_dir)
     if not p.is_dir():
         raise ValueError(f"{p}: not a run directory ("
                          + ("it does not exist" if not p.exists() else "a file, not a folder")
@@ -284,8 +306,20 @@ def load_run(run_dir: str | Path, *, verify: bool = True) -> Run:
         elif status != "running":
             notes.append(f"telemetry read from {logs.PARTIAL_TELEMETRY_FILE} up to its last "
                          f"whole batch ({len(df)} rows, to t = {t_last:.2f} s)")
+    elif meta:     # its record is here, its telemetry is not: not "not a run directory"
+        raise ValueError(f"{p}: the run's {logs.TELEMETRY_FILE} is missing (its "
+                         f"{logs.RUN_FILE} says {status!r}; moved or deleted after the run)")
     else:
-        raise ValueError(f"{p}: not a run directory (no {logs.TELEMETRY_FILE})")
+        from harness.batch.table import METRICS_FILE as SWEEP_TABLE
+        raise ValueError(f"{p}: not a run directory (no {logs.TELEMETRY_FILE})" + (
+            f"; a sweep's folder: read it with harness.batch.load_sweep_result, and a run of "
+            f"it with load_run({p / 'runs'}/<run_id>)" if (p / SWEEP_TABLE).is_file()
+            or (p / "runs").is_dir() else ""))
+    if status in ("completed", "terminated") and not (p / logs.METRICS_FILE).is_file():
+        notes.append(f"no {logs.METRICS_FILE} (deleted after the run?): metrics is empty")
+    if status == "running" and cut:
+        notes.append(f"still flying (its process is alive): telemetry read from "
+                     f"{logs.PARTIAL_TELEMETRY_FILE} so far ({len(df)} rows)")
     reason = "; ".join(x for x in (reason, *notes) if x)
     met = logs.read_metrics(p)
     return Run(df, met, meta, p, status=status, cut=cut, reason=reason)

@@ -147,11 +147,15 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
             except ValueError as exc:
                 raise ValueError(f"--kpi-module: {exc}") from None
         overrides = dict(parse_override(s) for s in args.overrides)
+        if args.seed is not None and "sim.seed" in overrides:
+            raise ValueError(f"--seed {args.seed} and --set sim.seed={overrides['sim.seed']!r} "
+                             "both give the seed; give one")
         res = run_scenario(args.scenario, out_dir=args.out, seed=args.seed,
                            overrides=overrides, plots=not args.no_plots,
                            command_line=["run-scenario", *(sys.argv[1:] if argv is None
                                                            else argv)],
-                           on_progress=progress, figure_process=drawer or False)
+                           on_progress=progress, figure_process=drawer or False,
+                           on_ctrl_c="return")
     except (ScenarioError, ValueError) as exc:
         if progress is not None:
             progress.close()

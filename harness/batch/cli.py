@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from harness import stops
-from harness.config.engine import check_path_argument
+from harness.config.engine import path_argument
 
 from . import journal
 from .executor import StopRequested, Stopped, execute, fly_run, stop_on_signals
@@ -170,7 +170,7 @@ def run_sweep(sweep: Sweep | str | Path, *, out_dir: str | Path | None = None,
         On a Dask cluster, how long it may have no worker before the sweep stops (resumable),
         s; default :data:`~harness.batch.dask_executor.WORKER_WAIT_S`.
     """
-    check_path_argument("run_sweep: out_dir", out_dir, optional=True)
+    out_dir = path_argument("run_sweep: out_dir", out_dir, optional=True)
     with contextlib.ExitStack() as held:      # the sweep folder's lock, while it flies
         return _run_sweep(sweep, held, out_dir=out_dir, workers=workers,
                           start_method=start_method, progress=progress, resume=resume,

@@ -132,7 +132,8 @@ def fly_run(scenario: str, overrides: Mapping[str, Any], out_dir: str, *,
     from harness.api import run_scenario
     from harness.kpi import load_kpi_modules
     load_kpi_modules(kpi_modules)
-    res = run_scenario(scenario, out_dir=out_dir, overrides=overrides, plots=plots)
+    res = run_scenario(scenario, out_dir=out_dir, overrides=overrides, plots=plots,
+                       on_ctrl_c="return")
     met = {k: v for k, v in res.metrics.items() if k != "status"}
     return {"status": res.status, "reason": res.reason, "wall_time_s": res.wall_time_s,
             "metrics": met, "figures": [Path(p).name for p in res.plots],
@@ -158,6 +159,16 @@ def error_record(exc: BaseException, t0: float,
     at += overridden_note(str(exc), overrides, "the sweep")
     return {"status": "error", "reason": f"{type(exc).__name__}: {exc}{at}",
             "wall_time_s": time.perf_counter() - t0, "metrics": {}}
+
+
+def _metrics_kept(path: Path) -> dict[str, Any]:
+    """The metrics of a run's ``metrics.json`` (without ``status``), {} when it has none."""
+    import json
+    try:
+        met = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return {}
+    return {k: v for k, v in met.items() if k != "status"} if isinstance(met, dict) else {}
 
 
 def run_job(run_fn, scenario, overrides, out_dir, options) -> tuple[dict, bool]:
@@ -197,7 +208,13 @@ def run_job(run_fn, scenario, overrides, out_dir, options) -> tuple[dict, bool]:
         # was recorded as the run's error, which --resume never flies again
         stop = stops.in_chain(exc, (KeyboardInterrupt, StopRequested))
         if stop is None:
-            return error_record(exc, t0, overrides), isinstance(exc, SystemExit)
+            from harness.sim.logs import METRICS_FILE
+            rec = error_record(exc, t0, overrides)
+            # the run's own metrics.json, written up to the error (a law that raised after
+            # 5 s still has its engagement, its peak bank…): the table's row is that file's,
+            # as a terminated run's is, not a row of NaN beside it
+            rec["metrics"] = _metrics_kept(Path(out_dir) / METRICS_FILE)
+            return rec, isinstance(exc, SystemExit)
         from harness.sim import logs
         reason = logs.mark_stopped(Path(out_dir), stops.signal_name(stop))
         return {"status": "interrupted", "reason": reason,

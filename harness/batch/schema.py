@@ -46,7 +46,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from harness.config.engine import ConfigError, Ctx, check_path_argument, plain, read_toml
+from harness.config.engine import ConfigError, Ctx, path_argument, plain, read_toml
 from harness.kpi import load_kpi_modules
 from harness.kpi import names as kpi_names
 
@@ -700,9 +700,8 @@ def _check_runs(sw: Sweep, runs: Sequence[RunSpec]) -> None:
 
 def resolve_sweep_path(name_or_path: str | Path) -> Path:
     """An existing file, or a name in ``scenarios/sweeps/`` (``.toml`` optional)."""
-    check_path_argument("sweep", name_or_path,
-                        what=f"a name in {SWEEP_DIR} or a path to a .toml file")
-    p = Path(name_or_path)
+    p = path_argument("sweep", name_or_path,
+                      what=f"a name in {SWEEP_DIR} or a path to a .toml file")
     if p.is_file():
         return p
     cand = SWEEP_DIR / (p.name if p.suffix == ".toml" else f"{p.name}.toml")

@@ -9,7 +9,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from harness.config.engine import check_path_argument
+from harness.config.engine import path_argument
 
 from .schema import RunSpec
 
@@ -90,8 +90,7 @@ def metrics_table(runs: Sequence[RunSpec], results: Sequence[dict], root: Path):
 def load_sweep_result(out_dir: str | Path):
     """``metrics.parquet`` of a sweep directory as a DataFrame (``run_dir`` made absolute)."""
     import pandas as pd
-    check_path_argument("load_sweep_result: out_dir", out_dir)
-    p = Path(out_dir)
+    p = path_argument("load_sweep_result: out_dir", out_dir)
     f = p / METRICS_FILE
     if not f.is_file():
         if p.exists() and not p.is_dir():

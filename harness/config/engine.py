@@ -392,16 +392,19 @@ def to_plain(obj: Any) -> Any:
     return obj
 
 
-def check_path_argument(name: str, value: Any, *, optional: bool = False,
-                        what: str = "a folder's path") -> None:
-    """A TypeError naming the API argument ``name`` when ``value`` is not a path (str or
-    ``os.PathLike``): Python's own "expected str, bytes or os.PathLike object" names neither
-    the argument nor what it is for."""
+def path_argument(name: str, value: Any, *, optional: bool = False,
+                  what: str = "a folder's path") -> Path | None:
+    """``value`` as a Path with ``~`` expanded, or a TypeError naming the API argument
+    ``name`` when it is not a path (str or ``os.PathLike``): Python's own "expected str,
+    bytes or os.PathLike object" names neither the argument nor what it is for. A ``~`` left
+    as it was made a folder named ``~`` in the working directory, and pyarrow, which does
+    expand it, then wrote the telemetry elsewhere and failed."""
     if value is None and optional:
-        return
+        return None
     if not isinstance(value, (str, os.PathLike)):
         raise TypeError(f"{name} is {what} (str or Path){' or None' if optional else ''}, "
                         f"got {type(value).__name__} {value!r}")
+    return Path(value).expanduser()
 
 
 _NAMED_FIELDS = re.compile(r"fields? ('[^']+'(?:, '[^']+')*)")

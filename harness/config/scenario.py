@@ -785,9 +785,8 @@ def resolve_scenario_path(name_or_path: str | Path) -> Path:
     to fall back to the shipped scenario of the same file name when it did not exist (from
     another working directory), and the shipped one flew in its place without a word.
     """
-    engine.check_path_argument("scenario", name_or_path,
-                               what=f"a name in {SCENARIO_DIR} or a path to a .toml file")
-    p = Path(name_or_path)
+    p = engine.path_argument("scenario", name_or_path,
+                             what=f"a name in {SCENARIO_DIR} or a path to a .toml file")
     if p.suffix == ".toml" and p.is_file():
         return p
     shipped = SCENARIO_DIR / (p.name if p.suffix == ".toml" else f"{p.name}.toml")

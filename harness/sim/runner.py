@@ -75,6 +75,9 @@ class LawOutputError(ScenarioError):
     axis): bad input, named as ``guidance.law`` of the scenario's file."""
 
 
+#: The reason of a run that Ctrl-C (SIGINT, a notebook's "interrupt the kernel") stopped.
+CTRL_C_REASON = "keyboard interrupt (SIGINT)"
+
 #: Signals that stop a run the way Ctrl-C does (files complete, status ``interrupted``):
 #: SIGTERM (kill, a scheduler), SIGHUP (the terminal closed, an SSH session dropped).
 #: The stop signals the loop turns into :class:`RunInterrupted` (Ctrl-C raises
@@ -380,7 +383,7 @@ class Runner:
             info["initial_pose"] = to_plain(self.pose)
             status, reason, t_end = self._loop(writer)
         except KeyboardInterrupt:
-            status, reason = "interrupted", "keyboard interrupt (SIGINT)"
+            status, reason = "interrupted", CTRL_C_REASON
         except RunInterrupted as exc:
             status, reason = "interrupted", str(exc)
         except Exception as exc:   # record the failure in run.json, then re-raise
@@ -389,7 +392,7 @@ class Runner:
                 # a stop signal raised inside a callback from JSBSim's C++ (its messages)
                 # comes out of the call as a SystemError: the run was interrupted, not broken
                 status, reason = "interrupted", (
-                    "keyboard interrupt (SIGINT)" if isinstance(stop, KeyboardInterrupt)
+                    CTRL_C_REASON if isinstance(stop, KeyboardInterrupt)
                     else str(stop))
             else:
                 status, reason = "error", f"{type(exc).__name__}: {exc}"
@@ -401,7 +404,7 @@ class Runner:
                 exc = sys.exc_info()[1]
                 stop = stops.in_chain(exc, (KeyboardInterrupt, RunInterrupted))
                 status, reason = (
-                    ("interrupted", "keyboard interrupt (SIGINT)"
+                    ("interrupted", CTRL_C_REASON
                      if isinstance(stop, KeyboardInterrupt) else str(stop)) if stop is not None
                     else ("error", f"{type(exc).__name__}: {exc}"))
             # a second stop signal (a second Ctrl-C too) must not cut the files being closed:

@@ -24,5 +24,6 @@ def fly(tmp: Path, scenario: str = "straight_108m", duration_s: float = 8.0,
     ov.setdefault("sim.duration_s", duration_s)
     if ideal:
         ov = {**IDEAL_SENSORS, **ov}
-    res = run_scenario(scenario, out_dir=tmp, plots=False, overrides=ov)
+    # a Ctrl-C landing in the run (the stop tests raise one) returns, as run-scenario's does
+    res = run_scenario(scenario, out_dir=tmp, plots=False, overrides=ov, on_ctrl_c="return")
     return load_run(tmp), res

@@ -9,6 +9,7 @@ import math
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -268,6 +269,20 @@ def test_a_sweep_whose_runs_gave_no_result_fails_without_gates(laws, tmp_path):
         log = (d / "run.log").read_text()
         assert "Traceback (most recent call last)" in log and 'badlaws.py", line' in log
         assert "ValueError: the law's own bug" in log
+    # the table's row of an error run is its own metrics.json (its values up to the
+    # error, and why the steady ones are null), as a terminated run's is; it was all NaN
+    # (the law's call count is its module's: the worker's first run breaks at 2.25 s, the
+    # next ones at their first call, before anything engaged)
+    from harness.batch.table import load_sweep_result
+    table = load_sweep_result(out)
+    assert (table["engage_time_s"] == 0.25).sum() == 1
+    for _, row in table.iterrows():
+        met = json.loads((Path(row["run_dir"]) / "metrics.json").read_text())
+        assert row["status"] == met["status"] == "error"
+        for k, v in met.items():
+            if k in table.columns and k != "status":
+                assert (v is None and (row[k] is None or row[k] != row[k])) or row[k] == v, k
+        assert "run error: no steady state" in row["metrics_notes"]
 
 
 #: User modules that fail when imported: (module source, what the one line must say).

@@ -184,6 +184,10 @@ def test_a_damaged_parquet_file_read_unverified_is_named(base, tmp_path):
     (lambda: api.run_scenario("straight_108m", overrides=["sim.seed=2"]),
      "overrides is a mapping"),
     (lambda: api.run_scenario("straight_108m", plots="no"), "plots is True or False"),
+    (lambda: api.run_scenario("straight_108m", on_progress=5), "on_progress is a function"),
+    # a str was recorded as its letters, ['a', 'b', 'c']
+    (lambda: api.run_scenario("straight_108m", command_line="abc"),
+     "command_line is a sequence of str"),
 ])
 def test_arguments_of_the_wrong_type_are_named(call, says, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
@@ -203,3 +207,99 @@ def test_sweep_arguments_of_the_wrong_type_are_named(tmp_path, monkeypatch):
         with pytest.raises(TypeError, match=re.escape(says)):
             call()
     assert not any(tmp_path.iterdir())
+
+
+def test_seed_given_twice_is_refused(tmp_path, monkeypatch):
+    # seed=5 flew and run.json recorded overrides {'sim.seed': 4} beside it
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ValueError, match=re.escape("seed=5 and overrides['sim.seed']=4 both "
+                                                   "give the seed; give one")):
+        api.run_scenario("straight_108m", seed=5, overrides={"sim.seed": 4})
+    assert not any(tmp_path.iterdir())
+
+
+def test_an_override_run_json_must_record_is_taken_before_the_folder_is_claimed(tmp_path):
+    # an array value failed to be recorded after the folder was claimed: the claim stayed,
+    # and a second try into the same folder was refused for the life of the kernel
+    import numpy as np
+    out = tmp_path / "run"
+    res = api.run_scenario("straight_108m", out_dir=out, plots=False, overrides={
+        "sim.duration_s": 2.0, "sensors.gps.outages_s": np.array([[1.0, 1.5]])})
+    assert res.status == "completed"
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["overrides"]["sensors.gps.outages_s"] == [[1.0, 1.5]]
+
+
+def test_a_home_folder_path_is_expanded(tmp_path, monkeypatch):
+    # '~/x' made a folder named '~' in the working directory, and the run ended 'error'
+    # when pyarrow (which does expand it) wrote the telemetry elsewhere
+    home, work = tmp_path / "home", tmp_path / "work"
+    home.mkdir(), work.mkdir()
+    monkeypatch.setenv("HOME", str(home))
+    monkeypatch.chdir(work)
+    res = api.run_scenario("straight_108m", out_dir="~/run", plots=False,
+                           overrides={"sim.duration_s": 1.0})
+    assert res.status == "completed" and res.out_dir == home / "run"
+    assert not (work / "~").exists()
+    assert len(load_run("~/run").telemetry) == 51
+
+
+def test_a_run_whose_telemetry_was_deleted_says_so(base, tmp_path):
+    # it said "not a run directory (no telemetry.parquet)" beside its run.json
+    d = _copy(base, tmp_path)
+    (d / logs.TELEMETRY_FILE).unlink()
+    with pytest.raises(ValueError, match=re.escape("the run's telemetry.parquet is missing (its "
+                                                   "run.json says 'completed'; moved or "
+                                                   "deleted after the run)")):
+        load_run(d)
+
+
+def test_a_sweep_folder_given_to_load_run_points_to_load_sweep_result(tmp_path):
+    d = tmp_path / "sw"
+    (d / "runs").mkdir(parents=True)
+    with pytest.raises(ValueError, match="a sweep's folder: read it with "
+                                         "harness.batch.load_sweep_result"):
+        load_run(d)
+
+
+def test_a_run_without_its_metrics_file_says_so(base, tmp_path):
+    # metrics was {} with nothing said
+    d = _copy(base, tmp_path)
+    (d / logs.METRICS_FILE).unlink()
+    run = load_run(d)
+    assert run.metrics == {} and "no metrics.json (deleted after the run?)" in run.reason
+
+
+def test_ctrl_c_in_a_loop_of_runs_stops_the_loop_and_keeps_the_runs_files(tmp_path):
+    # a notebook's "interrupt the kernel" stopped only the run in flight: run_scenario
+    # returned 'interrupted' and the loop flew the next runs to the end
+    import signal
+    import threading
+    flown = []
+    timer = threading.Timer(1.0, lambda: signal.raise_signal(signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt, match="run interrupted at t = .* its files "
+                                                    r"\(status interrupted\) are in"):
+            for i in range(3):
+                flown.append(run_scenario("straight_108m", out_dir=tmp_path / f"r{i}",
+                                          plots=False, overrides={"sim.duration_s": 3000.0}))
+    finally:
+        timer.cancel()
+    assert flown == [] and not (tmp_path / "r1").exists()
+    run = load_run(tmp_path / "r0")
+    assert run.status == "interrupted" and run.reason.startswith("keyboard interrupt (SIGINT)")
+    assert len(run.telemetry) > 10
+
+
+def test_on_ctrl_c_return_gives_the_interrupted_result(tmp_path):
+    import signal
+    import threading
+    timer = threading.Timer(1.0, lambda: signal.raise_signal(signal.SIGINT))
+    timer.start()
+    try:
+        res = run_scenario("straight_108m", out_dir=tmp_path / "r", plots=False,
+                           overrides={"sim.duration_s": 3000.0}, on_ctrl_c="return")
+    finally:
+        timer.cancel()
+    assert (res.status, res.reason) == ("interrupted", "keyboard interrupt (SIGINT)")
