@@ -189,7 +189,9 @@ def _finite_min(a) -> float:
 def _since_engaged(e: pd.DataFrame, df: pd.DataFrame, col: str, threshold: float,
                    min_inside_s: float = 0.0) -> float:
     """Settle time of ``col`` counted from the engagement instant, s (see
-    :func:`settle_time_s`; an undefined one keeps its reason)."""
+    :func:`settle_time_s`; an undefined one keeps its reason). A run inside the band at
+    every engaged sample settled at the engagement: 0, not the engagement's offset to the
+    first telemetry tick after it (it read 0.01 s)."""
     t = e["t_s"].to_numpy(dtype=float)
     v = settle_time_s(t, e[col].to_numpy(dtype=float), threshold, min_inside_s)
-    return v if math.isnan(v) else v + (t[0] - engage_time_s(df))
+    return v if math.isnan(v) or v == 0.0 else v + (t[0] - engage_time_s(df))

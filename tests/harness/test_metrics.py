@@ -67,6 +67,16 @@ def test_engage_time_from_the_lateral_step_and_window():
     assert m["steady_ye_max_m"] == 5.0
 
 
+def test_a_run_inside_the_band_from_its_engagement_settled_at_it():
+    # the engagement step (0.25 s) falls between telemetry ticks (0, 0.5 s): a run never
+    # outside the band read 0.5 - 0.25 s; it settled at the engagement, 0 s after it
+    t = np.arange(0.0, 2.0, 0.5)
+    df = _df(t, np.array([20.0, 5.0, 5.0, 5.0]), engaged=np.array([False, True, True, True]),
+             lat_guidance_t_s=np.array([0.0, 0.25, 0.25, 1.25]))
+    m = compute_metrics(df, settle_min_s=0.0)
+    assert m["engage_time_s"] == 0.25 and m["settle_time_10m_s"] == 0.0
+
+
 def test_vertical_metrics_when_s2_present():
     t = np.arange(0.0, 6.0, 1.0)
     ze = np.array([80.0, 40.0, 15, 6, -3, 1])
