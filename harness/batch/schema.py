@@ -689,13 +689,51 @@ def _check_runs(sw: Sweep, runs: Sequence[RunSpec]) -> None:
     from harness.api import prepare_scenario
     where = {"scenarios": "scenarios"}
     where.update({g.name: f"grids.{i} ({g.name})" for i, g in enumerate(sw.grids)})
-    for r in runs:
+    # about 0.6 ms a run: a large sweep is checked for minutes before it flies, which a
+    # terminal is told (every CHECK_PROGRESS_S) instead of waiting in silence
+    shown = _CheckProgress(len(runs))
+    for i, r in enumerate(runs):
+        shown(i)
         try:
             prepare_scenario(r.scenario, overrides=expand_derived(r.overrides))
         except ValueError as exc:
             ov = ", ".join(f"{k}={v!r}" for k, v in r.overrides.items()) or "no overrides"
+            shown.close()
             raise SweepError(f"{sw.source}: field '{where[r.group]}': run {r.run_id} "
                              f"({r.scenario}; {ov}): {exc}") from None
+    shown.close()
+
+
+#: How often the check of a sweep's runs says how far it is, on a terminal, s.
+CHECK_PROGRESS_S = 2.0
+
+
+class _CheckProgress:
+    """"checking the sweep's runs before any flies: i of N" on a terminal's stderr, redrawn
+    every :data:`CHECK_PROGRESS_S` once the check has taken that long (nothing otherwise)."""
+
+    def __init__(self, n: int) -> None:
+        import sys
+        import time
+        self.n, self.clock, self.out = n, time.monotonic, sys.stderr
+        self.on = bool(getattr(self.out, "isatty", lambda: False)())
+        self.next = self.clock() + CHECK_PROGRESS_S
+        self.drawn = False
+
+    def __call__(self, i: int) -> None:
+        if self.on and (i & 255) == 0 and self.clock() >= self.next:
+            self.next = self.clock() + CHECK_PROGRESS_S
+            self.out.write(f"\rchecking the sweep's runs before any flies: {i:,} of "
+                           f"{self.n:,}")
+            self.out.flush()
+            self.drawn = True
+
+    def close(self) -> None:
+        if self.drawn:
+            self.out.write(f"\rchecking the sweep's runs before any flies: {self.n:,} of "
+                           f"{self.n:,}, done\n")
+            self.out.flush()
+            self.drawn = False
 
 
 def resolve_sweep_path(name_or_path: str | Path) -> Path:

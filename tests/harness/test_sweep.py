@@ -505,3 +505,26 @@ def test_an_empty_run_json_left_by_a_kill_is_dropped_only_when_old(tmp_path):
     old = time.time() - logs.STALE_EMPTY_CLAIM_S - 5
     os.utime(d / "run.json", (old, old))
     assert logs.prepare_out_dir(d) == d                          # stale: dropped, claimed
+
+
+def test_checking_a_large_sweep_says_how_far_it_is_on_a_terminal(monkeypatch):
+    # a sweep of up to 1,000,000 runs was checked for minutes without a word
+    import io
+    from harness.batch import schema
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+    for stream, said in ((Tty(), True), (io.StringIO(), False)):
+        monkeypatch.setattr("sys.stderr", stream)
+        monkeypatch.setattr(schema, "CHECK_PROGRESS_S", 0.0)
+        shown = schema._CheckProgress(1000)
+        for i in range(1000):
+            shown(i)
+        shown.close()
+        text = stream.getvalue()
+        if said:
+            assert "\rchecking the sweep's runs before any flies: 512 of 1,000" in text
+            assert text.endswith("1,000 of 1,000, done\n")
+        else:
+            assert text == ""                  # not a terminal: nothing
