@@ -243,10 +243,17 @@ class GateVerdict:
     bound_text: str
     reason: str
     upper: bool = True
+    subset: str = ""
+
+    @property
+    def label(self) -> str:
+        """The gate's name, and which of its independent sets of draws this verdict is
+        (``completes [variant l1]``) when it is judged on more than one."""
+        return f"{self.gate} [{self.subset}]" if self.subset else self.gate
 
     def text(self) -> str:
         """One line: gate, estimate, bound, sample size and verdict."""
-        head = f"GATE {'PASS' if self.passed else 'FAIL'} {self.gate}: {self.bound_text}: "
+        head = f"GATE {'PASS' if self.passed else 'FAIL'} {self.label}: {self.bound_text}: "
         c = f"{100 * self.confidence:g} %"
         if self.n == 0:
             return head + "no runs selected, n = 0"
@@ -272,15 +279,56 @@ class GateVerdict:
         return d
 
 
+def _draw(r: Mapping[str, Any]) -> int | None:
+    d = r.get("draw")
+    try:
+        return None if d is None or d != d else int(d)
+    except (TypeError, ValueError):
+        return None
+
+
+def independent_sets(sel: Sequence[Mapping[str, Any]]) -> list[tuple[str, list]]:
+    """``sel`` split into sets of independent draws, each with its label ('' for one set).
+
+    The runs of one Monte Carlo block share their draws: every variant and every scenario of
+    the block flies draw i with the same values and the same run seed. A gate over several of
+    them counted each draw once per variant and scenario as if they were independent trials
+    (the bounds' assumption), and could pass more often than its confidence allows: one law
+    at 249/250 (bound 0.9845, a FAIL at 0.99) passed pooled with another's 250/250. So the
+    runs with a draw index are split by (block, variant, scenario) when more than one such
+    set is selected; runs without one (grid runs) stay one set.
+    """
+    keyed: dict[tuple, list] = {}
+    plain: list = []
+    for r in sel:
+        if _draw(r) is None:
+            plain.append(r)
+        else:
+            keyed.setdefault((r.get("group"), _variant(r), Path(r["scenario"]).stem),
+                             []).append(r)
+    if len(keyed) <= 1 and not (keyed and plain):
+        return [("", list(sel))]
+    vary = [i for i, name in enumerate(("block", "variant", "scenario"))
+            if len({k[i] for k in keyed}) > 1]
+    names = ("block", "variant", "scenario")
+    out = [(", ".join(f"{names[i]} {k[i]}" for i in vary) or "draws", rows)
+           for k, rows in keyed.items()]
+    if plain:
+        out.append(("runs without draws", plain))
+    return out
+
+
 def evaluate_probabilistic(table, gates: Sequence[Gate]) -> list[GateVerdict]:
-    """One :class:`GateVerdict` per probabilistic gate, in gate order.
+    """One :class:`GateVerdict` per probabilistic gate and set of independent draws
+    (:func:`independent_sets`), in gate order.
 
     ``P(event) >= p at confidence c`` passes when the Clopper-Pearson lower bound of k / n
     is >= p; ``p<q>(metric) <= max at confidence c`` when the order-statistic upper bound of
     the q-quantile is <= max (``min``: the lower bound >= min). A run that did not complete
-    fails the event / takes the worst value; ``not run`` rows are left out.
+    fails the event / takes the worst value; ``not run`` rows are left out. A gate selecting
+    the runs of two variants (or scenarios) of one Monte Carlo block is judged on each: every
+    one must pass.
     """
-    from . import stats
     rows = table.to_dict("records") if hasattr(table, "to_dict") else list(table)
     out = []
     for g in gates:
@@ -288,42 +336,50 @@ def evaluate_probabilistic(table, gates: Sequence[Gate]) -> list[GateVerdict]:
             continue
         sel = [r for r in rows if r.get("status") != "not run"
                and g.applies(r["group"], Path(r["scenario"]).stem, _variant(r))]
-        n, c = len(sel), float(g.confidence)
-        if g.probability is not None:
-            k = sum(1 for r in sel if (g.metric == "status" or r.get("status") == "completed")
-                    and g.check(r)[0])
-            est = k / n if n else math.nan
-            lo = stats.clopper_pearson_lower(k, n, c) if n else 0.0
-            out.append(GateVerdict(g.name, g.metric, "probability", n, k, est, lo,
-                                   g.probability, c, bool(n) and lo >= g.probability,
-                                   g.bound_text(), g.reason))
-            continue
-        upper = g.max is not None
-        worst = math.inf if upper else -math.inf
-        req = g.max if upper else g.min
-        vals = []
-        for r in sel:
-            try:
-                x = float(r.get(g.metric))
-            except (TypeError, ValueError):
-                x = math.nan
-            if r.get("status") != "completed" or not math.isfinite(x):
-                x = worst
-            vals.append(abs(x) if g.use_abs and math.isfinite(x) else x)
-        if not n:
-            out.append(GateVerdict(g.name, g.metric, "quantile", 0, 0, math.nan, worst, req,
-                                   c, False, g.bound_text(), g.reason, upper))
-            continue
-        q = float(g.quantile)
-        est = stats.sample_quantile(vals, q, nan_as=worst)
-        if upper:
-            rank = stats.quantile_rank_upper(n, q, c)
-            b = stats.quantile_upper_bound(vals, q, c)
-            ok = b <= req
-        else:
-            rank = stats.quantile_rank_lower(n, q, c)
-            b = stats.quantile_lower_bound(vals, q, c)
-            ok = b >= req
-        out.append(GateVerdict(g.name, g.metric, "quantile", n, rank or 0, est, b, req, c,
-                               bool(ok), g.bound_text(), g.reason, upper))
+        for subset, part in independent_sets(sel):
+            out.append(_verdict(g, part, subset))
     return out
+
+
+def _verdict(g: Gate, sel: Sequence[Mapping[str, Any]], subset: str) -> GateVerdict:
+    """The verdict of probabilistic gate ``g`` on the independent runs ``sel``."""
+    from . import stats
+    n, c = len(sel), float(g.confidence)
+    if g.probability is not None:
+        # g.check holds the run's status to the gate's allow_status (default: completed),
+        # as the printed bound says ("of a run that completed or terminated"); this counted
+        # only completed runs whatever allow_status said
+        k = sum(1 for r in sel if g.check(r)[0])
+        est = k / n if n else math.nan
+        lo = stats.clopper_pearson_lower(k, n, c) if n else 0.0
+        return GateVerdict(g.name, g.metric, "probability", n, k, est, lo,
+                           g.probability, c, bool(n) and lo >= g.probability,
+                           g.bound_text(), g.reason, subset=subset)
+    upper = g.max is not None
+    worst = math.inf if upper else -math.inf
+    req = g.max if upper else g.min
+    vals = []
+    for r in sel:
+        try:
+            x = float(r.get(g.metric))
+        except (TypeError, ValueError):
+            x = math.nan
+        if (g.metric != "status" and r.get("status") not in g.allow_status) \
+                or not math.isfinite(x):
+            x = worst
+        vals.append(abs(x) if g.use_abs and math.isfinite(x) else x)
+    if not n:
+        return GateVerdict(g.name, g.metric, "quantile", 0, 0, math.nan, worst, req,
+                           c, False, g.bound_text(), g.reason, upper, subset)
+    q = float(g.quantile)
+    est = stats.sample_quantile(vals, q, nan_as=worst)
+    if upper:
+        rank = stats.quantile_rank_upper(n, q, c)
+        b = stats.quantile_upper_bound(vals, q, c)
+        ok = b <= req
+    else:
+        rank = stats.quantile_rank_lower(n, q, c)
+        b = stats.quantile_lower_bound(vals, q, c)
+        ok = b >= req
+    return GateVerdict(g.name, g.metric, "quantile", n, rank or 0, est, b, req, c,
+                       bool(ok), g.bound_text(), g.reason, upper, subset)

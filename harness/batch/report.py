@@ -121,7 +121,8 @@ def _fig_dist(kpi, table, gates, verdicts, path) -> None:
             ac.axhline(g.quantile, color="r", ls="--", lw=0.8)
     for v in verdicts:
         if v.metric == kpi and v.kind == "quantile" and math.isfinite(v.bound):
-            ac.axvline(v.bound, color="r", lw=1, label=f"{v.gate}: {100 * v.confidence:g} % bound")
+            ac.axvline(v.bound, color="r", lw=1,
+                       label=f"{v.label}: {100 * v.confidence:g} % bound")
     shown = f"|{kpi}|" if _abs(gates, kpi) else kpi
     ah.set_xlabel(shown)
     ah.set_ylabel("runs")
@@ -150,7 +151,7 @@ def _panels(n: int, max_cols: int, w_in: float, h_in: float):
     return fig, cells[:n]
 
 
-def _fig_scatter(kpi, params, table, path) -> None:
+def _fig_scatter(kpi, params, table, path, gates: Sequence[Gate] = ()) -> None:
     import matplotlib.pyplot as plt
     n = len(params)
     fig, panels = _panels(n, 4, 3.2, 2.6)
@@ -158,9 +159,10 @@ def _fig_scatter(kpi, params, table, path) -> None:
         a = panels[j]
         for label, rows in _groups(table):
             ok = rows["status"] == "completed"
-            a.plot(rows.loc[ok, p], rows.loc[ok, kpi], ".", ms=3, alpha=0.6, label=label)
+            a.plot(rows.loc[ok, p], _values(rows.loc[ok], kpi, gates), ".", ms=3, alpha=0.6,
+                   label=label)
         a.set_xlabel(p, fontsize=7)
-        a.set_ylabel(kpi, fontsize=7)
+        a.set_ylabel(f"|{kpi}|" if _abs(gates, kpi) else kpi, fontsize=7)
         a.tick_params(labelsize=7)
         a.grid(alpha=0.3)
     if panels[0].get_legend_handles_labels()[0] and len(_groups(table)) > 1:
@@ -170,11 +172,14 @@ def _fig_scatter(kpi, params, table, path) -> None:
     plt.close(fig)
 
 
-def _sensitivities(kpi, params, rows) -> tuple[list[float], list[float], list[tuple]]:
+def _sensitivities(kpi, params, rows, gates: Sequence[Gate] = ()
+                   ) -> tuple[list[float], list[float], list[tuple]]:
     """Spearman, PRCC and the correlation ratio (η², its no-effect level) of ``kpi`` with
-    each parameter, over the completed runs of ``rows``."""
+    each parameter, over the completed runs of ``rows``; of |kpi| where the gates judge it
+    (``use_abs``), as the histogram and the worst runs are (the signed KPI's sensitivity
+    was printed beside a gate on its magnitude: 0.985 where |kpi|'s was 0.075)."""
     ok = rows["status"] == "completed"
-    y = rows.loc[ok, kpi].to_numpy(float)
+    y = _values(rows.loc[ok], kpi, gates).to_numpy(float)
     X = rows.loc[ok, params].to_numpy(float) if params else np.empty((len(y), 0))
     rho = [stats.spearman(X[:, j], y) for j in range(len(params))]
     pr = list(stats.prcc(X, y)) if params else []
@@ -310,7 +315,7 @@ def write_report(out_dir: str | Path, sw, table, verdicts: Sequence[GateVerdict]
         for v in verdicts:
             est = f"{v.estimate:.4f} ({v.k}/{v.n})" if v.kind == "probability" \
                 else _fmt(v.estimate)
-            h.append(f"<tr><td>{_e(v.gate)}</td><td>{_e(v.bound_text)}</td><td>{est}</td>"
+            h.append(f"<tr><td>{_e(v.label)}</td><td>{_e(v.bound_text)}</td><td>{est}</td>"
                      f"<td>{_fmt(v.bound)}</td><td>{v.n}</td><td class="
                      f"'{'pass' if v.passed else 'fail'}'>{'PASS' if v.passed else 'FAIL'}"
                      "</td></tr>")
@@ -360,10 +365,11 @@ def write_report(out_dir: str | Path, sw, table, verdicts: Sequence[GateVerdict]
         h.append("</table>")
         if params:
             f = f"{REPORT_DIR}/kpi{i}_vs_params.png"
-            _fig_scatter(kpi, params, table, out / f)
+            _fig_scatter(kpi, params, table, out / f, sw.gates)
             h.append(f"<h3>{_e(kpi)} against each dispersed parameter</h3>"
                      f"<img src='{f}' alt='scatter'>")
-            sens = {label: _sensitivities(kpi, params, rows) for label, rows in _groups(table)}
+            sens = {label: _sensitivities(kpi, params, rows, sw.gates)
+                    for label, rows in _groups(table)}
             nulls = sorted({f"{z:.3f}" for _, _, eta in sens.values() for _, z in eta
                             if z == z})
             h.append("<h3>Sensitivities</h3><p>Spearman and PRCC see an effect only where it "

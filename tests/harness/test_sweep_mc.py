@@ -81,6 +81,35 @@ def test_45_clean_runs_pass_and_44_do_not():
     assert stats.min_samples_upper(0.95, 0.90) == 45
 
 
+def _mc_rows(xs, variant, scenario="c.toml", group="mc"):
+    return [{"run_id": f"{variant}{i}", "group": group, "scenario": scenario,
+             "status": "completed", "variant": variant, "draw": i, "x": x}
+            for i, x in enumerate(xs)]
+
+
+def test_a_gate_over_runs_that_share_their_draws_is_judged_on_each_set():
+    # two laws fly the same 250 draws: pooled, 249/250 + 250/250 = 499/500 gave the bound
+    # 0.9922 >= 0.99 and a PASS for the law that alone fails (0.9845)
+    gate = sw.Gate("p", "x", "r", max=25.0, probability=0.99, confidence=0.90)
+    rows = _mc_rows([1.0] * 249 + [30.0], "a") + _mc_rows([1.0] * 250, "b")
+    va, vb = sw.evaluate_probabilistic(rows, [gate])
+    # independent: one-sided Clopper-Pearson lower bound = beta.ppf(1 - c, k, n - k + 1)
+    from scipy.stats import beta
+    assert (va.label, va.n, va.k) == ("p [variant a]", 250, 249)
+    assert va.bound == pytest.approx(beta.ppf(0.10, 249, 2), rel=1e-9) and not va.passed
+    assert (vb.label, vb.n, vb.k, vb.passed) == ("p [variant b]", 250, 250, True)
+    assert va.text().startswith("GATE FAIL p [variant a]: ")
+    # the scenarios of one block share their draws too; distinct draws stay one set
+    rows = _mc_rows([1.0] * 45, "a", "c400.toml") + _mc_rows([1.0] * 45, "a", "c800.toml")
+    assert [v.label for v in sw.evaluate_probabilistic(rows, [gate])] == [
+        "p [scenario c400]", "p [scenario c800]"]
+    (one,) = sw.evaluate_probabilistic(_mc_rows([1.0] * 45, "a"), [gate])
+    assert one.label == "p" and one.n == 45
+    # grid runs (no draw index) stay pooled, as before
+    (grid,) = sw.evaluate_probabilistic(_rows([1.0] * 45), [gate])
+    assert grid.label == "p" and grid.n == 45
+
+
 def test_quantile_gate_is_the_order_statistic_and_agrees_with_the_probability_gate():
     rng = np.random.default_rng(7)
     x = rng.lognormal(1.0, 0.5, size=200)
@@ -327,7 +356,11 @@ def test_small_mc_lateral_sweep_report_and_bounds(tmp_path, capsys):
     t = res.table
     assert len(t) == 20 and set(t["variant"]) == {"smc_6_35", "ardupilot_l1"}
     assert (t["status"] == "completed").all(), t[["run_id", "status", "reason"]]
-    assert len(res.verdicts) == 4
+    # 'completes' selects both laws, which fly the same draws: judged on each law's runs
+    assert [v.label for v in res.verdicts] == [
+        "completes [variant smc_6_35]", "completes [variant ardupilot_l1]", "settle_25s",
+        "band_p95_8m", "band_p95_l1_20m"]
+    assert [v.n for v in res.verdicts] == [10] * 5
     for v in res.verdicts:
         assert f"n = {v.n}" in v.text() and "bound" in v.text()
     # 10 runs cannot show p >= 0.95 at 90 % (needs 45): the bound says so
@@ -402,3 +435,37 @@ def test_the_cdf_is_over_every_run_flown_and_abs_gates_rank_by_abs(tmp_path):
     gates = [Gate("y", "y_m", "r", max=5.0, use_abs=True)]
     assert report._values(t, "y_m", gates).tolist() == t["y_m"].abs().tolist()
     assert report._values(t, "y_m", []).tolist() == t["y_m"].tolist()
+
+
+def test_allow_status_counts_in_probabilistic_gates_as_its_text_says():
+    # "(of a run that completed or terminated)" was printed over a count of completed runs
+    rows = _rows([1.0] * 44) + _rows([1.0], status="terminated")
+    p = sw.Gate("p", "x", "r", max=2.0, probability=0.95, confidence=0.90,
+                allow_status=("completed", "terminated"))
+    (v,) = sw.evaluate_probabilistic(rows, [p])
+    assert (v.k, v.n, v.passed) == (45, 45, True) and "(45/45)" in v.text()
+    q = sw.Gate("q", "x", "r", max=2.0, quantile=0.95, confidence=0.90,
+                allow_status=("completed", "terminated"))
+    (v,) = sw.evaluate_probabilistic(rows, [q])
+    assert v.passed and v.bound == 1.0
+    # by default a terminated run still fails the event and is the worst value
+    (v,) = sw.evaluate_probabilistic(rows, [sw.Gate("p", "x", "r", max=2.0, probability=0.95,
+                                                    confidence=0.90)])
+    assert (v.k, v.passed) == (44, False)
+
+
+def test_sensitivities_are_of_the_magnitude_a_use_abs_gate_judges():
+    # y = x + noise: the signed y rises with x, |y| does not (symmetric x); the report printed
+    # the signed KPI's Spearman beside a gate on |y|
+    import pandas as pd
+    from scipy.stats import spearmanr
+    from harness.batch.report import _sensitivities
+    rng = np.random.default_rng(3)
+    x = rng.uniform(-1.0, 1.0, 400)
+    y = x + 0.1 * rng.standard_normal(400)
+    rows = pd.DataFrame({"status": "completed", "p": x, "y_m": y})
+    gate = sw.Gate("g", "y_m", "r", max=5.0, quantile=0.95, confidence=0.9, use_abs=True)
+    (rho,), _, _ = _sensitivities("y_m", ["p"], rows, [gate])
+    assert rho == pytest.approx(spearmanr(x, np.abs(y)).statistic, abs=1e-12)
+    (signed,), _, _ = _sensitivities("y_m", ["p"], rows)
+    assert signed == pytest.approx(spearmanr(x, y).statistic, abs=1e-12) and signed > 0.9
