@@ -328,6 +328,9 @@ def _finish(sw: Sweep, runs: list, out: Path, wall: float, stopped: str | None,
     table, ov_keys = metrics_table(runs, results, out)
     table.to_parquet(out / METRICS_FILE, index=False)
     failures = evaluate_gates(table, sw.gates, ov_keys)
+    if sw.thesis_targets:
+        from .thesis_gate import evaluate_thesis_targets
+        failures += evaluate_thesis_targets(table)
     verdicts = evaluate_probabilistic(table, sw.gates)
     missing = int((table["status"] == journal.NOT_RUN).sum())
     failed = failed_runs(table)

@@ -207,6 +207,10 @@ class Sweep:
         write its files as ``interrupted`` before it is killed, s.
     report_kpis : tuple of str
         KPIs of ``report.html`` besides the gated ones.
+    thesis_targets : bool
+        Judge the runs of ``scenarios`` (each scenario file as it is) against every target
+        and pinned band of :mod:`harness.thesis.targets` / ``pins.json``, as ``thesis-report``
+        does: a FAIL there is a gate failure of the sweep (:mod:`harness.batch.thesis_gate`).
     raw : mapping
         The file's table as parsed (``sweep.json`` keeps it, so ``--resume`` rebuilds this
         sweep even if the file changed since).
@@ -225,6 +229,7 @@ class Sweep:
     run_grace_s: float = 10.0
     report_kpis: tuple[str, ...] = ()
     raw: Mapping[str, Any] | None = field(default=None, compare=False, repr=False)
+    thesis_targets: bool = False
 
     def runs(self) -> list[RunSpec]:
         """Every run, in order: the listed scenarios, then each grid's runs."""
@@ -601,7 +606,8 @@ def sweep_from_dict(raw: Mapping[str, Any], *, file: str = "<dict>",
     ctx = Ctx(file, SweepError)
     raw = plain(dict(raw)) if isinstance(raw, Mapping) else raw   # numpy values: Python's
     _keys(raw, ("name", "description", "scenarios", "grids", "gates", "defaults",
-                "run_timeout_s", "kpi_modules", "seed", "run_grace_s", "report_kpis"),
+                "run_timeout_s", "kpi_modules", "seed", "run_grace_s", "report_kpis",
+                "thesis_targets"),
           ("name",), "", ctx)
     kpi_modules = _str_list(raw.get("kpi_modules", []), "kpi_modules", ctx)
     try:
@@ -662,9 +668,12 @@ def sweep_from_dict(raw: Mapping[str, Any], *, file: str = "<dict>",
             if v not in variants:
                 ctx.fail(f"gates.{i}.variants.{j}", "a variant of a montecarlo block of this "
                          f"sweep ({', '.join(sorted(map(str, variants))) or 'none'})", repr(v))
+    thesis = raw.get("thesis_targets", False)
+    if not isinstance(thesis, bool):
+        ctx.fail("thesis_targets", "true or false", _desc(thesis))
     sw = Sweep(name, desc, scen, grids, gates, defaults,
                None if timeout is None else float(timeout), file, kpi_modules, seed, grace,
-               report_kpis, raw=dict(raw))
+               report_kpis, raw=dict(raw), thesis_targets=thesis)
     total = len(scen) + sum(g.count() for g in grids)
     if total > MAX_RUNS:     # 200 x 200 x 200 was built and checked in silence for hours
         big = max(range(len(grids)), key=lambda i: grids[i].count())

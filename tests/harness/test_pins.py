@@ -97,11 +97,19 @@ def _verdicts(recs):
     return {r.quantity: r.verdict for r in rp.compare(recs)[recs[0]["label"]]}
 
 
-def _ci_pin_failures(recs):
+def _ci_failures(recs):
+    """The CI sweep's failures of these runs: its gates, and (``thesis_targets``) every
+    report verdict; each as "gate" or "thesis_targets: metric"."""
+    from harness.batch.thesis_gate import evaluate_thesis_targets
     ci = sw.load_sweep(CI)
+    assert ci.thesis_targets
     rows = [{"run_id": "r", "group": "scenarios", "scenario": r["scenario"],
              "status": r["status"], **r["metrics"]} for r in recs]
-    return {f.gate for f in sw.evaluate_gates(rows, ci.gates)}
+    return ({f.gate for f in sw.evaluate_gates(rows, ci.gates)}
+            | {f"{f.gate}: {f.metric}" for f in evaluate_thesis_targets(rows)})
+
+
+_ci_pin_failures = _ci_failures
 
 
 @pytest.mark.sweep
@@ -143,3 +151,20 @@ def test_cut_3d_lateral_reaching_gains_fail(tmp_path):
         assert v[metric].startswith("FAIL") and "above our pinned band" in v[metric], \
             (metric, recs[0]["metrics"][metric], v[metric])
         assert f"pin_3d_nominal_{metric}" in fails
+
+
+@pytest.mark.sweep
+def test_a_weaker_roll_loop_fails_the_ci_sweep_through_the_thesis_targets(tmp_path):
+    """Regression (c), in the inner loops: the roll loop's lead gain halved. straight_108m
+    settles 0.5 s later and peaks at 30.6 deg of bank against the thesis's 25 deg (+4.6 deg
+    tolerance, targets.py). The report failed it; every CI gate passed it, since none held
+    that target: the CI sweep now judges every target (``thesis_targets = true``)."""
+    recs = _fly(tmp_path, "straight_108m", {"autopilot.loops.roll.lead.num": [1.323, 10.0]})
+    assert recs[0]["status"] == "completed"
+    v = _verdicts(recs)["max_abs_phi_ref_deg"]
+    assert v.startswith("FAIL"), v
+    fails = _ci_failures(recs)
+    assert "thesis_targets: max_abs_phi_ref_deg" in fails, fails
+    # the unchanged loop passes the same checks (the test can fail both ways)
+    base = _fly(tmp_path / "base", "straight_108m", {})
+    assert not {f for f in _ci_failures(base) if f.startswith("thesis_targets")}

@@ -528,3 +528,26 @@ def test_checking_a_large_sweep_says_how_far_it_is_on_a_terminal(monkeypatch):
             assert text.endswith("1,000 of 1,000, done\n")
         else:
             assert text == ""                  # not a terminal: nothing
+
+
+def test_thesis_targets_turn_a_report_fail_into_a_sweep_gate_failure():
+    # a sweep's own scenario run, judged as thesis-report judges it (targets.py: the thesis's
+    # 25 deg peak bank on straight_108m, tolerance +4.6 deg; settle 6.5 +- 1 s)
+    from harness.batch.thesis_gate import evaluate_thesis_targets
+    from harness.thesis.targets import targets_for
+    t = {x.metric: x for x in targets_for("straight_108m")}["max_abs_phi_ref_deg"]
+    bound = t.thesis_value + t.tolerance
+
+    def row(phi):
+        return {"run_id": "0001", "group": "scenarios", "scenario": "straight_108m",
+                "status": "completed", "reason": "", "settle_time_10m_s": 6.95,
+                "max_abs_phi_ref_deg": phi, "ye_at_max_phi_ref_m": 63.5}
+    assert evaluate_thesis_targets([row(bound - 0.1)]) == []
+    (f,) = evaluate_thesis_targets([row(bound + 0.1)])
+    assert (f.gate, f.run_id, f.metric) == ("thesis_targets", "0001", "max_abs_phi_ref_deg")
+    assert "FAIL" in f.bound and f.text().startswith("GATE FAILED thesis_targets: run 0001")
+    # a grid run of the same scenario is not the report's run: not judged
+    assert evaluate_thesis_targets([{**row(bound + 5.0), "group": "ye_100"}]) == []
+    # a run that did not complete fails its 'run status' row
+    (f,) = evaluate_thesis_targets([{**row(bound - 0.1), "status": "terminated"}])
+    assert f.metric == "run status"
