@@ -673,6 +673,17 @@ def read_metrics(run_dir: Path) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise ValueError(f"{path}: expected a JSON object of metric -> value, got a JSON "
                          f"{type(data).__name__}")
+    # the file's text fields are its status and the notes; every other value is a metric:
+    # a number or null (a string there was handed to the notebook as the metric's value)
+    from harness.kpi.registry import NOTES_KEY
+    for k, v in data.items():
+        if k in ("status", NOTES_KEY):
+            if not isinstance(v, str):
+                raise ValueError(f"{path}: field {k!r}: expected a JSON string, got "
+                                 f"{type(v).__name__} {v!r:.40}")
+        elif v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
+            raise ValueError(f"{path}: field {k!r}: expected a number or null (a metric), "
+                             f"got {type(v).__name__} {v!r:.40}")
     return metric_values(data)
 
 

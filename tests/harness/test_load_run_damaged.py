@@ -46,6 +46,12 @@ def _digest(d):
     (logs.METRICS_FILE, '{"status": "compl', "metrics.json: not readable JSON"),
     (logs.METRICS_FILE, "[1]", "metrics.json: expected a JSON object of metric -> value, got "
                                "a JSON list"),
+    # a string metric was handed to the notebook as the metric's value
+    (logs.METRICS_FILE, '{"status": "completed", "settle_time_10m_s": "abc"}',
+     "metrics.json: field 'settle_time_10m_s': expected a number or null (a metric), got str "
+     "'abc'"),
+    (logs.METRICS_FILE, '{"status": 5}', "metrics.json: field 'status': expected a JSON string, "
+                                         "got int 5"),
     # these three were an AttributeError / TypeError from inside load_run
     (logs.RUN_FILE, '{"status": "running", "process": 5}', "run.json: field 'process': "
                                                            "expected a JSON object, got int 5"),
@@ -53,7 +59,8 @@ def _digest(d):
      "run.json: field 'telemetry_sha256': expected a JSON string, got int 5"),
     (logs.RUN_FILE, '{"status": "completed", "telemetry_columns": 5}',
      "run.json: field 'telemetry_columns': expected a JSON array, got int 5"),
-], ids=["run.json a list", "metrics.json cut", "metrics.json a list", "process not an object",
+], ids=["run.json a list", "metrics.json cut", "metrics.json a list", "metric a string",
+        "status a number", "process not an object",
         "sha256 not a string", "columns not an array"])
 def test_a_record_of_the_wrong_shape_is_named(base, tmp_path, file, text, said):
     d = _copy(base, tmp_path)
