@@ -69,20 +69,15 @@ def _fmt(v, fmt: str) -> str:
     return fmt.format(v)
 
 
-class TerminalProgress:
+class TerminalProgress(log.ProgressLine):
     """``on_progress`` for a terminal: after ``after_s`` of wall time, one line rewritten in
     place with the simulated time, the rate against real time and the expected end.
 
-    Nothing is shown for a run that ends sooner, or when ``stream`` is not a terminal (a
-    log file or a pipe gets no carriage returns)."""
+    Nothing is shown for a run that ends sooner, or when ``stream`` is not a terminal (the
+    caller gives it only for one)."""
 
     def __init__(self, stream=None, after_s: float = 2.0, clock=None):
-        import time
-        self.stream = sys.stderr if stream is None else stream
-        self.after_s = after_s
-        self.clock = clock or time.monotonic
-        self.t0 = self.clock()
-        self.shown = False
+        super().__init__(stream, after_s, clock, tty=True)
 
     def __call__(self, t_s: float, duration_s: float) -> None:
         wall = self.clock() - self.t0
@@ -90,17 +85,8 @@ class TerminalProgress:
             return
         rate = t_s / wall
         left = max(duration_s - t_s, 0.0) / rate
-        self.stream.write(f"\r  t = {t_s:7.1f} / {duration_s:g} s   x{rate:5.1f} real time   "
-                          f"ends in ~{left:4.0f} s ")
-        self.stream.flush()
-        self.shown = True
-
-    def close(self) -> None:
-        """End the progress line (before the summary is printed)."""
-        if self.shown:
-            self.stream.write("\n")
-            self.stream.flush()
-            self.shown = False
+        self.draw(f"  t = {t_s:7.1f} / {duration_s:g} s   x{rate:5.1f} real time   "
+                  f"ends in ~{left:4.0f} s ")
 
 
 def run_scenario_main(argv: list[str] | None = None) -> int:

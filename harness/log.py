@@ -102,3 +102,36 @@ def run_log(out_dir: str | Path) -> Iterator[None]:
         handler.close()
         root.setLevel(before[0])
         logging.getLogger(JSBSIM_LOGGER).setLevel(before[1])
+
+
+class ProgressLine:
+    """One line on a terminal's stderr, rewritten in place (``\\r``) by :meth:`draw`, ended by
+    :meth:`close`; nothing at all when ``stream`` is not a terminal (a log file or a pipe gets
+    no carriage returns). ``after_s``: how long the work runs before the line may appear
+    (:meth:`due`), so that quick work says nothing."""
+
+    def __init__(self, stream=None, after_s: float = 2.0, clock=None, tty: bool | None = None):
+        import time
+        self.stream = sys.stderr if stream is None else stream
+        self.after_s = after_s
+        self.clock = clock or time.monotonic
+        self.t0 = self.clock()
+        self.on = (bool(getattr(self.stream, "isatty", lambda: False)()) if tty is None
+                   else tty)
+        self.shown = False
+
+    def due(self) -> bool:
+        """True once ``after_s`` has passed (and the stream is a terminal)."""
+        return self.on and self.clock() - self.t0 >= self.after_s
+
+    def draw(self, text: str) -> None:
+        self.stream.write("\r" + text)
+        self.stream.flush()
+        self.shown = True
+
+    def close(self, last: str | None = None) -> None:
+        """End the line (with ``last`` drawn first, if given) when one was shown."""
+        if self.shown:
+            self.stream.write(("\r" + last if last else "") + "\n")
+            self.stream.flush()
+            self.shown = False

@@ -722,27 +722,18 @@ class _CheckProgress:
     every :data:`CHECK_PROGRESS_S` once the check has taken that long (nothing otherwise)."""
 
     def __init__(self, n: int) -> None:
-        import sys
-        import time
-        self.n, self.clock, self.out = n, time.monotonic, sys.stderr
-        self.on = bool(getattr(self.out, "isatty", lambda: False)())
-        self.next = self.clock() + CHECK_PROGRESS_S
-        self.drawn = False
+        from harness.log import ProgressLine
+        self.n, self.line = n, ProgressLine(after_s=CHECK_PROGRESS_S)
+        self.next = self.line.t0 + CHECK_PROGRESS_S
 
     def __call__(self, i: int) -> None:
-        if self.on and (i & 255) == 0 and self.clock() >= self.next:
-            self.next = self.clock() + CHECK_PROGRESS_S
-            self.out.write(f"\rchecking the sweep's runs before any flies: {i:,} of "
-                           f"{self.n:,}")
-            self.out.flush()
-            self.drawn = True
+        if (i & 255) == 0 and self.line.due() and self.line.clock() >= self.next:
+            self.next = self.line.clock() + CHECK_PROGRESS_S
+            self.line.draw(f"checking the sweep's runs before any flies: {i:,} of {self.n:,}")
 
     def close(self) -> None:
-        if self.drawn:
-            self.out.write(f"\rchecking the sweep's runs before any flies: {self.n:,} of "
-                           f"{self.n:,}, done\n")
-            self.out.flush()
-            self.drawn = False
+        self.line.close(f"checking the sweep's runs before any flies: {self.n:,} of "
+                        f"{self.n:,}, done")
 
 
 def resolve_sweep_path(name_or_path: str | Path) -> Path:
