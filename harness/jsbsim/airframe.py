@@ -19,6 +19,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import math
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -145,9 +146,6 @@ SERVO_SETTLE_TOL_RAD = 1e-9
 TRIM_CONDITION_TOL = 1e-6
 
 
-_quiet = False
-
-
 class TrimError(RuntimeError):
     """JSBSim's full trim did not converge, or the hand-over left the aircraft untrimmed."""
 
@@ -209,12 +207,10 @@ class TrimResult:
 
 def quiet_jsbsim() -> None:
     """Send JSBSim's console output (banner included) to the logger ``harness.jsbsim``, quiet
-    below ERROR unless configured (:mod:`harness.log`, :mod:`harness.jsbsim.console`)."""
-    global _quiet
-    if not _quiet:
-        from harness.jsbsim.console import forward_jsbsim_messages
-        forward_jsbsim_messages()
-        _quiet = True
+    below ERROR unless configured (:mod:`harness.log`, :mod:`harness.jsbsim.console`), in
+    this thread (JSBSim's logger is per thread)."""
+    from harness.jsbsim.console import forward_jsbsim_messages
+    forward_jsbsim_messages()
 
 
 def new_fdm(dt_s: float, aircraft_dir: Path | str | None = None) -> jsbsim.FGFDMExec:
@@ -228,6 +224,19 @@ def new_fdm(dt_s: float, aircraft_dir: Path | str | None = None) -> jsbsim.FGFDM
     if not (isinstance(dt_s, (int, float)) and math.isfinite(dt_s) and dt_s > 0.0):
         raise ValueError(f"dt_s must be a finite time step > 0 s, got {dt_s!r}")
     xml = aircraft_model_file(aircraft_dir)
+    # one model loads at a time in this process: JSBSim's messages go to one logger, and the
+    # load holds them (_held_jsbsim_messages, which toggles that logger); two threads loading
+    # at once (a notebook's thread pool) swapped each other's holds and the messages reached
+    # stderr, every model's warnings and JSBSim's banner
+    with _LOAD_LOCK:
+        return _new_fdm(dt_s, xml)
+
+
+#: Serialises :func:`new_fdm` across threads (see there).
+_LOAD_LOCK = threading.Lock()
+
+
+def _new_fdm(dt_s: float, xml: Path) -> jsbsim.FGFDMExec:
     quiet_jsbsim()
     fdm = jsbsim.FGFDMExec(str(xml.parent.parent))
     fdm.set_debug_level(0)          # no per-component load messages on stdout

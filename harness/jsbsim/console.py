@@ -8,6 +8,7 @@ level (:data:`LEVELS`); what is shown is then decided by logging (:mod:`harness.
 from __future__ import annotations
 
 import logging
+import threading
 
 import jsbsim
 
@@ -26,44 +27,62 @@ LEVELS = {
 }
 
 
+class _Record(threading.local):
+    """The record being assembled, one per thread: JSBSim calls its one logger from whichever
+    thread runs an FDM, and two runs in two threads (a notebook's thread pool) mixed their
+    records' levels and pieces: an INFO message logged at another's WARNING reached stderr
+    ("Engine location ignored, …" for every model loaded)."""
+
+    def __init__(self) -> None:
+        self.level = logging.INFO
+        self.parts: list[str] = []
+        self.where = ""
+
+
 class LoggingForwarder(jsbsim.FGLogger):
     """An ``FGLogger`` that sends each JSBSim record to a :class:`logging.Logger`."""
 
     def __init__(self, logger: logging.Logger | None = None):
         super().__init__()
         self.logger = logger or logging.getLogger(JSBSIM_LOGGER)
-        self._level = logging.INFO
-        self._parts: list[str] = []
-        self._where = ""
+        self._rec = _Record()
 
     def set_level(self, level) -> None:
-        self._level = LEVELS.get(level, logging.INFO)
-        self._parts = []
-        self._where = ""
+        rec = self._rec
+        rec.level = LEVELS.get(level, logging.INFO)
+        rec.parts = []
+        rec.where = ""
 
     def file_location(self, filename: str, line: int) -> None:
-        self._where = f"{filename}:{line}: "
+        self._rec.where = f"{filename}:{line}: "
 
     def message(self, message: str) -> None:
-        self._parts.append(message)
+        self._rec.parts.append(message)
 
     def format(self, format) -> None:
         pass                              # colours and emphasis have no place in a log
 
     def flush(self) -> None:
-        text = "".join(self._parts).strip()
-        self._parts = []
-        if text and self.logger.isEnabledFor(self._level):
-            self.logger.log(self._level, "%s%s", self._where, text)
+        rec = self._rec
+        text = "".join(rec.parts).strip()
+        rec.parts = []
+        if text and self.logger.isEnabledFor(rec.level):
+            self.logger.log(rec.level, "%s%s", rec.where, text)
 
 
 _forwarder: LoggingForwarder | None = None
+_installed = threading.local()
 
 
 def forward_jsbsim_messages() -> LoggingForwarder:
-    """Install the forwarder as JSBSim's logger in this process (once) and return it."""
+    """Install the forwarder as JSBSim's logger in this thread (once per thread) and return
+    it. JSBSim's logger is per thread (``thread_local GlobalLogger`` in FGLog.cpp): installed
+    only in the first thread that loaded a model, every other thread's JSBSim printed to the
+    console (its banner, and each model's warnings on every load)."""
     global _forwarder
     if _forwarder is None:
         _forwarder = LoggingForwarder()
+    if not getattr(_installed, "done", False):
         jsbsim.set_logger(_forwarder)     # the module keeps the reference alive
+        _installed.done = True
     return _forwarder

@@ -89,3 +89,20 @@ def test_every_cli_refuses_a_bad_log_level(main, capsys):
         getattr(importlib.import_module(mod), fn)(["--log-level", "loud"])
     assert exc.value.code == 2
     assert "--log-level" in capsys.readouterr().err
+
+
+def test_models_loaded_in_other_threads_keep_jsbsim_quiet(capfd):
+    # JSBSim's logger is per thread: installed only in the first thread that loaded a model,
+    # every other thread's loads printed the banner and each model's warnings (a notebook's
+    # thread pool of runs); the records of two loads at once also crossed
+    import threading
+    from harness.jsbsim.airframe import new_fdm
+    capfd.readouterr()
+    threads = [threading.Thread(target=lambda: [new_fdm(0.005) for _ in range(4)])
+               for _ in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    out, err = capfd.readouterr()
+    assert out == "" and err == "", (out[:200], err[:200])
