@@ -254,7 +254,8 @@ def load_run(run_dir: str | Path, *, verify: bool = True) -> Run:
         if not isinstance(meta, dict):
             raise ValueError(f"{p / logs.RUN_FILE}: expected a JSON object (the run's record), "
                              f"got a JSON {type(meta).__name__}")
-    for key, kind in (("process", dict), ("telemetry_sha256", str), ("telemetry_columns", list)):
+    for key, kind in (("process", dict), ("telemetry_sha256", str), ("telemetry_columns", list),
+                      ("status", str), ("reason", str)):
         if key in meta and meta[key] is not None and not isinstance(meta[key], kind):
             raise ValueError(f"{p / logs.RUN_FILE}: field {key!r}: expected a JSON "
                              f"{ {dict: 'object', str: 'string', list: 'array'}[kind] }, got "

@@ -59,9 +59,12 @@ def _digest(d):
      "run.json: field 'telemetry_sha256': expected a JSON string, got int 5"),
     (logs.RUN_FILE, '{"status": "completed", "telemetry_columns": 5}',
      "run.json: field 'telemetry_columns': expected a JSON array, got int 5"),
+    # read as the status '5'
+    (logs.RUN_FILE, '{"status": 5}', "run.json: field 'status': expected a JSON string, got "
+                                     "int 5"),
 ], ids=["run.json a list", "metrics.json cut", "metrics.json a list", "metric a string",
         "status a number", "process not an object",
-        "sha256 not a string", "columns not an array"])
+        "sha256 not a string", "columns not an array", "run status a number"])
 def test_a_record_of_the_wrong_shape_is_named(base, tmp_path, file, text, said):
     d = _copy(base, tmp_path)
     (d / file).write_text(text)
