@@ -62,13 +62,21 @@ def _tol_text(t: tt.Target) -> str:
     return f"{sym}{_fmt(float(t.tolerance), t.unit_text)}"
 
 
+#: The start of the verdict of a known difference whose value is back within the thesis's
+#: tolerance or precision (:meth:`harness.thesis.targets.Target.verdict`).
+STALE = "FAIL (listed as a difference but within"
+
+
 def pinned_verdict(t: tt.Target, ours: float, verdict: str,
                    pins: Mapping[tuple[str, str], tp.Pin]) -> tuple[str, str]:
     """(verdict, pinned band text): a known difference also holds our own pinned band.
 
     A ``differs`` verdict becomes ``FAIL`` when our value leaves the band of
     :mod:`harness.thesis.pins` (a regression, or an improvement that the pins have not been
-    regenerated for), or when the difference has no pin at all.
+    regenerated for), or when the difference has no pin at all. A value back within the
+    thesis's tolerance stays ``FAIL`` (the difference is closed: the targets file is stale)
+    only when the whole pinned band is too; inside a band that reaches past the tolerance it
+    is one seed on the near side of the spread, and ``differs``.
     """
     if t.reproduced or t.kind != "compare":
         return verdict, "-"
@@ -77,6 +85,15 @@ def pinned_verdict(t: tt.Target, ours: float, verdict: str,
         return (f"FAIL (a known difference without a pinned band; regenerate the pins: "
                 f"{tp.REGENERATE})" if verdict.startswith("differs") else verdict), "none"
     v = tp.compared_value(t, ours)
+    if verdict.startswith(STALE) and pin.holds(v) and not all(
+            t.verdict(x).startswith(STALE) for x in (pin.low, pin.high)):
+        # this seed is within the thesis's tolerance, but our seeds straddle it (the band
+        # reaches outside): the difference is not closed, one seed landed on its near side.
+        # It failed as "stale" on seed 4 of lon_p200m_gp10 (1.96 m against <= 2 m, seeds
+        # 1.96-2.45): a seed change alone turned the report and the CI sweep red
+        return (f"differs: {t.difference} (this run is within the thesis's tolerance, but "
+                f"our pinned band {pin.text()} of seeds {min(pin.values)}-{max(pin.values)} "
+                "reaches past it: not closed)"), pin.text()
     if verdict.startswith("differs") and not pin.holds(v):
         side = ("above" if v > pin.high else "below") if math.isfinite(v) else "undefined, not in"
         return (f"FAIL (a known difference, but ours is {side} our pinned band "

@@ -463,3 +463,25 @@ def test_cause_3d_disturbance_phi_peak_is_the_atan2_coupling(flown, tmp_path):
     rec = flown["3d_disturbance"]["metrics"]["ze_recovery_s"]
     w = (df["t_s"] >= tt.GPS_RETURN_S) & (df["t_s"] <= tt.GPS_RETURN_S + rec + 5.0)
     assert np.degrees(np.abs(df.loc[w, "phi_ref_rad"])).max() >= PHI_AT_LIMIT_DEG
+
+
+def test_a_seed_inside_the_tolerance_within_a_straddling_band_still_differs():
+    # lon_p200m_gp10: steady |ze| <= 2 m against seeds 1.96-2.45 m; seed 4 (1.96) was
+    # "FAIL (listed as a difference but within tolerance)", a seed change turning CI red
+    from harness.thesis import pins as tp
+    from harness.thesis.compare import pinned_verdict
+    t = tt.Target("lon_x", "ze_m", 0.0, "src", 2.0, "r", comparison="le", reproduced=False,
+                  difference="the relay cycle")
+    vals = {1: 2.45, 2: 2.26, 3: 2.18, 4: 1.96, 5: 2.32}
+    lo, hi, m = tp.band(list(vals.values()), 2.0)
+    straddling = {("lon_x", "ze_m"): tp.Pin("lon_x", "ze_m", vals, lo, hi, m)}
+    v, _ = pinned_verdict(t, 1.96, t.verdict(1.96), straddling)
+    assert v.startswith("differs: the relay cycle (this run is within the thesis's tolerance")
+    assert pinned_verdict(t, 2.45, t.verdict(2.45), straddling)[0] == "differs: the relay cycle"
+    # the whole band within the tolerance: the difference is closed, the file stale
+    inside = {("lon_x", "ze_m"): tp.Pin("lon_x", "ze_m", {1: 0.5}, 0.4, 0.6, 0.1)}
+    assert pinned_verdict(t, 0.5, t.verdict(0.5), inside)[0].startswith(
+        "FAIL (listed as a difference but within tolerance")
+    # out of the band: a regression, whatever the tolerance says
+    assert pinned_verdict(t, 9.0, t.verdict(9.0), straddling)[0].startswith(
+        "FAIL (a known difference, but ours is above our pinned band")
