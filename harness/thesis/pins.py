@@ -95,6 +95,10 @@ class Guard:
         What a regression of which block does to it (the pass's figures).
     use_abs : bool
         Pin |value|.
+    floor : float or None
+        The margin's absolute floor when the unit's (:data:`FLOORS`) would hide the guarded
+        change: an rms over the steady window, whose seeds agree to a few tenths of a metre,
+        under the 2 m floor of a single distance. None: the unit's.
     """
 
     scenario: str
@@ -102,6 +106,7 @@ class Guard:
     unit_text: str
     why: str
     use_abs: bool = False
+    floor: float | None = None
 
 
 #: The regression guards (:class:`Guard`).
@@ -127,6 +132,27 @@ GUARDS: tuple[Guard, ...] = (
     Guard("lon_m200m_gp10", "max_abs_tas_err_m_s", "m/s",
           "the airspeed excursion of the Table 7.1 climb with the largest one: 8.47-8.49 m/s "
           "with the airspeed loop's proportional gain halved"),
+    # a second mutation pass (26 regressions of the laws, loops, sensors and rates; these
+    # five passed every thesis comparison and gate). Seeds 1 / 2 / 3, unchanged -> mutated:
+    Guard("circle_400m_6_35", "steady_ye_rms_m", "m",
+          "the steady band's rms, which the 8 m target and the 20 m gate are too wide to see: "
+          "2.67 / 2.69 / 2.00 -> 3.67 / 3.75 / 2.98 m with (6.35)'s k halved", floor=0.0),
+    Guard("circle_400m_park", "steady_ye_rms_m", "m",
+          "Park's L1 band's rms (the thesis's ~20 m says nothing of it): 0.64 / 0.55 / 0.45 -> "
+          "1.13 / 0.98 / 0.71 m with L1 150 -> 250 m", floor=0.0),
+    Guard("piecewise_m500m", "settle_time_10m_s", "s",
+          "the piecewise law's reaching time (its targets are course bounds only): 38.5 / "
+          "39.2 / 38.5 -> 45.2 / 45.9 / 45.5 s with k_centre and k_outer halved"),
+    Guard("sharp_turn_135", "settle_time_10m_s", "s",
+          "the settle after the 135 deg turn (gated only on its bank and last-leg band): "
+          "105 -> 112 s with c1 0.9 -> 0.6"),
+    Guard("sim_vs_flight_straight", "steady_ye_max_m", "m",
+          "the Cy0 straight's standing offset, held by the yaw channel's a_y integrator "
+          "(its targets are reported, not gated): 10 -> 34 m without the integrator"),
+    Guard("circle_400m_6_35", "steady_true_ye_max_m", "m",
+          "where the aircraft truly is (the gates read the navigation's ye, which follows the "
+          "GPS): 5.6 -> 10.9 m (seed 1) with the GPS's horizontal noise doubled, while the "
+          "seen band stayed under its 8 m target"),
 )
 
 
@@ -138,6 +164,8 @@ def pinned_quantities() -> tuple[tt.Target | Guard, ...]:
 def floor_for(t: tt.Target | Guard) -> float:
     """Absolute floor of a pin's margin (:data:`FLOORS`, and :data:`GUARD_FLOORS` for a
     guard; 0.5 of the unit otherwise)."""
+    if isinstance(t, Guard) and t.floor is not None:
+        return t.floor
     floors = {**FLOORS, **GUARD_FLOORS} if isinstance(t, Guard) else FLOORS
     return floors.get(t.unit_text, (0.5, ""))[0]
 
