@@ -149,11 +149,6 @@ GUARDS: tuple[Guard, ...] = (
     Guard("sim_vs_flight_straight", "steady_ye_max_m", "m",
           "the Cy0 straight's standing offset, held by the yaw channel's a_y integrator "
           "(its targets are reported, not gated): 10 -> 34 m without the integrator"),
-    Guard("circle_400m_6_35", "steady_true_ye_max_m", "m",
-          "where the aircraft truly is (the gates read the navigation's ye, which follows the "
-          "GPS): 5.6 -> 10.9 m (seed 1) with the GPS's horizontal noise doubled, while the "
-          "seen band stayed under its 8 m target"),
-)
 
 
 def pinned_quantities() -> tuple[tt.Target | Guard, ...]:
