@@ -149,6 +149,7 @@ GUARDS: tuple[Guard, ...] = (
     Guard("sim_vs_flight_straight", "steady_ye_max_m", "m",
           "the Cy0 straight's standing offset, held by the yaw channel's a_y integrator "
           "(its targets are reported, not gated): 10 -> 34 m without the integrator"),
+)
 
 
 def pinned_quantities() -> tuple[tt.Target | Guard, ...]:
