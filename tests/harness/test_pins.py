@@ -168,3 +168,30 @@ def test_a_weaker_roll_loop_fails_the_ci_sweep_through_the_thesis_targets(tmp_pa
     # the unchanged loop passes the same checks (the test can fail both ways)
     base = _fly(tmp_path / "base", "straight_108m", {})
     assert not {f for f in _ci_failures(base) if f.startswith("thesis_targets")}
+
+
+#: Regressions of a second mutation pass that passed every thesis comparison and CI gate
+#: (the guards of harness/thesis/pins.py GUARDS hold them now): scenario, override, guard.
+SECOND_PASS = [
+    ("circle_400m_6_35", {"guidance.params.k": 0.105}, "steady_ye_rms_m"),
+    ("circle_400m_park", {"guidance.params.l1_m": 250.0}, "steady_ye_rms_m"),
+    ("piecewise_m500m", {"guidance.params.k_centre": None, "guidance.params.k_outer": None},
+     "settle_time_10m_s"),
+    ("sharp_turn_135", {"guidance.params.c1": 0.6}, "settle_time_10m_s"),
+    ("sim_vs_flight_straight", {"autopilot.loops.yaw.ay_integral_gain_rad_per_m_s":
+                                [0.0, 0.0, 0.0]}, "steady_ye_max_m"),
+]
+
+
+@pytest.mark.sweep
+@pytest.mark.parametrize("scenario, overrides, metric", SECOND_PASS,
+                         ids=[f"{s}-{m}" for s, _, m in SECOND_PASS])
+def test_a_guarded_regression_fails_the_ci_sweep(tmp_path, scenario, overrides, metric):
+    from harness.config.scenario import load_scenario
+    params = dict(load_scenario(scenario).guidance.params)
+    ov = {k: (params[k.split(".")[-1]] / 2.0 if v is None else v)   # None: the file's, halved
+          for k, v in overrides.items()}
+    recs = _fly(tmp_path, scenario, ov)
+    assert recs[0]["status"] == "completed"
+    fails = _ci_failures(recs)
+    assert f"pin_{scenario}_{metric}" in fails, (recs[0]["metrics"][metric], fails)
