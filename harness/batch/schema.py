@@ -671,6 +671,12 @@ def sweep_from_dict(raw: Mapping[str, Any], *, file: str = "<dict>",
     thesis = raw.get("thesis_targets", False)
     if not isinstance(thesis, bool):
         ctx.fail("thesis_targets", "true or false", _desc(thesis))
+    if thesis and defaults:
+        # the targets are of each scenario file as it is (thesis-report's runs); defaults
+        # apply to the scenarios' runs too, and the report's verdicts would judge other flights
+        ctx.fail("thesis_targets", "no [defaults] beside thesis_targets = true (the thesis's "
+                 "targets judge the scenario files as they are; put the overrides in a grid)",
+                 f"defaults {', '.join(k for k, _ in defaults)}")
     sw = Sweep(name, desc, scen, grids, gates, defaults,
                None if timeout is None else float(timeout), file, kpi_modules, seed, grace,
                report_kpis, raw=dict(raw), thesis_targets=thesis)

@@ -23,12 +23,26 @@ _RUN_COLUMNS = ("run_id", "group", "scenario", "status", "reason", "run_dir", "w
                 "variant", "draw", "metrics_notes")
 
 
+def _shipped(scenario: str) -> bool:
+    """Whether ``scenario`` (as a sweep names it) is the shipped file of its name: a user's
+    own ``my/straight_108m.toml`` is not the flight the thesis's targets describe."""
+    from harness.config.scenario import SCENARIO_DIR, resolve_scenario_path
+    stem = Path(scenario).stem
+    try:
+        return (resolve_scenario_path(scenario).resolve()
+                == (SCENARIO_DIR / f"{stem}.toml").resolve())
+    except ValueError:
+        return False
+
+
 def records(table) -> list[dict[str, Any]]:
-    """The ``scenarios`` runs of a sweep table as the report's records (label = scenario)."""
+    """The ``scenarios`` runs of a sweep table that fly a shipped scenario file, as the
+    report's records (label = scenario)."""
     rows = table.to_dict("records") if hasattr(table, "to_dict") else list(table)
     out = []
     for r in rows:
-        if r.get("group") != "scenarios" or r.get("status") == "not run":
+        if (r.get("group") != "scenarios" or r.get("status") == "not run"
+                or not _shipped(str(r["scenario"]))):
             continue
         stem = Path(str(r["scenario"])).stem
         metrics = {k: (None if isinstance(v, float) and math.isnan(v) else v)

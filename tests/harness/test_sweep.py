@@ -551,3 +551,23 @@ def test_thesis_targets_turn_a_report_fail_into_a_sweep_gate_failure():
     # a run that did not complete fails its 'run status' row
     (f,) = evaluate_thesis_targets([{**row(bound - 0.1), "status": "terminated"}])
     assert f.metric == "run status"
+
+
+def test_thesis_targets_judge_only_the_shipped_files_as_they_are(tmp_path):
+    # a user's own file of a shipped name is not the flight the targets describe, and
+    # [defaults] would change the scenario runs the targets judge
+    import shutil
+    from harness import batch
+    from harness.batch.thesis_gate import evaluate_thesis_targets
+    from harness.config.scenario import SCENARIO_DIR
+    with pytest.raises(batch.SweepError, match="field 'thesis_targets': expected no "
+                                               r"\[defaults\]"):
+        batch.sweep_from_dict({"name": "x", "scenarios": ["straight_108m"],
+                               "thesis_targets": True, "defaults": {"sim.duration_s": 5.0}},
+                              file="x.toml")
+    own = tmp_path / "straight_108m.toml"
+    shutil.copy(SCENARIO_DIR / "straight_108m.toml", own)
+    row = {"run_id": "0001", "group": "scenarios", "scenario": str(own), "status": "completed",
+           "reason": "", "max_abs_phi_ref_deg": 80.0}
+    assert evaluate_thesis_targets([row]) == []
+    assert evaluate_thesis_targets([{**row, "scenario": "straight_108m"}])   # the shipped one
