@@ -19,6 +19,13 @@ from .gates import GateFailure
 
 #: The gate name of a thesis-target failure.
 GATE = "thesis_targets"
+
+
+class _Shown(str):
+    """The report's own text of a value ('30.6 deg'), shown as it is, not quoted."""
+
+    def __repr__(self) -> str:
+        return str(self)
 _RUN_COLUMNS = ("run_id", "group", "scenario", "status", "reason", "run_dir", "wall_time_s",
                 "variant", "draw", "metrics_notes")
 
@@ -63,14 +70,14 @@ def evaluate_thesis_targets(table) -> list[GateFailure]:
         rec = by_label[label]
         for row in rows:
             if row.verdict.startswith("FAIL"):
+                band = f", our pinned band {row.pinned}" if row.pinned not in ("-", "") else ""
                 out.append(GateFailure(
                     GATE, rec["run_id"], rec["scenario"], "scenarios", row.quantity,
-                    row.ours, f"thesis {row.thesis} ({row.source}), tolerance {row.tolerance}"
-                    + (f", our pinned band {row.pinned}" if row.pinned not in ("-", "") else "")
-                    + f": {row.verdict}", row.reason))
+                    _Shown(row.ours), f"thesis {row.thesis} ({row.source}), tolerance "
+                    f"{row.tolerance}{band}: {row.verdict}", row.reason))
     for row in compare_orderings(recs):
         if row.verdict.startswith("FAIL"):
             out.append(GateFailure(GATE, "-", row.quantity, "scenarios", row.quantity,
-                                   row.ours, f"ordering ({row.source}): {row.verdict}",
+                                   _Shown(row.ours), f"ordering ({row.source}): {row.verdict}",
                                    row.reason))
     return out
