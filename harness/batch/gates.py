@@ -308,9 +308,8 @@ def independent_sets(sel: Sequence[Mapping[str, Any]]) -> list[tuple[str, list]]
                              []).append(r)
     if len(keyed) <= 1 and not (keyed and plain):
         return [("", list(sel))]
-    vary = [i for i, name in enumerate(("block", "variant", "scenario"))
-            if len({k[i] for k in keyed}) > 1]
     names = ("block", "variant", "scenario")
+    vary = [i for i in range(len(names)) if len({k[i] for k in keyed}) > 1]
     out = [(", ".join(f"{names[i]} {k[i]}" for i in vary) or "draws", rows)
            for k, rows in keyed.items()]
     if plain:

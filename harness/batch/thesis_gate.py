@@ -26,6 +26,9 @@ class _Shown(str):
 
     def __repr__(self) -> str:
         return str(self)
+
+
+#: Columns of a sweep table that are not the run's metrics.
 _RUN_COLUMNS = ("run_id", "group", "scenario", "status", "reason", "run_dir", "wall_time_s",
                 "variant", "draw", "metrics_notes")
 
