@@ -274,20 +274,27 @@ def load_kpi_modules(modules: Sequence[str] = ()) -> None:
             from guidance.laws.registry import import_failure
             raise ValueError(f"KPI module {m!r}: cannot import it: "
                              f"{import_failure(exc, m)}") from None
-        _check_new(before, f"KPI module {m!r}")
+        _check_new(before, f"KPI module {m!r}", m)
         _LOADED_MODULES.add(m)
 
 
-def _check_new(before: set, where: str) -> None:
+def _check_new(before: set, where: str, module: str | None = None) -> None:
     """Hold the KPIs an import registered to the contract (:func:`check_kpi`), before
     anything flies: one that breaks it used to be flown and gated, its fault found only by
-    the tests of the project's own KPIs. A KPI that breaks it is unregistered again, so
-    that a corrected module can be loaded in the same notebook."""
-    for spec in [s for s in _ORDER if s not in before]:
+    the tests of the project's own KPIs. When one breaks it, every KPI of that import is
+    unregistered again and the module forgotten (``sys.modules``), so that the corrected
+    module loads afresh in the same notebook instead of Python's cached, refused one."""
+    new = [s for s in _ORDER if s not in before]
+    for spec in new:
         try:
             check_kpi(spec)
         except AssertionError as exc:
-            unregister_kpi(spec.names[0])
+            for other in new:
+                if other in _ORDER:
+                    unregister_kpi(other.names[0])
+            if module is not None:
+                import sys
+                sys.modules.pop(module, None)
             raise ValueError(f"{where}: {exc} (the contract of harness.kpi.check_kpi, "
                              "docs/extending.md 'Your own KPI')") from None
 

@@ -194,7 +194,13 @@ def test_a_module_whose_kpi_breaks_the_contract_is_refused_when_loaded(tmp_path,
             kpi.load_kpi_modules(["brokenkpis"])
         assert str(exc.value).startswith("KPI module 'brokenkpis': KPI k_int_m (brokenkpis): "
                                          "k_int_m = 0.0 on an empty log, expected NaN")
-        assert "k_int_m" not in kpi.names()        # refused: not left registered
+        # refused: none of its KPIs left registered, and the corrected file loads afresh
+        assert "k_int_m" not in kpi.names() and "k_sound_m" not in kpi.names()
+        (tmp_path / "brokenkpis.py").write_text(BREAKS_CONTRACT.replace(
+            "return len(df)", "e = df[df['guidance_engaged']]\n    "
+            "return float(len(e)) if len(e) else float('nan')"))
+        kpi.load_kpi_modules(["brokenkpis"])
+        assert {"k_int_m", "k_sound_m"} <= set(kpi.names())
     finally:
         for n in ("k_sound_m", "k_int_m"):
             if n in kpi.names():
