@@ -224,10 +224,10 @@ def new_fdm(dt_s: float, aircraft_dir: Path | str | None = None) -> jsbsim.FGFDM
     if not (isinstance(dt_s, (int, float)) and math.isfinite(dt_s) and dt_s > 0.0):
         raise ValueError(f"dt_s must be a finite time step > 0 s, got {dt_s!r}")
     xml = aircraft_model_file(aircraft_dir)
-    # one model loads at a time in this process: JSBSim's messages go to one logger, and the
-    # load holds them (_held_jsbsim_messages, which toggles that logger); two threads loading
-    # at once (a notebook's thread pool) swapped each other's holds and the messages reached
-    # stderr, every model's warnings and JSBSim's banner
+    # one model loads at a time in this process: the load holds JSBSim's messages by
+    # toggling the one logger harness.jsbsim (a handler added, propagation off; see
+    # _held_jsbsim_messages), and two loads at once in two threads (a notebook's thread
+    # pool) would take each other's records and restore each other's state
     with _LOAD_LOCK:
         return _new_fdm(dt_s, xml)
 

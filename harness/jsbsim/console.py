@@ -28,10 +28,9 @@ LEVELS = {
 
 
 class _Record(threading.local):
-    """The record being assembled, one per thread: JSBSim calls its one logger from whichever
-    thread runs an FDM, and two runs in two threads (a notebook's thread pool) mixed their
-    records' levels and pieces: an INFO message logged at another's WARNING reached stderr
-    ("Engine location ignored, …" for every model loaded)."""
+    """The record being assembled, one per thread: the one forwarder is JSBSim's logger in
+    every thread (:func:`forward_jsbsim_messages`), and the level and pieces of one thread's
+    record must not end up in another's."""
 
     def __init__(self) -> None:
         self.level = logging.INFO
