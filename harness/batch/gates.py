@@ -280,11 +280,14 @@ class GateVerdict:
 
 
 def _draw(r: Mapping[str, Any]) -> int | None:
+    """A row's Monte Carlo draw index; None outside Monte Carlo blocks (the table writes -1
+    there when the sweep has any block, and has no ``draw`` column when it has none)."""
     d = r.get("draw")
     try:
-        return None if d is None or d != d else int(d)
+        i = None if d is None or d != d else int(d)
     except (TypeError, ValueError):
         return None
+    return i if i is not None and i >= 0 else None
 
 
 def independent_sets(sel: Sequence[Mapping[str, Any]]) -> list[tuple[str, list]]:

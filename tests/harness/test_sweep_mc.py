@@ -105,9 +105,14 @@ def test_a_gate_over_runs_that_share_their_draws_is_judged_on_each_set():
         "p [scenario c400]", "p [scenario c800]"]
     (one,) = sw.evaluate_probabilistic(_mc_rows([1.0] * 45, "a"), [gate])
     assert one.label == "p" and one.n == 45
-    # grid runs (no draw index) stay pooled, as before
+    # grid runs (no draw index) stay pooled, as before: without a draw column, or with the
+    # -1 the table writes outside Monte Carlo blocks of a sweep that has one
     (grid,) = sw.evaluate_probabilistic(_rows([1.0] * 45), [gate])
     assert grid.label == "p" and grid.n == 45
+    rows = [{**r, "draw": -1, "scenario": sc} for sc in ("a.toml", "b.toml")
+            for r in _rows([1.0] * 45)]
+    (grid,) = sw.evaluate_probabilistic(rows, [gate])
+    assert grid.label == "p" and grid.n == 90
 
 
 def test_quantile_gate_is_the_order_statistic_and_agrees_with_the_probability_gate():
