@@ -155,6 +155,8 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path | None = None,
     if on_progress is not None and not callable(on_progress):
         raise TypeError(f"run_scenario: on_progress is a function of (t_s, duration_s) or None, "
                         f"got {type(on_progress).__name__} {on_progress!r:.40}")
+    if command_line is not None and not isinstance(command_line, (str, bytes)):
+        command_line = list(command_line)      # (a generator would be used up by the check)
     if command_line is not None and (isinstance(command_line, (str, bytes)) or not all(
             isinstance(a, str) for a in command_line)):
         raise TypeError(f"run_scenario: command_line is a sequence of str (argv), got "

@@ -162,13 +162,15 @@ def error_record(exc: BaseException, t0: float,
 
 
 def _metrics_kept(path: Path) -> dict[str, Any]:
-    """The metrics of a run's ``metrics.json`` (without ``status``), {} when it has none."""
-    import json
+    """The metrics of a run's ``metrics.json`` (without ``status``) as a completed run's
+    record gives them (:func:`harness.sim.logs.read_metrics`: null as NaN, kinds checked);
+    {} when it has none or it is damaged."""
+    from harness.sim.logs import read_metrics
     try:
-        met = json.loads(path.read_text())
+        met = read_metrics(path.parent)
     except (OSError, ValueError):
         return {}
-    return {k: v for k, v in met.items() if k != "status"} if isinstance(met, dict) else {}
+    return {k: v for k, v in met.items() if k != "status"}
 
 
 def run_job(run_fn, scenario, overrides, out_dir, options) -> tuple[dict, bool]:

@@ -4,11 +4,12 @@
 
 A *probabilistic* gate (``probability`` or ``quantile`` with a ``confidence``) is a verdict on
 the selected runs together, not on each: :func:`evaluate_probabilistic` gives one
-:class:`GateVerdict` per such gate, with the estimate, its one-sided confidence bound
-(:mod:`.stats`: Clopper-Pearson for a probability, the order statistic for a quantile), the
-sample size and pass/fail. A run that did not complete counts against the gate: the event
-fails (probability), its value is the worst possible (quantile). Runs ``not run`` (a stopped
-sweep) are left out.
+:class:`GateVerdict` per such gate and set of independent draws, with the estimate, its
+one-sided confidence bound (:mod:`.stats`: Clopper-Pearson for a probability, the order
+statistic for a quantile), the sample size and pass/fail. A run whose status the gate does
+not accept (``allow_status``; by default, one that did not complete) counts against the gate:
+the event fails (probability), its value is the worst possible (quantile). Runs ``not run``
+(a stopped sweep) are left out.
 """
 from __future__ import annotations
 
@@ -326,8 +327,9 @@ def evaluate_probabilistic(table, gates: Sequence[Gate]) -> list[GateVerdict]:
 
     ``P(event) >= p at confidence c`` passes when the Clopper-Pearson lower bound of k / n
     is >= p; ``p<q>(metric) <= max at confidence c`` when the order-statistic upper bound of
-    the q-quantile is <= max (``min``: the lower bound >= min). A run that did not complete
-    fails the event / takes the worst value; ``not run`` rows are left out. A gate selecting
+    the q-quantile is <= max (``min``: the lower bound >= min). A run whose status the gate
+    does not accept (``allow_status``, by default one that did not complete) fails the event /
+    takes the worst value; ``not run`` rows are left out. A gate selecting
     the runs of two variants (or scenarios) of one Monte Carlo block is judged on each: every
     one must pass.
     """

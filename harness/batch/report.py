@@ -322,18 +322,30 @@ def write_report(out_dir: str | Path, sw, table, verdicts: Sequence[GateVerdict]
         h.append("</table><p>Probability: exact one-sided Clopper&ndash;Pearson lower bound "
                  "beta.ppf(1&minus;c, k, n&minus;k+1). Quantile: the distribution-free "
                  "order-statistic bound (the r-th smallest run, r the least rank with "
-                 "P(Binomial(n, q) &le; r&minus;1) &ge; c). A run that did not complete counts "
-                 "against the gate.</p>")
+                 "P(Binomial(n, q) &le; r&minus;1) &ge; c). A run whose status the gate does "
+                 "not accept (allow_status; by default, one that did not complete) counts "
+                 "against it.</p>")
     from .gates import evaluate_gates
     per_run = evaluate_gates(table, sw.gates)
     plain = [g for g in sw.gates if not g.probabilistic]
-    if plain:
+    thesis = []
+    if getattr(sw, "thesis_targets", False):
+        from .thesis_gate import evaluate_thesis_targets
+        thesis = evaluate_thesis_targets(table)
+    if plain or getattr(sw, "thesis_targets", False):
         h.append("<table><tr><th>per-run gate</th><th>bound</th><th>runs failing</th></tr>")
         for g in plain:
             nf = sum(1 for f in per_run if f.gate == g.name)
             h.append(f"<tr><td>{_e(g.name)}</td><td>{_e(g.bound_text())}</td><td class="
                      f"'{'fail' if nf else 'pass'}'>{nf}</td></tr>")
+        if getattr(sw, "thesis_targets", False):
+            # the thesis's targets, judged as thesis-report judges them (thesis_gate)
+            h.append(f"<tr><td>thesis_targets</td><td>every target and pinned band of the "
+                     f"scenario runs (harness/thesis)</td><td class='"
+                     f"{'fail' if thesis else 'pass'}'>{len(thesis)}</td></tr>")
         h.append("</table>")
+        if thesis:
+            h.append("<ul>" + "".join(f"<li>{_e(f.text())}</li>" for f in thesis) + "</ul>")
     # ---- KPIs
     worst_dirs: list[str] = []
     worst_tables: list[tuple[str, Any]] = []

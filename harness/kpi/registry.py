@@ -254,8 +254,9 @@ def load_kpi_modules(modules: Sequence[str] = ()) -> None:
     """
     global _ENTRY_POINTS_LOADED
     if not _ENTRY_POINTS_LOADED:
-        _ENTRY_POINTS_LOADED = True
         from importlib.metadata import entry_points
+        # marked loaded only once every entry point has loaded: one refused used to leave
+        # the rest unloaded, and every later call silent about it
         for ep in entry_points(group=ENTRY_POINT_GROUP):
             where = f"KPI entry point {ep.name} = {ep.value!r} ({ENTRY_POINT_GROUP})"
             before = set(_ORDER)
@@ -264,6 +265,7 @@ def load_kpi_modules(modules: Sequence[str] = ()) -> None:
             except (Exception, SystemExit) as exc:   # noqa: BLE001 - named, not swallowed
                 raise ValueError(f"{where}: {type(exc).__name__}: {exc}") from None
             _check_new(before, where)
+        _ENTRY_POINTS_LOADED = True
     for m in modules:
         if m in _LOADED_MODULES:
             continue
@@ -288,7 +290,7 @@ def _check_new(before: set, where: str, module: str | None = None) -> None:
     for spec in new:
         try:
             check_kpi(spec)
-        except AssertionError as exc:
+        except Exception as exc:     # the contract's AssertionError, or its `when` raising
             for other in new:
                 if other in _ORDER:
                     unregister_kpi(other.names[0])

@@ -74,9 +74,9 @@ def pinned_verdict(t: tt.Target, ours: float, verdict: str,
     A ``differs`` verdict becomes ``FAIL`` when our value leaves the band of
     :mod:`harness.thesis.pins` (a regression, or an improvement that the pins have not been
     regenerated for), or when the difference has no pin at all. A value back within the
-    thesis's tolerance stays ``FAIL`` (the difference is closed: the targets file is stale)
-    only when the whole pinned band is too; inside a band that reaches past the tolerance it
-    is one seed on the near side of the spread, and ``differs``.
+    thesis's tolerance is ``FAIL`` (the difference is closed: the targets file is stale)
+    unless it lies inside our pinned seeds' own range and some of those seeds are outside
+    the tolerance: then it is one seed on the near side of the spread, and ``differs``.
     """
     if t.reproduced or t.kind != "compare":
         return verdict, "-"
@@ -85,15 +85,17 @@ def pinned_verdict(t: tt.Target, ours: float, verdict: str,
         return (f"FAIL (a known difference without a pinned band; regenerate the pins: "
                 f"{tp.REGENERATE})" if verdict.startswith("differs") else verdict), "none"
     v = tp.compared_value(t, ours)
-    if verdict.startswith(STALE) and pin.holds(v) and not all(
-            t.verdict(x).startswith(STALE) for x in (pin.low, pin.high)):
-        # this seed is within the thesis's tolerance, but our seeds straddle it (the band
-        # reaches outside): the difference is not closed, one seed landed on its near side.
-        # It failed as "stale" on seed 4 of lon_p200m_gp10 (1.96 m against <= 2 m, seeds
-        # 1.96-2.45): a seed change alone turned the report and the CI sweep red
+    seeds = list(pin.values.values())
+    if (verdict.startswith(STALE) and min(seeds) <= v <= max(seeds)
+            and not all(t.verdict(x).startswith(STALE) for x in seeds)):
+        # this run is within the thesis's tolerance, but so is only part of our own seeds'
+        # spread, and the run lies inside that spread: one seed on the near side, the
+        # difference not closed. It failed as "stale" on seed 4 of lon_p200m_gp10 (1.96 m
+        # against <= 2 m, seeds 1.96-2.45): a seed change alone turned the report and CI
+        # red. A value past the seeds' spread towards the thesis is still stale (a FAIL)
         return (f"differs: {t.difference} (this run is within the thesis's tolerance, but "
-                f"our pinned band {pin.text()} of seeds {min(pin.values)}-{max(pin.values)} "
-                "reaches past it: not closed)"), pin.text()
+                f"inside our seeds' spread {_fmt(min(seeds))}-{_fmt(max(seeds))}, most of "
+                "which is not: not closed)"), pin.text()
     if verdict.startswith("differs") and not pin.holds(v):
         side = ("above" if v > pin.high else "below") if math.isfinite(v) else "undefined, not in"
         return (f"FAIL (a known difference, but ours is {side} our pinned band "

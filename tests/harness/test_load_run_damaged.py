@@ -280,36 +280,32 @@ def test_a_run_without_its_metrics_file_says_so(base, tmp_path):
     assert run.metrics == {} and "no metrics.json (deleted after the run?)" in run.reason
 
 
+def _ctrl_c_at_1_s(t_s, duration_s):
+    """on_progress that presses Ctrl-C once the flight is 1 s in (a wall-clock timer could
+    land it before the run has taken its handlers, on a loaded machine)."""
+    import signal
+    if t_s >= 1.0:
+        signal.raise_signal(signal.SIGINT)
+
+
 def test_ctrl_c_in_a_loop_of_runs_stops_the_loop_and_keeps_the_runs_files(tmp_path):
     # a notebook's "interrupt the kernel" stopped only the run in flight: run_scenario
     # returned 'interrupted' and the loop flew the next runs to the end
-    import signal
-    import threading
     flown = []
-    timer = threading.Timer(1.0, lambda: signal.raise_signal(signal.SIGINT))
-    timer.start()
-    try:
-        with pytest.raises(KeyboardInterrupt, match="run interrupted at t = .* its files "
-                                                    r"\(status interrupted\) are in"):
-            for i in range(3):
-                flown.append(run_scenario("straight_108m", out_dir=tmp_path / f"r{i}",
-                                          plots=False, overrides={"sim.duration_s": 3000.0}))
-    finally:
-        timer.cancel()
+    with pytest.raises(KeyboardInterrupt, match="run interrupted at t = 1.00 s; its files "
+                                                r"\(status interrupted\) are in"):
+        for i in range(3):
+            flown.append(run_scenario("straight_108m", out_dir=tmp_path / f"r{i}",
+                                      plots=False, overrides={"sim.duration_s": 30.0},
+                                      on_progress=_ctrl_c_at_1_s))
     assert flown == [] and not (tmp_path / "r1").exists()
     run = load_run(tmp_path / "r0")
     assert run.status == "interrupted" and run.reason.startswith("keyboard interrupt (SIGINT)")
-    assert len(run.telemetry) > 10
+    assert len(run.telemetry) == 51                      # 0 to 1 s at 50 Hz
 
 
 def test_on_ctrl_c_return_gives_the_interrupted_result(tmp_path):
-    import signal
-    import threading
-    timer = threading.Timer(1.0, lambda: signal.raise_signal(signal.SIGINT))
-    timer.start()
-    try:
-        res = run_scenario("straight_108m", out_dir=tmp_path / "r", plots=False,
-                           overrides={"sim.duration_s": 3000.0}, on_ctrl_c="return")
-    finally:
-        timer.cancel()
+    res = run_scenario("straight_108m", out_dir=tmp_path / "r", plots=False,
+                       overrides={"sim.duration_s": 30.0}, on_ctrl_c="return",
+                       on_progress=_ctrl_c_at_1_s)
     assert (res.status, res.reason) == ("interrupted", "keyboard interrupt (SIGINT)")

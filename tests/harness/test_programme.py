@@ -478,9 +478,14 @@ def test_a_seed_inside_the_tolerance_within_a_straddling_band_still_differs():
     v, _ = pinned_verdict(t, 1.96, t.verdict(1.96), straddling)
     assert v.startswith("differs: the relay cycle (this run is within the thesis's tolerance")
     assert pinned_verdict(t, 2.45, t.verdict(2.45), straddling)[0] == "differs: the relay cycle"
-    # the whole band within the tolerance: the difference is closed, the file stale
-    inside = {("lon_x", "ze_m"): tp.Pin("lon_x", "ze_m", {1: 0.5}, 0.4, 0.6, 0.1)}
-    assert pinned_verdict(t, 0.5, t.verdict(0.5), inside)[0].startswith(
+    # a fix past the seeds' spread towards the thesis is stale though the band (its low end
+    # below 0 m) still holds it: the difference is closed and the targets file must say so
+    assert straddling[("lon_x", "ze_m")].holds(1.5)
+    assert pinned_verdict(t, 1.5, t.verdict(1.5), straddling)[0].startswith(
+        "FAIL (listed as a difference but within tolerance")
+    # every seed within the tolerance: the difference is closed, the file stale
+    inside = {("lon_x", "ze_m"): tp.Pin("lon_x", "ze_m", {1: 0.5, 2: 0.6}, 0.4, 0.7, 0.1)}
+    assert pinned_verdict(t, 0.55, t.verdict(0.55), inside)[0].startswith(
         "FAIL (listed as a difference but within tolerance")
     # out of the band: a regression, whatever the tolerance says
     assert pinned_verdict(t, 9.0, t.verdict(9.0), straddling)[0].startswith(
