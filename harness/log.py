@@ -107,8 +107,8 @@ def run_log(out_dir: str | Path) -> Iterator[None]:
 class ProgressLine:
     """One line on a terminal's stderr, rewritten in place (``\\r``) by :meth:`draw`, ended by
     :meth:`close`; nothing at all when ``stream`` is not a terminal (a log file or a pipe gets
-    no carriage returns). ``after_s``: how long the work runs before the line may appear
-    (:meth:`due`), so that quick work says nothing."""
+    no carriage returns; :attr:`on` says which). ``after_s``: how long the work runs before
+    the line may appear, so that quick work says nothing."""
 
     def __init__(self, stream=None, after_s: float = 2.0, clock=None, tty: bool | None = None):
         import time
@@ -119,10 +119,6 @@ class ProgressLine:
         self.on = (bool(getattr(self.stream, "isatty", lambda: False)()) if tty is None
                    else tty)
         self.shown = False
-
-    def due(self) -> bool:
-        """True once ``after_s`` has passed (and the stream is a terminal)."""
-        return self.on and self.clock() - self.t0 >= self.after_s
 
     def draw(self, text: str) -> None:
         self.stream.write("\r" + text)

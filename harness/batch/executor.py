@@ -161,13 +161,13 @@ def error_record(exc: BaseException, t0: float,
             "wall_time_s": time.perf_counter() - t0, "metrics": {}}
 
 
-def _metrics_kept(path: Path) -> dict[str, Any]:
+def _metrics_kept(run_dir: Path) -> dict[str, Any]:
     """The metrics of a run's ``metrics.json`` (without ``status``) as a completed run's
     record gives them (:func:`harness.sim.logs.read_metrics`: null as NaN, kinds checked);
     {} when it has none or it is damaged."""
     from harness.sim.logs import read_metrics
     try:
-        met = read_metrics(path.parent)
+        met = read_metrics(run_dir)
     except (OSError, ValueError):
         return {}
     return {k: v for k, v in met.items() if k != "status"}
@@ -210,12 +210,11 @@ def run_job(run_fn, scenario, overrides, out_dir, options) -> tuple[dict, bool]:
         # was recorded as the run's error, which --resume never flies again
         stop = stops.in_chain(exc, (KeyboardInterrupt, StopRequested))
         if stop is None:
-            from harness.sim.logs import METRICS_FILE
             rec = error_record(exc, t0, overrides)
             # the run's own metrics.json, written up to the error (a law that raised after
             # 5 s still has its engagement, its peak bank…): the table's row is that file's,
             # as a terminated run's is, not a row of NaN beside it
-            rec["metrics"] = _metrics_kept(Path(out_dir) / METRICS_FILE)
+            rec["metrics"] = _metrics_kept(Path(out_dir))
             return rec, isinstance(exc, SystemExit)
         from harness.sim import logs
         reason = logs.mark_stopped(Path(out_dir), stops.signal_name(stop))

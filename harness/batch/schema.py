@@ -733,7 +733,7 @@ class _CheckProgress:
         self.next = self.line.t0 + CHECK_PROGRESS_S
 
     def __call__(self, i: int) -> None:
-        if (i & 255) == 0 and self.line.due() and self.line.clock() >= self.next:
+        if (i & 255) == 0 and self.line.on and self.line.clock() >= self.next:
             self.next = self.line.clock() + CHECK_PROGRESS_S
             self.line.draw(f"checking the sweep's runs before any flies: {i:,} of {self.n:,}")
 

@@ -802,12 +802,9 @@ def resolve_scenario_path(name_or_path: str | Path) -> Path:
         raise ScenarioError(f"{name_or_path}: no such scenario file (a path is taken as "
                             f"given, relative to the working directory {Path.cwd()}; a bare "
                             f"name is looked up in {SCENARIO_DIR})")
-    cand = SCENARIO_DIR / (p.name if p.suffix == ".toml" else f"{p.name}.toml")
-    if cand.is_file():
-        return cand
-    if p.is_file():
-        return p
-    raise ScenarioError(f"{name_or_path}: no such scenario file (looked for {p} and {cand}; "
+    if shipped.is_file():
+        return shipped
+    raise ScenarioError(f"{name_or_path}: no such scenario file (looked for {p} and {shipped}; "
                         f"see run-scenario --list)")
 
 

@@ -469,9 +469,9 @@ class Runner:
         info.pop("heartbeat", None)
         info["law_output"] = self._law_output_summary()
         kpis = sys.modules.get("harness.kpi.registry")      # loaded by the metrics above
-        if kpis is not None:
-            info["user_code"] = logs.user_code(
-                [*self._user_modules(), *(k.module for k in kpis.all_kpis())])
+        if kpis is not None:     # the KPI modules beside the law's and sensors' (hashed once)
+            info["user_code"] = {**info.get("user_code", {}),
+                                 **logs.user_code(k.module for k in kpis.all_kpis())}
         info.update(status=status, reason=reason, wall_time_s=wall, sim_time_s=t_end,
                     telemetry_rows=writer.rows,
                     telemetry_file=(logs.TELEMETRY_FILE if writer.complete
@@ -728,18 +728,21 @@ class Runner:
                                  "axis)")
         else:
             got, expected = f"{type(cmd).__name__} {cmd!r:.60}", "a GuidanceCommand"
-        return LawOutputError(
-            f"{self.sc.source}: field 'guidance.law': expected a law that returns {expected}, "
-            f"got {self.sc.guidance.law!r} returning {got} at t = {t_s:.2f} s (the run stopped "
-            f"there; its files are in {self.out_dir})")
+        return self._contract_error(f"a law that returns {expected}", "returning " + got, t_s)
 
     def _law_memory_error(self, got: Any, params: Any, t_s: float) -> LawOutputError:
         """The error for a law memory function that did not return the law's parameters."""
+        return self._contract_error(
+            f"a law whose memory function returns its parameters ({type(params).__name__}, "
+            "e.g. dataclasses.replace(params, ...))",
+            f"'s memory returning {type(got).__name__} {got!r:.60}", t_s)
+
+    def _contract_error(self, expected: str, got: str, t_s: float) -> LawOutputError:
+        """``<scenario>: field 'guidance.law': expected <expected>, got '<law>' <got> at t``."""
+        sep = "" if got.startswith("'") else " "
         return LawOutputError(
-            f"{self.sc.source}: field 'guidance.law': expected a law whose memory function "
-            f"returns its parameters ({type(params).__name__}, e.g. dataclasses.replace(params, "
-            f"...)), got {self.sc.guidance.law!r}'s memory returning "
-            f"{type(got).__name__} {got!r:.60} at t = {t_s:.2f} s (the run stopped there; its "
+            f"{self.sc.source}: field 'guidance.law': expected {expected}, got "
+            f"{self.sc.guidance.law!r}{sep}{got} at t = {t_s:.2f} s (the run stopped there; its "
             f"files are in {self.out_dir})")
 
     @staticmethod
