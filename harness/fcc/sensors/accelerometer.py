@@ -26,10 +26,8 @@ import math
 from dataclasses import dataclass
 
 from guidance.units import G0_M_S2
-from harness.fcc.sensors.base import (MAX_ERROR, MAX_LATENCY_S,
-                                      Sensor, check_magnitude, check_nonneg,
-                                      check_rate, check_triple, check_windows, in_windows,
-                                      quantise)
+from harness.fcc.sensors.base import (Sensor, check_errors, check_nonneg, check_rate,
+                                      check_triple, check_windows, in_windows, quantise)
 from harness.messages import AccelSample
 
 #: 2-byte field over ±8 g (see module docstring).
@@ -68,10 +66,8 @@ class AccelerometerParams:
         for name in ("noise_std_m_s2", "quantum_m_s2", "latency_s"):
             check_nonneg("AccelerometerParams", name, getattr(self, name))
         check_triple("AccelerometerParams", "bias_m_s2", self.bias_m_s2)
-        for name, bound in (("noise_std_m_s2", MAX_ERROR["m_s2"]),
-                            ("quantum_m_s2", MAX_ERROR["m_s2"]),
-                            ("bias_m_s2", MAX_ERROR["m_s2"]), ("latency_s", MAX_LATENCY_S)):
-            check_magnitude("AccelerometerParams", name, getattr(self, name), bound)
+        check_errors("AccelerometerParams", self,
+                     ("noise_std_m_s2", "quantum_m_s2", "bias_m_s2", "latency_s"))
         check_windows("AccelerometerParams", "outages_s", self.outages_s)
 
 

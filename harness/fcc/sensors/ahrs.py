@@ -17,9 +17,8 @@ import math
 from dataclasses import dataclass
 
 from guidance.units import DEG2RAD, wrap_pi
-from harness.fcc.sensors.base import (MAX_ERROR, MAX_LATENCY_S,
-                                      Sensor, check_magnitude, check_nonneg,
-                                      check_rate, check_triple, in_windows, quantise)
+from harness.fcc.sensors.base import (Sensor, check_errors, check_nonneg, check_rate,
+                                      check_triple, in_windows, quantise)
 from harness.messages import AhrsSample
 
 # Table 6: angles in 2 bytes. A signed 16-bit count over a full turn gives 2π/65536 rad.
@@ -81,15 +80,10 @@ class AhrsParams:
             check_nonneg("AhrsParams", name, getattr(self, name))
         for name in ("attitude_bias_rad", "rate_bias_rad_s", "velocity_bias_m_s"):
             check_triple("AhrsParams", name, getattr(self, name))
-        for names, bound in ((("attitude_noise_std_rad", "heading_noise_std_rad",
-                               "attitude_quantum_rad", "attitude_bias_rad"), MAX_ERROR["rad"]),
-                             (("rate_noise_std_rad_s", "rate_quantum_rad_s",
-                               "rate_bias_rad_s"), MAX_ERROR["rad_s"]),
-                             (("velocity_noise_std_m_s", "velocity_quantum_m_s",
-                               "velocity_bias_m_s"), MAX_ERROR["m_s"]),
-                             (("latency_s",), MAX_LATENCY_S)):
-            for name in names:
-                check_magnitude("AhrsParams", name, getattr(self, name), bound)
+        check_errors("AhrsParams", self, (
+            "attitude_noise_std_rad", "heading_noise_std_rad", "attitude_quantum_rad",
+            "attitude_bias_rad", "rate_noise_std_rad_s", "rate_quantum_rad_s", "rate_bias_rad_s",
+            "velocity_noise_std_m_s", "velocity_quantum_m_s", "velocity_bias_m_s", "latency_s"))
 
 
 class Ahrs(Sensor):

@@ -6,9 +6,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from harness.fcc.sensors.base import (MAX_ERROR, MAX_LATENCY_S,
-                                      Sensor, check_finite, check_magnitude,
-                                      check_nonneg, check_rate, quantise)
+from harness.fcc.sensors.base import (Sensor, check_errors, check_finite, check_nonneg,
+                                      check_rate, quantise)
 from harness.messages import AirspeedSample
 
 
@@ -41,9 +40,8 @@ class AirspeedParams:
         for name in ("noise_std_m_s", "quantum_m_s", "latency_s"):
             check_nonneg("AirspeedParams", name, getattr(self, name))
         check_finite("AirspeedParams", "bias_m_s", self.bias_m_s)
-        for name, bound in (("noise_std_m_s", MAX_ERROR["m_s"]), ("quantum_m_s", MAX_ERROR["m_s"]),
-                            ("bias_m_s", MAX_ERROR["m_s"]), ("latency_s", MAX_LATENCY_S)):
-            check_magnitude("AirspeedParams", name, getattr(self, name), bound)
+        check_errors("AirspeedParams", self,
+                     ("noise_std_m_s", "quantum_m_s", "bias_m_s", "latency_s"))
 
 
 class Airspeed(Sensor):

@@ -8,9 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from harness.fcc.sensors.base import (MAX_ERROR, MAX_LATENCY_S,
-                                      Sensor, check_finite, check_magnitude,
-                                      check_nonneg, check_rate, quantise)
+from harness.fcc.sensors.base import (Sensor, check_errors, check_finite, check_nonneg,
+                                      check_rate, quantise)
 from harness.messages import AltimeterSample
 
 
@@ -54,12 +53,9 @@ class AltimeterParams:
             check_nonneg("AltimeterParams", name, getattr(self, name))
         for name in ("bias_m", "climb_rate_bias_m_s"):
             check_finite("AltimeterParams", name, getattr(self, name))
-        for names, bound in ((("noise_std_m", "quantum_m", "bias_m"), MAX_ERROR["m"]),
-                             (("climb_rate_noise_std_m_s", "climb_rate_quantum_m_s",
-                               "climb_rate_bias_m_s"), MAX_ERROR["m_s"]),
-                             (("latency_s",), MAX_LATENCY_S)):
-            for name in names:
-                check_magnitude("AltimeterParams", name, getattr(self, name), bound)
+        check_errors("AltimeterParams", self, (
+            "noise_std_m", "quantum_m", "bias_m", "climb_rate_noise_std_m_s",
+            "climb_rate_quantum_m_s", "climb_rate_bias_m_s", "latency_s"))
 
 
 class Altimeter(Sensor):

@@ -88,6 +88,18 @@ def check_magnitude(owner: str, name: str, value, at_most: float) -> None:
                          f"got {value!r}")
 
 
+def check_errors(owner: str, params, names) -> None:
+    """:func:`check_magnitude` of each field in ``names`` against :data:`MAX_ERROR` of the
+    unit its name ends in (:func:`max_error_for`), and ``latency_s`` against
+    :data:`MAX_LATENCY_S`: the one table every built-in sensor's bounds and the bias steps
+    read (each sensor had written the bound of each of its fields again)."""
+    for name in names:
+        bound = MAX_LATENCY_S if name == "latency_s" else max_error_for(name)
+        if bound is None:
+            raise ValueError(f"{owner}.{name}: no error bound for its unit (MAX_ERROR)")
+        check_magnitude(owner, name, getattr(params, name), bound)
+
+
 def check_triple(owner: str, name: str, value) -> None:
     """ValueError naming ``owner.name`` unless ``value`` is a tuple of 3 finite numbers."""
     if (not isinstance(value, tuple) or len(value) != 3
