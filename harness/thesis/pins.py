@@ -58,11 +58,10 @@ FLOORS: dict[str, tuple[float, str]] = {
     "s": (0.5, "two steps of the 4 Hz lateral guidance: an event time is not resolved "
                "below it"),
     "": (0.005, "half the thesis's own 0.01 sliding-variable bound (Fig. 7.11)"),
-}
-#: The regression guards' own units (:data:`GUARDS`): KPIs of the truth, or a fit to the
-#: log, with no sensor resolution in them, so the 5 % relative floor is their only floor.
-#: (A known difference in g keeps the 0.5-unit fallback of :func:`floor_for`.)
-GUARD_FLOORS: dict[str, tuple[float, str]] = {
+    # read on the truth, or a fit to the log, with no sensor resolution in them: the 5 %
+    # relative floor is their only floor. The Table 7.1 load-factor differences had a 0.5 g
+    # fallback here (a unit missing from this table): +-0.5 g around seeds that agree to
+    # 0.02-0.05 g, so an n_z loop that overshot 0.5 g more stayed green
     "g": (0.0, "read on the true specific force: no resolution floor"),
     "m/s": (0.0, "read on the true airspeed: no resolution floor"),
     "1/s": (0.0, "a least-squares fit over the log: no resolution floor"),
@@ -158,12 +157,14 @@ def pinned_quantities() -> tuple[tt.Target | Guard, ...]:
 
 
 def floor_for(t: tt.Target | Guard) -> float:
-    """Absolute floor of a pin's margin (:data:`FLOORS`, and :data:`GUARD_FLOORS` for a
-    guard; 0.5 of the unit otherwise)."""
+    """Absolute floor of a pin's margin: the guard's own, else :data:`FLOORS` of its unit (a
+    unit without one is an error, not a fallback)."""
     if isinstance(t, Guard) and t.floor is not None:
         return t.floor
-    floors = {**FLOORS, **GUARD_FLOORS} if isinstance(t, Guard) else FLOORS
-    return floors.get(t.unit_text, (0.5, ""))[0]
+    if t.unit_text not in FLOORS:
+        raise ValueError(f"pins: {t.scenario} {t.metric}: no margin floor for the unit "
+                         f"{t.unit_text!r} in harness.thesis.pins.FLOORS")
+    return FLOORS[t.unit_text][0]
 
 
 def compared_value(t: tt.Target | Guard, v: Any) -> float:
@@ -284,7 +285,6 @@ def write_pins(path: str | Path = PINS_FILE, workers: int | None = None,
            "code_dirty": bool(state.get("code_dirty", False)),
            "seeds": list(PIN_SEEDS), "rule": RULE,
            "floors": {u: {"value": v, "reason": r} for u, (v, r) in FLOORS.items()},
-           "guard_floors": {u: {"value": v, "reason": r} for u, (v, r) in GUARD_FLOORS.items()},
            "wall_time_s": round(time.perf_counter() - t0, 1),
            "scenario_sha256": {s: scenario_digest(s) for s in scen},
            "pins": make_pins(metrics)}
