@@ -180,6 +180,10 @@ SECOND_PASS = [
     ("sharp_turn_135", {"guidance.params.c1": 0.6}, "settle_time_10m_s"),
     ("sim_vs_flight_straight", {"autopilot.loops.yaw.ay_integral_gain_rad_per_m_s":
                                 [0.0, 0.0, 0.0]}, "steady_ye_max_m"),
+    # a known difference, not a guard: the Table 7.1 load factor's pin had a 0.5 g fallback
+    # floor ([2.10, 3.12] g around seeds of 2.60-2.62 g), inside which this n_z loop change
+    # (2.35 g) passed; its floor is now the 5 % relative one
+    ("lon_p200m_gp0", {"autopilot.loops.nz.command_gain": 0.8}, "steady_nz_max_g"),
 ]
 
 
